@@ -1,0 +1,403 @@
+"""The run-spec schema: one training run described completely.
+
+Every field is declared here, with its default and its allowed range, so that the
+YAML a user writes, the record that resolution freezes and the errors a user sees
+all come from one place. Dotted field paths (``critic.topology``,
+``rewards.loco.vx``, ``curriculum.levels[3].pos_threshold``) are the paths of this
+model tree.
+
+Fields that default to ``None`` and are documented as "resolved" are filled in by
+:func:`ablate.spec.resolve.resolve` from the robot (joint lists, gains) or from a
+named preset (curriculum levels); a resolved record never holds a ``None`` there.
+
+No torch here: this module is imported by plan, diff, lock, check and show.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+BranchName = Literal["loco", "arm"]
+BRANCHES: tuple[BranchName, ...] = ("loco", "arm")
+
+PositiveInt = Annotated[int, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0.0)]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+UnitFloat = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class Frozen(BaseModel):
+    """Immutable, strict base: unknown fields are errors, instances are hashable values."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+Range = tuple[float, float]
+
+
+def _ordered(r: Range, name: str) -> Range:
+    if r[0] > r[1]:
+        raise ValueError(f"{name} must be [low, high] with low <= high, got {list(r)}")
+    return r
+
+
+# --------------------------------------------------------------------------- robot
+
+
+class RobotSpec(Frozen):
+    """The robot and its branch split.
+
+    Joint lists left ``None`` are resolved from the robot's defaults
+    (``ablate.spec.robots``); every name must be a hinge joint of the MJCF.
+    """
+
+    name: Literal["humanoid", "unitree_g1_23dof"] = Field(
+        "humanoid", description="humanoid: gymnasium's bundled humanoid.xml; unitree_g1_23dof: the paper's robot"
+    )
+    mjcf: str | None = Field(
+        None, description="MJCF path; None: bundled (humanoid) or $ABLATE_G1_MJCF (G1). Resolved to an absolute path."
+    )
+    mjcf_sha256: str | None = Field(None, description="resolved: sha256 of the MJCF file's bytes")
+    loco_joints: tuple[str, ...] | None = Field(None, description="joints the locomotion branch controls (resolved)")
+    arm_joints: tuple[str, ...] | None = Field(None, description="joints the arm branch controls (resolved)")
+    held_joints: tuple[str, ...] | None = Field(None, description="joints PD-held at nominal (resolved)")
+    end_effector_body: str | None = Field(None, description="body carrying the end-effector site (resolved)")
+    end_effector_offset: tuple[float, float, float] | None = Field(
+        None, description="site position in that body's frame, m (resolved)"
+    )
+    shoulder_body: str | None = Field(None, description="body whose origin centres target sampling (resolved)")
+    base_body: str | None = Field(None, description="floating base body, frame of body-frame quantities (resolved)")
+    nominal_height: PositiveFloat | None = Field(None, description="standing base height, m (resolved)")
+
+
+# --------------------------------------------------------------------------- control
+
+
+class BranchGains(Frozen):
+    loco: PositiveFloat
+    arm: PositiveFloat
+    held: PositiveFloat
+
+
+class ControlSpec(Frozen):
+    """PD position control around the nominal pose; MuJoCo position actuators do the PD."""
+
+    timestep: PositiveFloat | None = Field(None, description="physics timestep, s (resolved from the MJCF)")
+    decimation: PositiveInt | None = Field(None, description="physics substeps per policy step (resolved)")
+    kp: BranchGains | None = Field(None, description="position gains per joint group, N m/rad (resolved)")
+    kd: BranchGains | None = Field(None, description="damping per joint group, N m s/rad (resolved)")
+    action_scale: float | None = Field(None, gt=0.0, description="rad per unit action, residual on nominal (resolved)")
+    action_clip: PositiveFloat = Field(10.0, description="actions are clipped to [-clip, clip] before scaling")
+
+
+class SupportSpec(Frozen):
+    """A spring-damper that holds the pelvis up and upright; each level sets its strength."""
+
+    height_stiffness: NonNegFloat = Field(2000.0, description="N/m at strength 1 (scaled by robot mass / 50 kg)")
+    height_damping: NonNegFloat = Field(200.0, description="N s/m at strength 1 (scaled likewise)")
+    upright_stiffness: NonNegFloat = Field(400.0, description="N m/rad at strength 1 (scaled likewise)")
+    upright_damping: NonNegFloat = Field(40.0, description="N m s/rad at strength 1 (scaled likewise)")
+
+
+# --------------------------------------------------------------------------- curriculum
+
+
+class TargetSampling(Frozen):
+    radius: Range = Field((0.18, 0.28), description="distance from the shoulder, m")
+    height: Range = Field((-0.15, 0.15), description="height relative to the shoulder, m")
+    mode: Literal["relative", "mixed", "absolute"] = "relative"
+    workspace_radius: PositiveFloat = Field(0.40, description="targets are kept inside this ball around the shoulder, m")
+    min_distance: NonNegFloat = Field(0.12, description="a new target lies at least this far from the end-effector, m")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> TargetSampling:
+        _ordered(self.radius, "radius")
+        _ordered(self.height, "height")
+        return self
+
+
+class CommandRanges(Frozen):
+    vx: Range = (0.0, 0.0)
+    vy: Range = (0.0, 0.0)
+    vyaw: Range = (0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _ranges(self) -> CommandRanges:
+        for name in ("vx", "vy", "vyaw"):
+            _ordered(getattr(self, name), name)
+        return self
+
+
+class CurriculumLevel(Frozen):
+    """One level of a curriculum, fully explicit."""
+
+    commands: CommandRanges = CommandRanges()
+    target: TargetSampling = TargetSampling()
+    pos_threshold: PositiveFloat = Field(0.12, description="reach radius, m")
+    use_orientation: bool = False
+    orientation_threshold: PositiveFloat | None = Field(None, description="rad; None: orientation not checked")
+    orientation_cone: NonNegFloat | None = Field(
+        None, description="half-angle (rad) of the commanded palm direction around palm-down; None: fixed"
+    )
+    gripper: bool = Field(False, description="gripper phase (S6u's schedule; the 23-DoF G1 has no fingers)")
+    payload_kg: NonNegFloat = 0.0
+    support: UnitFloat = Field(1.0, description="strength of the pelvis support, 0 (none) to 1")
+    success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
+    min_reaches: int = Field(50, ge=0, description="reaches at this level before it may advance")
+    min_steps: int = Field(2000, ge=0, description="env steps (summed over envs) at this level before it may advance")
+
+
+class CurriculumSpec(Frozen):
+    schedule: Literal["paper_table1", "paper_s6u_40", "custom"] = Field(
+        "paper_table1", description="named preset; custom: levels given in full"
+    )
+    levels: tuple[CurriculumLevel, ...] | None = Field(None, description="resolved from the schedule when None")
+    start_level: int = Field(0, ge=0)
+    window: PositiveInt = Field(200, description="recent targets the reach rate is measured over")
+
+
+# --------------------------------------------------------------------------- observations, rewards, actions
+
+
+class ObservationSpec(Frozen):
+    """Named observation terms per branch; sizes are resolved from the robot (see ``derived``)."""
+
+    loco: tuple[str, ...] = (
+        "base_lin_vel",
+        "base_ang_vel",
+        "projected_gravity",
+        "commands",
+        "gait_phase",
+        "joint_pos",
+        "joint_vel",
+        "last_action",
+    )
+    arm: tuple[str, ...] = (
+        "base_lin_vel",
+        "base_ang_vel",
+        "projected_gravity",
+        "loco_joint_pos",
+        "joint_pos",
+        "joint_vel",
+        "ee_pos",
+        "target_pos",
+        "target_delta",
+        "target_palm_dir",
+        "last_action",
+    )
+    clip: PositiveFloat = 100.0
+
+
+LOCO_REWARDS_DEFAULT: dict[str, float] = {
+    "vx": 5.0,
+    "vy": 1.5,
+    "vyaw": 1.5,
+    "height": 3.0,
+    "orientation": 4.0,
+    "gait": 2.0,
+    "com_stability": 2.5,
+    "leg_posture": 2.5,
+    "standing_still": 2.0,
+    "foot_stability": 1.5,
+    "action_rate": -0.03,
+    "jerk": -0.02,
+    "energy": -0.0005,
+    "alive": 0.5,
+}
+ARM_REWARDS_DEFAULT: dict[str, float] = {
+    "distance": 4.0,
+    "reaching": 12.0,
+    "final_push": 6.0,
+    "smooth": 3.0,
+    "palm_orient": 3.0,
+    "action_rate": -0.05,
+    "jerk": -0.03,
+    "workspace_violation": -2.0,
+    "alive": 0.3,
+}
+
+
+class RewardSpec(Frozen):
+    """Reward terms per branch, ``name: weight``; the dual run's 14 + 9 terms by default."""
+
+    loco: dict[str, float] = Field(default_factory=lambda: dict(LOCO_REWARDS_DEFAULT))
+    arm: dict[str, float] = Field(default_factory=lambda: dict(ARM_REWARDS_DEFAULT))
+    scale_by_dt: bool = Field(False, description="multiply each reward by the policy dt")
+
+
+class BranchActions(Frozen):
+    extra_unapplied: int = Field(
+        0, ge=0, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
+    )
+
+
+class ActionSpec(Frozen):
+    loco: BranchActions = BranchActions()
+    arm: BranchActions = BranchActions()
+
+
+# --------------------------------------------------------------------------- networks and algorithm
+
+
+class NetworkSpec(Frozen):
+    hidden: tuple[PositiveInt, ...] = (256, 256)
+    activation: Literal["elu", "tanh", "relu"] = "elu"
+
+
+class LogStdSpec(Frozen):
+    mode: Literal["learned", "scheduled"] = Field(
+        "scheduled", description="scheduled: overwritten each iteration, linear from init to final (the paper)"
+    )
+    init: float = Field(0.5, gt=0.0, description="action std at the start (std, not log)")
+    final: float = Field(0.15, gt=0.0, description="action std at the end of a scheduled run")
+
+
+class ActorSpec(Frozen):
+    network: NetworkSpec = NetworkSpec()
+    std: LogStdSpec = LogStdSpec()
+
+
+class CriticSpec(Frozen):
+    topology: Literal["unified", "per_branch"] = Field(
+        "per_branch", description="unified: one critic on the concatenated observations; per_branch: one per branch"
+    )
+    reward_routing: Literal["by_branch", "summed"] = Field(
+        "by_branch",
+        description="by_branch: each critic learns the sum of the rewards of the branches it covers "
+        "(a unified critic: all; a branch critic: its own); summed: every critic learns the total",
+    )
+    network: NetworkSpec = NetworkSpec()
+
+
+class OptimizerSpec(Frozen):
+    name: Literal["adamw", "adam"] = "adamw"
+    split: Literal["shared", "per_branch"] = Field(
+        "per_branch", description="shared: one optimiser over all parameters; per_branch: one per branch"
+    )
+    learning_rate: PositiveFloat = 3e-4
+    weight_decay: NonNegFloat = 1e-5
+    schedule: Literal["cosine", "constant"] = "cosine"
+    min_learning_rate: NonNegFloat = 0.0
+    eps: PositiveFloat = 1e-8
+
+
+class PPOSpec(Frozen):
+    gamma: float = Field(0.99, gt=0.0, le=1.0)
+    gae_lambda: float = Field(0.95, ge=0.0, le=1.0)
+    clip_range: PositiveFloat = 0.2
+    value_clip: PositiveFloat | None = Field(0.2, description="None: no value clipping")
+    max_grad_norm: PositiveFloat | None = Field(0.5, description="None: no gradient clipping")
+    epochs: PositiveInt = 5
+    minibatch_size: PositiveInt = 4096
+    vf_coef: NonNegFloat = 0.5
+    ent_coef: float = 0.01
+    ratio: Literal["joint", "per_branch"] = Field(
+        "per_branch", description="joint: one ratio from the summed log-probs; per_branch: one ratio and clip per actor"
+    )
+    advantage_normalization: Literal["per_rollout", "per_minibatch", "none"] = "per_rollout"
+    reward_clamp: Range | None = Field(None, description="[low, high] applied to each critic's reward; None: none")
+    timeouts: Literal["terminal", "bootstrap"] = Field(
+        "terminal", description="terminal: a timeout ends the return (the paper); bootstrap: V(s_T) is added"
+    )
+    target_kl: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _clamp(self) -> PPOSpec:
+        if self.reward_clamp is not None:
+            _ordered(self.reward_clamp, "reward_clamp")
+        return self
+
+
+class BudgetSpec(Frozen):
+    n_envs: PositiveInt = 2048
+    iterations: PositiveInt = 20000
+    rollout_steps: PositiveInt = 24
+    episode_length_s: PositiveFloat = 20.0
+    checkpoint_every: PositiveInt = Field(50, description="iterations between checkpoints")
+
+
+class BranchTransfer(Frozen):
+    """Initialise one branch from a parent run's checkpoint (the paper's S7)."""
+
+    branch: BranchName
+    checkpoint: str = Field(description="path to the parent's safetensors checkpoint")
+    checkpoint_sha256: str | None = Field(None, description="resolved: sha256 of the checkpoint's bytes")
+    frozen: bool = True
+
+
+# --------------------------------------------------------------------------- evaluation
+
+
+class EvalProtocol(Frozen):
+    """The standardized benchmark of the paper's Sec. IV-A; every number is a field."""
+
+    target_radius: Range = (0.18, 0.40)
+    target_height: Range = (-0.15, 0.15)
+    min_target_distance: NonNegFloat = 0.12
+    pos_threshold: PositiveFloat = 0.06
+    displacement_threshold: NonNegFloat = 0.10
+    timeout_steps: PositiveInt = 150
+    n_envs: PositiveInt = 1
+    deterministic: bool = True
+    seed: int = 42
+    steps_per_mode: PositiveInt = 3000
+    modes: tuple[Literal["standing", "walking"], ...] = ("standing", "walking")
+    walking_command: CommandRanges = CommandRanges(vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13))
+    support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
+
+
+# --------------------------------------------------------------------------- the run spec
+
+
+class RunSpec(Frozen):
+    """One training run, completely. ``seed: null`` is expressible, but cannot launch."""
+
+    robot: RobotSpec = RobotSpec()
+    control: ControlSpec = ControlSpec()
+    support: SupportSpec = SupportSpec()
+    curriculum: CurriculumSpec = CurriculumSpec()
+    observations: ObservationSpec = ObservationSpec()
+    rewards: RewardSpec = RewardSpec()
+    actions: ActionSpec = ActionSpec()
+    actor: ActorSpec = ActorSpec()
+    critic: CriticSpec = CriticSpec()
+    optimizer: OptimizerSpec = OptimizerSpec()
+    ppo: PPOSpec = PPOSpec()
+    budget: BudgetSpec = BudgetSpec()
+    transfer: tuple[BranchTransfer, ...] = ()
+    evaluation: EvalProtocol = EvalProtocol()
+    seed: int | None = Field(None, ge=0, description="None: unseeded (as the paper's runs); cannot launch")
+
+
+# --------------------------------------------------------------------------- resolved-only fields
+
+
+class BranchDims(Frozen):
+    joints: tuple[str, ...]
+    obs_terms: dict[str, int] = Field(description="observation term -> size, in order")
+    obs: int
+    action: int = Field(description="actor outputs, unapplied extras included")
+    action_applied: int
+    actor_params: int
+    critic_params: int = Field(description="this branch's critic; 0 under a unified critic")
+
+
+class Derived(Frozen):
+    """What resolution computes; never written by a user."""
+
+    loco: BranchDims
+    arm: BranchDims
+    unified_critic_obs: int
+    unified_critic_params: int = Field(description="0 under per-branch critics")
+    n_critics: int
+    policy_dt: float
+    episode_steps: int
+    total_env_steps: int
+
+
+class RunConfig(RunSpec):
+    """A resolved run spec: every ``None`` documented as resolved is filled, plus ``derived``."""
+
+    derived: Derived
