@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Set up everything ablate needs on a fresh machine, idempotently:
+# a virtual environment in .venv with torch 2.13.0 (CPU) installed FIRST, so that no
+# later step can pull another torch build, then ablate with its dev and ray extras.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  "$PY" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+if ! .venv/bin/python -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '2.13.0')" 2>/dev/null; then
+  .venv/bin/python -m pip install -q torch==2.13.0
+fi
+.venv/bin/python -m pip install -q -e ".[dev,ray]"
+
+# OSMesa gives MuJoCo an offscreen GL context on machines without a GPU (ablate eval --render).
+if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    (apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null) || echo "bootstrap: libosmesa6 not installed; render tests will skip" >&2
+  else
+    echo "bootstrap: libosmesa6 missing and not root; render tests will skip" >&2
+  fi
+fi
