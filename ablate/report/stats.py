@@ -1,0 +1,509 @@
+"""Statistics for comparing two arms of an ablation over a handful of seeds.
+
+Pure numpy/scipy, no torch. Every function takes per-seed values (1-d arrays of
+shape ``(n,)``) and returns plain floats or small frozen dataclasses, so the report
+can serialise them and the tests can check them against published answers.
+
+The conventions, stated once:
+
+* ``x`` is the baseline arm, ``y`` the alternative; a difference is ``mean(y) - mean(x)``.
+* Intervals are 95% by default (``alpha = 0.05``), two-sided.
+* Exact tests enumerate every split (permutation) or every sign pattern (sign-flip),
+  so their p-values are exact, and so is the floor they cannot go under with few
+  seeds (3 vs 3: 2/20 = 0.10 two-sided).
+* Power follows Colas, Sigaud and Oudeyer (2018), "How many random seeds?": a
+  one-sided Welch test at level ``alpha``, with the sample standard deviations
+  standing in for the true ones.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+from scipy import stats as sps
+
+Alternative = Literal["two-sided", "greater", "less"]
+
+# Exact enumeration beyond this many splits / sign patterns would be slow; above it the
+# tests say so instead of silently switching to a Monte-Carlo approximation.
+MAX_EXACT_SPLITS = 2_000_000
+
+
+def _as_1d(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
+    a = np.asarray(values, dtype=np.float64).reshape(-1)
+    if a.size == 0:
+        raise ValueError(f"{name} is empty")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} holds a non-finite value: {a.tolist()}")
+    return a
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+@dataclass(frozen=True)
+class Result:
+    def to_dict(self) -> dict[str, Any]:
+        return _jsonable(asdict(self))
+
+
+# --------------------------------------------------------------------------- one arm
+
+
+@dataclass(frozen=True)
+class ArmSummary(Result):
+    """Per-arm description of one metric over seeds."""
+
+    values: tuple[float, ...]
+    n: int
+    mean: float
+    sd: float  # sample SD (ddof=1); nan at n = 1
+    median: float
+    ci_low: float  # t-interval for the mean; nan at n = 1
+    ci_high: float
+
+
+def summarize(values: Sequence[float] | np.ndarray, alpha: float = 0.05) -> ArmSummary:
+    """Mean, sample SD, median and the ``1 - alpha`` t-interval of the mean of ``values`` (n,)."""
+    a = _as_1d(values, "values")
+    n = a.size
+    mean = float(a.mean())
+    if n > 1:
+        sd = float(a.std(ddof=1))
+        half = float(sps.t.ppf(1 - alpha / 2, n - 1)) * sd / math.sqrt(n)
+        lo, hi = mean - half, mean + half
+    else:
+        sd, lo, hi = math.nan, math.nan, math.nan
+    return ArmSummary(tuple(float(v) for v in a), n, mean, sd, float(np.median(a)), lo, hi)
+
+
+# --------------------------------------------------------------------------- Welch
+
+
+@dataclass(frozen=True)
+class WelchResult(Result):
+    difference: float  # mean_y - mean_x
+    ci_low: float
+    ci_high: float
+    t: float
+    df: float
+    p: float  # two-sided
+
+
+def welch_df(sd_x: float, n_x: int, sd_y: float, n_y: int) -> float:
+    """Welch-Satterthwaite degrees of freedom."""
+    vx, vy = sd_x**2 / n_x, sd_y**2 / n_y
+    denom = vx**2 / (n_x - 1) + vy**2 / (n_y - 1)
+    return (vx + vy) ** 2 / denom if denom > 0 else math.inf
+
+
+def welch_from_stats(
+    mean_x: float, sd_x: float, n_x: int, mean_y: float, sd_y: float, n_y: int, alpha: float = 0.05
+) -> WelchResult:
+    """Welch's unequal-variance t-test and interval for ``mean_y - mean_x`` from summary statistics."""
+    if n_x < 2 or n_y < 2:
+        raise ValueError(f"Welch's test needs at least 2 values per arm, got {n_x} and {n_y}")
+    diff = mean_y - mean_x
+    se = math.sqrt(sd_x**2 / n_x + sd_y**2 / n_y)
+    df = welch_df(sd_x, n_x, sd_y, n_y)
+    if se == 0.0:
+        # Both arms constant: the difference is known exactly, and a test is meaningless.
+        t = math.inf if diff > 0 else -math.inf if diff < 0 else math.nan
+        p = 0.0 if diff != 0 else 1.0
+        return WelchResult(diff, diff, diff, t, math.inf, p)
+    t = diff / se
+    p = float(2 * sps.t.sf(abs(t), df))
+    half = float(sps.t.ppf(1 - alpha / 2, df)) * se
+    return WelchResult(diff, diff - half, diff + half, t, df, p)
+
+
+def welch(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alpha: float = 0.05) -> WelchResult:
+    """Welch's test for per-seed values ``x`` (n_x,) and ``y`` (n_y,)."""
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    if a.size < 2 or b.size < 2:
+        raise ValueError(f"Welch's test needs at least 2 values per arm, got {a.size} and {b.size}")
+    return welch_from_stats(
+        float(a.mean()), float(a.std(ddof=1)), a.size, float(b.mean()), float(b.std(ddof=1)), b.size, alpha
+    )
+
+
+# --------------------------------------------------------------------------- exact tests
+
+
+def _tail_p(null: np.ndarray, observed: float, alternative: Alternative) -> float:
+    # A relative tolerance so that float noise in the sums does not drop the observed split itself.
+    tol = 1e-12 * max(1.0, abs(observed), float(np.max(np.abs(null))))
+    if alternative == "two-sided":
+        hits = np.abs(null) >= abs(observed) - tol
+    elif alternative == "greater":
+        hits = null >= observed - tol
+    elif alternative == "less":
+        hits = null <= observed + tol
+    else:
+        raise ValueError(f"alternative must be two-sided, greater or less, got {alternative!r}")
+    return float(hits.mean())
+
+
+def permutation_test(
+    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alternative: Alternative = "two-sided"
+) -> float:
+    """Exact permutation p-value for ``mean(y) - mean(x)`` over all C(n_x + n_y, n_y) splits.
+
+    ``greater``: the alternative that ``y`` is larger. The observed split counts as
+    one of the splits, so p is never below ``1 / C(n_x + n_y, n_y)``.
+    """
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    pooled = np.concatenate([a, b])
+    n, ny = pooled.size, b.size
+    if math.comb(n, ny) > MAX_EXACT_SPLITS:
+        raise ValueError(f"{math.comb(n, ny)} splits are too many to enumerate exactly")
+    total = pooled.sum()
+    idx = np.array(list(itertools.combinations(range(n), ny)), dtype=np.intp)
+    sum_y = pooled[idx].sum(axis=1)
+    null = sum_y / ny - (total - sum_y) / (n - ny)
+    observed = float(b.mean() - a.mean())
+    return _tail_p(null, observed, alternative)
+
+
+def min_permutation_p(n_x: int, n_y: int, alternative: Alternative = "two-sided") -> float:
+    """The smallest p the exact permutation test can give with these arm sizes (fully separated arms)."""
+    splits = math.comb(n_x + n_y, n_y)
+    # Two-sided, the mirror split is as extreme only when the arms are the same size.
+    extreme = 2 if (alternative == "two-sided" and n_x == n_y) else 1
+    return extreme / splits
+
+
+def sign_flip_test(
+    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alternative: Alternative = "two-sided"
+) -> float:
+    """Exact paired sign-flip p-value for the mean of ``y - x`` over all 2**n sign patterns.
+
+    ``x[i]`` and ``y[i]`` are the two arms' values at the same seed.
+    """
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    if a.size != b.size:
+        raise ValueError(f"paired values need equal lengths, got {a.size} and {b.size}")
+    d = b - a
+    if 2**d.size > MAX_EXACT_SPLITS:
+        raise ValueError(f"2**{d.size} sign patterns are too many to enumerate exactly")
+    signs = np.array(list(itertools.product((1.0, -1.0), repeat=d.size)))
+    null = (signs * d).mean(axis=1)
+    return _tail_p(null, float(d.mean()), alternative)
+
+
+def min_sign_flip_p(n: int, alternative: Alternative = "two-sided") -> float:
+    """The smallest p the paired sign-flip test can give with ``n`` pairs."""
+    return (2 if alternative == "two-sided" else 1) / 2**n
+
+
+# --------------------------------------------------------------------------- effect sizes
+
+
+def hedges_g(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:
+    """Hedges' g of ``y`` over ``x``: Cohen's d on the pooled SD, times the small-sample correction J."""
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    nx, ny = a.size, b.size
+    if nx < 2 or ny < 2:
+        return math.nan
+    df = nx + ny - 2
+    pooled = math.sqrt(((nx - 1) * a.var(ddof=1) + (ny - 1) * b.var(ddof=1)) / df)
+    diff = float(b.mean() - a.mean())
+    if pooled == 0.0:
+        return math.nan if diff == 0 else math.copysign(math.inf, diff)
+    # Exact correction J = Gamma(df/2) / (sqrt(df/2) Gamma((df-1)/2)), in logs for stability.
+    j = math.exp(math.lgamma(df / 2) - math.lgamma((df - 1) / 2)) / math.sqrt(df / 2)
+    return j * diff / pooled
+
+
+def probability_of_improvement(
+    x: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
+    y: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
+) -> float:
+    """P(X > Y), ties counted half: Mann-Whitney U / (n_x n_y), averaged over tasks (as rliable).
+
+    ``x`` is ``(n_x,)`` or ``(n_x runs, n_tasks)``, ``y`` likewise with the same tasks.
+    Note the direction: this is the probability that a run of ``x`` beats one of ``y``.
+    """
+    a = np.asarray(x, dtype=np.float64)
+    b = np.asarray(y, dtype=np.float64)
+    if a.ndim == 1:
+        a = a[:, None]
+    if b.ndim == 1:
+        b = b[:, None]
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"x and y need the same tasks, got shapes {a.shape} and {b.shape}")
+    per_task = []
+    for k in range(a.shape[1]):
+        xk, yk = a[:, k][:, None], b[:, k][None, :]
+        u = float((xk > yk).sum() + 0.5 * (xk == yk).sum())
+        per_task.append(u / (a.shape[0] * b.shape[0]))
+    return float(np.mean(per_task))
+
+
+# --------------------------------------------------------------------------- power (Colas et al. 2018)
+
+
+def colas_beta(
+    effect: float, sd_x: float, sd_y: float, n: int, alpha: float = 0.05
+) -> float:
+    """Type-II error of a one-sided Welch test at level ``alpha`` with ``n`` seeds per arm.
+
+    beta = F_t(t_{1-alpha, nu} - effect / sqrt((sd_x^2 + sd_y^2) / n); nu), with nu the
+    Welch-Satterthwaite df at ``n`` per arm (Colas et al. 2018, eq. for beta).
+    """
+    if n < 2:
+        return math.nan
+    var = sd_x**2 + sd_y**2
+    if var == 0.0:
+        return 0.0 if effect != 0 else 1.0 - alpha
+    nu = welch_df(sd_x, n, sd_y, n)
+    return float(sps.t.cdf(sps.t.ppf(1 - alpha, nu) - abs(effect) / math.sqrt(var / n), nu))
+
+
+def smallest_detectable_effect(
+    sd_x: float, sd_y: float, n: int, power: float = 0.8, alpha: float = 0.05
+) -> float:
+    """The smallest true difference a one-sided Welch test detects with ``power`` at ``n`` seeds per arm.
+
+    Solves colas_beta(effect) = 1 - power: effect = (t_{1-alpha} + t_{power}) * sqrt((sd_x^2+sd_y^2)/n).
+    """
+    if n < 2:
+        return math.nan
+    var = sd_x**2 + sd_y**2
+    nu = welch_df(sd_x, n, sd_y, n) if var > 0 else math.inf
+    return float((sps.t.ppf(1 - alpha, nu) + sps.t.ppf(power, nu)) * math.sqrt(var / n))
+
+
+def seeds_needed(
+    effect: float, sd_x: float, sd_y: float, power: float = 0.8, alpha: float = 0.05, max_n: int = 10_000
+) -> int | None:
+    """Fewest seeds per arm for which colas_beta(effect) <= 1 - power; None if beyond ``max_n`` or effect is 0."""
+    if effect == 0 or not math.isfinite(effect):
+        return None
+    if sd_x**2 + sd_y**2 == 0.0:
+        return 2
+    for n in range(2, max_n + 1):
+        if colas_beta(effect, sd_x, sd_y, n, alpha) <= 1 - power:
+            return n
+    return None
+
+
+# --------------------------------------------------------------------------- bootstrap, multiplicity
+
+
+BOOTSTRAP_MIN_N = 10
+
+
+def bootstrap_ci(
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    alpha: float = 0.05,
+    n_resamples: int = 10_000,
+    seed: int = 0,
+) -> tuple[float, float] | None:
+    """Approximate percentile-bootstrap interval of ``mean(y) - mean(x)``; None below n = 10 per arm.
+
+    With fewer seeds the bootstrap distribution is too coarse to mean anything, so none is given.
+    Seeded, so a report is reproducible.
+    """
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    if min(a.size, b.size) < BOOTSTRAP_MIN_N:
+        return None
+    rng = np.random.default_rng(seed)
+    ma = a[rng.integers(0, a.size, (n_resamples, a.size))].mean(axis=1)
+    mb = b[rng.integers(0, b.size, (n_resamples, b.size))].mean(axis=1)
+    lo, hi = np.quantile(mb - ma, [alpha / 2, 1 - alpha / 2])
+    return float(lo), float(hi)
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm-Bonferroni adjusted p-values, in the input order (monotone, capped at 1)."""
+    p = np.asarray(p_values, dtype=np.float64)
+    m = p.size
+    order = np.argsort(p, kind="stable")
+    adjusted = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        adjusted[i] = running
+    return adjusted.tolist()
+
+
+# --------------------------------------------------------------------------- the comparison and its verdict
+
+
+@dataclass(frozen=True)
+class Comparison(Result):
+    """Everything the report says about one metric between arm x (baseline) and arm y."""
+
+    metric: str
+    arm_x: str
+    arm_y: str
+    x: ArmSummary
+    y: ArmSummary
+    welch: WelchResult | None
+    permutation_p: float
+    permutation_p_one_sided: float  # alternative: the difference has the observed sign
+    min_permutation_p: float
+    permutation_p_adjusted: float  # Holm over the metrics compared; equal to permutation_p for one metric
+    hedges_g: float
+    probability_of_improvement: float  # P(y better than x), direction-aware
+    sign_flip_p: float | None  # None when seeds do not match one-to-one
+    min_sign_flip_p: float | None
+    smallest_detectable_effect: float  # at 80% power, these seeds
+    seeds_needed: int | None  # per arm, to detect the observed effect at 80% power
+    bootstrap_ci: tuple[float, float] | None  # approximate; only at n >= 10
+    established: bool
+    verdict: str
+
+
+def compare(
+    metric: str,
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    *,
+    arm_x: str = "x",
+    arm_y: str = "y",
+    higher_is_better: bool = True,
+    paired: bool = False,
+    alpha: float = 0.05,
+    power: float = 0.8,
+    adjusted_p: float | None = None,
+    n_metrics: int = 1,
+) -> Comparison:
+    """Compare one metric between two arms; ``paired`` when ``x[i]`` and ``y[i]`` share a seed.
+
+    ``adjusted_p`` is the Holm-adjusted permutation p when several metrics are tested
+    (``n_metrics`` of them); see :func:`compare_many`.
+    """
+    a, b = _as_1d(x, "x"), _as_1d(y, "y")
+    sx, sy = summarize(a, alpha), summarize(b, alpha)
+    w = welch(a, b, alpha) if min(a.size, b.size) >= 2 else None
+    p2 = permutation_test(a, b, "two-sided")
+    diff = float(b.mean() - a.mean())
+    p1 = permutation_test(a, b, "greater" if diff >= 0 else "less")
+    p_adj = p2 if adjusted_p is None else adjusted_p
+    poi = probability_of_improvement(b, a) if higher_is_better else probability_of_improvement(a, b)
+    flip = sign_flip_test(a, b) if paired and a.size == b.size else None
+    sdx = sx.sd if a.size > 1 else 0.0
+    sdy = sy.sd if b.size > 1 else 0.0
+    n_power = min(a.size, b.size)
+    sde = smallest_detectable_effect(sdx, sdy, n_power, power, alpha)
+    need = seeds_needed(diff, sdx, sdy, power, alpha)
+    established = bool(
+        w is not None and (w.ci_low > 0 or w.ci_high < 0) and p_adj <= alpha
+    )
+    cmp = Comparison(
+        metric=metric,
+        arm_x=arm_x,
+        arm_y=arm_y,
+        x=sx,
+        y=sy,
+        welch=w,
+        permutation_p=p2,
+        permutation_p_one_sided=p1,
+        min_permutation_p=min_permutation_p(a.size, b.size),
+        permutation_p_adjusted=p_adj,
+        hedges_g=hedges_g(a, b),
+        probability_of_improvement=poi,
+        sign_flip_p=flip,
+        min_sign_flip_p=min_sign_flip_p(a.size) if flip is not None else None,
+        smallest_detectable_effect=sde,
+        seeds_needed=need,
+        bootstrap_ci=bootstrap_ci(a, b, alpha),
+        established=established,
+        verdict="",
+    )
+    return _with_verdict(cmp, alpha, power, n_metrics)
+
+
+def compare_many(
+    values: dict[str, tuple[Sequence[float], Sequence[float]]],
+    *,
+    higher_is_better: dict[str, bool] | None = None,
+    arm_x: str = "x",
+    arm_y: str = "y",
+    paired: bool = False,
+    alpha: float = 0.05,
+    power: float = 0.8,
+) -> list[Comparison]:
+    """Compare several metrics; the permutation p-values are Holm-corrected across them."""
+    names = list(values)
+    raw = [permutation_test(values[m][0], values[m][1]) for m in names]
+    adjusted = holm(raw) if len(names) > 1 else raw
+    hib = higher_is_better or {}
+    return [
+        compare(
+            m,
+            values[m][0],
+            values[m][1],
+            arm_x=arm_x,
+            arm_y=arm_y,
+            higher_is_better=hib.get(m, True),
+            paired=paired,
+            alpha=alpha,
+            power=power,
+            adjusted_p=adj,
+            n_metrics=len(names),
+        )
+        for m, adj in zip(names, adjusted, strict=True)
+    ]
+
+
+def _fmt(v: float) -> str:
+    if not math.isfinite(v):
+        return str(v)
+    return f"{v:.3g}"
+
+
+def _with_verdict(c: Comparison, alpha: float, power: float, n_metrics: int) -> Comparison:
+    """The one sentence the data support. Never "no difference": say what could have been detected."""
+    from dataclasses import replace
+
+    nx, ny = c.x.n, c.y.n
+    diff = c.y.mean - c.x.mean
+    holm_note = f", Holm-corrected over {n_metrics} metrics" if n_metrics > 1 else ""
+    p_name = "adjusted exact p" if n_metrics > 1 else "exact p"
+    if c.welch is None:
+        return replace(c, verdict=f"{c.metric}: not established at n={nx} vs {ny}; too few seeds for an interval.")
+    w = c.welch
+    ci = f"Welch 95% CI [{_fmt(w.ci_low)}, {_fmt(w.ci_high)}]"
+    if c.established:
+        direction = "higher" if diff > 0 else "lower"
+        text = (
+            f"{c.metric}: {c.arm_y} is {direction} than {c.arm_x} by {_fmt(abs(diff))} "
+            f"({ci}; {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}): established at n={nx} vs {ny}."
+        )
+        return replace(c, verdict=text)
+    detect = (
+        f"with these seeds only a difference of at least {_fmt(c.smallest_detectable_effect)} "
+        f"would be detected with {power:.0%} power"
+    )
+    if c.seeds_needed is not None:
+        need = f"; about {c.seeds_needed} seeds per arm would be needed to detect the observed {_fmt(diff)}"
+    else:
+        need = f"; the observed difference {_fmt(diff)} is too small to detect with any practical number of seeds"
+    if c.min_permutation_p > alpha:
+        text = (
+            f"{c.metric}: not established at n={nx} vs {ny}; the smallest possible exact p is "
+            f"{_fmt(c.min_permutation_p)} (> alpha = {alpha:g}), observed difference {_fmt(diff)} "
+            f"({ci}, {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}); {detect}{need}."
+        )
+    else:
+        text = (
+            f"{c.metric}: not established at n={nx} vs {ny} (observed difference {_fmt(diff)}, {ci}, "
+            f"{p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}); {detect}{need}."
+        )
+    return replace(c, verdict=text)

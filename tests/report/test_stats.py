@@ -1,0 +1,147 @@
+"""The statistics against known answers (the issue's list, Colas et al. 2018, rliable)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from ablate.report import stats
+
+
+def test_summary_t_interval():
+    s = stats.summarize([1.0, 2.0, 3.0, 4.0])
+    assert s.n == 4 and s.mean == 2.5 and s.median == 2.5
+    assert s.sd == pytest.approx(np.std([1, 2, 3, 4], ddof=1))
+    half = sps.t.ppf(0.975, 3) * s.sd / 2
+    assert (s.ci_low, s.ci_high) == pytest.approx((2.5 - half, 2.5 + half))
+    assert s.values == (1.0, 2.0, 3.0, 4.0)
+
+
+def test_permutation_3v3_fully_separated():
+    x, y = [1.0, 2.0, 3.0], [4.0, 5.0, 6.0]
+    assert stats.permutation_test(x, y) == pytest.approx(0.10)
+    assert stats.permutation_test(x, y, "greater") == pytest.approx(0.05)
+    assert stats.permutation_test(x, y, "less") == pytest.approx(1.0)
+    assert stats.min_permutation_p(3, 3) == pytest.approx(0.10)
+
+
+def test_permutation_4v4_fully_separated():
+    assert stats.permutation_test([1, 2, 3, 4], [10, 11, 12, 13]) == pytest.approx(2 / 70)
+    assert round(stats.permutation_test([1, 2, 3, 4], [10, 11, 12, 13]), 4) == 0.0286
+
+
+def test_permutation_overlapping_arms_is_not_small():
+    p = stats.permutation_test([1.0, 3.0, 5.0], [2.0, 4.0, 6.0])
+    assert p > 0.5
+
+
+def test_sign_flip_minimum_n5():
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    assert stats.sign_flip_test(x, x + np.array([0.1, 0.5, 0.2, 0.9, 0.3])) == pytest.approx(0.0625)
+    assert stats.min_sign_flip_p(5) == pytest.approx(0.0625)
+    # One pair of opposite sign: no longer the extreme pattern.
+    assert stats.sign_flip_test(x, x + np.array([0.1, 0.5, 0.2, 0.9, -0.3])) > 0.0625
+
+
+def test_welch_from_summary_statistics():
+    w = stats.welch_from_stats(3523, 1341, 5, 4905, 990, 5)
+    assert w.difference == 1382
+    assert round(w.p, 3) == 0.104
+    assert w.ci_low < 0 < w.ci_high
+
+
+def test_welch_matches_scipy_on_values():
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(0, 1, 6), rng.normal(1, 2, 5)
+    w = stats.welch(x, y)
+    ref = sps.ttest_ind(y, x, equal_var=False)
+    assert w.t == pytest.approx(ref.statistic)
+    assert w.p == pytest.approx(ref.pvalue)
+
+
+def test_colas_power():
+    assert round(stats.colas_beta(1382, 1341, 990, 5), 2) == 0.51
+    assert round(stats.colas_beta(1382, 1341, 990, 10), 3) == 0.196
+
+
+def test_smallest_detectable_effect_inverts_beta():
+    e = stats.smallest_detectable_effect(1341, 990, 5, power=0.8)
+    assert stats.colas_beta(e, 1341, 990, 5) == pytest.approx(0.2, abs=1e-9)
+    assert stats.colas_beta(e * 0.9, 1341, 990, 5) > 0.2
+
+
+def test_seeds_needed_is_the_first_n_with_enough_power():
+    n = stats.seeds_needed(1382, 1341, 990)
+    assert n == 10  # Colas et al.: beta(10) = 0.196 <= 0.2, beta(9) > 0.2
+    assert stats.colas_beta(1382, 1341, 990, n) <= 0.2 < stats.colas_beta(1382, 1341, 990, n - 1)
+    assert stats.seeds_needed(0.0, 1.0, 1.0) is None
+
+
+def test_probability_of_improvement_rliable_vector():
+    x = [[1, 2], [2, 2], [1, 1], [2, 1]]
+    y = [[1, 1], [2, 2], [3, 3]]
+    assert stats.probability_of_improvement(x, y) == pytest.approx(1 / 3)
+    # Mann-Whitney U / (n_x n_y) per task, as scipy computes U.
+    u = sps.mannwhitneyu([1, 2, 1, 2], [1, 2, 3]).statistic
+    assert u / 12 == pytest.approx(1 / 3)
+
+
+def test_hedges_g():
+    x, y = [1.0, 2.0, 3.0], [2.0, 3.0, 4.0]
+    d = 1.0 / 1.0  # pooled SD 1
+    j = math.gamma(2) / (math.sqrt(2) * math.gamma(1.5))
+    assert stats.hedges_g(x, y) == pytest.approx(j * d)
+    assert stats.hedges_g(y, x) == pytest.approx(-j * d)
+
+
+def test_bootstrap_only_from_ten_seeds():
+    assert stats.bootstrap_ci(range(9), range(9)) is None
+    lo, hi = stats.bootstrap_ci(np.arange(10.0), np.arange(10.0) + 5)
+    assert lo < 5 < hi
+
+
+def test_holm():
+    assert stats.holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert stats.holm([0.5, 0.9]) == pytest.approx([1.0, 1.0])
+
+
+def test_verdict_3v3_cannot_be_established():
+    c = stats.compare("validated_reach_rate", [0.1, 0.2, 0.3], [0.7, 0.8, 0.9], arm_x="unified", arm_y="per_branch")
+    assert not c.established
+    assert c.permutation_p == pytest.approx(0.10)
+    assert "not established at n=3 vs 3; the smallest possible exact p is 0.1" in c.verdict
+    assert "no difference" not in c.verdict.lower()
+    assert "would be detected" in c.verdict
+
+
+def test_verdict_established_at_5v5():
+    c = stats.compare("m", [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95], arm_x="a", arm_y="b")
+    assert c.permutation_p == pytest.approx(2 / 252)
+    assert c.established and "established at n=5 vs 5" in c.verdict and "not established" not in c.verdict
+    assert c.probability_of_improvement == 1.0
+
+
+def test_verdict_not_established_says_what_could_be_detected():
+    c = stats.compare("m", [1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0])
+    assert not c.established
+    assert "no difference" not in c.verdict.lower()
+    assert "at least" in c.verdict and "seeds per arm" in c.verdict
+
+
+def test_lower_is_better_flips_probability_of_improvement():
+    c = stats.compare("time", [20.0, 22.0, 24.0], [6.0, 7.0, 8.0], higher_is_better=False)
+    assert c.probability_of_improvement == 1.0
+
+
+def test_compare_many_holm_corrects_and_says_so():
+    values = {
+        "a": ([1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95]),
+        "b": ([1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0]),
+    }
+    a, b = stats.compare_many(values)
+    assert a.permutation_p_adjusted == pytest.approx(2 * a.permutation_p)
+    assert "Holm-corrected over 2 metrics" in a.verdict
+    assert a.to_dict()["x"]["n"] == 5
