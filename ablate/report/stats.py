@@ -129,13 +129,21 @@ def welch_from_stats(
     return WelchResult(diff, diff - half, diff + half, t, df, p)
 
 
-def welch(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alpha: float = 0.05) -> WelchResult:
+def welch(
+    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alpha: float = 0.05
+) -> WelchResult:
     """Welch's test for per-seed values ``x`` (n_x,) and ``y`` (n_y,)."""
     a, b = _as_1d(x, "x"), _as_1d(y, "y")
     if a.size < 2 or b.size < 2:
         raise ValueError(f"Welch's test needs at least 2 values per arm, got {a.size} and {b.size}")
     return welch_from_stats(
-        float(a.mean()), float(a.std(ddof=1)), a.size, float(b.mean()), float(b.std(ddof=1)), b.size, alpha
+        float(a.mean()),
+        float(a.std(ddof=1)),
+        a.size,
+        float(b.mean()),
+        float(b.std(ddof=1)),
+        b.size,
+        alpha,
     )
 
 
@@ -157,7 +165,9 @@ def _tail_p(null: np.ndarray, observed: float, alternative: Alternative) -> floa
 
 
 def permutation_test(
-    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alternative: Alternative = "two-sided"
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    alternative: Alternative = "two-sided",
 ) -> float:
     """Exact permutation p-value for ``mean(y) - mean(x)`` over all C(n_x + n_y, n_y) splits.
 
@@ -186,7 +196,9 @@ def min_permutation_p(n_x: int, n_y: int, alternative: Alternative = "two-sided"
 
 
 def sign_flip_test(
-    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alternative: Alternative = "two-sided"
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    alternative: Alternative = "two-sided",
 ) -> float:
     """Exact paired sign-flip p-value for the mean of ``y - x`` over all 2**n sign patterns.
 
@@ -255,9 +267,7 @@ def probability_of_improvement(
 # --------------------------------------------------------------------------- power (Colas et al. 2018)
 
 
-def colas_beta(
-    effect: float, sd_x: float, sd_y: float, n: int, alpha: float = 0.05
-) -> float:
+def colas_beta(effect: float, sd_x: float, sd_y: float, n: int, alpha: float = 0.05) -> float:
     """Type-II error of a one-sided Welch test at level ``alpha`` with ``n`` seeds per arm.
 
     beta = F_t(t_{1-alpha, nu} - effect / sqrt((sd_x^2 + sd_y^2) / n); nu), with nu the
@@ -287,7 +297,12 @@ def smallest_detectable_effect(
 
 
 def seeds_needed(
-    effect: float, sd_x: float, sd_y: float, power: float = 0.8, alpha: float = 0.05, max_n: int = 10_000
+    effect: float,
+    sd_x: float,
+    sd_y: float,
+    power: float = 0.8,
+    alpha: float = 0.05,
+    max_n: int = 10_000,
 ) -> int | None:
     """Fewest seeds per arm for which colas_beta(effect) <= 1 - power; None if beyond ``max_n`` or effect is 0."""
     if effect == 0 or not math.isfinite(effect):
@@ -357,7 +372,9 @@ class Comparison(Result):
     permutation_p: float
     permutation_p_one_sided: float  # alternative: the difference has the observed sign
     min_permutation_p: float
-    permutation_p_adjusted: float  # Holm over the metrics compared; equal to permutation_p for one metric
+    permutation_p_adjusted: (
+        float  # Holm over the metrics compared; equal to permutation_p for one metric
+    )
     hedges_g: float
     probability_of_improvement: float  # P(y better than x), direction-aware
     sign_flip_p: float | None  # None when seeds do not match one-to-one
@@ -402,9 +419,7 @@ def compare(
     n_power = min(a.size, b.size)
     sde = smallest_detectable_effect(sdx, sdy, n_power, power, alpha)
     need = seeds_needed(diff, sdx, sdy, power, alpha)
-    established = bool(
-        w is not None and (w.ci_low > 0 or w.ci_high < 0) and p_adj <= alpha
-    )
+    established = bool(w is not None and (w.ci_low > 0 or w.ci_high < 0) and p_adj <= alpha)
     cmp = Comparison(
         metric=metric,
         arm_x=arm_x,
@@ -477,7 +492,10 @@ def _with_verdict(c: Comparison, alpha: float, power: float, n_metrics: int) -> 
     holm_note = f", Holm-corrected over {n_metrics} metrics" if n_metrics > 1 else ""
     p_name = "adjusted exact p" if n_metrics > 1 else "exact p"
     if c.welch is None:
-        return replace(c, verdict=f"{c.metric}: not established at n={nx} vs {ny}; too few seeds for an interval.")
+        return replace(
+            c,
+            verdict=f"{c.metric}: not established at n={nx} vs {ny}; too few seeds for an interval.",
+        )
     w = c.welch
     ci = f"Welch 95% CI [{_fmt(w.ci_low)}, {_fmt(w.ci_high)}]"
     if c.established:

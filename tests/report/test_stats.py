@@ -109,7 +109,13 @@ def test_holm():
 
 
 def test_verdict_3v3_cannot_be_established():
-    c = stats.compare("validated_reach_rate", [0.1, 0.2, 0.3], [0.7, 0.8, 0.9], arm_x="unified", arm_y="per_branch")
+    c = stats.compare(
+        "validated_reach_rate",
+        [0.1, 0.2, 0.3],
+        [0.7, 0.8, 0.9],
+        arm_x="unified",
+        arm_y="per_branch",
+    )
     assert not c.established
     assert c.permutation_p == pytest.approx(0.10)
     assert "not established at n=3 vs 3; the smallest possible exact p is 0.1" in c.verdict
@@ -118,9 +124,15 @@ def test_verdict_3v3_cannot_be_established():
 
 
 def test_verdict_established_at_5v5():
-    c = stats.compare("m", [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95], arm_x="a", arm_y="b")
+    c = stats.compare(
+        "m", [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95], arm_x="a", arm_y="b"
+    )
     assert c.permutation_p == pytest.approx(2 / 252)
-    assert c.established and "established at n=5 vs 5" in c.verdict and "not established" not in c.verdict
+    assert (
+        c.established
+        and "established at n=5 vs 5" in c.verdict
+        and "not established" not in c.verdict
+    )
     assert c.probability_of_improvement == 1.0
 
 
