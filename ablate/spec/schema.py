@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 BranchName = Literal["loco", "arm"]
 BRANCHES: tuple[BranchName, ...] = ("loco", "arm")
@@ -37,9 +37,9 @@ class Frozen(BaseModel):
 Range = tuple[float, float]
 
 
-def _ordered(r: Range, name: str) -> Range:
+def _ordered(r: Range) -> Range:
     if r[0] > r[1]:
-        raise ValueError(f"{name} must be [low, high] with low <= high, got {list(r)}")
+        raise ValueError(f"must be [low, high] with low <= high, got {list(r)}")
     return r
 
 
@@ -111,11 +111,11 @@ class TargetSampling(Frozen):
     workspace_radius: PositiveFloat = Field(0.40, description="targets are kept inside this ball around the shoulder, m")
     min_distance: NonNegFloat = Field(0.12, description="a new target lies at least this far from the end-effector, m")
 
-    @model_validator(mode="after")
-    def _ranges(self) -> TargetSampling:
-        _ordered(self.radius, "radius")
-        _ordered(self.height, "height")
-        return self
+    # field validators (not a model validator) so that errors carry the field's own path
+    @field_validator("radius", "height")
+    @classmethod
+    def _ranges(cls, r: Range) -> Range:
+        return _ordered(r)
 
 
 class CommandRanges(Frozen):
@@ -123,11 +123,10 @@ class CommandRanges(Frozen):
     vy: Range = (0.0, 0.0)
     vyaw: Range = (0.0, 0.0)
 
-    @model_validator(mode="after")
-    def _ranges(self) -> CommandRanges:
-        for name in ("vx", "vy", "vyaw"):
-            _ordered(getattr(self, name), name)
-        return self
+    @field_validator("vx", "vy", "vyaw")
+    @classmethod
+    def _ranges(cls, r: Range) -> Range:
+        return _ordered(r)
 
 
 class CurriculumLevel(Frozen):
@@ -303,11 +302,10 @@ class PPOSpec(Frozen):
     )
     target_kl: PositiveFloat | None = None
 
-    @model_validator(mode="after")
-    def _clamp(self) -> PPOSpec:
-        if self.reward_clamp is not None:
-            _ordered(self.reward_clamp, "reward_clamp")
-        return self
+    @field_validator("reward_clamp")
+    @classmethod
+    def _clamp(cls, r: Range | None) -> Range | None:
+        return None if r is None else _ordered(r)
 
 
 class BudgetSpec(Frozen):

@@ -1,0 +1,204 @@
+"""Reading user files: YAML safe-loaded, validation errors as one line with the dotted path.
+
+Every way a user's file can be wrong (missing, unreadable, binary, YAML syntax, duplicate
+key, unknown field, wrong type, out of range) becomes one ``UserError`` naming the file,
+the field path, what is wrong and what is allowed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from ablate.errors import UserError
+from ablate.spec.schema import RunSpec
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would silently keep the last)."""
+
+
+def _construct_mapping(
+    loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
+) -> dict[Any, Any]:
+    loader.flatten_mapping(node)
+    out: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in out:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key '{key}' is given twice", key_node.start_mark
+            )
+        out[key] = loader.construct_object(value_node, deep=deep)
+    return out
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def read_text_file(path: Path, *, what: str = "file") -> str:
+    """The file's text, or a UserError saying why it cannot be had."""
+    name = str(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"no such {what}", file=name) from None
+    except IsADirectoryError:
+        raise UserError(f"is a directory, expected a {what}", file=name) from None
+    except PermissionError:
+        raise UserError(f"cannot read {what}: permission denied", file=name) from None
+    except OSError as exc:
+        raise UserError(f"cannot read {what}: {exc.strerror}", file=name) from None
+    if b"\0" in data:
+        raise UserError(f"is a binary file, expected a {what} (UTF-8 text)", file=name)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(
+            f"is not UTF-8 text (undecodable byte at offset {exc.start}: a binary file?); expected a {what}",
+            file=name,
+        ) from None
+
+
+def load_yaml(path: Path, *, what: str = "YAML file") -> dict[str, Any]:
+    """Safe-load a YAML mapping. Empty files and non-mapping documents are refused."""
+    text = read_text_file(path, what=what)
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise UserError(f"YAML syntax error at {where}: {problem}", file=str(path)) from None
+    except yaml.YAMLError as exc:
+        raise UserError(f"YAML syntax error: {exc}", file=str(path)) from None
+    if data is None:
+        raise UserError(
+            f"is empty; expected a {what} holding a mapping (write {{}} for all defaults)",
+            file=str(path),
+        )
+    if not isinstance(data, dict):
+        raise UserError(
+            f"top level is a {type(data).__name__}, expected a mapping of field: value",
+            file=str(path),
+        )
+    return data
+
+
+def dotted(loc: tuple[int | str, ...]) -> str:
+    """('curriculum', 'levels', 3, 'pos_threshold') -> 'curriculum.levels[3].pos_threshold'."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _model_at(model: type[BaseModel], loc: tuple[int | str, ...]) -> type[BaseModel] | None:
+    """The model class reached by walking ``loc`` from ``model`` (None where it is not a model)."""
+    import typing
+
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return None
+        field = current.model_fields.get(part)
+        if field is None:
+            return None
+        ann = field.annotation
+        # Unwrap Optional / tuple[...] / Union to the first BaseModel inside.
+        stack, found = [ann], None
+        while stack:
+            t = stack.pop(0)
+            if isinstance(t, type) and issubclass(t, BaseModel):
+                found = t
+                break
+            stack.extend(typing.get_args(t))
+        current = found if found is not None else ann
+    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
+
+
+_TYPE_TAGS = {
+    "float",
+    "int",
+    "str",
+    "bool",
+    "none",
+    "list",
+    "tuple",
+    "dict",
+    "literal",
+    "constrained-float",
+}
+
+
+def _clean_loc(loc: tuple[int | str, ...]) -> tuple[int | str, ...]:
+    """Drop pydantic's union-member tags (``'float'``, ``'function-after[...]'``) from a location."""
+    out: list[int | str] = []
+    for part in loc:
+        if isinstance(part, str) and (part in _TYPE_TAGS or not part.replace("_", "a").isalnum()):
+            continue
+        out.append(part)
+    return tuple(out)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def validation_message(err: ValidationError, model: type[BaseModel]) -> tuple[str, str]:
+    """(dotted field path, one-line message) for the first error of ``err``."""
+    first = err.errors()[0]
+    loc = _clean_loc(tuple(first["loc"]))
+    path = dotted(loc) or "(top level)"
+    kind = first["type"]
+    if kind == "extra_forbidden":
+        parent = _model_at(model, loc[:-1])
+        allowed = ", ".join(parent.model_fields) if parent else "see the schema"
+        msg = f"unknown field '{loc[-1]}'; allowed: {allowed}"
+    else:
+        msg = first["msg"]
+        msg = msg[0].lower() + msg[1:]
+        if msg.startswith("value error, "):
+            msg = msg[len("value error, ") :]
+        if kind not in ("missing", "value_error") and "input" in first:
+            msg += f", got {_short(first['input'])}"
+    more = len(err.errors()) - 1
+    if more:
+        msg += f" (and {more} more error{'s' if more > 1 else ''})"
+    return path, msg
+
+
+def validate_model(model: type[BaseModel], data: Any, *, file: str, prefix: str = "") -> Any:
+    """``model.model_validate(data)``; a ValidationError becomes one UserError line."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        path, msg = validation_message(err, model)
+        if prefix:
+            path = f"{prefix}.{path}" if path != "(top level)" else prefix
+        raise UserError(msg, file=file, field=path) from None
+
+
+def load_spec(path: Path) -> RunSpec:
+    """Read a run-spec YAML. Bad input -> UserError naming the file and the dotted field path."""
+    data = load_yaml(path, what="run-spec YAML file")
+    return validate_model(RunSpec, data, file=str(path))
+
+
+def with_file(err: UserError, file: str) -> UserError:
+    """The same error, naming ``file`` (resolution knows field paths, not files)."""
+    if err.file is not None:
+        return err
+    message = str(err)
+    if err.field and message.startswith(f"{err.field}: "):
+        message = message[len(err.field) + 2 :]
+    return UserError(message, file=file, field=err.field)

@@ -1,0 +1,267 @@
+"""The run record: a resolved config, its hash, where it came from, and which run it is.
+
+``record.json`` = ``{config, config_hash, provenance, run}``. ``config_hash`` is the sha256
+of the canonical JSON of ``config`` (sorted keys, no whitespace, floats as Python's
+shortest round-tripping ``repr``, NaN refused), with one exception: ``robot.mjcf`` is where
+the model file was found on the resolving machine, so it is left out of the hash; the
+model's identity, ``robot.mjcf_sha256``, is in it. Records are written atomically and
+verified on every read.
+
+No torch, no mujoco: stdlib + pydantic.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import hashlib
+import json
+import platform
+import socket
+import subprocess
+from datetime import UTC, datetime
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from ablate.errors import UserError
+from ablate.io import RunDir, atomic_write_text
+from ablate.spec.loading import load_spec, read_text_file, validate_model
+from ablate.spec.schema import RunConfig
+
+__all__ = [
+    "RunRecord",
+    "RunInfo",
+    "Varied",
+    "Provenance",
+    "GitInfo",
+    "canonical_json",
+    "config_hash",
+    "provenance",
+    "make_record",
+    "record_json",
+    "write_record",
+    "read_record",
+    "load_spec",
+    "LOCATION_FIELDS",
+]
+
+# Fields that say where something lies on this machine, not what it is (its sha256 is hashed).
+LOCATION_FIELDS: tuple[str, ...] = ("robot.mjcf",)
+
+VERSIONED_PACKAGES: tuple[str, ...] = (
+    "ablate",
+    "mujoco",
+    "torch",
+    "stable-baselines3",
+    "gymnasium",
+    "numpy",
+    "pydantic",
+)
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GitInfo(_Frozen):
+    commit: str | None = Field(
+        description="HEAD of the ablate checkout; None outside a git checkout"
+    )
+    dirty: bool | None = Field(
+        description="files differ from HEAD (edits or untracked, not ignored, files)"
+    )
+    diff_sha256: str | None = Field(
+        description="sha256 over `git diff HEAD --binary` and the untracked files; None when clean"
+    )
+
+
+class Provenance(_Frozen):
+    git: GitInfo
+    versions: dict[str, str | None] = Field(
+        description="python and package versions; None: not installed"
+    )
+    platform: str
+    host: str
+    created_utc: str
+
+
+class Varied(_Frozen):
+    path: str
+    value: Any
+
+
+class RunInfo(_Frozen):
+    run_id: str
+    sweep: str
+    varied: Varied | None = None
+
+
+class RunRecord(_Frozen):
+    config: RunConfig
+    config_hash: str
+    provenance: Provenance
+    run: RunInfo | None = None
+
+    @property
+    def run_id(self) -> str | None:
+        return self.run.run_id if self.run else None
+
+
+def canonical_json(obj: Any) -> str:
+    """Sorted keys, no whitespace, floats as ``repr`` (exact round trip), NaN/inf refused."""
+    return json.dumps(
+        obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )
+
+
+def _hashed_view(config: dict[str, Any]) -> dict[str, Any]:
+    view = copy.deepcopy(config)
+    for path in LOCATION_FIELDS:
+        section, _, key = path.partition(".")
+        if isinstance(view.get(section), dict):
+            view[section].pop(key, None)
+    return view
+
+
+def config_hash(config: RunConfig | dict[str, Any]) -> str:
+    """sha256 hex of the canonical JSON of ``config`` (location fields excluded)."""
+    data = config.model_dump(mode="json") if isinstance(config, BaseModel) else config
+    return hashlib.sha256(canonical_json(_hashed_view(data)).encode("utf-8")).hexdigest()
+
+
+def _repo_root() -> Path:
+    return Path(__file__).resolve().parents[2]
+
+
+def _git(*args: str) -> bytes | None:
+    try:
+        out = subprocess.run(
+            ["git", *args], cwd=_repo_root(), capture_output=True, timeout=20, check=True
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout
+
+
+@functools.lru_cache(maxsize=1)
+def _git_info() -> GitInfo:
+    head = _git("rev-parse", "HEAD")
+    if head is None:
+        return GitInfo(commit=None, dirty=None, diff_sha256=None)
+    # Untracked (not ignored) files change what runs as much as edits do, so they count.
+    digest = hashlib.sha256(_git("diff", "HEAD", "--binary") or b"")
+    untracked = (_git("ls-files", "--others", "--exclude-standard", "-z") or b"").split(b"\0")
+    changed = digest.digest() != hashlib.sha256(b"").digest()
+    for name in sorted(u for u in untracked if u):
+        try:
+            content = (_repo_root() / name.decode()).read_bytes()
+        except OSError:
+            continue
+        changed = True
+        digest.update(b"\0untracked\0" + name + b"\0" + hashlib.sha256(content).digest())
+    return GitInfo(
+        commit=head.decode().strip(),
+        dirty=changed,
+        diff_sha256=digest.hexdigest() if changed else None,
+    )
+
+
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str | None], ...]:
+    # importlib.metadata reads dist-info files: no package (torch!) is imported.
+    pairs: list[tuple[str, str | None]] = [("python", platform.python_version())]
+    pairs += [(p, _version(p)) for p in VERSIONED_PACKAGES]
+    return tuple(pairs)
+
+
+def provenance() -> Provenance:
+    """Where and with what this process resolves: git state, versions, platform, host, time."""
+    return Provenance(
+        git=_git_info(),
+        versions=dict(_versions()),
+        platform=platform.platform(),
+        host=socket.gethostname(),
+        created_utc=datetime.now(UTC).isoformat(timespec="seconds"),
+    )
+
+
+def make_record(
+    config: RunConfig, *, run: RunInfo | None = None, prov: Provenance | None = None
+) -> RunRecord:
+    """A record of ``config``: its hash computed, provenance of this process unless given."""
+    return RunRecord(
+        config=config, config_hash=config_hash(config), provenance=prov or provenance(), run=run
+    )
+
+
+def record_dict(record: RunRecord) -> dict[str, Any]:
+    return record.model_dump(mode="json")
+
+
+def record_json(record: RunRecord) -> str:
+    """The bytes of record.json: indented, sorted keys, trailing newline."""
+    return (
+        json.dumps(
+            record_dict(record), indent=2, sort_keys=True, ensure_ascii=False, allow_nan=False
+        )
+        + "\n"
+    )
+
+
+def write_record(run_dir: Path, record: RunRecord) -> None:
+    """Write ``run_dir/record.json`` atomically (complete or absent, never half-written)."""
+    if config_hash(record.config) != record.config_hash:
+        raise ValueError(
+            "record.config_hash does not match record.config; build records with make_record"
+        )
+    atomic_write_text(RunDir(Path(run_dir)).record, record_json(record))
+
+
+def record_from_dict(data: Any, *, file: str) -> RunRecord:
+    """Verify the hash over the stored config, then validate. Tampering -> UserError."""
+    if not isinstance(data, dict):
+        raise UserError("is not a run record (top level is not an object)", file=file)
+    missing = [k for k in ("config", "config_hash", "provenance") if k not in data]
+    if missing:
+        raise UserError(
+            f"is not a run record: missing {', '.join(missing)}; a record has config, config_hash, provenance, run",
+            file=file,
+        )
+    if not isinstance(data["config"], dict):
+        raise UserError("is not an object", file=file, field="config")
+    try:
+        computed = config_hash(data["config"])
+    except ValueError as exc:  # NaN / inf in the config
+        raise UserError(f"cannot be hashed: {exc}", file=file, field="config") from None
+    if computed != data["config_hash"]:
+        raise UserError(
+            f"does not match the content of config (recorded {str(data['config_hash'])[:12]}, "
+            f"computed {computed[:12]}): the record was changed after it was written; refusing it",
+            file=file,
+            field="config_hash",
+        )
+    return validate_model(RunRecord, data, file=file)
+
+
+def read_record(path: Path) -> RunRecord:
+    """Read and verify a record; ``path`` is a run directory or a record.json."""
+    path = Path(path)
+    file = RunDir(path).record if path.is_dir() else path
+    text = read_text_file(file, what="record.json")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise UserError(
+            f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=str(file)
+        ) from None
+    return record_from_dict(data, file=str(file))

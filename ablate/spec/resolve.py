@@ -1,0 +1,359 @@
+"""Resolution: a run spec becomes a run config with nothing left implicit.
+
+``resolve(spec)`` fills every robot-dependent ``None`` from ``ablate.spec.robots`` and the
+robot's MJCF, expands the curriculum schedule into explicit levels, lists every
+observation term with its size, counts obs and action dims per branch from the MJCF's
+joints and the MLPs' parameter counts by formula. Names that do not exist (joints, bodies,
+observation and reward terms) are refused with the dotted field path.
+
+mujoco is imported inside the function that reads the MJCF (``MjSpec`` parses without
+compiling meshes, a few ms); never torch.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ablate.errors import UserError
+from ablate.spec import curricula, robots, terms
+from ablate.spec.schema import (
+    BRANCHES,
+    BranchDims,
+    BranchGains,
+    BranchTransfer,
+    ControlSpec,
+    CurriculumSpec,
+    Derived,
+    RobotSpec,
+    RunConfig,
+    RunSpec,
+)
+
+
+@dataclass(frozen=True)
+class MjcfInfo:
+    """What resolution needs from an MJCF: hinge joints (model order), bodies, timestep."""
+
+    path: Path
+    sha256: str
+    hinge_joints: tuple[str, ...]
+    bodies: tuple[str, ...]
+    timestep: float
+
+
+def read_mjcf(path: Path, *, field: str = "robot.mjcf") -> MjcfInfo:
+    """Parse an MJCF (no mesh compilation) and list its hinge joints and bodies."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"MJCF file {path} does not exist", field=field) from None
+    except IsADirectoryError:
+        raise UserError(f"{path} is a directory, not an MJCF file", field=field) from None
+    except OSError as exc:
+        raise UserError(f"cannot read MJCF file {path}: {exc.strerror}", field=field) from None
+    import mujoco  # heavy-ish; only resolution needs it
+
+    try:
+        mj = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UserError(f"{path} is not a valid MJCF: {first}", field=field) from None
+    hinges = tuple(j.name for j in mj.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE)
+    bodies = tuple(b.name for b in mj.bodies)
+    return MjcfInfo(
+        path=path,
+        sha256=hashlib.sha256(data).hexdigest(),
+        hinge_joints=hinges,
+        bodies=bodies,
+        timestep=float(mj.option.timestep),
+    )
+
+
+def _locate(path_text: str, base_dir: Path | None) -> Path:
+    p = Path(os.path.expandvars(os.path.expanduser(path_text)))
+    if not p.is_absolute():
+        p = (base_dir or Path.cwd()) / p
+    return p.resolve()
+
+
+def _allowed(names: Sequence[str]) -> str:
+    return ", ".join(names)
+
+
+def _check_joints(field: str, names: Sequence[str], mjcf: MjcfInfo, seen: dict[str, str]) -> None:
+    for i, name in enumerate(names):
+        if name not in mjcf.hinge_joints:
+            raise UserError(
+                f"'{name}' is not a hinge joint of {mjcf.path.name}; allowed: {_allowed(mjcf.hinge_joints)}",
+                field=f"{field}[{i}]",
+            )
+        if name in seen:
+            raise UserError(
+                f"joint '{name}' is already in {seen[name]}; a joint belongs to one group only",
+                field=f"{field}[{i}]",
+            )
+        seen[name] = field
+
+
+def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, MjcfInfo]:
+    preset = robots.PRESETS[spec.name]
+    if spec.mjcf is not None:
+        mjcf_path = _locate(spec.mjcf, base_dir)
+    else:
+        default = robots.default_mjcf(spec.name)
+        if default is None:
+            raise UserError(
+                f"robot '{spec.name}' has no bundled model; set robot.mjcf or ${robots.G1_MJCF_ENV} "
+                "to the path of its MJCF",
+                field="robot.mjcf",
+            )
+        mjcf_path = default.resolve()
+    mjcf = read_mjcf(mjcf_path)
+    if spec.mjcf_sha256 is not None and spec.mjcf_sha256 != mjcf.sha256:
+        raise UserError(
+            f"{mjcf_path} has sha256 {mjcf.sha256}, the spec pins {spec.mjcf_sha256}; "
+            "the model file changed (remove the pin or point at the pinned file)",
+            field="robot.mjcf_sha256",
+        )
+
+    seen: dict[str, str] = {}
+    loco = spec.loco_joints if spec.loco_joints is not None else preset.loco_joints
+    arm = spec.arm_joints if spec.arm_joints is not None else preset.arm_joints
+    _check_joints("robot.loco_joints", loco, mjcf, seen)
+    _check_joints("robot.arm_joints", arm, mjcf, seen)
+    if not loco:
+        raise UserError(
+            "the locomotion branch controls no joint; give at least one", field="robot.loco_joints"
+        )
+    if not arm:
+        raise UserError(
+            "the arm branch controls no joint; give at least one", field="robot.arm_joints"
+        )
+    if spec.held_joints is None:
+        # Everything no branch controls is held at nominal; in MJCF order, like the presets.
+        held = tuple(j for j in mjcf.hinge_joints if j not in seen)
+    else:
+        held = spec.held_joints
+    _check_joints("robot.held_joints", held, mjcf, seen)
+    missing = [j for j in mjcf.hinge_joints if j not in seen]
+    if missing:
+        raise UserError(
+            f"joints {', '.join(missing)} are in no group; add them to robot.held_joints "
+            "(every hinge joint is controlled by a branch or held)",
+            field="robot.held_joints",
+        )
+
+    resolved: dict[str, object] = {}
+    for field, given, default_body in (
+        ("end_effector_body", spec.end_effector_body, preset.end_effector_body),
+        ("shoulder_body", spec.shoulder_body, preset.shoulder_body),
+        ("base_body", spec.base_body, preset.base_body),
+    ):
+        body = given if given is not None else default_body
+        if body not in mjcf.bodies:
+            raise UserError(
+                f"'{body}' is not a body of {mjcf.path.name}; allowed: {_allowed(mjcf.bodies[1:])}",
+                field=f"robot.{field}",
+            )
+        resolved[field] = body
+
+    robot = spec.model_copy(
+        update={
+            "mjcf": str(mjcf_path),
+            "mjcf_sha256": mjcf.sha256,
+            "loco_joints": tuple(loco),
+            "arm_joints": tuple(arm),
+            "held_joints": tuple(held),
+            "end_effector_offset": spec.end_effector_offset
+            if spec.end_effector_offset is not None
+            else preset.end_effector_offset,
+            "nominal_height": spec.nominal_height
+            if spec.nominal_height is not None
+            else preset.nominal_height,
+            **resolved,
+        }
+    )
+    return robot, mjcf
+
+
+def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> ControlSpec:
+    preset = robots.PRESETS[robot_name]
+    return spec.model_copy(
+        update={
+            "timestep": spec.timestep if spec.timestep is not None else mjcf.timestep,
+            "decimation": spec.decimation if spec.decimation is not None else preset.decimation,
+            "kp": spec.kp
+            if spec.kp is not None
+            else BranchGains(loco=preset.kp[0], arm=preset.kp[1], held=preset.kp[2]),
+            "kd": spec.kd
+            if spec.kd is not None
+            else BranchGains(loco=preset.kd[0], arm=preset.kd[1], held=preset.kd[2]),
+            "action_scale": spec.action_scale
+            if spec.action_scale is not None
+            else preset.action_scale,
+        }
+    )
+
+
+def _resolve_curriculum(spec: CurriculumSpec) -> CurriculumSpec:
+    if spec.schedule == "custom":
+        if not spec.levels:
+            raise UserError(
+                "schedule 'custom' needs its levels given in full; or pick schedule paper_table1 or paper_s6u_40",
+                field="curriculum.levels",
+            )
+        levels = spec.levels
+    else:
+        levels = curricula.SCHEDULES[spec.schedule]()
+        # A resolved config re-resolves to itself; other levels beside a named schedule are ambiguous.
+        if spec.levels is not None and spec.levels != levels:
+            raise UserError(
+                f"levels are given but schedule is '{spec.schedule}'; set schedule: custom to give "
+                "levels, or drop levels to use the named schedule",
+                field="curriculum.levels",
+            )
+    if spec.start_level >= len(levels):
+        raise UserError(
+            f"start level {spec.start_level} does not exist; allowed: 0 to {len(levels) - 1}",
+            field="curriculum.start_level",
+        )
+    for i, level in enumerate(levels):
+        if level.use_orientation and level.orientation_threshold is None:
+            raise UserError(
+                "use_orientation is true but orientation_threshold is null; give a threshold in rad",
+                field=f"curriculum.levels[{i}].orientation_threshold",
+            )
+    return spec.model_copy(update={"levels": tuple(levels)})
+
+
+def mlp_params(n_in: int, hidden: Sequence[int], n_out: int) -> int:
+    """Weights + biases of a fully connected net n_in -> hidden... -> n_out."""
+    sizes = [n_in, *hidden, n_out]
+    return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+
+
+def _check_terms(spec: RunSpec) -> None:
+    for branch in BRANCHES:
+        names = getattr(spec.observations, branch)
+        for i, name in enumerate(names):
+            if name not in terms.OBS_TERM_SIZES:
+                raise UserError(
+                    f"unknown observation term '{name}'; allowed: {_allowed(sorted(terms.OBS_TERM_SIZES))}",
+                    field=f"observations.{branch}[{i}]",
+                )
+            if name in names[:i]:
+                raise UserError(
+                    f"observation term '{name}' is listed twice",
+                    field=f"observations.{branch}[{i}]",
+                )
+        if not names:
+            raise UserError(
+                "a branch needs at least one observation term", field=f"observations.{branch}"
+            )
+        allowed = terms.REWARD_TERMS[branch]
+        for name in getattr(spec.rewards, branch):
+            if name not in allowed:
+                raise UserError(
+                    f"unknown {branch} reward term '{name}'; allowed: {_allowed(sorted(allowed))}",
+                    field=f"rewards.{branch}.{name}",
+                )
+
+
+def _resolve_transfer(spec: RunSpec, base_dir: Path | None) -> tuple[BranchTransfer, ...]:
+    out = []
+    for i, t in enumerate(spec.transfer):
+        path = _locate(t.checkpoint, base_dir)
+        try:
+            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        except OSError:
+            raise UserError(
+                f"checkpoint {path} cannot be read", field=f"transfer[{i}].checkpoint"
+            ) from None
+        if t.checkpoint_sha256 is not None and t.checkpoint_sha256 != digest:
+            raise UserError(
+                f"{path} has sha256 {digest}, the spec pins {t.checkpoint_sha256}",
+                field=f"transfer[{i}].checkpoint_sha256",
+            )
+        out.append(t.model_copy(update={"checkpoint": str(path), "checkpoint_sha256": digest}))
+    branches = [t.branch for t in out]
+    if len(set(branches)) != len(branches):
+        raise UserError("a branch is transferred twice; give each branch once", field="transfer")
+    return tuple(out)
+
+
+def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
+    """Resolve ``spec`` completely. ``base_dir``: where relative paths (MJCF, checkpoints) start.
+
+    Raises ``UserError`` (with ``field`` set, ``file`` not) for names that do not exist
+    and for values that are valid alone but not together.
+    """
+    robot, mjcf = _resolve_robot(spec.robot, base_dir)
+    control = _resolve_control(spec.control, spec.robot.name, mjcf)
+    curriculum = _resolve_curriculum(spec.curriculum)
+    _check_terms(spec)
+    transfer = _resolve_transfer(spec, base_dir)
+
+    batch = spec.budget.n_envs * spec.budget.rollout_steps
+    if spec.ppo.minibatch_size > batch:
+        raise UserError(
+            f"minibatch of {spec.ppo.minibatch_size} exceeds the rollout batch of {batch} samples "
+            f"(budget.n_envs {spec.budget.n_envs} x budget.rollout_steps {spec.budget.rollout_steps}); "
+            f"allowed: 1 to {batch}",
+            field="ppo.minibatch_size",
+        )
+    joints = {"loco": robot.loco_joints or (), "arm": robot.arm_joints or ()}
+    unified = spec.critic.topology == "unified"
+    dims: dict[str, BranchDims] = {}
+    for branch in BRANCHES:
+        n_joints = len(joints[branch])
+        n_action = n_joints + getattr(spec.actions, branch).extra_unapplied
+        counts = terms.BranchCounts(
+            joints=n_joints,
+            action=n_action,
+            loco_joints=len(joints["loco"]),
+            arm_joints=len(joints["arm"]),
+        )
+        obs_terms = {
+            name: terms.OBS_TERM_SIZES[name](counts) for name in getattr(spec.observations, branch)
+        }
+        n_obs = sum(obs_terms.values())
+        actor_params = mlp_params(n_obs, spec.actor.network.hidden, n_action)
+        if spec.actor.std.mode == "learned":
+            actor_params += n_action  # one log-std per action
+        dims[branch] = BranchDims(
+            joints=tuple(joints[branch]),
+            obs_terms=obs_terms,
+            obs=n_obs,
+            action=n_action,
+            action_applied=n_joints,
+            actor_params=actor_params,
+            critic_params=0 if unified else mlp_params(n_obs, spec.critic.network.hidden, 1),
+        )
+    unified_obs = dims["loco"].obs + dims["arm"].obs
+    assert control.timestep is not None and control.decimation is not None
+    policy_dt = round(control.timestep * control.decimation, 12)
+    derived = Derived(
+        loco=dims["loco"],
+        arm=dims["arm"],
+        unified_critic_obs=unified_obs,
+        unified_critic_params=mlp_params(unified_obs, spec.critic.network.hidden, 1)
+        if unified
+        else 0,
+        n_critics=1 if unified else 2,
+        policy_dt=policy_dt,
+        episode_steps=max(1, round(spec.budget.episode_length_s / policy_dt)),
+        total_env_steps=batch * spec.budget.iterations,
+    )
+    data = spec.model_dump()
+    data.update(
+        robot=robot.model_dump(),
+        control=control.model_dump(),
+        curriculum=curriculum.model_dump(),
+        transfer=[t.model_dump() for t in transfer],
+        derived=derived.model_dump(),
+    )
+    return RunConfig.model_validate(data)
