@@ -1,0 +1,331 @@
+"""Multi-critic PPO on stable-baselines3's OnPolicyAlgorithm.
+
+SB3 supplies seeding, the VecEnv handling, the learn loop and its bookkeeping;
+this class replaces the policy (branch actors, critics by topology), the buffer
+(a critic axis) and the two methods whose arithmetic the ablation changes:
+``collect_rollouts`` (reward routing, clamp, per-critic timeout bootstrap) and
+``train`` (per-branch or joint ratio, per-critic value losses, shared or split
+optimisers with their own gradient clipping).
+
+Surrogates: with ``ratio="per_branch"`` each actor b has ratio r_b and the
+advantage of its critic (the one shared advantage under a unified critic); with
+``ratio="joint"`` one ratio r = exp(sum_b log r_b) multiplies each critic's
+advantage in its own clipped surrogate. Total loss = sum of surrogates
++ ent_coef * (-mean of summed branch entropies) + vf_coef * sum of critic MSEs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.utils import explained_variance
+from stable_baselines3.common.vec_env import VecEnv
+
+from ablate.learn.actor_critic import MultiBranchActorCritic
+from ablate.learn.buffer import MultiCriticRolloutBuffer
+from ablate.learn.config import LearnerConfig
+from ablate.learn.schedules import learning_rate_at, std_at
+
+
+@dataclass
+class UpdateStats:
+    """Means over the minibatches of one update; dict values keyed by branch/critic/surrogate."""
+
+    policy_loss: dict[str, float] = field(default_factory=dict)
+    value_loss: dict[str, float] = field(default_factory=dict)
+    explained_variance: dict[str, float] = field(default_factory=dict)
+    entropy: float = 0.0
+    approx_kl: float = 0.0
+    clip_fraction: float = 0.0
+    learning_rate: float = 0.0
+    action_std: float = 0.0
+    finite: bool = True
+
+
+class MultiCriticPPO(OnPolicyAlgorithm):
+    """PPO with branch actors and one or several critics; every factor from ``config``.
+
+    ``env`` yields dict observations with one key per branch and rewards
+    (n_envs, n_branches); see :class:`ablate.learn.peer.SingleBranchVecEnv` to run a
+    plain gymnasium env as one branch.
+    """
+
+    policy: MultiBranchActorCritic  # type: ignore[assignment]
+    rollout_buffer: MultiCriticRolloutBuffer
+
+    def __init__(self, env: VecEnv, config: LearnerConfig, *, seed: int | None, device: str = "cpu") -> None:
+        self.config = config
+        super().__init__(
+            policy=MultiBranchActorCritic,  # type: ignore[arg-type]
+            env=env,
+            learning_rate=config.learning_rate,
+            n_steps=config.n_steps,
+            gamma=config.gamma,
+            gae_lambda=config.gae_lambda,
+            ent_coef=config.ent_coef,
+            vf_coef=config.vf_coef,
+            max_grad_norm=config.max_grad_norm or 0.0,
+            use_sde=False,
+            sde_sample_freq=-1,
+            rollout_buffer_class=MultiCriticRolloutBuffer,
+            rollout_buffer_kwargs={"n_critics": config.n_critics, "n_branches": len(config.branches)},
+            monitor_wrapper=False,
+            verbose=0,
+            seed=seed,
+            device=device,
+            _init_setup_model=True,
+            supported_action_spaces=(spaces.Box,),
+        )
+
+    # ------------------------------------------------------------------ setup
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self.rollout_buffer = MultiCriticRolloutBuffer(
+            self.n_steps,
+            self.observation_space,  # type: ignore[arg-type]
+            self.action_space,
+            device=self.device,
+            gamma=self.gamma,
+            gae_lambda=self.gae_lambda,
+            n_envs=self.n_envs,
+            **self.rollout_buffer_kwargs,
+        )
+        self.policy = MultiBranchActorCritic(self.config).to(self.device)
+        self.routing = th.tensor(self.config.routing_matrix(), dtype=th.float32).numpy()  # (C, B)
+        self.param_groups = self.optimizer_groups()
+        self.optimizers = self._build_optimizers()
+        self.iteration = 0
+
+    def optimizer_groups(self) -> dict[str, list[th.nn.Parameter]]:
+        """Trainable parameters per optimiser, each list in registration order.
+
+        shared: one group "all". per_branch: one per branch (its actor and, under
+        per-branch critics, its critic), plus "unified" for a unified critic.
+        """
+        trainable = [p for p in self.policy.parameters() if p.requires_grad]
+        if self.config.optimizer_split == "shared":
+            return {"all": trainable}
+        groups: dict[str, list[th.nn.Parameter]] = {}
+        for b in self.config.branches:
+            own = {id(p) for p in self.policy.actor_parameters(b)}
+            if self.config.topology == "per_branch":
+                own |= {id(p) for p in self.policy.critic_parameters(b)}
+            groups[b] = [p for p in trainable if id(p) in own]
+        if self.config.topology == "unified":
+            own = {id(p) for p in self.policy.critic_parameters("unified")}
+            groups["unified"] = [p for p in trainable if id(p) in own]
+        return {k: v for k, v in groups.items() if v}
+
+    def _build_optimizers(self) -> dict[str, th.optim.Optimizer]:
+        cls = th.optim.AdamW if self.config.optimizer == "adamw" else th.optim.Adam
+        return {
+            name: cls(params, lr=self.config.learning_rate, eps=self.config.eps, weight_decay=self.config.weight_decay)
+            for name, params in self.param_groups.items()
+        }
+
+    # ------------------------------------------------------------------ loop
+
+    def setup_learn(self, total_timesteps: int) -> BaseCallback:
+        """SB3's ``_setup_learn`` (env reset, counters); returns the no-op callback to pass on."""
+        _, callback = self._setup_learn(total_timesteps, callback=None, reset_num_timesteps=True, progress_bar=False)
+        callback.on_training_start(locals(), globals())
+        return callback
+
+    def apply_schedules(self, iteration: int) -> None:
+        """Learning rate and (scheduled) std for this iteration, before its rollout."""
+        c = self.config
+        self.iteration = iteration
+        lr = learning_rate_at(iteration, c.iterations, c.learning_rate, c.min_learning_rate, c.lr_schedule)
+        for opt in self.optimizers.values():
+            for group in opt.param_groups:
+                group["lr"] = lr
+        if c.std_mode == "scheduled":
+            self.policy.set_std(std_at(iteration, c.iterations, c.std_init, c.std_final))
+
+    # ------------------------------------------------------------------ rollout
+
+    def _critic_rewards(self, rewards: np.ndarray) -> np.ndarray:
+        """(n, n_branches) branch rewards -> (n, n_critics) routed, clamped critic rewards."""
+        r = np.asarray(rewards, dtype=np.float32).reshape(self.n_envs, -1)
+        out = r @ self.routing.T if self.routing.shape != (1, 1) else r.copy()
+        if self.config.reward_clamp is not None:
+            out = np.clip(out, *self.config.reward_clamp)
+        return out.astype(np.float32, copy=False)
+
+    def collect_rollouts(
+        self, env: VecEnv, callback: BaseCallback, rollout_buffer: MultiCriticRolloutBuffer, n_rollout_steps: int
+    ) -> bool:  # type: ignore[override]
+        assert self._last_obs is not None
+        self.policy.set_training_mode(False)
+        n_steps = 0
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        low, high = self.action_space.low, self.action_space.high  # type: ignore[union-attr]
+        while n_steps < n_rollout_steps:
+            with th.no_grad():
+                obs_tensor = {k: th.as_tensor(v, device=self.device) for k, v in self._last_obs.items()}  # type: ignore[union-attr]
+                actions, values, log_probs = self.policy(obs_tensor)
+            actions_np = actions.cpu().numpy()
+            new_obs, rewards, dones, infos = env.step(np.clip(actions_np, low, high))
+            self.num_timesteps += env.num_envs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+            critic_rewards = self._critic_rewards(rewards)
+            if self.config.timeouts == "bootstrap":
+                self._bootstrap_timeouts(critic_rewards, dones, infos)
+            rollout_buffer.add(
+                self._last_obs, actions_np, critic_rewards, self._last_episode_starts, values, log_probs  # type: ignore[arg-type]
+            )
+            self._last_obs = new_obs  # type: ignore[assignment]
+            self._last_episode_starts = dones
+        with th.no_grad():
+            values = self.policy.predict_values({k: th.as_tensor(v, device=self.device) for k, v in new_obs.items()})  # type: ignore[union-attr]
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        if self.config.advantage_normalization == "per_rollout":
+            rollout_buffer.normalize_advantages()
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    def _bootstrap_timeouts(self, critic_rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """r_c += gamma * V_c(s_T) for envs truncated by the time limit (SB3's rule, per critic)."""
+        idx = [
+            i
+            for i, d in enumerate(dones)
+            if d and infos[i].get("terminal_observation") is not None and infos[i].get("TimeLimit.truncated", False)
+        ]
+        if not idx:
+            return
+        terminal = {
+            k: th.as_tensor(np.stack([infos[i]["terminal_observation"][k] for i in idx]), device=self.device)
+            for k in self.config.branches
+        }
+        with th.no_grad():
+            tv = self.policy.predict_values(terminal).cpu().numpy()
+        critic_rewards[idx] += self.gamma * tv
+
+    # ------------------------------------------------------------------ update
+
+    def _surrogate(self, ratio: th.Tensor, advantages: th.Tensor) -> th.Tensor:
+        clip = self.config.clip_range
+        return -th.min(advantages * ratio, advantages * th.clamp(ratio, 1 - clip, 1 + clip)).mean()
+
+    def minibatch_losses(self, data: Any) -> tuple[th.Tensor, dict[str, Any]]:
+        """Total loss of one minibatch and its parts (policy terms, value terms, entropy, kl, clip)."""
+        c = self.config
+        values, log_prob, entropy = self.policy.evaluate_actions(data.observations, data.actions)
+        advantages = data.advantages
+        if c.advantage_normalization == "per_minibatch" and len(advantages) > 1:
+            advantages = (advantages - advantages.mean(dim=0)) / (advantages.std(dim=0) + 1e-8)
+
+        def adv_of_branch(i: int) -> th.Tensor:
+            return advantages[:, 0] if c.topology == "unified" else advantages[:, i]
+
+        log_ratio = log_prob - data.old_log_prob  # (B, n_branches)
+        policy_terms: dict[str, th.Tensor] = {}
+        clip_fracs = []
+        if c.ratio == "per_branch":
+            for i, b in enumerate(c.branches):
+                ratio = th.exp(log_ratio[:, i])
+                policy_terms[b] = self._surrogate(ratio, adv_of_branch(i))
+                clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
+        else:
+            ratio = th.exp(log_prob.sum(dim=1) - data.old_log_prob.sum(dim=1))
+            for j, critic in enumerate(c.critics):
+                policy_terms[critic] = self._surrogate(ratio, advantages[:, j])
+            clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
+
+        if c.value_clip is None:
+            values_pred = values
+        else:
+            values_pred = data.old_values + th.clamp(values - data.old_values, -c.value_clip, c.value_clip)
+        value_terms = {critic: F.mse_loss(data.returns[:, j], values_pred[:, j]) for j, critic in enumerate(c.critics)}
+        entropy_loss = -th.mean(entropy.sum(dim=1))
+        policy_loss = sum(policy_terms.values())
+        value_loss = sum(value_terms.values())
+        loss = policy_loss + c.ent_coef * entropy_loss + c.vf_coef * value_loss
+        with th.no_grad():
+            joint_log_ratio = log_ratio.sum(dim=1)
+            approx_kl = th.mean((th.exp(joint_log_ratio) - 1) - joint_log_ratio)
+        parts = {
+            "policy": policy_terms,
+            "value": value_terms,
+            "entropy": -entropy_loss,
+            "approx_kl": approx_kl,
+            "clip_fraction": th.stack(clip_fracs).mean(),
+        }
+        return loss, parts  # type: ignore[return-value]
+
+    def step_optimizers(self) -> None:
+        """Clip each optimiser's gradients by its own norm, then step it."""
+        for name, opt in self.optimizers.items():
+            if self.config.max_grad_norm is not None:
+                th.nn.utils.clip_grad_norm_(self.param_groups[name], self.config.max_grad_norm)
+            opt.step()
+
+    def train(self) -> None:
+        self.last_update = self.update()
+
+    def update(self) -> UpdateStats:
+        """Epochs over minibatches of the filled buffer; returns the update's statistics."""
+        c = self.config
+        self.policy.set_training_mode(True)
+        sums: dict[str, list[float]] = {}
+
+        def log(key: str, value: th.Tensor) -> None:
+            sums.setdefault(key, []).append(float(value.detach()))
+
+        finite = True
+        continue_training = True
+        for _epoch in range(c.epochs):
+            for data in self.rollout_buffer.get(c.minibatch_size):
+                loss, parts = self.minibatch_losses(data)
+                for k, v in parts["policy"].items():
+                    log(f"policy/{k}", v)
+                for k, v in parts["value"].items():
+                    log(f"value/{k}", v)
+                for k in ("entropy", "approx_kl", "clip_fraction"):
+                    log(k, parts[k])
+                if not bool(th.isfinite(loss)):
+                    finite = False
+                    continue_training = False
+                    break
+                if c.target_kl is not None and float(parts["approx_kl"]) > 1.5 * c.target_kl:
+                    continue_training = False
+                    break
+                for opt in self.optimizers.values():
+                    opt.zero_grad()
+                loss.backward()
+                self.step_optimizers()
+            self._n_updates += 1
+            if not continue_training:
+                break
+        finite = finite and all(bool(th.isfinite(p).all()) for p in self.policy.parameters())
+        buf = self.rollout_buffer
+        values = buf.values.reshape(-1, c.n_critics)
+        returns = buf.returns.reshape(-1, c.n_critics)
+        return UpdateStats(
+            policy_loss={k[7:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("policy/")},
+            value_loss={k[6:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("value/")},
+            explained_variance={
+                critic: float(explained_variance(values[:, j], returns[:, j])) for j, critic in enumerate(c.critics)
+            },
+            entropy=float(np.mean(sums["entropy"])),
+            approx_kl=float(np.mean(sums["approx_kl"])),
+            clip_fraction=float(np.mean(sums["clip_fraction"])),
+            learning_rate=float(next(iter(self.optimizers.values())).param_groups[0]["lr"]),
+            action_std=self.policy.action_std(),
+            finite=finite,
+        )

@@ -1,0 +1,99 @@
+"""One branch, one critic: the first rollout and update equal stable-baselines3's PPO."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from ablate.learn.config import LearnerConfig
+from ablate.learn.peer import SingleBranchVecEnv
+from ablate.learn.ppo import MultiCriticPPO
+
+N_ENVS, N_STEPS, BATCH, EPOCHS, HIDDEN, SEED = 2, 32, 16, 2, (32, 32), 3
+
+
+def _vec_env() -> DummyVecEnv:
+    return DummyVecEnv([lambda: gym.make("Humanoid-v5") for _ in range(N_ENVS)])
+
+
+def _peer() -> PPO:
+    return PPO(
+        "MlpPolicy",
+        _vec_env(),
+        learning_rate=3e-4,
+        n_steps=N_STEPS,
+        batch_size=BATCH,
+        n_epochs=EPOCHS,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_range=0.2,
+        clip_range_vf=0.2,
+        normalize_advantage=True,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        policy_kwargs={"net_arch": {"pi": list(HIDDEN), "vf": list(HIDDEN)}},
+        seed=SEED,
+        device="cpu",
+    )
+
+
+def _ours(ratio: str) -> MultiCriticPPO:
+    env = SingleBranchVecEnv(_vec_env())
+    config = LearnerConfig(
+        branches=("loco",),
+        obs_dims={"loco": env.observation_space["loco"].shape[0]},  # type: ignore[index]
+        action_dims={"loco": env.action_space.shape[0]},  # type: ignore[index]
+        actor_hidden=HIDDEN,
+        actor_activation="tanh",
+        critic_hidden=HIDDEN,
+        critic_activation="tanh",
+        topology="per_branch",
+        std_mode="learned",
+        std_init=1.0,
+        optimizer="adam",
+        optimizer_split="shared",
+        learning_rate=3e-4,
+        weight_decay=0.0,
+        lr_schedule="constant",
+        eps=1e-5,
+        value_clip=0.2,
+        max_grad_norm=0.5,
+        epochs=EPOCHS,
+        minibatch_size=BATCH,
+        ratio=ratio,  # type: ignore[arg-type]
+        advantage_normalization="per_minibatch",
+        timeouts="bootstrap",
+        n_steps=N_STEPS,
+        iterations=1,
+    )
+    return MultiCriticPPO(env, config, seed=SEED)
+
+
+@pytest.mark.parametrize("ratio", ["per_branch", "joint"])
+def test_first_rollout_and_update_match_sb3(ratio: str) -> None:
+    th.set_num_threads(1)
+    peer = _peer()
+    peer_init = [p.detach().clone() for p in peer.policy.parameters()]
+    peer.learn(total_timesteps=N_STEPS * N_ENVS)
+
+    ours = _ours(ratio)
+    ours_init = [p.detach().clone() for p in ours.policy.parameters()]
+    callback = ours.setup_learn(N_STEPS * N_ENVS)
+    ours.apply_schedules(0)
+    ours.collect_rollouts(ours.env, callback, ours.rollout_buffer, N_STEPS)  # type: ignore[arg-type]
+    ours.train()
+
+    assert [p.shape for p in ours_init] == [p.shape for p in peer_init]
+    for a, b in zip(ours_init, peer_init, strict=True):
+        assert th.equal(a, b)
+    np.testing.assert_array_equal(ours.rollout_buffer.returns.reshape(-1), peer.rollout_buffer.returns.reshape(-1))
+    moved = 0
+    for a, b, a0 in zip(ours.policy.parameters(), peer.policy.parameters(), ours_init, strict=True):
+        assert th.equal(a, b)  # bit-identical, not merely close
+        moved += int(not th.equal(a, a0))
+    assert moved == len(ours_init)  # the update changed every tensor, so equality is not vacuous
