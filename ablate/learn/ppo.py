@@ -29,7 +29,7 @@ from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import VecEnv
 
 from ablate.learn.actor_critic import MultiBranchActorCritic
-from ablate.learn.buffer import MultiCriticRolloutBuffer
+from ablate.learn.buffer import MultiCriticRolloutBuffer, MultiCriticSamples
 from ablate.learn.config import LearnerConfig
 from ablate.learn.schedules import learning_rate_at, std_at
 
@@ -47,6 +47,96 @@ class UpdateStats:
     learning_rate: float = 0.0
     action_std: float = 0.0
     finite: bool = True
+
+
+def optimizer_groups(policy: MultiBranchActorCritic, config: LearnerConfig) -> dict[str, list[th.nn.Parameter]]:
+    """Trainable parameters per optimiser, each list in registration order.
+
+    shared: one group "all". per_branch: one per branch (its actor and, under
+    per-branch critics, its critic), plus "unified" for a unified critic.
+    Frozen parameters are in no group.
+    """
+    trainable = [p for p in policy.parameters() if p.requires_grad]
+    if config.optimizer_split == "shared":
+        return {"all": trainable}
+    owners: dict[str, set[int]] = {}
+    for b in config.branches:
+        owners[b] = {id(p) for p in policy.actor_parameters(b)}
+        if config.topology == "per_branch":
+            owners[b] |= {id(p) for p in policy.critic_parameters(b)}
+    if config.topology == "unified":
+        owners["unified"] = {id(p) for p in policy.critic_parameters("unified")}
+    groups = {name: [p for p in trainable if id(p) in ids] for name, ids in owners.items()}
+    return {k: v for k, v in groups.items() if v}
+
+
+def build_optimizers(groups: dict[str, list[th.nn.Parameter]], config: LearnerConfig) -> dict[str, th.optim.Optimizer]:
+    cls = th.optim.AdamW if config.optimizer == "adamw" else th.optim.Adam
+    return {
+        name: cls(params, lr=config.learning_rate, eps=config.eps, weight_decay=config.weight_decay)
+        for name, params in groups.items()
+    }
+
+
+def clip_gradients(groups: dict[str, list[th.nn.Parameter]], max_grad_norm: float | None) -> dict[str, float]:
+    """Clip each group's gradients by its own total norm; returns the norms before clipping."""
+    if max_grad_norm is None:
+        return {}
+    return {name: float(th.nn.utils.clip_grad_norm_(params, max_grad_norm)) for name, params in groups.items()}
+
+
+def _surrogate(ratio: th.Tensor, advantages: th.Tensor, clip: float) -> th.Tensor:
+    return -th.min(advantages * ratio, advantages * th.clamp(ratio, 1 - clip, 1 + clip)).mean()
+
+
+def ppo_losses(policy: MultiBranchActorCritic, c: LearnerConfig, data: MultiCriticSamples) -> tuple[th.Tensor, dict[str, Any]]:
+    """Total loss of one minibatch and its parts.
+
+    parts: "policy" {surrogate name: loss} (branch names under per-branch ratios,
+    critic names under a joint ratio), "value" {critic: loss}, "entropy" (mean summed
+    branch entropy), "approx_kl" (of the joint ratio), "clip_fraction".
+    """
+    values, log_prob, entropy = policy.evaluate_actions(data.observations, data.actions)
+    advantages = data.advantages
+    if c.advantage_normalization == "per_minibatch" and len(advantages) > 1:
+        advantages = (advantages - advantages.mean(dim=0)) / (advantages.std(dim=0) + 1e-8)
+
+    log_ratio = log_prob - data.old_log_prob  # (B, n_branches)
+    policy_terms: dict[str, th.Tensor] = {}
+    clip_fracs = []
+    if c.ratio == "per_branch":
+        for i, b in enumerate(c.branches):
+            ratio = th.exp(log_ratio[:, i])
+            # a unified critic's one advantage serves every actor
+            adv = advantages[:, 0] if c.topology == "unified" else advantages[:, i]
+            policy_terms[b] = _surrogate(ratio, adv, c.clip_range)
+            clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
+    else:
+        ratio = th.exp(log_prob.sum(dim=1) - data.old_log_prob.sum(dim=1))
+        for j, critic in enumerate(c.critics):
+            policy_terms[critic] = _surrogate(ratio, advantages[:, j], c.clip_range)
+        clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
+
+    if c.value_clip is None:
+        values_pred = values
+    else:  # SB3's rule: the prediction may move at most value_clip from the rollout's value
+        values_pred = data.old_values + th.clamp(values - data.old_values, -c.value_clip, c.value_clip)
+    value_terms = {critic: F.mse_loss(data.returns[:, j], values_pred[:, j]) for j, critic in enumerate(c.critics)}
+    entropy_loss = -th.mean(entropy.sum(dim=1))
+    policy_loss = sum(policy_terms.values())
+    value_loss = sum(value_terms.values())
+    loss = policy_loss + c.ent_coef * entropy_loss + c.vf_coef * value_loss
+    with th.no_grad():
+        joint_log_ratio = log_ratio.sum(dim=1)
+        approx_kl = th.mean((th.exp(joint_log_ratio) - 1) - joint_log_ratio)
+    parts = {
+        "policy": policy_terms,
+        "value": value_terms,
+        "entropy": -entropy_loss,
+        "approx_kl": approx_kl,
+        "clip_fraction": th.stack(clip_fracs).mean(),
+    }
+    return loss, parts  # type: ignore[return-value]
 
 
 class MultiCriticPPO(OnPolicyAlgorithm):
@@ -101,36 +191,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         )
         self.policy = MultiBranchActorCritic(self.config).to(self.device)
         self.routing = th.tensor(self.config.routing_matrix(), dtype=th.float32).numpy()  # (C, B)
-        self.param_groups = self.optimizer_groups()
-        self.optimizers = self._build_optimizers()
+        self.param_groups = optimizer_groups(self.policy, self.config)
+        self.optimizers = build_optimizers(self.param_groups, self.config)
         self.iteration = 0
-
-    def optimizer_groups(self) -> dict[str, list[th.nn.Parameter]]:
-        """Trainable parameters per optimiser, each list in registration order.
-
-        shared: one group "all". per_branch: one per branch (its actor and, under
-        per-branch critics, its critic), plus "unified" for a unified critic.
-        """
-        trainable = [p for p in self.policy.parameters() if p.requires_grad]
-        if self.config.optimizer_split == "shared":
-            return {"all": trainable}
-        groups: dict[str, list[th.nn.Parameter]] = {}
-        for b in self.config.branches:
-            own = {id(p) for p in self.policy.actor_parameters(b)}
-            if self.config.topology == "per_branch":
-                own |= {id(p) for p in self.policy.critic_parameters(b)}
-            groups[b] = [p for p in trainable if id(p) in own]
-        if self.config.topology == "unified":
-            own = {id(p) for p in self.policy.critic_parameters("unified")}
-            groups["unified"] = [p for p in trainable if id(p) in own]
-        return {k: v for k, v in groups.items() if v}
-
-    def _build_optimizers(self) -> dict[str, th.optim.Optimizer]:
-        cls = th.optim.AdamW if self.config.optimizer == "adamw" else th.optim.Adam
-        return {
-            name: cls(params, lr=self.config.learning_rate, eps=self.config.eps, weight_decay=self.config.weight_decay)
-            for name, params in self.param_groups.items()
-        }
 
     # ------------------------------------------------------------------ loop
 
@@ -218,61 +281,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
 
     # ------------------------------------------------------------------ update
 
-    def _surrogate(self, ratio: th.Tensor, advantages: th.Tensor) -> th.Tensor:
-        clip = self.config.clip_range
-        return -th.min(advantages * ratio, advantages * th.clamp(ratio, 1 - clip, 1 + clip)).mean()
-
-    def minibatch_losses(self, data: Any) -> tuple[th.Tensor, dict[str, Any]]:
-        """Total loss of one minibatch and its parts (policy terms, value terms, entropy, kl, clip)."""
-        c = self.config
-        values, log_prob, entropy = self.policy.evaluate_actions(data.observations, data.actions)
-        advantages = data.advantages
-        if c.advantage_normalization == "per_minibatch" and len(advantages) > 1:
-            advantages = (advantages - advantages.mean(dim=0)) / (advantages.std(dim=0) + 1e-8)
-
-        def adv_of_branch(i: int) -> th.Tensor:
-            return advantages[:, 0] if c.topology == "unified" else advantages[:, i]
-
-        log_ratio = log_prob - data.old_log_prob  # (B, n_branches)
-        policy_terms: dict[str, th.Tensor] = {}
-        clip_fracs = []
-        if c.ratio == "per_branch":
-            for i, b in enumerate(c.branches):
-                ratio = th.exp(log_ratio[:, i])
-                policy_terms[b] = self._surrogate(ratio, adv_of_branch(i))
-                clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
-        else:
-            ratio = th.exp(log_prob.sum(dim=1) - data.old_log_prob.sum(dim=1))
-            for j, critic in enumerate(c.critics):
-                policy_terms[critic] = self._surrogate(ratio, advantages[:, j])
-            clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
-
-        if c.value_clip is None:
-            values_pred = values
-        else:
-            values_pred = data.old_values + th.clamp(values - data.old_values, -c.value_clip, c.value_clip)
-        value_terms = {critic: F.mse_loss(data.returns[:, j], values_pred[:, j]) for j, critic in enumerate(c.critics)}
-        entropy_loss = -th.mean(entropy.sum(dim=1))
-        policy_loss = sum(policy_terms.values())
-        value_loss = sum(value_terms.values())
-        loss = policy_loss + c.ent_coef * entropy_loss + c.vf_coef * value_loss
-        with th.no_grad():
-            joint_log_ratio = log_ratio.sum(dim=1)
-            approx_kl = th.mean((th.exp(joint_log_ratio) - 1) - joint_log_ratio)
-        parts = {
-            "policy": policy_terms,
-            "value": value_terms,
-            "entropy": -entropy_loss,
-            "approx_kl": approx_kl,
-            "clip_fraction": th.stack(clip_fracs).mean(),
-        }
-        return loss, parts  # type: ignore[return-value]
-
     def step_optimizers(self) -> None:
-        """Clip each optimiser's gradients by its own norm, then step it."""
-        for name, opt in self.optimizers.items():
-            if self.config.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(self.param_groups[name], self.config.max_grad_norm)
+        clip_gradients(self.param_groups, self.config.max_grad_norm)
+        for opt in self.optimizers.values():
             opt.step()
 
     def train(self) -> None:
@@ -291,7 +302,7 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         continue_training = True
         for _epoch in range(c.epochs):
             for data in self.rollout_buffer.get(c.minibatch_size):
-                loss, parts = self.minibatch_losses(data)
+                loss, parts = ppo_losses(self.policy, self.config, data)
                 for k, v in parts["policy"].items():
                     log(f"policy/{k}", v)
                 for k, v in parts["value"].items():
