@@ -1,0 +1,102 @@
+"""The status journal of one run and the lock that says who is running it. stdlib + filelock.
+
+A run's ``status.json`` moves ``planned -> running -> done | failed`` and is only ever
+replaced atomically (:meth:`ablate.io.RunDir.write_status`). Who is running a run is
+not written anywhere: it is whoever holds the run's OS file lock (``.run.lock``,
+``flock``). The kernel drops that lock when the holder dies, however it dies, so
+
+- ``running`` with the lock held: a worker is on it (here, another launch, another node);
+- ``running`` with the lock free: its worker died (SIGKILL, reboot): *interrupted*;
+  the next claim starts it again from scratch, which the trainer's determinism makes
+  bit-identical to an uninterrupted run;
+- ``done`` is final: never claimed again, its files never touched again.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Literal
+
+from filelock import FileLock, Timeout
+
+from ablate.io import RunDir
+
+#: What a run looks like from disk. ``interrupted`` is ``running`` without a lock holder.
+DisplayState = Literal["planned", "running", "interrupted", "done", "failed", "missing"]
+
+
+def _file_lock(path: Path) -> FileLock:
+    # A soft (marker-file) lock would survive a SIGKILL of its holder and make a crashed
+    # run look busy forever; only a kernel lock says "holder alive". filelock >= 4 would
+    # fall back to a soft lock where flock is missing unless the lock file is preserved.
+    try:
+        return FileLock(path, timeout=0, preserve_lock_file=True)  # type: ignore[call-arg]
+    except TypeError:  # filelock 3.x: always a kernel lock on Unix
+        return FileLock(path, timeout=0)
+
+
+@contextmanager
+def hold_run_lock(run: RunDir) -> Iterator[bool]:
+    """Try to take ``run``'s lock without waiting; yields whether this process now holds it."""
+    lock = _file_lock(run.lock)
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        lock.release()
+
+
+def lock_is_held(run: RunDir) -> bool:
+    """Whether some live process holds ``run``'s lock (probes by trying to take it)."""
+    if not run.lock.exists():
+        return False
+    with hold_run_lock(run) as got:
+        return not got
+
+
+def display_state(run: RunDir) -> DisplayState:
+    """The run's state as a reader should see it: ``running`` split into alive and interrupted."""
+    status = run.read_status()
+    if status is None:
+        return "missing"
+    state = status.get("state", "planned")
+    if state == "running":
+        return "running" if lock_is_held(run) else "interrupted"
+    return state
+
+
+# Outputs of an attempt. A claimed run that is not done starts again from scratch, so
+# whatever an earlier, unfinished attempt left is removed before the trainer starts.
+_ATTEMPT_OUTPUTS = ("telemetry.mcap", "checkpoints", "traceback.txt", "eval.json", "eval.mcap")
+
+
+def clear_attempt(run: RunDir) -> None:
+    """Remove what an unfinished attempt left (never called on a ``done`` run)."""
+    status = run.read_status()
+    if status is not None and status.get("state") == "done":
+        raise RuntimeError(f"{run.path}: refusing to clear a done run")
+    for name in _ATTEMPT_OUTPUTS:
+        target = run.path / name
+        if target.is_dir():
+            shutil.rmtree(target)
+        elif target.exists():
+            target.unlink()
+    for tmp in run.path.glob(".*.tmp"):  # atomic writes cut off mid-way
+        tmp.unlink(missing_ok=True)
+
+
+def write_failure(run: RunDir, reason: str, traceback_text: str) -> None:
+    """Mark ``run`` failed with a one-line ``reason``; the traceback goes to traceback.txt."""
+    from ablate.io import atomic_write_text
+
+    atomic_write_text(
+        run.traceback, traceback_text if traceback_text.endswith("\n") else traceback_text + "\n"
+    )
+    run.write_status("failed", reason=reason)

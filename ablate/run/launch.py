@@ -1,0 +1,302 @@
+"""``ablate launch``: freeze a sweep's records, then run what is missing on a pool or on Ray.
+
+Order of events, each a guarantee:
+
+1. plan the sweep and refuse before writing anything: lock drift (exit 2 with the
+   field diff), a dirty git tree (exit 2, unless ``allow_dirty``; the records' provenance
+   then says dirty);
+2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
+   run is frozen before any starts;
+3. run each run that is not done, at most ``workers`` at once; a run another launch
+   holds is waited for, never run twice; a failed run is left failed unless
+   ``retry_failed``;
+4. summarise: exit 0 when every run is done, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.run.journal import lock_is_held
+from ablate.run.progress import LiveView, SweepProgress, sweep_progress
+from ablate.run.worker import RunOutcome
+
+Backend = Literal["local", "ray"]
+
+
+class Pool(Protocol):
+    def capacity(self) -> int: ...
+    def in_flight(self) -> int: ...
+    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None: ...
+    def poll(self) -> list[tuple[RunDir, RunOutcome]]: ...
+    def shutdown(self) -> None: ...
+
+
+@dataclass
+class LaunchOptions:
+    """Every knob of ``ablate launch``; the CLI maps its flags one to one."""
+
+    sweep: Path = Path("sweeps/critic_only.yaml")
+    seeds: int | None = None
+    budget: str | None = None
+    sets: tuple[str, ...] = ()
+    backend: Backend = "local"
+    workers: int | None = None
+    address: str | None = None
+    records: Path = Path("run_records")
+    retry_failed: bool = False
+    allow_dirty: bool = False
+    quiet: bool = False
+
+
+@dataclass
+class RunSummary:
+    run_id: str
+    state: str
+    result: str
+    reason: str | None = None
+    train_seconds: float | None = None
+    worker_seconds: float | None = None
+
+
+@dataclass
+class LaunchSummary:
+    """What a launch did. ``ran`` are the runs this launch trained, ``done``/``failed`` the end states."""
+
+    sweep: str
+    records: Path
+    backend: Backend
+    workers: int
+    runs: list[RunSummary] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    @property
+    def done(self) -> list[RunSummary]:
+        return [r for r in self.runs if r.state == "done"]
+
+    @property
+    def failed(self) -> list[RunSummary]:
+        return [r for r in self.runs if r.state != "done"]
+
+    @property
+    def ran(self) -> list[RunSummary]:
+        return [r for r in self.runs if r.result in ("done", "failed")]
+
+    @property
+    def exit_code(self) -> int:
+        return 0 if not self.failed else 1
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "sweep": self.sweep,
+            "records": str(self.records),
+            "backend": self.backend,
+            "workers": self.workers,
+            "total": len(self.runs),
+            "done": len(self.done),
+            "failed": len(self.failed),
+            "ran": len(self.ran),
+            "wall_s": self.wall_s,
+            "runs": [vars(r) for r in self.runs],
+        }
+
+    def text(self) -> str:
+        already = len(self.done) - sum(r.result == "done" for r in self.runs)
+        lines = [
+            f"sweep {self.sweep}: {len(self.done)}/{len(self.runs)} done "
+            f"({len(self.ran)} ran here, {already} already done or done elsewhere) "
+            f"in {self.wall_s:.1f} s on {self.backend} with {self.workers} workers"
+        ]
+        for r in self.failed:
+            lines.append(
+                f"  failed {r.run_id}: {r.reason or r.state}  ({self.records / self.sweep / r.run_id / 'traceback.txt'})"
+            )
+        if self.failed:
+            lines.append("  rerun with --retry-failed to run the failed ones again")
+        return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- refusals
+
+
+def refuse_drift(sweep_path: Path) -> None:
+    """Exit 2 with the field diff when the sweep no longer resolves as its lock says."""
+    from ablate.spec import sweep as sweep_mod
+
+    drift = sweep_mod.check_lock(sweep_path)
+    if not drift:
+        return
+    lines = []
+    for run_id, differences in drift:
+        for d in differences:
+            lines.append(f"{run_id}: {d.path}: locked {d.locked!r}, current {d.current!r}")
+    shown = "; ".join(lines[:20]) + (f"; ... {len(lines) - 20} more" if len(lines) > 20 else "")
+    raise UserError(
+        f"the sweep no longer resolves as its lock says ({len(lines)} field(s) drifted): {shown}; "
+        f"relock with `ablate lock {sweep_path}` if the change is meant",
+        file=str(sweep_path),
+    )
+
+
+def refuse_dirty(allow_dirty: bool) -> None:
+    """Exit 2 on a dirty ablate checkout, unless the user says so (then provenance records it)."""
+    from ablate.spec.record import provenance
+
+    git = provenance().git
+    if git.dirty and not allow_dirty:
+        raise UserError(
+            f"the ablate checkout has uncommitted changes (HEAD {str(git.commit)[:12]}): the runs could not be "
+            "reproduced from a commit; commit them, or pass --allow-dirty (the records then say dirty)"
+        )
+
+
+# --------------------------------------------------------------------------- the launch
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
+    if backend == "local":
+        from ablate.run.local import LocalPool
+
+        return LocalPool(workers)
+    if backend == "ray":
+        from ablate.run.ray_backend import RayPool
+
+        return RayPool(workers, address=address)
+    raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
+
+
+def prepare(options: LaunchOptions) -> tuple[str, list[RunDir]]:
+    """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order."""
+    from ablate.spec import sweep as sweep_mod
+
+    sweep = sweep_mod.load_sweep(options.sweep)
+    plan = sweep_mod.plan_sweep(
+        sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
+    )
+    refuse_drift(options.sweep)
+    refuse_dirty(options.allow_dirty)
+    paths = sweep_mod.materialize(plan, options.records)
+    return sweep.name, [RunDir(Path(p)) for p in paths]
+
+
+def launch(options: LaunchOptions) -> LaunchSummary:
+    """Run every planned run of ``options.sweep`` that is not done; see the module docstring."""
+    if options.workers is not None and options.workers < 1:
+        raise UserError(f"--workers {options.workers}: must be at least 1")
+    sweep_name, runs = prepare(options)
+    workers = options.workers or default_workers()
+    summary = LaunchSummary(sweep_name, options.records, options.backend, workers)
+    started = time.monotonic()
+    pool = open_pool(options.backend, workers, options.address)
+    try:
+        with LiveView(quiet=options.quiet) as view:
+            outcomes = schedule(
+                pool, runs, sweep_name, workers, view, retry_failed=options.retry_failed
+            )
+    finally:
+        pool.shutdown()
+    summary.wall_s = time.monotonic() - started
+    for run in runs:
+        status = run.read_status() or {}
+        outcome = outcomes.get(run.path.name)
+        summary.runs.append(
+            RunSummary(
+                run_id=run.path.name,
+                state=status.get("state", "planned"),
+                result=outcome.result if outcome else "already_done",
+                reason=status.get("reason") if status.get("state") != "done" else None,
+                train_seconds=outcome.train_seconds if outcome else None,
+                worker_seconds=outcome.worker_seconds if outcome else None,
+            )
+        )
+    return summary
+
+
+def schedule(
+    pool: Pool,
+    runs: list[RunDir],
+    sweep_name: str,
+    workers: int,
+    view: LiveView,
+    *,
+    retry_failed: bool,
+    refresh_s: float = 1.0,
+    tick_s: float = 0.2,
+) -> dict[str, RunOutcome]:
+    """Feed ``pool`` until every run has an outcome. Runs another process holds are waited for."""
+    # Only runs that had failed before this launch are retried, and once: a run that
+    # fails again here, or fails in a concurrent launch meanwhile, stays failed.
+    retry = {
+        r.path.name
+        for r in runs
+        if retry_failed and (r.read_status() or {}).get("state") == "failed"
+    }
+    pending: deque[RunDir] = deque()
+    outcomes: dict[str, RunOutcome] = {}
+    for run in runs:
+        state = (run.read_status() or {}).get("state")
+        if state == "done":
+            continue
+        if state == "failed" and run.path.name not in retry:
+            status = run.read_status() or {}
+            outcomes[run.path.name] = RunOutcome(
+                run.path.name, "already_failed", reason=status.get("reason")
+            )
+            continue
+        pending.append(run)
+    waiting: list[RunDir] = []
+    last_refresh = 0.0
+    while pending or waiting or pool.in_flight():
+        while pending and pool.capacity() > 0:
+            run = pending.popleft()
+            if lock_is_held(run):
+                waiting.append(run)
+                continue
+            pool.submit(run, retry_failed=run.path.name in retry)
+            retry.discard(run.path.name)
+        for run, outcome in pool.poll():
+            if outcome.result == "busy":
+                waiting.append(run)
+            else:
+                outcomes[run.path.name] = outcome
+        if waiting:
+            # Whoever held it finished or died; a fresh worker finds out which and acts.
+            freed = [r for r in waiting if not lock_is_held(r)]
+            waiting = [r for r in waiting if r not in freed]
+            pending.extend(freed)
+        now = time.monotonic()
+        if now - last_refresh >= refresh_s:
+            view.update(sweep_progress(sweep_name, runs, workers=workers))
+            last_refresh = now
+        time.sleep(tick_s)
+    view.update(sweep_progress(sweep_name, runs, workers=workers))
+    return outcomes
+
+
+def status_of(sweep: Path | str, records: Path) -> SweepProgress:
+    """The progress of a sweep from disk; ``sweep`` is a sweep file or a sweep name."""
+    from ablate.run.progress import runs_in
+
+    name = str(sweep)
+    path = Path(sweep)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        from ablate.spec import sweep as sweep_mod
+
+        name = sweep_mod.load_sweep(path).name
+    runs = runs_in(records, name)
+    if not runs:
+        raise UserError(
+            f"no runs of sweep {name!r} under {records}; launch it (or plan it with --records) first"
+        )
+    return sweep_progress(name, runs)

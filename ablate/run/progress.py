@@ -1,0 +1,259 @@
+"""Progress of a sweep, read from disk: the same table for the live view and ``ablate status``.
+
+Everything shown comes from the run directories (``status.json`` the trainer keeps
+current, ``record.json`` for totals), so a view of a sweep launched elsewhere, or on
+another node, or by a launcher that died, shows the same thing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from ablate.io import RunDir
+from ablate.run.journal import DisplayState, display_state
+
+
+@dataclass(frozen=True)
+class RunProgress:
+    """One run as a reader sees it. ``env_steps`` counts those done, of ``env_steps_total``."""
+
+    run_id: str
+    state: DisplayState
+    iteration: int
+    iterations: int | None
+    fps: float | None
+    level: int | None
+    env_steps: int
+    env_steps_total: int | None
+    reason: str | None
+    attempt: int | None
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SweepProgress:
+    """All runs of one sweep; ``eta_s`` from the measured fps of the runs now running."""
+
+    sweep: str
+    runs: tuple[RunProgress, ...]
+    eta_s: float | None
+
+    @property
+    def total(self) -> int:
+        return len(self.runs)
+
+    def count(self, state: str) -> int:
+        return sum(r.state == state for r in self.runs)
+
+    def to_json(self) -> dict[str, Any]:
+        counts = {s: self.count(s) for s in ("planned", "running", "interrupted", "done", "failed")}
+        return {
+            "sweep": self.sweep,
+            "total": self.total,
+            **counts,
+            "eta_s": self.eta_s,
+            "runs": [r.to_json() for r in self.runs],
+        }
+
+
+_TOTALS_CACHE: dict[Path, tuple[int | None, int | None]] = {}
+
+
+def _totals(run: RunDir) -> tuple[int | None, int | None]:
+    """(iterations, total env steps) from the record; records are immutable, so cached."""
+    if run.path not in _TOTALS_CACHE:
+        try:
+            config = json.loads(run.record.read_text())["config"]
+            budget = config.get("budget", {})
+            iterations = budget.get("iterations")
+            total = config.get("derived", {}).get("total_env_steps")
+            if total is None and iterations is not None:
+                total = iterations * budget.get("n_envs", 0) * budget.get("rollout_steps", 0)
+            _TOTALS_CACHE[run.path] = (iterations, total)
+        except (OSError, ValueError, KeyError, TypeError):
+            return (None, None)
+    return _TOTALS_CACHE[run.path]
+
+
+def run_progress(run: RunDir) -> RunProgress:
+    status = run.read_status() or {}
+    state = display_state(run)
+    iterations, total = _totals(run)
+    iterations = status.get("iterations") or iterations
+    iteration = int(status.get("iteration") or 0)
+    if state == "done" and iterations is not None:
+        iteration = iterations
+    steps = 0
+    if total is not None and iterations:
+        steps = total if state == "done" else int(total * min(iteration, iterations) / iterations)
+    return RunProgress(
+        run_id=run.path.name,
+        state=state,
+        iteration=iteration,
+        iterations=iterations,
+        fps=status.get("fps"),
+        level=status.get("level"),
+        env_steps=steps,
+        env_steps_total=total,
+        reason=status.get("reason") if state == "failed" else None,
+        attempt=status.get("attempt"),
+    )
+
+
+def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None) -> SweepProgress:
+    views = tuple(run_progress(r) for r in runs)
+    return SweepProgress(sweep, views, _eta(views, workers))
+
+
+def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
+    todo = [v for v in views if v.state in ("planned", "running", "interrupted")]
+    if not todo:
+        return 0.0
+    running = [v for v in views if v.state == "running" and v.fps]
+    if not running:
+        return None
+    remaining = sum((v.env_steps_total or 0) - v.env_steps for v in todo)
+    # The running runs' summed fps is the sweep's throughput while every worker is busy.
+    per_run = sum(v.fps or 0.0 for v in running) / len(running)
+    slots = min(workers or len(running), len(todo))
+    return remaining / (per_run * max(slots, 1))
+
+
+def runs_in(records: Path, sweep: str) -> list[RunDir]:
+    """Every run directory of ``sweep`` on disk, in run-id order."""
+    root = records / sweep
+    if not root.is_dir():
+        return []
+    return [RunDir(p) for p in sorted(root.iterdir()) if (p / "record.json").exists()]
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def _fmt_duration(seconds: float | None) -> str:
+    if seconds is None:
+        return "?"
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, s = divmod(rest, 60)
+    return f"{h}h{m:02d}m" if h else f"{m}m{s:02d}s"
+
+
+_STYLE = {
+    "done": "green",
+    "failed": "red",
+    "running": "cyan",
+    "interrupted": "yellow",
+    "planned": "dim",
+}
+
+
+def render_table(progress: SweepProgress) -> Any:
+    """A rich Table: one row per run, a caption with done of total and the ETA."""
+    from rich.table import Table
+
+    table = Table(title=f"sweep {progress.sweep}", caption=summary_line(progress), expand=False)
+    for col, justify in (
+        ("run", "left"),
+        ("state", "left"),
+        ("iteration", "right"),
+        ("fps", "right"),
+        ("level", "right"),
+        ("note", "left"),
+    ):
+        table.add_column(col, justify=justify)  # type: ignore[arg-type]
+    for r in progress.runs:
+        total = "?" if r.iterations is None else str(r.iterations)
+        table.add_row(
+            r.run_id,
+            f"[{_STYLE.get(r.state, '')}]{r.state}[/]",
+            f"{r.iteration}/{total}",
+            "" if r.fps is None else f"{r.fps:,.0f}",
+            "" if r.level is None else str(r.level),
+            r.reason or "",
+        )
+    return table
+
+
+def summary_line(progress: SweepProgress) -> str:
+    parts = [f"{progress.count('done')}/{progress.total} done"]
+    for state in ("running", "failed", "interrupted"):
+        if progress.count(state):
+            parts.append(f"{progress.count(state)} {state}")
+    if progress.count("done") < progress.total:
+        parts.append(f"ETA {_fmt_duration(progress.eta_s)}")
+    return ", ".join(parts)
+
+
+class PlainLog:
+    """Log lines for a non-terminal: one per state change, and a progress line every ``every_s``."""
+
+    def __init__(self, stream: TextIO | None = None, every_s: float = 30.0) -> None:
+        self.stream = stream or sys.stdout
+        self.every_s = every_s
+        self._last: dict[str, str] = {}
+        self._last_progress = time.monotonic()
+
+    def update(self, progress: SweepProgress) -> None:
+        now = time.monotonic()
+        periodic = now - self._last_progress >= self.every_s
+        for r in progress.runs:
+            changed = self._last.get(r.run_id) != r.state
+            if changed or (periodic and r.state == "running"):
+                self._line(r)
+            self._last[r.run_id] = r.state
+        if periodic:
+            self._last_progress = now
+            print(f"ablate: {summary_line(progress)}", file=self.stream, flush=True)
+
+    def _line(self, r: RunProgress) -> None:
+        total = "?" if r.iterations is None else r.iterations
+        extra = f" iteration {r.iteration}/{total}"
+        if r.fps is not None:
+            extra += f" fps {r.fps:.0f}"
+        if r.level is not None:
+            extra += f" level {r.level}"
+        if r.reason:
+            extra += f": {r.reason}"
+        print(f"ablate: {r.run_id} {r.state}{extra}", file=self.stream, flush=True)
+
+
+class LiveView:
+    """The rich live table on a terminal, :class:`PlainLog` lines otherwise, nothing with ``quiet``."""
+
+    def __init__(self, *, quiet: bool = False, stream: TextIO | None = None) -> None:
+        self.stream = stream or sys.stdout
+        self.quiet = quiet
+        self.tty = self.stream.isatty()
+        self._live: Any = None
+        self._plain = PlainLog(self.stream)
+
+    def __enter__(self) -> LiveView:
+        if not self.quiet and self.tty:
+            from rich.console import Console
+            from rich.live import Live
+
+            self._live = Live(
+                console=Console(file=self.stream), refresh_per_second=2, transient=False
+            )
+            self._live.__enter__()
+        return self
+
+    def update(self, progress: SweepProgress) -> None:
+        if self.quiet:
+            return
+        if self._live is not None:
+            self._live.update(render_table(progress))
+        else:
+            self._plain.update(progress)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._live is not None:
+            self._live.__exit__(None, None, None)

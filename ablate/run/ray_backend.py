@@ -1,0 +1,104 @@
+"""The Ray backend: each run one Ray task that declares the one CPU it uses.
+
+``address=None`` starts a local Ray instance with ``workers`` CPUs; an address joins
+an existing cluster (``ray start --head`` / ``ray start --address``; docs/cluster.md).
+Every node must see the records directory at the same path (a shared filesystem with
+``flock``): the run locks and the status journal live there.
+
+The only module that imports ray.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.run.worker import RunOutcome
+
+try:
+    import ray
+except ImportError:  # pragma: no cover - exercised by a subprocess test with ray hidden
+    ray = None  # type: ignore[assignment]
+
+
+def _require_ray() -> Any:
+    if ray is None:
+        raise UserError(
+            "--backend ray needs Ray, which is not installed: pip install 'ablate[ray]'"
+        )
+    return ray
+
+
+def _execute_in_task(run_path: str, retry_failed: bool) -> dict[str, Any]:
+    from ablate.run.worker import execute_run
+
+    return execute_run(Path(run_path), retry_failed=retry_failed).to_json()
+
+
+class RayPool:
+    """Submits runs as Ray tasks; ``capacity`` caps the tasks in flight at ``workers``."""
+
+    def __init__(
+        self, workers: int, *, address: str | None = None, retry_failed: bool = False
+    ) -> None:
+        rt = _require_ray()
+        self.workers = workers
+        self.retry_failed = retry_failed
+        self._started_here = not rt.is_initialized()
+        if self._started_here:
+            if address is None:
+                rt.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            else:
+                try:
+                    rt.init(address=address, log_to_driver=False)
+                except ConnectionError as err:
+                    raise UserError(
+                        f"--address {address}: cannot join the Ray cluster ({err})"
+                    ) from err
+        # Threads are pinned inside the task (ablate.run.worker.limit_threads); Ray also
+        # sets OMP_NUM_THREADS to the task's num_cpus. A killed worker is journalled as
+        # failed, not retried behind the user's back: --retry-failed decides.
+        self._task = rt.remote(num_cpus=1, max_retries=0)(_execute_in_task)
+        self._in_flight: dict[Any, RunDir] = {}
+
+    def __enter__(self) -> RayPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.shutdown()
+
+    def capacity(self) -> int:
+        return self.workers - len(self._in_flight)
+
+    def in_flight(self) -> int:
+        return len(self._in_flight)
+
+    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
+        retry = self.retry_failed if retry_failed is None else retry_failed
+        self._in_flight[self._task.remote(str(run.path), retry)] = run
+
+    def poll(self) -> list[tuple[RunDir, RunOutcome]]:
+        if not self._in_flight:
+            return []
+        ready, _ = ray.wait(list(self._in_flight), num_returns=len(self._in_flight), timeout=0)
+        finished = []
+        for ref in ready:
+            run = self._in_flight.pop(ref)
+            try:
+                outcome = RunOutcome.from_json(ray.get(ref))
+            except ray.exceptions.RayError as err:
+                from ablate.run.local import journal_lost_worker
+
+                how = f"Ray task lost ({type(err).__name__})"
+                outcome = journal_lost_worker(run, how, str(err)[-4000:])
+            finished.append((run, outcome))
+        return finished
+
+    def shutdown(self) -> None:
+        for ref in self._in_flight:
+            ray.cancel(ref, force=True)
+        self._in_flight.clear()
+        if self._started_here:
+            ray.shutdown()

@@ -1,0 +1,172 @@
+"""Execute one planned run: claim its lock, start it from scratch, train, journal the outcome.
+
+Both backends call :func:`execute_run`: the local pool in a fresh process per run
+(``python -m ablate.run.worker RUN_DIR``), Ray inside a task. A fresh process per run
+keeps a crash (SIGKILL, segfault, out of memory) to that one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import sys
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
+from ablate.run.journal import clear_attempt, hold_run_lock, write_failure
+
+#: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock.
+#: ``already_done``/``already_failed``: nothing to do (a failed run needs ``--retry-failed``).
+Result = Literal["done", "failed", "busy", "already_done", "already_failed"]
+
+THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one attempt at one run came to; ``train_seconds`` is the trainer's wall time."""
+
+    run_id: str
+    result: Result
+    reason: str | None = None
+    train_seconds: float | None = None
+    host: str | None = None
+    pid: int | None = None
+    worker_seconds: float | None = None  # the worker process's whole life, imports included
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, obj: dict[str, Any]) -> RunOutcome:
+        return cls(**obj)
+
+
+def limit_threads() -> None:
+    """One thread per worker: N workers on N cores must not each start N BLAS/torch threads."""
+    for name in THREAD_ENV:
+        os.environ.setdefault(name, "1")
+    import torch
+
+    torch.set_num_threads(1)
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:  # already set in this process (a reused Ray worker)
+        pass
+
+
+def execute_run(
+    run_path: Path, *, retry_failed: bool = False, log_to_run_dir: bool = False
+) -> RunOutcome:
+    """Run ``run_path`` unless it is done, failed (without ``retry_failed``) or held elsewhere.
+
+    A claimed run that is not done (planned, interrupted, or failed and retried) starts
+    from scratch: what an earlier attempt left is removed first. The trainer writes
+    ``running -> done|failed``; an exception it did not journal is journalled here.
+    """
+    run = RunDir(Path(run_path))
+    run_id = run.path.name
+    host, pid = socket.gethostname(), os.getpid()
+    with hold_run_lock(run) as claimed:
+        if not claimed:
+            return RunOutcome(run_id, "busy", host=host, pid=pid)
+        status = run.read_status() or {}
+        state = status.get("state", "planned")
+        if state == "done":
+            return RunOutcome(run_id, "already_done", host=host, pid=pid)
+        if state == "failed" and not retry_failed:
+            return RunOutcome(
+                run_id, "already_failed", reason=status.get("reason"), host=host, pid=pid
+            )
+        if log_to_run_dir:
+            _redirect_output(run.path / "worker.log")
+        clear_attempt(run)
+        started = time.time()
+        run.write_status(
+            "running",
+            attempt=int(status.get("attempt", 0)) + 1,
+            host=host,
+            pid=pid,
+            started_unix=started,
+            reason=None,
+        )
+        try:
+            limit_threads()
+            from ablate.learn.train import train_run
+
+            train_run(run.path)
+        except Exception as err:
+            _journal_exception(run, err)
+        seconds = time.time() - started
+        final = run.read_status() or {}
+        if final.get("state") == "done":
+            return RunOutcome(run_id, "done", train_seconds=seconds, host=host, pid=pid)
+        if final.get("state") != "failed":
+            write_failure(
+                run,
+                "the trainer returned without marking the run done",
+                "no exception was raised\n",
+            )
+            final = run.read_status() or {}
+        return RunOutcome(
+            run_id, "failed", reason=final.get("reason"), train_seconds=seconds, host=host, pid=pid
+        )
+
+
+def _journal_exception(run: RunDir, err: Exception) -> None:
+    text = traceback.format_exc()
+    status = run.read_status() or {}
+    if status.get("state") == "failed":  # the trainer journalled it; keep its reason
+        if not run.traceback.exists():
+            atomic_write_text(run.traceback, text)
+        return
+    reason = f"{type(err).__name__}: {err}".splitlines()[0][:500]
+    write_failure(run, reason, text)
+
+
+def _redirect_output(log: Path) -> None:
+    # Only after the claim: a worker that finds the run done or busy must not touch its files.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Linux: get SIGKILL when the launcher dies, so no orphan keeps training a run nobody waits for."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        pr_set_pdeathsig = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent_pid:  # the launcher died before prctl took effect
+        os._exit(1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ablate.run.worker", description=__doc__)
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument(
+        "--outcome", type=Path, required=True, help="where to write the RunOutcome JSON"
+    )
+    parser.add_argument("--retry-failed", action="store_true")
+    parser.add_argument("--parent-pid", type=int, default=None)
+    args = parser.parse_args(argv)
+    if args.parent_pid is not None:
+        _die_with_parent(args.parent_pid)
+    outcome = execute_run(args.run_dir, retry_failed=args.retry_failed, log_to_run_dir=True)
+    atomic_write_json(args.outcome, outcome.to_json())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
