@@ -27,4 +27,16 @@ from ablate.cli import report_cmds  # noqa: E402,F401  eval, report
 
 
 def main() -> None:
-    app()
+    """Entry point: bad input (``UserError``) is one line on stderr and exit code 2, no traceback.
+
+    typer/click usage errors (unknown option, missing argument) keep click's exit code 2.
+    """
+    import sys
+
+    from ablate.errors import UserError
+
+    try:
+        app()
+    except UserError as err:
+        print(f"ablate: error: {err}", file=sys.stderr)
+        sys.exit(err.exit_code)

@@ -1,5 +1,245 @@
-"""Commands registered on the typer app (owner: see docs/architecture.md)."""
+"""``ablate plan``, ``diff``, ``lock``, ``check`` and ``show`` (owner: spec layer).
+
+None of these imports torch or ray (tests/spec/test_importtime.py proves it); the spec
+modules are imported inside the command bodies so that ``ablate --help`` stays light.
+"""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+
 from ablate.cli import app, bench_app  # noqa: F401
+
+RECORDS_DEFAULT = Path("run_records")
+SWEEPS_DEFAULT = Path("sweeps")
+
+
+def _echo_json(obj: Any) -> None:
+    typer.echo(json.dumps(obj, indent=2, sort_keys=False, default=str))
+
+
+def _value(v: Any) -> str:
+    from ablate.spec.diff import format_value
+
+    return format_value(v)
+
+
+@app.command()
+def plan(
+    sweep: Path = typer.Argument(..., help="sweep YAML file"),
+    seeds: int | None = typer.Option(None, "--seeds", help="seeds 1..N (overrides the sweep's)"),
+    budget: str | None = typer.Option(
+        None, "--budget", help="a named budget of the sweep (smoke, quick, ...); 'none': no budget"
+    ),
+    sets: list[str] = typer.Option(
+        [], "--set", help="PATH=VALUE override (value read as YAML), repeatable"
+    ),
+    records: Path | None = typer.Option(
+        None,
+        "--records",
+        help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Resolve a sweep into its run matrix; nothing is run."""
+    from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+
+    p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    dirs: list[Path] = []
+    before: set[Path] = set()
+    if records is not None:
+        before = {d for d in (records / p.sweep.name).glob("*") if (d / "record.json").exists()}
+        dirs = materialize(p, records)
+    if as_json:
+        out = p.summary()
+        if records is not None:
+            out["run_dirs"] = [str(d) for d in dirs]
+        _echo_json(out)
+        return
+    typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
+    if p.sets:
+        typer.echo(f"overrides: {', '.join(p.sets)}")
+    typer.echo(f"varied: {p.varied} = {' | '.join(_value(v) for v in p.values)}")
+    typer.echo(f"held constant: {p.held_constant} fields; seeds: {', '.join(map(str, p.seeds))}")
+    width = max(len(r.run_id) for r in p.runs)
+    vwidth = max(6, *(len(_value(r.value)) for r in p.runs))
+    typer.echo(f"{'run id':<{width}}  {'value':<{vwidth}}  seed  hash")
+    for r in p.runs:
+        typer.echo(
+            f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
+        )
+    typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    if records is not None:
+        new = [d for d in dirs if d not in before]
+        typer.echo(
+            f"materialised {len(dirs)} runs under {records / p.sweep.name} "
+            f"({len(new)} new, {len(dirs) - len(new)} already there)"
+        )
+
+
+@app.command()
+def diff(
+    a: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
+    b: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
+    ignore: list[str] = typer.Option(
+        [], "--ignore", help="field path not to count (and all under it), repeatable"
+    ),
+    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Compare two runs field by field: exit 0 'comparable' (<= 1 field differs), 1 'refused'."""
+    from ablate.spec.diff import confounds, diff_records, group_by_section, load_comparable
+
+    rec_a = load_comparable(a, records_dir=records)
+    rec_b = load_comparable(b, records_dir=records)
+    result = diff_records(rec_a, rec_b, ignore=ignore)
+    if as_json:
+        _echo_json(result.to_json())
+    else:
+        n = len(result.differences)
+        if n == 0:
+            typer.echo(f"comparable: no field differs between {a} and {b}")
+        elif n == 1:
+            d = result.differences[0]
+            typer.echo(
+                f"comparable: exactly one field differs: {d.path}: {_value(d.a)} vs {_value(d.b)}"
+            )
+        else:
+            names = confounds(result.differences)
+            typer.echo(f"refused: {n} fields differ ({len(names)} settings: {', '.join(names)})")
+            typer.echo(f"  a = {a}\n  b = {b}")
+            for section, diffs in group_by_section(result.differences).items():
+                typer.echo(f"[{section}]")
+                shown = diffs if len(diffs) <= 12 else diffs[:10]
+                for d in shown:
+                    typer.echo(f"  {d.path}: {_value(d.a)} vs {_value(d.b)}")
+                if len(shown) < len(diffs):
+                    typer.echo(
+                        f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
+                    )
+        if result.derived:
+            typer.echo(
+                f"derived (follows from the config, not counted): {len(result.derived)} fields"
+            )
+            for d in result.derived[:12]:
+                typer.echo(f"  {d.path}: {_value(d.a)} vs {_value(d.b)}")
+            if len(result.derived) > 12:
+                typer.echo(f"  ... and {len(result.derived) - 12} more (--json lists all)")
+        if result.ignored:
+            typer.echo(
+                f"ignored: {', '.join(result.ignored)} ({len(result.ignored_differences)} differing fields not counted)"
+            )
+    if not result.comparable:
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def lock(sweeps: list[Path] = typer.Argument(..., help="sweep YAML files")) -> None:
+    """Write <sweep>.lock.json beside each sweep: the resolved config of every planned run, every budget."""
+    from ablate.spec.lock import lock_sweep
+
+    for s in sweeps:
+        out = lock_sweep(s)
+        doc = json.loads(out.read_text())
+        n = sum(len(p["runs"]) for p in doc["plans"])
+        budgets = ", ".join(p["budget"] or "none" for p in doc["plans"])
+        typer.echo(f"locked {s} -> {out} ({n} runs; budgets {budgets})")
+
+
+@app.command()
+def check(
+    sweeps: list[Path] = typer.Argument(
+        None, help="sweep YAMLs (default: every sweep under sweeps/ with a lock)"
+    ),
+    records: Path | None = typer.Option(
+        None, "--records", help="also verify the hash of every record under DIR"
+    ),
+    sweeps_dir: Path = typer.Option(
+        SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Re-resolve locked sweeps with the current code: exit 0 when nothing drifted, 1 when anything did."""
+    from ablate.spec.lock import check_locks, default_locked_sweeps
+
+    paths = list(sweeps) if sweeps else default_locked_sweeps(sweeps_dir)
+    report = check_locks(paths, records_dir=records)
+    if as_json:
+        _echo_json(report.to_json())
+    else:
+        if not paths:
+            typer.echo(f"no locked sweeps under {sweeps_dir}")
+        drifted = [r for r in report.runs if r.differences]
+        for r in drifted:
+            typer.echo(f"drift: {r.run_id} (budget {r.budget or 'none'})")
+            for d in r.differences[:20]:
+                typer.echo(f"  {d.path}: locked {_value(d.a)}, current {_value(d.b)}")
+            if len(r.differences) > 20:
+                typer.echo(f"  ... and {len(r.differences) - 20} more (--json lists all)")
+        for rec in report.records:
+            if not rec.ok:
+                typer.echo(f"bad record: {rec.error}")
+        n_ok = sum(r.ok for r in report.records)
+        summary = f"{len(report.runs) - len(drifted)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        if records is not None:
+            summary += f"; {n_ok}/{len(report.records)} records verify under {records}"
+        typer.echo(("drift: " if report.drift else "ok: ") + summary)
+    if report.drift:
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def show(
+    run: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
+    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
+) -> None:
+    """Print a run record, readable: identity, provenance, dims, then the full config."""
+    import yaml
+
+    from ablate.spec.diff import load_comparable
+    from ablate.spec.record import record_dict
+
+    rec = load_comparable(run, records_dir=records)
+    if as_json:
+        _echo_json(record_dict(rec))
+        return
+    c, p = rec.config, rec.provenance
+    if rec.run is not None:
+        varied = (
+            f", {rec.run.varied.path} = {_value(rec.run.varied.value)}" if rec.run.varied else ""
+        )
+        typer.echo(f"run {rec.run.run_id} (sweep {rec.run.sweep}{varied})")
+    typer.echo(f"config_hash {rec.config_hash}")
+    dirty = " (dirty, diff " + (p.git.diff_sha256 or "")[:12] + ")" if p.git.dirty else ""
+    typer.echo(f"git {p.git.commit or 'unknown'}{dirty}; created {p.created_utc} on {p.host}")
+    typer.echo("versions " + ", ".join(f"{k} {v}" for k, v in p.versions.items()))
+    d = c.derived
+    typer.echo(
+        f"robot {c.robot.name} ({c.robot.mjcf}); seed {c.seed}; critic {c.critic.topology} "
+        f"({d.n_critics} critic{'s' if d.n_critics > 1 else ''})"
+    )
+    typer.echo(f"{'branch':<6}  joints  obs  action (applied)  actor params  critic params")
+    for name, b in (("loco", d.loco), ("arm", d.arm)):
+        typer.echo(
+            f"{name:<6}  {len(b.joints):>6}  {b.obs:>3}  {b.action:>6} ({b.action_applied:>2})     "
+            f"{b.actor_params:>12,}  {b.critic_params:>13,}"
+        )
+    if d.unified_critic_params:
+        typer.echo(
+            f"unified critic: {d.unified_critic_obs} obs, {d.unified_critic_params:,} params"
+        )
+    typer.echo(
+        f"budget {c.budget.n_envs} envs x {c.budget.rollout_steps} steps x {c.budget.iterations} iterations "
+        f"= {d.total_env_steps:,} env steps; policy dt {d.policy_dt} s, episode {d.episode_steps} steps"
+    )
+    assert c.curriculum.levels is not None
+    typer.echo(f"curriculum {c.curriculum.schedule}: {len(c.curriculum.levels)} levels")
+    typer.echo("--- config")
+    config = c.model_dump(mode="json")
+    config.pop("derived")
+    typer.echo(yaml.safe_dump(config, sort_keys=False, width=120).rstrip())

@@ -1,0 +1,223 @@
+"""Locks: the resolved configs of every planned run, frozen beside the sweep; drift checks.
+
+``<sweep>.lock.json`` holds, for the unbudgeted plan and each named budget, every run's
+id, seed, varied value, config hash and full resolved config (provenance is left out: a
+lock pins what runs, not when or where it was planned). ``check_locks`` re-plans with the
+current code and reports every field that no longer matches; a changed default in the
+code is drift as much as an edited sweep is.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ablate.errors import UserError
+from ablate.io import atomic_write_text
+from ablate.spec.diff import Difference, compare_data
+from ablate.spec.loading import read_text_file
+from ablate.spec.paths import ABSENT
+from ablate.spec.record import LOCATION_FIELDS, canonical_json, config_hash, read_record
+from ablate.spec.sweep import NO_BUDGET, Plan, load_sweep, plan_sweep
+
+LOCK_VERSION = 1
+LOCK_SUFFIX = ".lock.json"
+
+
+def lock_path_for(sweep_path: Path) -> Path:
+    """``sweeps/critic_only.yaml`` -> ``sweeps/critic_only.lock.json``."""
+    return sweep_path.with_name(sweep_path.stem + LOCK_SUFFIX)
+
+
+def _plan_entry(plan: Plan) -> dict[str, Any]:
+    return {
+        "budget": plan.budget,
+        "runs": [
+            {
+                "run_id": r.run_id,
+                "seed": r.seed,
+                "value": r.value,
+                "config_hash": r.config_hash,
+                "config": r.record.config.model_dump(mode="json"),
+            }
+            for r in plan.runs
+        ],
+    }
+
+
+def _current_plans(sweep_path: Path) -> tuple[str, list[Plan]]:
+    sweep = load_sweep(sweep_path)
+    names: list[str] = [NO_BUDGET, *sweep.budgets]
+    return sweep.name, [plan_sweep(sweep, budget=name) for name in names]
+
+
+def lock_document(sweep_path: Path) -> dict[str, Any]:
+    name, plans = _current_plans(sweep_path)
+    return {
+        "lock_version": LOCK_VERSION,
+        "sweep": name,
+        "sweep_file": sweep_path.name,
+        "plans": [_plan_entry(p) for p in plans],
+    }
+
+
+def lock_sweep(path: Path) -> Path:
+    """Plan every budget of the sweep at ``path`` and write its lock atomically; returns the lock path."""
+    path = Path(path)
+    doc = lock_document(path)
+    out = lock_path_for(path)
+    atomic_write_text(out, json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n")
+    return out
+
+
+@dataclass(frozen=True)
+class RunDrift:
+    run_id: str
+    sweep: str
+    budget: str | None
+    differences: list[Difference]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "run_id": self.run_id,
+            "sweep": self.sweep,
+            "budget": self.budget,
+            "differences": [d.to_json("locked", "current") for d in self.differences],
+        }
+
+
+@dataclass(frozen=True)
+class RecordCheck:
+    path: str
+    ok: bool
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class DriftReport:
+    runs: list[RunDrift]
+    records: list[RecordCheck] = field(default_factory=list)
+    locks: list[str] = field(default_factory=list)
+
+    @property
+    def drift(self) -> bool:
+        return any(r.differences for r in self.runs) or any(not r.ok for r in self.records)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "drift": self.drift,
+            "locks": list(self.locks),
+            "runs": [r.to_json() for r in self.runs],
+            "records": [{"path": r.path, "ok": r.ok, "error": r.error} for r in self.records],
+        }
+
+
+def _read_lock(lock: Path) -> dict[str, Any]:
+    text = read_text_file(lock, what="lock file")
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise UserError(
+            f"is not valid JSON (line {exc.lineno}: {exc.msg}); relock it", file=str(lock)
+        ) from None
+    if not isinstance(doc, dict) or doc.get("lock_version") != LOCK_VERSION or "plans" not in doc:
+        raise UserError(
+            f"is not an ablate lock (version {LOCK_VERSION}); relock it", file=str(lock)
+        )
+    for pi, plan in enumerate(doc["plans"]):
+        for ri, run in enumerate(plan["runs"]):
+            if config_hash(run["config"]) != run["config_hash"]:
+                raise UserError(
+                    "config does not match its config_hash: the lock was edited by hand; "
+                    "relock with `ablate lock`",
+                    file=str(lock),
+                    field=f"plans[{pi}].runs[{ri}]",
+                )
+    return doc
+
+
+def _strip_location(config: dict[str, Any]) -> dict[str, Any]:
+    config = json.loads(json.dumps(config))
+    for path in LOCATION_FIELDS:
+        section, _, key = path.partition(".")
+        config.get(section, {}).pop(key, None)
+    return config
+
+
+def _run_key(budget: str | None, value: Any, seed: int) -> str:
+    return canonical_json([budget, value, seed])
+
+
+def _sweep_and_lock(path: Path) -> tuple[Path, Path]:
+    if path.name.endswith(LOCK_SUFFIX):
+        lock = path
+        sweep = path.with_name(path.name[: -len(LOCK_SUFFIX)] + ".yaml")
+    else:
+        sweep, lock = path, lock_path_for(path)
+    if not lock.exists():
+        raise UserError(
+            f"has no lock ({lock}); write one with `ablate lock {sweep}`", file=str(sweep)
+        )
+    return sweep, lock
+
+
+def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> DriftReport:
+    """Re-plan each sweep (a sweep YAML or its lock path) and compare with its lock.
+
+    ``records_dir``: also verify the hash of every record.json under it. The report has a
+    ``RunDrift`` per locked or current run (empty ``differences`` when it matches).
+    """
+    runs: list[RunDrift] = []
+    locks: list[str] = []
+    for p in paths:
+        sweep_path, lock = _sweep_and_lock(Path(p))
+        locks.append(str(lock))
+        doc = _read_lock(lock)
+        name, plans = _current_plans(sweep_path)
+        current: dict[str, tuple[str, dict[str, Any], str | None]] = {}
+        for plan in plans:
+            for r in plan.runs:
+                current[_run_key(plan.budget, r.value, r.seed)] = (
+                    r.run_id,
+                    r.record.config.model_dump(mode="json"),
+                    plan.budget,
+                )
+        locked: dict[str, tuple[str, dict[str, Any], str | None]] = {}
+        for plan_doc in doc["plans"]:
+            for r in plan_doc["runs"]:
+                locked[_run_key(plan_doc["budget"], r["value"], r["seed"])] = (
+                    r["run_id"],
+                    r["config"],
+                    plan_doc["budget"],
+                )
+        for key in list(locked) + [k for k in current if k not in locked]:
+            if key not in current:
+                run_id, _, budget = locked[key]
+                diffs = [Difference("(run)", run_id, ABSENT)]
+            elif key not in locked:
+                run_id, _, budget = current[key]
+                diffs = [Difference("(run)", ABSENT, run_id)]
+            else:
+                run_id, lconf, budget = locked[key]
+                cur_id, cconf, _ = current[key]
+                diffs = compare_data(_strip_location(lconf), _strip_location(cconf))
+                if cur_id != run_id:
+                    diffs.insert(0, Difference("run_id", run_id, cur_id))
+            runs.append(RunDrift(run_id=run_id, sweep=name, budget=budget, differences=diffs))
+    records: list[RecordCheck] = []
+    if records_dir is not None:
+        for rec in sorted(Path(records_dir).glob("*/*/record.json")):
+            try:
+                read_record(rec)
+                records.append(RecordCheck(str(rec), True))
+            except UserError as err:
+                records.append(RecordCheck(str(rec), False, str(err)))
+    return DriftReport(runs=runs, records=records, locks=locks)
+
+
+def default_locked_sweeps(sweeps_dir: Path) -> list[Path]:
+    """Every sweep YAML under ``sweeps_dir`` that has a lock beside it."""
+    return sorted(p for p in Path(sweeps_dir).rglob("*.yaml") if lock_path_for(p).exists())
