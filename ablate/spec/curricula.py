@@ -122,6 +122,7 @@ def paper_s6u_40() -> tuple[CurriculumLevel, ...]:
         for k in range(10):
             index = phase * 10 + k
             vx, vy, vyaw = _r(0.05 * k), _r(0.008 * k), _r(0.015 * k)
+            # 0.0 - x, not -x: a -0.0 would read as a difference in canonical JSON
             height = 0.15 + (_r(0.02 * k) if phase == 3 else 0.0)
             if phase == 0:
                 orient: float | None = None
@@ -131,10 +132,10 @@ def paper_s6u_40() -> tuple[CurriculumLevel, ...]:
                 orient = 1.0
             levels.append(
                 CurriculumLevel(
-                    commands=CommandRanges(vx=(0.0, vx), vy=(-vy, vy), vyaw=(-vyaw, vyaw)),
+                    commands=CommandRanges(vx=(0.0, vx), vy=(0.0 - vy, vy), vyaw=(0.0 - vyaw, vyaw)),
                     target=TargetSampling(
                         radius=(0.18, 0.28),
-                        height=(_r(-height), _r(height)),
+                        height=(_r(0.0 - height), _r(height)),
                         mode="relative" if k < 5 else "mixed",
                     ),
                     pos_threshold=reach_threshold[k] if phase == 0 else 0.05,
