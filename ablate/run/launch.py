@@ -22,10 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
+from filelock import FileLock
+
 from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
-from ablate.run.progress import LiveView, SweepProgress, sweep_progress
+from ablate.run.progress import LiveView, SweepProgress, one_line, sweep_progress
 from ablate.run.worker import RunOutcome
 
 Backend = Literal["local", "ray"]
@@ -127,22 +129,34 @@ class LaunchSummary:
 
 
 def refuse_drift(sweep_path: Path) -> None:
-    """Exit 2 with the field diff when the sweep no longer resolves as its lock says."""
-    from ablate.spec import sweep as sweep_mod
+    """Exit 2 with the field diff when the sweep no longer resolves as its lock says.
 
-    drift = sweep_mod.check_lock(sweep_path)
-    if not drift:
+    A sweep without a lock has nothing to drift from and launches (``ablate lock`` makes one).
+    """
+    from ablate.spec.lock import check_locks, lock_path_for
+
+    if not lock_path_for(sweep_path).exists():
         return
-    lines = []
-    for run_id, differences in drift:
-        for d in differences:
-            lines.append(f"{run_id}: {d.path}: locked {d.locked!r}, current {d.current!r}")
-    shown = "; ".join(lines[:20]) + (f"; ... {len(lines) - 20} more" if len(lines) > 20 else "")
+    report = check_locks([sweep_path])
+    lines = [
+        f"{r.run_id}: {d.path}: locked {_show(d.a)}, current {_show(d.b)}"
+        for r in report.runs
+        for d in r.differences
+    ]
+    if not lines:
+        return
+    shown = "; ".join(lines[:12]) + (f"; ... {len(lines) - 12} more" if len(lines) > 12 else "")
     raise UserError(
-        f"the sweep no longer resolves as its lock says ({len(lines)} field(s) drifted): {shown}; "
-        f"relock with `ablate lock {sweep_path}` if the change is meant",
+        f"drifted from its lock {lock_path_for(sweep_path)} in {len(lines)} field(s): {shown}; "
+        f"nothing was launched; if the change is meant, relock with `ablate lock {sweep_path}`",
         file=str(sweep_path),
     )
+
+
+def _show(value: Any) -> str:
+    from ablate.spec.paths import ABSENT
+
+    return "<absent>" if value is ABSENT else repr(value)
 
 
 def refuse_dirty(allow_dirty: bool) -> None:
@@ -186,7 +200,12 @@ def prepare(options: LaunchOptions) -> tuple[str, list[RunDir]]:
     )
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
-    paths = sweep_mod.materialize(plan, options.records)
+    # Two launches materialising at once must not both find a record missing and both
+    # write it: the second would rewrite a record whose run the first already started.
+    sweep_dir = options.records / sweep.name
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    with FileLock(sweep_dir / ".materialize.lock"):
+        paths = sweep_mod.materialize(plan, options.records)
     return sweep.name, [RunDir(Path(p)) for p in paths]
 
 
@@ -215,7 +234,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                 run_id=run.path.name,
                 state=status.get("state", "planned"),
                 result=outcome.result if outcome else "already_done",
-                reason=status.get("reason") if status.get("state") != "done" else None,
+                reason=one_line(status.get("reason")) if status.get("state") != "done" else None,
                 train_seconds=outcome.train_seconds if outcome else None,
                 worker_seconds=outcome.worker_seconds if outcome else None,
             )

@@ -109,6 +109,9 @@ class LocalPool:
                 return RunOutcome.from_json(json.loads(worker.outcome_file.read_text()))
             worker.stderr.seek(0)
             tail = worker.stderr.read()[-4000:].decode("utf-8", "replace")
+            log = worker.run.path / "worker.log"  # where a worker writes once it holds the run
+            if log.exists():
+                tail += log.read_bytes()[-4000:].decode("utf-8", "replace")
             return journal_lost_worker(worker.run, describe_exit(code), tail)
         finally:
             worker.stderr.close()

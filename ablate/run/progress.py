@@ -102,9 +102,17 @@ def run_progress(run: RunDir) -> RunProgress:
         level=status.get("level"),
         env_steps=steps,
         env_steps_total=total,
-        reason=status.get("reason") if state == "failed" else None,
+        reason=one_line(status.get("reason")) if state == "failed" else None,
         attempt=status.get("attempt"),
     )
+
+
+def one_line(reason: str | None, limit: int = 160) -> str | None:
+    """A reason as one display line (a trainer's reason may carry a tensor dump)."""
+    if reason is None:
+        return None
+    first = reason.strip().splitlines()[0] if reason.strip() else ""
+    return first if len(first) <= limit else first[: limit - 3] + "..."
 
 
 def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None) -> SweepProgress:
@@ -156,19 +164,17 @@ _STYLE = {
 
 
 def render_table(progress: SweepProgress) -> Any:
-    """A rich Table: one row per run, a caption with done of total and the ETA."""
+    """A rich renderable: one row per run, done of total and the ETA, then each failure's reason."""
+    from rich.console import Group
+    from rich.markup import escape
     from rich.table import Table
+    from rich.text import Text
 
     table = Table(title=f"sweep {progress.sweep}", caption=summary_line(progress), expand=False)
-    for col, justify in (
-        ("run", "left"),
-        ("state", "left"),
-        ("iteration", "right"),
-        ("fps", "right"),
-        ("level", "right"),
-        ("note", "left"),
-    ):
-        table.add_column(col, justify=justify)  # type: ignore[arg-type]
+    table.add_column("run", no_wrap=True)
+    table.add_column("state", no_wrap=True, min_width=11)
+    for name in ("iteration", "fps", "level"):
+        table.add_column(name, no_wrap=True, justify="right")
     for r in progress.runs:
         total = "?" if r.iterations is None else str(r.iterations)
         table.add_row(
@@ -177,9 +183,13 @@ def render_table(progress: SweepProgress) -> Any:
             f"{r.iteration}/{total}",
             "" if r.fps is None else f"{r.fps:,.0f}",
             "" if r.level is None else str(r.level),
-            r.reason or "",
         )
-    return table
+    reasons = [
+        Text.from_markup(f"[red]failed[/] {escape(r.run_id)}: {escape(r.reason or '')}")
+        for r in progress.runs
+        if r.state == "failed"
+    ]
+    return Group(table, *reasons)
 
 
 def summary_line(progress: SweepProgress) -> str:
@@ -187,7 +197,7 @@ def summary_line(progress: SweepProgress) -> str:
     for state in ("running", "failed", "interrupted"):
         if progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
-    if progress.count("done") < progress.total:
+    if any(progress.count(s) for s in ("planned", "running", "interrupted")):
         parts.append(f"ETA {_fmt_duration(progress.eta_s)}")
     return ", ".join(parts)
 
