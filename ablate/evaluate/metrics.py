@@ -103,6 +103,10 @@ class ModeAccumulator:
         """Targets spawned in ``env_ids`` (k,) at the start or after an outcome."""
         self._open[np.asarray(env_ids, dtype=np.intp)] = True
 
+    def close(self, env_ids: np.ndarray) -> None:
+        """Targets in ``env_ids`` (k,) that end without an outcome (their episode's time limit): not counted."""
+        self._open[np.asarray(env_ids, dtype=np.intp)] = False
+
     def step(
         self,
         dist: np.ndarray,

@@ -1,0 +1,266 @@
+"""The standardized evaluation of one trained run: eval.json and eval.mcap.
+
+``evaluate_run(run_dir, modes)`` loads the run's final policy, builds the task from the
+record's evaluation protocol (``LocoManipVecEnv(..., protocol_mode=mode)``: the
+protocol's seed, support and target rules, no curriculum), steps it
+``protocol.steps_per_mode`` times with deterministic actions, and accounts every step
+with :class:`ablate.evaluate.metrics.ModeAccumulator`.
+
+Matched targets: the env draws every target from its own random stream, seeded by the
+protocol alone, and each target consumes the same draws whatever the policy does. So
+the i-th target of every policy is the i-th candidate of one sequence (pushed, like any
+target, to at least ``min_target_distance`` from the end-effector where it was).
+``target_sequence_sha256`` hashes that candidate sequence, as many candidates as the
+protocol can ever use (one per step, plus the first), so it is the same number for
+every policy evaluated under one protocol, and anyone can recompute it.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ablate.errors import UserError
+from ablate.evaluate import metrics
+from ablate.evaluate.protocol import EVAL_SCHEMA_VERSION, protocol_dict, protocol_hash
+from ablate.io import RunDir, atomic_write_bytes, atomic_write_json
+from ablate.spec.record import read_record
+
+EVAL_TOPIC = "/eval/step"
+
+
+def candidate_targets(env: Any, count: int) -> np.ndarray:
+    """The first ``count`` targets (count, 3) the env's protocol stream yields, before any push.
+
+    Drawn from a copy of the env's target generator taken before its first reset, by the
+    env's own sampler with the end-effector placed far outside the workspace (so the
+    minimum-distance push never applies).
+    """
+    from ablate.sim.reaching import sample_targets
+
+    rng = copy.deepcopy(env._rng_target)  # the env's stream, untouched
+    far = np.full((1, 3), 1e3)
+    target = env.task_level.target
+    return np.concatenate([sample_targets(rng, far, target) for _ in range(count)], axis=0)
+
+
+class _McapLog:
+    """One JSON message per step on ``/eval/step``: mode, step, ee, target, base, joints, outcome."""
+
+    def __init__(self) -> None:
+        import io
+
+        from mcap.writer import Writer
+
+        self.buf = io.BytesIO()
+        self.writer = Writer(self.buf)
+        self.writer.start(profile="", library="ablate")
+        schema = {
+            "type": "object",
+            "properties": {
+                "mode": {"type": "string"},
+                "step": {"type": "integer"},
+                "ee_body": {"type": "array", "items": {"type": "number"}},
+                "target_body": {"type": "array", "items": {"type": "number"}},
+                "base_pos": {"type": "array", "items": {"type": "number"}},
+                "joint_pos": {"type": "array", "items": {"type": "number"}},
+                "outcome": {"type": "string"},
+            },
+        }
+        sid = self.writer.register_schema(
+            "ablate.eval.step", "jsonschema", json.dumps(schema).encode()
+        )
+        self.channel = self.writer.register_channel(EVAL_TOPIC, "json", sid)
+        self.t = 0
+
+    def add(self, row: dict[str, Any]) -> None:
+        # log time: a step counter in ns, not the wall clock, so equal evaluations give equal bytes
+        self.writer.add_message(
+            self.channel, log_time=self.t, publish_time=self.t, data=json.dumps(row).encode()
+        )
+        self.t += 1
+
+    def finish(self) -> bytes:
+        self.writer.finish()
+        return self.buf.getvalue()
+
+
+def evaluate_mode(
+    config: Any,
+    policy: Any,
+    mode: str,
+    log: _McapLog | None = None,
+    frames: list[np.ndarray] | None = None,
+) -> dict[str, Any]:
+    """Run one protocol mode; returns its eval.json section."""
+    from ablate.sim.frame import gather
+    from ablate.sim.vec_env import LocoManipVecEnv
+
+    protocol = config.evaluation
+    env = LocoManipVecEnv(config, seed=protocol.seed, protocol_mode=mode)
+    n = env.num_envs
+    steps = protocol.steps_per_mode
+    candidates = candidate_targets(env, steps * n + n)
+    acc = metrics.ModeAccumulator(mode, metrics.ReachCriteria.from_protocol(protocol), n)
+    a_loco = env.applied_dims["loco"]
+    obs = env.reset()
+    env.reset_counters()
+    acc.spawn(np.arange(n))
+    truncated_targets = 0
+    render_every = max(1, steps // 8) if frames is not None else 0
+    renderer = _Renderer(env) if frames is not None else None
+    for k in range(steps):
+        target = env.target_body.copy()
+        spawn_ee = env.ee_at_spawn.copy()
+        since = env.steps_since_spawn + 1
+        actions = policy(obs)
+        obs, _, dones, _ = env.step(actions)
+        truncated = env.truncated & dones
+        fell = dones & ~truncated
+        ee = env.ee_pos_body
+        frame = gather(env.sim, env.b, slice(None), env.free_qadr, env.free_dadr)
+        velocity = np.concatenate([frame.lin_vel[:, :2], frame.ang_vel[:, 2:3]], axis=1)
+        outcome = acc.step(
+            np.linalg.norm(ee - target, axis=1),
+            np.linalg.norm(ee - spawn_ee, axis=1),
+            since,
+            fell,
+            env.last_applied_actions[:, a_loco:],
+            command=env.commands if mode == "walking" else None,
+            base_velocity=velocity if mode == "walking" else None,
+        )
+        # A target open when its episode's time limit resets the env ends uncounted.
+        cut = truncated & (outcome == metrics.NONE)
+        truncated_targets += int(cut.sum())
+        acc.close(np.flatnonzero(cut))
+        acc.spawn(np.flatnonzero((outcome != metrics.NONE) | dones))
+        if log is not None:
+            joints = env.b.qpos[:, env.joint_qadr]
+            for i in range(n):
+                log.add(
+                    {
+                        "mode": mode,
+                        "env": i,
+                        "step": k,
+                        "ee_body": ee[i].tolist(),
+                        "target_body": target[i].tolist(),
+                        "base_pos": frame.base_pos[i].tolist(),
+                        "joint_pos": joints[i].tolist(),
+                        "outcome": metrics.OUTCOME_NAMES[int(outcome[i])],
+                    }
+                )
+        if renderer is not None and frames is not None and k % render_every == 0:
+            frames.append(renderer.render(mode))
+    result = acc.result()
+    result["targets_cut_by_episode_end"] = truncated_targets
+    result["env_counters"] = {k: int(v) for k, v in env.counters.items()}
+    result["target_sequence_sha256"] = metrics.target_sequence_sha256(candidates)
+    result["candidate_targets"] = int(candidates.shape[0])
+    env.close()
+    return result
+
+
+class _Renderer:
+    """Offscreen frames of env 0 through MuJoCo's renderer (EGL/OSMesa as MUJOCO_GL says)."""
+
+    def __init__(self, env: Any, width: int = 320, height: int = 240) -> None:
+        import mujoco
+
+        self.env = env
+        self.mujoco = mujoco
+        self.model = env.sim.model
+        try:
+            self.renderer = mujoco.Renderer(self.model, height, width)
+        except Exception as exc:
+            raise UserError(
+                f"--render needs an OpenGL backend and none could be created ({exc}); on a machine "
+                "without a GPU: apt-get install libosmesa6 and set MUJOCO_GL=osmesa"
+            ) from None
+        self.data = mujoco.MjData(self.model)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 2.2
+        self.camera.elevation = -15.0
+        self.camera.azimuth = 150.0
+
+    def render(self, mode: str) -> np.ndarray:
+        from ablate.sim.frame import gather
+
+        env, mj = self.env, self.mujoco
+        env.batch.get_data(0, self.data)
+        frame = gather(env.sim, env.b, np.array([0]), env.free_qadr, env.free_dadr)
+        target_world = frame.shoulder_world[0] + frame.base_rot[0] @ env.target_body[0]
+        self.data.mocap_pos[env.sim.target_mocap] = target_world
+        mj.mj_forward(self.model, self.data)
+        self.camera.lookat[:] = frame.base_pos[0]
+        self.renderer.update_scene(self.data, self.camera)
+        return self.renderer.render().copy()
+
+
+def _strip_png(frames: list[np.ndarray], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(frames), figsize=(2.4 * len(frames), 2.0), squeeze=False)
+    for ax, img in zip(axes[0], frames, strict=True):
+        ax.imshow(img)
+        ax.axis("off")
+    fig.tight_layout(pad=0.1)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def evaluate_run(
+    run_dir: Path, modes: tuple[str, ...] | None = None, *, render: bool = False
+) -> dict[str, Any]:
+    """Evaluate a done run under its record's protocol; writes eval.json, eval.mcap (and eval_render.png)."""
+    import torch
+
+    from ablate.learn.policy import load_policy
+
+    run = RunDir(Path(run_dir))
+    record = read_record(run.record)
+    status = run.read_status() or {}
+    if status.get("state") != "done":
+        raise UserError(
+            f"run is {status.get('state', 'without status')}, not done; train it first",
+            file=str(run.path),
+        )
+    config = record.config
+    protocol = config.evaluation
+    modes = tuple(modes or protocol.modes)
+    torch.set_num_threads(1)
+    policy = load_policy(run.path)
+    log = _McapLog()
+    frames: list[np.ndarray] | None = [] if render else None
+    out: dict[str, Any] = {
+        "schema_version": EVAL_SCHEMA_VERSION,
+        "run_id": record.run_id,
+        "config_hash": record.config_hash,
+        "checkpoint_sha256": hashlib.sha256(run.final_checkpoint.read_bytes()).hexdigest(),
+        "protocol_hash": protocol_hash(protocol),
+        "protocol": protocol_dict(protocol),
+        "modes": list(modes),
+    }
+    for mode in modes:
+        out[mode] = evaluate_mode(config, policy, mode, log, frames)
+    # Every mode draws from the same protocol stream; one hash covers the sequence.
+    hashes = {out[m]["target_sequence_sha256"] for m in modes}
+    out["target_sequence_sha256"] = hashes.pop() if len(hashes) == 1 else sorted(hashes)
+    atomic_write_bytes(run.eval_mcap, log.finish())
+    if frames:
+        _strip_png(frames, run.path / "eval_render.png")
+        out["render"] = "eval_render.png"
+    atomic_write_json(run.eval_json, out)
+    return out

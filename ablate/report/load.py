@@ -1,0 +1,236 @@
+"""Reading a sweep's run directories and refusing comparisons the records do not support.
+
+A report compares arms only when the records prove the comparison is clean: every pair
+of runs differs in nothing but the varied field (and the seed), all runs were evaluated
+under one protocol, with one budget and one seed set, and every arm has at least
+``MIN_RUNS_PER_ARM`` done and evaluated runs. Anything else is a :class:`UserError`
+naming the runs and fields, so nothing is written.
+
+No torch, no mujoco.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ablate.errors import UserError
+from ablate.evaluate.protocol import protocol_hash
+from ablate.io import RunDir
+from ablate.spec.record import RunRecord, read_record
+
+MIN_RUNS_PER_ARM = 3
+
+
+@dataclass(frozen=True)
+class RunData:
+    """One run of a sweep, as the report sees it."""
+
+    run_id: str
+    dir: RunDir
+    record: RunRecord
+    config: dict[str, Any]  # record.config as JSON
+    seed: int | None
+    arm: str  # the varied value, as text
+    state: str | None
+    eval: dict[str, Any] | None
+
+    @property
+    def done_and_evaluated(self) -> bool:
+        return self.state == "done" and self.eval is not None
+
+
+@dataclass(frozen=True)
+class SweepData:
+    name: str
+    path: Path
+    varied: str
+    arms: tuple[str, ...]  # baseline first
+    runs: tuple[RunData, ...]  # done and evaluated: the compared runs
+    skipped: tuple[tuple[str, str, str], ...] = field(
+        default=()
+    )  # (run_id, arm, why) of runs not compared
+
+    def arm_runs(self, arm: str) -> list[RunData]:
+        return sorted(
+            (r for r in self.runs if r.arm == arm), key=lambda r: (r.seed is None, r.seed, r.run_id)
+        )
+
+
+def _arm_label(value: Any) -> str:
+    return value if isinstance(value, str) else json.dumps(value, sort_keys=True)
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise UserError(
+            f"is not valid JSON (line {exc.lineno}: {exc.msg})", file=str(path)
+        ) from None
+    if not isinstance(data, dict):
+        raise UserError("is not a JSON object", file=str(path))
+    return data
+
+
+def record_differences(a: RunRecord, b: RunRecord) -> list[str]:
+    """Dotted paths where two records differ, by the spec's diff rule (``ablate diff``).
+
+    Config and provenance (git state, package versions) count; ``derived`` does not (it is
+    computed from the rest: a unified critic has another parameter count by construction).
+    """
+    from ablate.spec.diff import diff_records
+
+    return [d.path for d in diff_records(a, b).differences]
+
+
+def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> SweepData:
+    """Read every run under ``records/sweep``; check the comparison; baseline arm first."""
+    root = Path(records) / sweep
+    if not root.is_dir():
+        raise UserError(f"no sweep {sweep!r} under {records} (expected a folder {root})")
+    dirs = sorted(p for p in root.iterdir() if p.is_dir() and (p / "record.json").exists())
+    if not dirs:
+        raise UserError(
+            "holds no run records (no */record.json); plan or launch the sweep first",
+            file=str(root),
+        )
+    runs: list[RunData] = []
+    varied: set[str] = set()
+    for d in dirs:
+        run = RunDir(d)
+        rec = read_record(run.record)
+        if rec.run is None or rec.run.varied is None:
+            raise UserError(
+                "names no varied field (run.varied); it was not planned from a sweep",
+                file=str(run.record),
+            )
+        varied.add(rec.run.varied.path)
+        status = run.read_status() or {}
+        runs.append(
+            RunData(
+                run_id=rec.run.run_id,
+                dir=run,
+                record=rec,
+                config=rec.config.model_dump(mode="json"),
+                seed=rec.config.seed,
+                arm=_arm_label(rec.run.varied.value),
+                state=status.get("state"),
+                eval=_read_json(run.eval_json),
+            )
+        )
+    if len(varied) != 1:
+        raise UserError(
+            f"runs vary different fields ({', '.join(sorted(varied))}); a report compares one",
+            file=str(root),
+        )
+    varied_path = varied.pop()
+    arms = _arm_order([r.arm for r in runs], baseline, root)
+    compared = [r for r in runs if r.done_and_evaluated]
+    skipped = [
+        (
+            r.run_id,
+            r.arm,
+            f"state {r.state or 'unknown'}"
+            if r.state != "done"
+            else "not evaluated (no eval.json)",
+        )
+        for r in runs
+        if not r.done_and_evaluated
+    ]
+    data = SweepData(sweep, root, varied_path, arms, tuple(compared), tuple(skipped))
+    check_comparable(data)
+    return data
+
+
+def _arm_order(labels: Sequence[str], baseline: str | None, root: Path) -> tuple[str, ...]:
+    arms: list[str] = []
+    for a in labels:  # run directories are read in sorted order: the planner's order
+        if a not in arms:
+            arms.append(a)
+    if baseline is not None:
+        if baseline not in arms:
+            raise UserError(
+                f"baseline {baseline!r} is not an arm of this sweep; arms: {', '.join(arms)}",
+                file=str(root),
+            )
+        arms.remove(baseline)
+        arms.insert(0, baseline)
+    if len(arms) < 2:
+        raise UserError(
+            f"has one arm only ({arms[0]}); a report compares two or more", file=str(root)
+        )
+    return tuple(arms)
+
+
+def check_comparable(sweep: SweepData) -> None:
+    """Refuse (UserError) unless the compared runs satisfy every rule of a clean comparison."""
+    where = str(sweep.path)
+    for arm in sweep.arms:
+        n = len(sweep.arm_runs(arm))
+        if n < MIN_RUNS_PER_ARM:
+            missing = [f"{rid} ({why})" for rid, a, why in sweep.skipped if a == arm]
+            extra = f"; not compared: {', '.join(missing)}" if missing else ""
+            raise UserError(
+                f"arm {sweep.varied}={arm} has {n} done and evaluated runs; a report needs at least "
+                f"{MIN_RUNS_PER_ARM} per arm{extra}",
+                file=where,
+            )
+    runs = list(sweep.runs)
+    # The diff rule, pair by pair: only the varied field (and the seed) may differ.
+    for i, a in enumerate(runs):
+        for b in runs[i + 1 :]:
+            diffs = [
+                p for p in record_differences(a.record, b.record) if p not in ("seed", sweep.varied)
+            ]
+            if diffs:
+                shown = ", ".join(diffs[:8]) + (
+                    f" and {len(diffs) - 8} more" if len(diffs) > 8 else ""
+                )
+                raise UserError(
+                    f"runs {a.run_id} and {b.run_id} differ in {shown}, not only in {sweep.varied}; "
+                    f"`ablate diff` shows every field",
+                    file=where,
+                )
+    budgets = {json.dumps(r.config["budget"], sort_keys=True) for r in runs}
+    if len(budgets) > 1:
+        raise UserError(
+            f"runs have {len(budgets)} different budgets; a report compares one budget", file=where
+        )
+    for r in runs:
+        expected = protocol_hash(r.config["evaluation"])
+        got = r.eval.get("protocol_hash") if r.eval else None
+        if got != expected:
+            raise UserError(
+                f"was evaluated under protocol {str(got)[:12]}, not the record's evaluation protocol "
+                f"{expected[:12]}; rerun `ablate eval`",
+                file=str(r.dir.eval_json),
+            )
+    hashes = {r.eval["protocol_hash"] for r in runs if r.eval}
+    if len(hashes) > 1:
+        raise UserError(
+            f"runs were evaluated under {len(hashes)} different protocols; a report needs one",
+            file=where,
+        )
+    seed_sets = {
+        arm: sorted(r.seed for r in sweep.arm_runs(arm) if r.seed is not None) for arm in sweep.arms
+    }
+    if any(r.seed is None for r in runs):
+        raise UserError(
+            "a compared run has no seed (seed: null); unseeded runs cannot be compared", file=where
+        )
+    first = sweep.arms[0]
+    for arm, seeds in seed_sets.items():
+        if seeds != seed_sets[first]:
+            raise UserError(
+                f"arms use different seeds ({first}: {seed_sets[first]}, {arm}: {seeds}); "
+                "a report needs one seed set",
+                file=where,
+            )
