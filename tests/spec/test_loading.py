@@ -1,0 +1,88 @@
+"""Every bad spec file gets one line naming the file, the dotted field path and what is allowed."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from ablate.errors import UserError
+from ablate.spec.loading import load_spec
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("ppo:\n  gamma: [0.9\n", r"YAML syntax error at line 3, column 1"),
+        ("critic:\n  topology: dual\n", r"critic\.topology: input should be 'unified' or 'per_branch', got 'dual'"),
+        ("ppo: {gama: 0.9}\n", r"ppo\.gama: unknown field 'gama'; allowed: gamma, gae_lambda"),
+        ("budget: {n_envs: many}\n", r"budget\.n_envs: input should be a valid integer"),
+        ("optimizer: {learning_rate: -0.001}\n", r"optimizer\.learning_rate: input should be greater than 0, got -0.001"),
+        ("ppo: {gamma: 1.5}\n", r"ppo\.gamma: input should be less than or equal to 1, got 1.5"),
+        ("ppo: {gamma: 0}\n", r"ppo\.gamma: input should be greater than 0, got 0"),
+        ("budget: {n_envs: 0}\n", r"budget\.n_envs: input should be greater than 0, got 0"),
+        ("robot: {name: atlas}\n", r"robot\.name: input should be 'humanoid' or 'unitree_g1_23dof', got 'atlas'"),
+        ("budget: {}\nbudget: {n_envs: 2}\n", r"key 'budget' is given twice"),
+        ("ppo: {reward_clamp: [50, -10]}\n", r"ppo\.reward_clamp: must be \[low, high\] with low <= high"),
+        (
+            "curriculum: {schedule: custom, levels: [{}, {pos_threshold: -1}]}\n",
+            r"curriculum\.levels\[1\]\.pos_threshold: input should be greater than 0",
+        ),
+        ("- a\n- b\n", r"top level is a list, expected a mapping"),
+        ("", r"is empty"),
+        ("seed: -1\n", r"seed: input should be greater than or equal to 0"),
+    ],
+)
+def test_bad_spec_is_one_line_with_file_and_path(tmp_path: Path, text: str, expected: str) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text(text)
+    with pytest.raises(UserError) as exc:
+        load_spec(path)
+    message = str(exc.value)
+    assert message.startswith(str(path) + ": ")
+    assert "\n" not in message
+    import re
+
+    assert re.search(expected, message), message
+
+
+def test_missing_directory_and_binary_files(tmp_path: Path) -> None:
+    with pytest.raises(UserError, match=r"nope\.yaml: no such run-spec YAML file"):
+        load_spec(tmp_path / "nope.yaml")
+    with pytest.raises(UserError, match="is a directory"):
+        load_spec(tmp_path)
+    binary = tmp_path / "model.yaml"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(UserError, match="binary file"):
+        load_spec(binary)
+    latin = tmp_path / "latin.yaml"
+    latin.write_bytes(b"name: caf\xe9\n")
+    with pytest.raises(UserError, match="not UTF-8"):
+        load_spec(latin)
+
+
+def test_unreadable_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = tmp_path / "secret.yaml"
+    path.write_text("{}\n")
+    path.chmod(0)
+    if os.geteuid() == 0:  # root reads a mode-0 file; make the read fail as it would for a user
+
+        def denied(self: Path) -> bytes:
+            raise PermissionError(13, "Permission denied", str(self))
+
+        monkeypatch.setattr(Path, "read_bytes", denied)
+    with pytest.raises(UserError, match="permission denied"):
+        load_spec(path)
+
+
+def test_seed_null_is_expressible(tmp_path: Path) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text("seed: null\n")
+    assert load_spec(path).seed is None
+
+
+def test_yaml_1_1_floats_without_dot_are_numbers(tmp_path: Path) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text("optimizer: {learning_rate: 3e-4}\n")  # PyYAML reads this as a string
+    assert load_spec(path).optimizer.learning_rate == 3e-4

@@ -1,0 +1,145 @@
+"""Resolution of both robots: dims from the MJCF, curricula expanded, parameter counts by formula."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ablate.errors import UserError
+from ablate.spec import curricula
+from ablate.spec.resolve import mlp_params, resolve
+from ablate.spec.schema import RunConfig, RunSpec
+
+
+def spec(**data: object) -> RunSpec:
+    return RunSpec.model_validate(data)
+
+
+def test_humanoid_default_resolves_every_none() -> None:
+    c = resolve(RunSpec())
+    r = c.robot
+    assert r.mjcf and Path(r.mjcf).is_absolute() and r.mjcf.endswith("humanoid.xml")
+    assert r.mjcf_sha256 and len(r.mjcf_sha256) == 64
+    assert len(r.loco_joints or ()) == 11 and r.arm_joints == ("right_shoulder1", "right_shoulder2", "right_elbow")
+    assert r.held_joints == ("left_shoulder1", "left_shoulder2", "left_elbow")
+    assert c.control.timestep == 0.003 and c.control.decimation == 5 and c.control.kp is not None
+    assert c.curriculum.levels is not None and len(c.curriculum.levels) == 13
+    assert c.derived.policy_dt == pytest.approx(0.015)
+    # everything the schema documents as resolved is filled
+    dumped = c.model_dump()
+    for section in ("robot", "control"):
+        assert all(v is not None for v in dumped[section].values()), section
+
+
+def test_g1_dims_match_the_paper(g1_env: Path) -> None:
+    c = resolve(spec(robot={"name": "unitree_g1_23dof"}))
+    d = c.derived
+    assert d.loco.action == 12 and d.loco.action_applied == 12
+    assert d.arm.action == 5 and d.arm.action_applied == 5
+    assert len(c.robot.held_joints or ()) == 6 and "waist_yaw_joint" in (c.robot.held_joints or ())
+    assert c.control.timestep == 0.002
+    # the G1's loco obs: 3+3+3+3+2 + 12 pos + 12 vel + 12 last action
+    assert d.loco.obs == 14 + 36
+    assert d.arm.obs_terms["loco_joint_pos"] == 12 and d.arm.obs_terms["last_action"] == 5
+
+
+def test_g1_unapplied_extras_make_arm_action_12(g1_env: Path) -> None:
+    c = resolve(spec(robot={"name": "unitree_g1_23dof"}, actions={"arm": {"extra_unapplied": 7}}))
+    assert c.derived.arm.action == 12 and c.derived.arm.action_applied == 5
+    assert c.derived.arm.obs_terms["last_action"] == 12
+
+
+def test_parameter_counts_by_formula() -> None:
+    assert mlp_params(3, (4,), 2) == (3 + 1) * 4 + (4 + 1) * 2
+    per = resolve(spec(critic={"topology": "per_branch"}))
+    uni = resolve(spec(critic={"topology": "unified"}))
+    hidden = (256, 256)
+    for c in (per, uni):
+        for b in (c.derived.loco, c.derived.arm):
+            assert b.actor_params == mlp_params(b.obs, hidden, b.action)  # scheduled std: no params
+    assert per.derived.n_critics == 2 and per.derived.unified_critic_params == 0
+    assert per.derived.loco.critic_params == mlp_params(per.derived.loco.obs, hidden, 1)
+    assert uni.derived.n_critics == 1 and uni.derived.loco.critic_params == 0
+    assert uni.derived.unified_critic_obs == uni.derived.loco.obs + uni.derived.arm.obs
+    assert uni.derived.unified_critic_params == mlp_params(uni.derived.unified_critic_obs, hidden, 1)
+    learned = resolve(spec(actor={"std": {"mode": "learned"}}))
+    assert learned.derived.arm.actor_params == per.derived.arm.actor_params + per.derived.arm.action
+
+
+def test_resolution_is_idempotent() -> None:
+    c = resolve(spec(seed=3))
+    again = resolve(RunSpec.model_validate(c.model_dump(exclude={"derived"})))
+    assert again == c
+    assert isinstance(again, RunConfig)
+
+
+def test_paper_table1_is_the_13_levels_of_notes() -> None:
+    levels = curricula.paper_table1()
+    assert len(levels) == 13
+    assert [lv.pos_threshold for lv in levels[:5]] == [0.12, 0.10, 0.08, 0.07, 0.06]
+    assert [lv.success_rate for lv in levels[:5]] == [0.30, 0.32, 0.34, 0.36, 0.38]
+    assert all(lv.commands.vx == (0.0, 0.0) for lv in levels[:5])
+    assert [lv.commands.vx[1] for lv in levels[5:]] == [0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6]
+    assert [lv.orientation_threshold for lv in levels[7:]] == [2.5, 2.0, 1.8, 1.5, 1.2, 1.0]
+    assert [lv.orientation_cone for lv in levels[9:]] == [0.35, 0.7, 1.05, 1.4]
+    assert [lv.pos_threshold for lv in levels[9:]] == [0.05, 0.05, 0.04, 0.04]
+    assert [lv.support for lv in levels[:5]] == [1.0] * 5 and all(lv.support == 0 for lv in levels[7:])
+    assert levels[12].success_rate is None and all(lv.success_rate for lv in levels[:12])
+    assert levels[12].target.radius == (0.18, 0.40)
+
+
+def test_paper_s6u_40_matches_the_paper_text() -> None:
+    levels = curricula.paper_s6u_40()
+    assert len(levels) == 40
+    ten = levels[10]  # where S6u stopped
+    assert ten.commands.vx == (0.0, 0.0) and ten.target.radius == (0.18, 0.28)
+    assert ten.pos_threshold == 0.05 and ten.use_orientation and ten.orientation_threshold == 1.5
+    assert all(lv.orientation_cone is None for lv in levels)  # never variable orientation
+    for boundary in (0, 10, 20, 30):  # velocity reset to zero at each phase boundary, re-ramped
+        assert levels[boundary].commands.vx == (0.0, 0.0)
+        assert levels[boundary + 9].commands.vx[1] > levels[boundary + 1].commands.vx[1] > 0
+    assert not any(lv.gripper for lv in levels[:20]) and all(lv.gripper for lv in levels[20:])
+    assert all(lv.payload_kg == 0 for lv in levels[:30]) and all(lv.payload_kg > 0 for lv in levels[30:])
+    assert levels[39].success_rate is None
+
+
+@pytest.mark.parametrize(
+    ("data", "field", "needle"),
+    [
+        ({"robot": {"arm_joints": ["right_shoulder1", "no_such_joint"]}}, "robot.arm_joints[1]", "not a hinge joint"),
+        ({"robot": {"loco_joints": ["abdomen_z", "right_elbow"]}}, "robot.arm_joints[2]", "already in"),
+        ({"robot": {"held_joints": ["left_elbow"]}}, "robot.held_joints", "in no group"),
+        ({"robot": {"end_effector_body": "hand"}}, "robot.end_effector_body", "not a body"),
+        ({"robot": {"mjcf": "/nonexistent/model.xml"}}, "robot.mjcf", "does not exist"),
+        ({"robot": {"mjcf_sha256": "0" * 64}}, "robot.mjcf_sha256", "changed"),
+        ({"rewards": {"loco": {"vx": 1.0, "speed": 2.0}}}, "rewards.loco.speed", "unknown loco reward term"),
+        ({"observations": {"loco": ["base_lin_vel", "lidar"]}}, "observations.loco[1]", "unknown observation term"),
+        ({"curriculum": {"schedule": "custom"}}, "curriculum.levels", "custom"),
+        ({"curriculum": {"start_level": 13}}, "curriculum.start_level", "0 to 12"),
+        ({"ppo": {"minibatch_size": 10**6}}, "ppo.minibatch_size", "exceeds the rollout batch"),
+    ],
+)
+def test_resolution_refuses_names_that_do_not_exist(data: dict, field: str, needle: str) -> None:
+    with pytest.raises(UserError) as exc:
+        resolve(RunSpec.model_validate(data))
+    assert exc.value.field == field
+    assert needle in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_g1_without_a_model_path_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("ABLATE_G1_MJCF", raising=False)
+    with pytest.raises(UserError, match=r"robot\.mjcf: .*ABLATE_G1_MJCF"):
+        resolve(spec(robot={"name": "unitree_g1_23dof"}))
+
+
+def test_g1_unknown_joint_lists_the_real_ones(g1_env: Path) -> None:
+    with pytest.raises(UserError, match=r"robot\.arm_joints\[0\]: 'right_wrist_pitch_joint' .* allowed: .*right_wrist_roll_joint"):
+        resolve(spec(robot={"name": "unitree_g1_23dof", "arm_joints": ["right_wrist_pitch_joint"]}))
+
+
+def test_not_an_mjcf_is_refused(tmp_path: Path) -> None:
+    bad = tmp_path / "model.xml"
+    bad.write_text("<mujoco><worldbody><body><joint name='j' type='bogus'/></body></worldbody></mujoco>")
+    with pytest.raises(UserError, match="not a valid MJCF"):
+        resolve(spec(robot={"mjcf": str(bad)}))
