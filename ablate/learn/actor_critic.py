@@ -56,12 +56,20 @@ class MultiBranchActorCritic(nn.Module):
         last_actor = config.actor_hidden[-1] if config.actor_hidden else None
         last_critic = config.critic_hidden[-1] if config.critic_hidden else None
         self.actor_trunks = nn.ModuleDict(
-            {b: mlp(config.obs_dims[b], config.actor_hidden, config.actor_activation) for b in self.branches}
+            {
+                b: mlp(config.obs_dims[b], config.actor_hidden, config.actor_activation)
+                for b in self.branches
+            }
         )
         self.critic_trunks = nn.ModuleDict(
-            {c: mlp(self.critic_obs_dim(c), config.critic_hidden, config.critic_activation) for c in self.critics}
+            {
+                c: mlp(self.critic_obs_dim(c), config.critic_hidden, config.critic_activation)
+                for c in self.critics
+            }
         )
-        self.distributions = {b: DiagGaussianDistribution(config.action_dims[b]) for b in self.branches}
+        self.distributions = {
+            b: DiagGaussianDistribution(config.action_dims[b]) for b in self.branches
+        }
         heads, log_stds = {}, {}
         log_std_init = math.log(config.std_init)
         for b in self.branches:
@@ -70,7 +78,9 @@ class MultiBranchActorCritic(nn.Module):
             )
             log_stds[b].requires_grad_(config.std_mode == "learned")
         self.actor_heads = nn.ModuleDict(heads)
-        for b in self.branches:  # direct parameters come first in parameters(), as SB3's log_std does
+        for (
+            b
+        ) in self.branches:  # direct parameters come first in parameters(), as SB3's log_std does
             self.register_parameter(f"log_std_{b}", log_stds[b])
         self.critic_heads = nn.ModuleDict(
             {c: nn.Linear(last_critic or self.critic_obs_dim(c), 1) for c in self.critics}
@@ -100,7 +110,11 @@ class MultiBranchActorCritic(nn.Module):
 
     def actor_parameters(self, branch: str) -> list[nn.Parameter]:
         """The branch's actor: trunk, head and log-std (in registration order)."""
-        return [*self.actor_trunks[branch].parameters(), *self.actor_heads[branch].parameters(), self.log_std(branch)]
+        return [
+            *self.actor_trunks[branch].parameters(),
+            *self.actor_heads[branch].parameters(),
+            self.log_std(branch),
+        ]
 
     def critic_parameters(self, critic: str) -> list[nn.Parameter]:
         return [*self.critic_trunks[critic].parameters(), *self.critic_heads[critic].parameters()]
@@ -133,14 +147,20 @@ class MultiBranchActorCritic(nn.Module):
     def predict_values(self, obs: ObsDict) -> th.Tensor:
         """(n, n_critics)."""
         return th.cat(
-            [self.critic_heads[c](self.critic_trunks[c](self._critic_input(c, obs))) for c in self.critics], dim=1
+            [
+                self.critic_heads[c](self.critic_trunks[c](self._critic_input(c, obs)))
+                for c in self.critics
+            ],
+            dim=1,
         )
 
     def branch_distribution(self, branch: str, obs: ObsDict) -> DiagGaussianDistribution:
         mean = self.actor_heads[branch](self.actor_trunks[branch](obs[branch].float()))
         return self.distributions[branch].proba_distribution(mean, self.log_std(branch))
 
-    def forward(self, obs: ObsDict, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    def forward(
+        self, obs: ObsDict, deterministic: bool = False
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """Sample: actions (n, A), values (n, n_critics), log-probs (n, n_branches)."""
         values = self.predict_values(obs)
         actions, log_probs = [], []
@@ -153,9 +173,14 @@ class MultiBranchActorCritic(nn.Module):
 
     def act(self, obs: ObsDict) -> th.Tensor:
         """Deterministic actions (n, A): each actor's mean."""
-        return th.cat([self.actor_heads[b](self.actor_trunks[b](obs[b].float())) for b in self.branches], dim=1)
+        return th.cat(
+            [self.actor_heads[b](self.actor_trunks[b](obs[b].float())) for b in self.branches],
+            dim=1,
+        )
 
-    def evaluate_actions(self, obs: ObsDict, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    def evaluate_actions(
+        self, obs: ObsDict, actions: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """values (n, n_critics), log-probs (n, n_branches), entropies (n, n_branches)."""
         values = self.predict_values(obs)
         log_probs, entropies = [], []

@@ -44,7 +44,9 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
     ) -> None:
         self.n_critics = n_critics
         self.n_branches = n_branches
-        super().__init__(buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs)
+        super().__init__(
+            buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs
+        )
 
     def reset(self) -> None:
         super().reset()
@@ -53,7 +55,9 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
         self.returns = np.zeros(shape, dtype=np.float32)
         self.values = np.zeros(shape, dtype=np.float32)
         self.advantages = np.zeros(shape, dtype=np.float32)
-        self.log_probs = np.zeros((self.buffer_size, self.n_envs, self.n_branches), dtype=np.float32)
+        self.log_probs = np.zeros(
+            (self.buffer_size, self.n_envs, self.n_branches), dtype=np.float32
+        )
 
     def add(  # type: ignore[override]
         self,
@@ -71,7 +75,9 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
         self.rewards[self.pos] = reward
         self.episode_starts[self.pos] = np.asarray(episode_start)
         self.values[self.pos] = value.detach().cpu().numpy().reshape(self.n_envs, self.n_critics)
-        self.log_probs[self.pos] = log_prob.detach().cpu().numpy().reshape(self.n_envs, self.n_branches)
+        self.log_probs[self.pos] = (
+            log_prob.detach().cpu().numpy().reshape(self.n_envs, self.n_branches)
+        )
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True
@@ -87,7 +93,11 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
             else:
                 next_non_terminal = (1.0 - self.episode_starts[step + 1])[:, None]
                 next_values = self.values[step + 1]
-            delta = self.rewards[step] + self.gamma * next_values * next_non_terminal - self.values[step]
+            delta = (
+                self.rewards[step]
+                + self.gamma * next_values * next_non_terminal
+                - self.values[step]
+            )
             last_gae_lam = delta + self.gamma * self.gae_lambda * next_non_terminal * last_gae_lam
             self.advantages[step] = last_gae_lam
         self.returns = self.advantages + self.values
@@ -104,7 +114,9 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
 
     def _get_samples(self, batch_inds: np.ndarray, env: object = None) -> MultiCriticSamples:  # type: ignore[override]
         return MultiCriticSamples(
-            observations={key: self.to_torch(obs[batch_inds]) for key, obs in self.observations.items()},
+            observations={
+                key: self.to_torch(obs[batch_inds]) for key, obs in self.observations.items()
+            },
             actions=self.to_torch(self.actions[batch_inds].astype(np.float32, copy=False)),
             old_values=self.to_torch(self.values[batch_inds]),
             old_log_prob=self.to_torch(self.log_probs[batch_inds]),

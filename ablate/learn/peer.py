@@ -31,4 +31,9 @@ class SingleBranchVecEnv(VecEnvWrapper):
         for info in infos:
             if info.get("terminal_observation") is not None:
                 info["terminal_observation"] = {self.branch: info["terminal_observation"]}
-        return {self.branch: obs}, np.asarray(rewards, dtype=np.float32).reshape(-1, 1), dones, infos
+        return (
+            {self.branch: obs},
+            np.asarray(rewards, dtype=np.float32).reshape(-1, 1),
+            dones,
+            infos,
+        )

@@ -16,6 +16,7 @@ advantage in its own clipped surrogate. Total loss = sum of surrogates
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,7 +50,9 @@ class UpdateStats:
     finite: bool = True
 
 
-def optimizer_groups(policy: MultiBranchActorCritic, config: LearnerConfig) -> dict[str, list[th.nn.Parameter]]:
+def optimizer_groups(
+    policy: MultiBranchActorCritic, config: LearnerConfig
+) -> dict[str, list[th.nn.Parameter]]:
     """Trainable parameters per optimiser, each list in registration order.
 
     shared: one group "all". per_branch: one per branch (its actor and, under
@@ -70,7 +73,9 @@ def optimizer_groups(policy: MultiBranchActorCritic, config: LearnerConfig) -> d
     return {k: v for k, v in groups.items() if v}
 
 
-def build_optimizers(groups: dict[str, list[th.nn.Parameter]], config: LearnerConfig) -> dict[str, th.optim.Optimizer]:
+def build_optimizers(
+    groups: dict[str, list[th.nn.Parameter]], config: LearnerConfig
+) -> dict[str, th.optim.Optimizer]:
     cls = th.optim.AdamW if config.optimizer == "adamw" else th.optim.Adam
     return {
         name: cls(params, lr=config.learning_rate, eps=config.eps, weight_decay=config.weight_decay)
@@ -78,18 +83,25 @@ def build_optimizers(groups: dict[str, list[th.nn.Parameter]], config: LearnerCo
     }
 
 
-def clip_gradients(groups: dict[str, list[th.nn.Parameter]], max_grad_norm: float | None) -> dict[str, float]:
+def clip_gradients(
+    groups: dict[str, list[th.nn.Parameter]], max_grad_norm: float | None
+) -> dict[str, float]:
     """Clip each group's gradients by its own total norm; returns the norms before clipping."""
     if max_grad_norm is None:
         return {}
-    return {name: float(th.nn.utils.clip_grad_norm_(params, max_grad_norm)) for name, params in groups.items()}
+    return {
+        name: float(th.nn.utils.clip_grad_norm_(params, max_grad_norm))
+        for name, params in groups.items()
+    }
 
 
 def _surrogate(ratio: th.Tensor, advantages: th.Tensor, clip: float) -> th.Tensor:
     return -th.min(advantages * ratio, advantages * th.clamp(ratio, 1 - clip, 1 + clip)).mean()
 
 
-def ppo_losses(policy: MultiBranchActorCritic, c: LearnerConfig, data: MultiCriticSamples) -> tuple[th.Tensor, dict[str, Any]]:
+def ppo_losses(
+    policy: MultiBranchActorCritic, c: LearnerConfig, data: MultiCriticSamples
+) -> tuple[th.Tensor, dict[str, Any]]:
     """Total loss of one minibatch and its parts.
 
     parts: "policy" {surrogate name: loss} (branch names under per-branch ratios,
@@ -120,8 +132,13 @@ def ppo_losses(policy: MultiBranchActorCritic, c: LearnerConfig, data: MultiCrit
     if c.value_clip is None:
         values_pred = values
     else:  # SB3's rule: the prediction may move at most value_clip from the rollout's value
-        values_pred = data.old_values + th.clamp(values - data.old_values, -c.value_clip, c.value_clip)
-    value_terms = {critic: F.mse_loss(data.returns[:, j], values_pred[:, j]) for j, critic in enumerate(c.critics)}
+        values_pred = data.old_values + th.clamp(
+            values - data.old_values, -c.value_clip, c.value_clip
+        )
+    value_terms = {
+        critic: F.mse_loss(data.returns[:, j], values_pred[:, j])
+        for j, critic in enumerate(c.critics)
+    }
     entropy_loss = -th.mean(entropy.sum(dim=1))
     policy_loss = sum(policy_terms.values())
     value_loss = sum(value_terms.values())
@@ -150,7 +167,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
     policy: MultiBranchActorCritic  # type: ignore[assignment]
     rollout_buffer: MultiCriticRolloutBuffer
 
-    def __init__(self, env: VecEnv, config: LearnerConfig, *, seed: int | None, device: str = "cpu") -> None:
+    def __init__(
+        self, env: VecEnv, config: LearnerConfig, *, seed: int | None, device: str = "cpu"
+    ) -> None:
         self.config = config
         super().__init__(
             policy=MultiBranchActorCritic,  # type: ignore[arg-type]
@@ -165,7 +184,10 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             use_sde=False,
             sde_sample_freq=-1,
             rollout_buffer_class=MultiCriticRolloutBuffer,
-            rollout_buffer_kwargs={"n_critics": config.n_critics, "n_branches": len(config.branches)},
+            rollout_buffer_kwargs={
+                "n_critics": config.n_critics,
+                "n_branches": len(config.branches),
+            },
             monitor_wrapper=False,
             verbose=0,
             seed=seed,
@@ -194,12 +216,18 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         self.param_groups = optimizer_groups(self.policy, self.config)
         self.optimizers = build_optimizers(self.param_groups, self.config)
         self.iteration = 0
+        self.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
 
     # ------------------------------------------------------------------ loop
 
-    def setup_learn(self, total_timesteps: int) -> BaseCallback:
-        """SB3's ``_setup_learn`` (env reset, counters); returns the no-op callback to pass on."""
-        _, callback = self._setup_learn(total_timesteps, callback=None, reset_num_timesteps=True, progress_bar=False)
+    def setup_learn(
+        self, total_timesteps: int, callback: BaseCallback | None = None
+    ) -> BaseCallback:
+        """SB3's ``_setup_learn`` (env reset, counters); returns the callback to pass on."""
+        self.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
+        _, callback = self._setup_learn(
+            total_timesteps, callback=callback, reset_num_timesteps=True, progress_bar=False
+        )
         callback.on_training_start(locals(), globals())
         return callback
 
@@ -207,7 +235,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         """Learning rate and (scheduled) std for this iteration, before its rollout."""
         c = self.config
         self.iteration = iteration
-        lr = learning_rate_at(iteration, c.iterations, c.learning_rate, c.min_learning_rate, c.lr_schedule)
+        lr = learning_rate_at(
+            iteration, c.iterations, c.learning_rate, c.min_learning_rate, c.lr_schedule
+        )
         for opt in self.optimizers.values():
             for group in opt.param_groups:
                 group["lr"] = lr
@@ -225,7 +255,11 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         return out.astype(np.float32, copy=False)
 
     def collect_rollouts(
-        self, env: VecEnv, callback: BaseCallback, rollout_buffer: MultiCriticRolloutBuffer, n_rollout_steps: int
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        rollout_buffer: MultiCriticRolloutBuffer,
+        n_rollout_steps: int,
     ) -> bool:  # type: ignore[override]
         assert self._last_obs is not None
         self.policy.set_training_mode(False)
@@ -234,11 +268,18 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         callback.on_rollout_start()
         low, high = self.action_space.low, self.action_space.high  # type: ignore[union-attr]
         while n_steps < n_rollout_steps:
+            t0 = time.perf_counter()
             with th.no_grad():
-                obs_tensor = {k: th.as_tensor(v, device=self.device) for k, v in self._last_obs.items()}  # type: ignore[union-attr]
+                obs_tensor = {
+                    k: th.as_tensor(v, device=self.device) for k, v in self._last_obs.items()
+                }  # type: ignore[union-attr]
                 actions, values, log_probs = self.policy(obs_tensor)
             actions_np = actions.cpu().numpy()
+            t1 = time.perf_counter()
             new_obs, rewards, dones, infos = env.step(np.clip(actions_np, low, high))
+            t2 = time.perf_counter()
+            self.timings["inference"] += t1 - t0
+            self.timings["env"] += t2 - t1
             self.num_timesteps += env.num_envs
             callback.update_locals(locals())
             if not callback.on_step():
@@ -249,12 +290,19 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             if self.config.timeouts == "bootstrap":
                 self._bootstrap_timeouts(critic_rewards, dones, infos)
             rollout_buffer.add(
-                self._last_obs, actions_np, critic_rewards, self._last_episode_starts, values, log_probs  # type: ignore[arg-type]
+                self._last_obs,
+                actions_np,
+                critic_rewards,
+                self._last_episode_starts,
+                values,
+                log_probs,  # type: ignore[arg-type]
             )
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
         with th.no_grad():
-            values = self.policy.predict_values({k: th.as_tensor(v, device=self.device) for k, v in new_obs.items()})  # type: ignore[union-attr]
+            values = self.policy.predict_values(
+                {k: th.as_tensor(v, device=self.device) for k, v in new_obs.items()}
+            )  # type: ignore[union-attr]
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
         if self.config.advantage_normalization == "per_rollout":
             rollout_buffer.normalize_advantages()
@@ -262,17 +310,23 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         callback.on_rollout_end()
         return True
 
-    def _bootstrap_timeouts(self, critic_rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
+    def _bootstrap_timeouts(
+        self, critic_rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
+    ) -> None:
         """r_c += gamma * V_c(s_T) for envs truncated by the time limit (SB3's rule, per critic)."""
         idx = [
             i
             for i, d in enumerate(dones)
-            if d and infos[i].get("terminal_observation") is not None and infos[i].get("TimeLimit.truncated", False)
+            if d
+            and infos[i].get("terminal_observation") is not None
+            and infos[i].get("TimeLimit.truncated", False)
         ]
         if not idx:
             return
         terminal = {
-            k: th.as_tensor(np.stack([infos[i]["terminal_observation"][k] for i in idx]), device=self.device)
+            k: th.as_tensor(
+                np.stack([infos[i]["terminal_observation"][k] for i in idx]), device=self.device
+            )
             for k in self.config.branches
         }
         with th.no_grad():
@@ -287,7 +341,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             opt.step()
 
     def train(self) -> None:
+        t0 = time.perf_counter()
         self.last_update = self.update()
+        self.timings["update"] = self.timings.get("update", 0.0) + time.perf_counter() - t0
 
     def update(self) -> UpdateStats:
         """Epochs over minibatches of the filled buffer; returns the update's statistics."""
@@ -328,10 +384,15 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         values = buf.values.reshape(-1, c.n_critics)
         returns = buf.returns.reshape(-1, c.n_critics)
         return UpdateStats(
-            policy_loss={k[7:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("policy/")},
-            value_loss={k[6:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("value/")},
+            policy_loss={
+                k[7:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("policy/")
+            },
+            value_loss={
+                k[6:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("value/")
+            },
             explained_variance={
-                critic: float(explained_variance(values[:, j], returns[:, j])) for j, critic in enumerate(c.critics)
+                critic: float(explained_variance(values[:, j], returns[:, j]))
+                for j, critic in enumerate(c.critics)
             },
             entropy=float(np.mean(sums["entropy"])),
             approx_kl=float(np.mean(sums["approx_kl"])),

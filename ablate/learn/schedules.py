@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 
-def learning_rate_at(iteration: int, iterations: int, lr: float, min_lr: float, schedule: str) -> float:
+def learning_rate_at(
+    iteration: int, iterations: int, lr: float, min_lr: float, schedule: str
+) -> float:
     """Cosine from ``lr`` at iteration 0 towards ``min_lr`` at ``iterations`` (the paper's schedule)."""
     if schedule == "constant" or iterations <= 1:
         return lr

@@ -91,7 +91,9 @@ def test_first_rollout_and_update_match_sb3(ratio: str) -> None:
     assert [p.shape for p in ours_init] == [p.shape for p in peer_init]
     for a, b in zip(ours_init, peer_init, strict=True):
         assert th.equal(a, b)
-    np.testing.assert_array_equal(ours.rollout_buffer.returns.reshape(-1), peer.rollout_buffer.returns.reshape(-1))
+    np.testing.assert_array_equal(
+        ours.rollout_buffer.returns.reshape(-1), peer.rollout_buffer.returns.reshape(-1)
+    )
     moved = 0
     for a, b, a0 in zip(ours.policy.parameters(), peer.policy.parameters(), ours_init, strict=True):
         assert th.equal(a, b)  # bit-identical, not merely close

@@ -49,7 +49,9 @@ def _reached(policy: MultiBranchActorCritic, loss: th.Tensor) -> dict[str, bool]
     loss.backward(retain_graph=True)
     out = {}
     for b in policy.branches:
-        out[f"actor/{b}"] = any(p.grad is not None and bool(p.grad.abs().sum() > 0) for p in policy.actor_parameters(b))
+        out[f"actor/{b}"] = any(
+            p.grad is not None and bool(p.grad.abs().sum() > 0) for p in policy.actor_parameters(b)
+        )
     for c in policy.critics:
         out[f"critic/{c}"] = any(
             p.grad is not None and bool(p.grad.abs().sum() > 0) for p in policy.critic_parameters(c)
@@ -61,10 +63,16 @@ def test_per_branch_ratio_keeps_each_surrogate_on_its_actor() -> None:
     config, policy, data = _setup(ratio="per_branch", topology="per_branch")
     _, parts = ppo_losses(policy, config, data)
     assert _reached(policy, parts["policy"]["loco"]) == {
-        "actor/loco": True, "actor/arm": False, "critic/loco": False, "critic/arm": False,
+        "actor/loco": True,
+        "actor/arm": False,
+        "critic/loco": False,
+        "critic/arm": False,
     }
     assert _reached(policy, parts["policy"]["arm"]) == {
-        "actor/loco": False, "actor/arm": True, "critic/loco": False, "critic/arm": False,
+        "actor/loco": False,
+        "actor/arm": True,
+        "critic/loco": False,
+        "critic/arm": False,
     }
 
 
@@ -80,12 +88,20 @@ def test_joint_ratio_couples_the_actors() -> None:
 def test_unified_critic_with_per_branch_ratio_shares_one_advantage() -> None:
     config, policy, data = _setup(ratio="per_branch", topology="unified")
     _, parts = ppo_losses(policy, config, data)
-    assert _reached(policy, parts["policy"]["arm"]) == {"actor/loco": False, "actor/arm": True, "critic/unified": False}
+    assert _reached(policy, parts["policy"]["arm"]) == {
+        "actor/loco": False,
+        "actor/arm": True,
+        "critic/unified": False,
+    }
     # the same surrogate, recomputed with the unified advantage, is the arm's term
     _, lp, _ = policy.evaluate_actions(data.observations, data.actions)
     ratio = th.exp(lp[:, 1] - data.old_log_prob[:, 1])
     adv = data.advantages[:, 0]
-    adv = (adv - adv.mean()) / (adv.std() + 1e-8) if config.advantage_normalization == "per_minibatch" else adv
+    adv = (
+        (adv - adv.mean()) / (adv.std() + 1e-8)
+        if config.advantage_normalization == "per_minibatch"
+        else adv
+    )
     expected = -th.min(adv * ratio, adv * th.clamp(ratio, 0.8, 1.2)).mean()
     assert th.allclose(parts["policy"]["arm"], expected)
 
@@ -100,8 +116,14 @@ def test_value_losses_reach_only_their_critic(topology: str) -> None:
 
 
 def test_summed_routing_and_by_branch_routing_matrices() -> None:
-    assert dataclasses.replace(BASE, topology="per_branch").routing_matrix() == [[1.0, 0.0], [0.0, 1.0]]
-    assert dataclasses.replace(BASE, reward_routing="summed").routing_matrix() == [[1.0, 1.0], [1.0, 1.0]]
+    assert dataclasses.replace(BASE, topology="per_branch").routing_matrix() == [
+        [1.0, 0.0],
+        [0.0, 1.0],
+    ]
+    assert dataclasses.replace(BASE, reward_routing="summed").routing_matrix() == [
+        [1.0, 1.0],
+        [1.0, 1.0],
+    ]
     assert dataclasses.replace(BASE, topology="unified").routing_matrix() == [[1.0, 1.0]]
 
 
@@ -111,10 +133,18 @@ def test_split_optimizer_groups_partition_the_trainable_parameters() -> None:
     groups = optimizer_groups(policy, config)
     assert set(groups) == {"loco", "arm"}
     ids = {k: {id(p) for p in v} for k, v in groups.items()}
-    assert ids["loco"] == {id(p) for p in policy.actor_parameters("loco") + policy.critic_parameters("loco")}
-    assert ids["arm"] == {id(p) for p in policy.actor_parameters("arm") + policy.critic_parameters("arm")}
+    assert ids["loco"] == {
+        id(p) for p in policy.actor_parameters("loco") + policy.critic_parameters("loco")
+    }
+    assert ids["arm"] == {
+        id(p) for p in policy.actor_parameters("arm") + policy.critic_parameters("arm")
+    }
     unified = dataclasses.replace(config, topology="unified")
-    assert set(optimizer_groups(MultiBranchActorCritic(unified), unified)) == {"loco", "arm", "unified"}
+    assert set(optimizer_groups(MultiBranchActorCritic(unified), unified)) == {
+        "loco",
+        "arm",
+        "unified",
+    }
     shared = dataclasses.replace(config, optimizer_split="shared")
     assert set(optimizer_groups(policy, shared)) == {"all"}
 
@@ -122,16 +152,26 @@ def test_split_optimizer_groups_partition_the_trainable_parameters() -> None:
 @pytest.mark.parametrize("split", ["shared", "per_branch"])
 def test_split_optimizer_scopes_gradient_clipping(split: str) -> None:
     """A huge arm loss shrinks the loco gradients only when one optimiser clips them together."""
-    config, policy, data = _setup(optimizer_split=split, topology="per_branch", ratio="per_branch", max_grad_norm=0.5)
+    config, policy, data = _setup(
+        optimizer_split=split, topology="per_branch", ratio="per_branch", max_grad_norm=0.5
+    )
     groups = optimizer_groups(policy, config)
     clipped_loco = []
     for arm_scale in (1.0, 1e4):
         _, parts = ppo_losses(policy, config, data)
-        loss = parts["policy"]["loco"] + parts["value"]["loco"] + arm_scale * (parts["policy"]["arm"] + parts["value"]["arm"])
+        loss = (
+            parts["policy"]["loco"]
+            + parts["value"]["loco"]
+            + arm_scale * (parts["policy"]["arm"] + parts["value"]["arm"])
+        )
         policy.zero_grad(set_to_none=True)
         loss.backward()
         clip_gradients(groups, config.max_grad_norm)
-        clipped_loco.append(th.cat([p.grad.flatten() for p in policy.actor_parameters("loco") if p.grad is not None]))
+        clipped_loco.append(
+            th.cat(
+                [p.grad.flatten() for p in policy.actor_parameters("loco") if p.grad is not None]
+            )
+        )
     if split == "per_branch":
         assert th.equal(clipped_loco[0], clipped_loco[1])
     else:
@@ -144,4 +184,6 @@ def test_scheduled_std_is_not_trained_and_frozen_actor_is_in_no_group() -> None:
     trainable = {id(p) for ps in optimizer_groups(policy, config).values() for p in ps}
     assert not any(id(p) in trainable for p in policy.actor_parameters("loco"))
     assert id(policy.log_std("arm")) not in trainable
-    assert all(id(p) in trainable for p in policy.actor_parameters("arm") if p is not policy.log_std("arm"))
+    assert all(
+        id(p) in trainable for p in policy.actor_parameters("arm") if p is not policy.log_std("arm")
+    )

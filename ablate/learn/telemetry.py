@@ -1,0 +1,100 @@
+"""Training telemetry: ``telemetry.mcap``, one JSON message per iteration on ``/train/iteration``.
+
+The channel carries a JSON schema (every key a number), so Foxglove plots it
+directly. Messages are flat; keys:
+
+- ``iteration``, ``env_steps`` (cumulative, summed over envs), ``fps`` (env steps/s
+  of this iteration), ``wall_time_s`` (since training began), ``learning_rate``
+- ``reward/loco``, ``reward/arm``: mean per-step branch reward over the rollout
+- ``reward_terms/<branch>/<term>``: mean per-step weighted term over the rollout
+- ``value_loss/<critic>``, ``explained_variance/<critic>``: critic ``unified`` or
+  ``loco``/``arm``
+- ``policy_loss/<surrogate>``: per-branch ratios name a surrogate by its branch
+  (``loco``, ``arm``); a joint ratio names it by the critic whose advantage it uses
+- ``approx_kl`` (of the joint ratio), ``clip_fraction``, ``entropy`` (summed over
+  branches, mean over samples), ``action_std`` (mean over action dims)
+- ``curriculum_level``, ``curriculum_reach_rate`` (the env's window rate that
+  drives advancement)
+- counts within this iteration: ``targets``, ``validated_reaches``,
+  ``position_only_reaches``, ``timeouts``, ``falls``, ``diverged``
+- ``validated_reach_rate`` = validated_reaches / targets of this iteration (0 when
+  no target ended), ``falls_per_1k_steps`` = falls / env steps of this iteration * 1000
+
+``log_time`` is wall-clock ns; every value except ``fps`` and ``wall_time_s`` is
+deterministic given the record.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+from mcap.writer import CompressionType, Writer
+
+TOPIC = "/train/iteration"
+SCHEMA_NAME = "ablate.TrainIteration"
+NONDETERMINISTIC_KEYS = ("fps", "wall_time_s")
+
+
+class TelemetryWriter:
+    """Append-only per-iteration telemetry; the schema is fixed by the first message's keys."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115  closed in close()
+        # small chunks: a killed process loses at most one chunk of messages
+        self._writer = Writer(self._file, chunk_size=32 * 1024, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library="ablate")
+        self._channel: int | None = None
+        self._keys: tuple[str, ...] = ()
+
+    def _open_channel(self, keys: tuple[str, ...]) -> int:
+        schema = {
+            "title": SCHEMA_NAME,
+            "type": "object",
+            "properties": {k: {"type": "number"} for k in keys},
+            "required": list(keys),
+        }
+        schema_id = self._writer.register_schema(
+            SCHEMA_NAME, "jsonschema", json.dumps(schema, sort_keys=True).encode()
+        )
+        return self._writer.register_channel(TOPIC, "json", schema_id)
+
+    def write(self, message: dict[str, float | int]) -> None:
+        keys = tuple(sorted(message))
+        if self._channel is None:
+            self._keys = keys
+            self._channel = self._open_channel(keys)
+        elif keys != self._keys:
+            raise ValueError(f"telemetry keys changed: {set(keys) ^ set(self._keys)}")
+        now = time.time_ns()
+        data = json.dumps(message, sort_keys=True, allow_nan=True).encode()
+        self._writer.add_message(self._channel, log_time=now, data=data, publish_time=now)
+
+    def close(self) -> None:
+        if self._file.closed:
+            return
+        try:
+            self._writer.finish()
+        finally:
+            self._file.close()
+
+    def __enter__(self) -> TelemetryWriter:
+        return self
+
+    def __exit__(
+        self, t: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+def read_telemetry(path: Path) -> list[dict[str, Any]]:
+    """All ``/train/iteration`` messages of a telemetry file, in order."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        return [json.loads(m.data) for _, _, m in reader.iter_messages(topics=[TOPIC])]
