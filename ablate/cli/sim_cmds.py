@@ -1,5 +1,48 @@
-"""Commands registered on the typer app (owner: see docs/architecture.md)."""
+"""``ablate bench env``: the task env against its physics limit and a gymnasium peer."""
 
 from __future__ import annotations
 
+import json
+from typing import Annotated, Literal
+
+import typer
+
 from ablate.cli import app, bench_app  # noqa: F401
+
+
+@bench_app.command("env")
+def bench_env_cmd(
+    robot: Annotated[
+        Literal["humanoid", "unitree_g1_23dof"], typer.Option(help="robot preset to build the task for")
+    ] = "humanoid",
+    n_envs: Annotated[int, typer.Option(min=1, help="parallel simulations")] = 64,
+    steps: Annotated[int, typer.Option(min=10, help="control steps timed per round and measurement")] = 200,
+    rounds: Annotated[int, typer.Option(min=1, help="interleaved rounds; the best of each is reported")] = 3,
+    threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
+    mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+) -> None:
+    """Env steps/s of the task, of its physics alone and of Humanoid-v5 under DummyVecEnv, in one run."""
+    from ablate.sim.bench import bench_env
+    from ablate.spec.resolve import resolve
+    from ablate.spec.schema import RunSpec
+
+    spec = RunSpec.model_validate(
+        {
+            "robot": {"name": robot, "mjcf": mjcf},
+            "seed": 0,
+            "budget": {"n_envs": n_envs},
+            "ppo": {"minibatch_size": min(4096, n_envs * 24)},
+        }
+    )
+    result = bench_env(resolve(spec), n_envs=n_envs, steps=steps, rounds=rounds, n_threads=threads or None)
+    out = result.as_dict()
+    if as_json:
+        typer.echo(json.dumps(out, sort_keys=True))
+        return
+    for key in (
+        "robot", "n_envs", "n_threads", "steps", "rounds", "env_steps_per_s", "physics_only_steps_per_s",
+        "peer_steps_per_s", "env_over_physics", "env_over_peer",
+    ):
+        value = out[key]
+        typer.echo(f"{key:26s} {value:.3f}" if isinstance(value, float) else f"{key:26s} {value}")

@@ -44,7 +44,8 @@ HUMANOID = RobotPreset(
     end_effector_body="right_lower_arm",
     end_effector_offset=(0.18, 0.18, 0.18),
     shoulder_body="right_upper_arm",
-    nominal_height=1.4,
+    # torso height with the feet on the floor at the nominal pose (the MJCF spawns it at 1.4, in the air)
+    nominal_height=1.29,
     decimation=5,
     kp=(100.0, 40.0, 40.0),
     kd=(5.0, 2.0, 2.0),

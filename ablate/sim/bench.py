@@ -1,0 +1,148 @@
+"""``ablate bench env``: the task env against its physics limit and a gymnasium peer.
+
+All three are measured in one process, one after the other, so that their ratios
+hold on a loaded machine even where the absolute numbers do not.
+
+- env: ``LocoManipVecEnv.step`` with uniform random actions (physics, support,
+  observations, rewards, resets);
+- physics only: the env's recorded controls, support wrenches and initial states
+  replayed through the same ``mujoco.batch.Batch``, one ``step(nstep=decimation)``
+  per control step and nothing else;
+- peer: gymnasium's ``Humanoid-v5`` under stable-baselines3's ``DummyVecEnv``, the
+  same number of envs, random actions.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ablate.spec.schema import RunConfig
+
+
+@dataclass(frozen=True)
+class EnvBench:
+    robot: str
+    n_envs: int
+    n_threads: int
+    steps: int
+    rounds: int
+    env_steps_per_s: float
+    physics_only_steps_per_s: float
+    peer_steps_per_s: float
+
+    @property
+    def env_over_physics(self) -> float:
+        return self.env_steps_per_s / self.physics_only_steps_per_s
+
+    @property
+    def env_over_peer(self) -> float:
+        return self.env_steps_per_s / self.peer_steps_per_s
+
+    def as_dict(self) -> dict[str, float | int | str]:
+        out: dict[str, float | int | str] = asdict(self)
+        out["env_over_physics"] = self.env_over_physics
+        out["env_over_peer"] = self.env_over_peer
+        return out
+
+
+def _time_env(env, actions: np.ndarray) -> float:
+    """Seconds for ``env.step`` over ``actions`` (steps, n, a), logging each physics call's start state."""
+    env.physics_log = []
+    start = time.perf_counter()
+    for k in range(actions.shape[0]):
+        env.step(actions[k])
+    return time.perf_counter() - start
+
+
+def _time_physics(env, states: list[np.ndarray]) -> float:
+    """Seconds to replay the logged states through the env's batch: physics and nothing else.
+
+    Each logged state holds that step's controls and support wrench; the env's own state
+    is restored afterwards so that it continues where it was.
+    """
+    batch, decimation, state = env.batch, env.decimation, env.batch.state
+    saved = state.copy()
+    start = time.perf_counter()
+    for row in states:
+        state[:] = row
+        batch.step(nstep=decimation)
+    elapsed = time.perf_counter() - start
+    state[:] = saved
+    batch.forward(stage=int(mujoco_stage_vel()))
+    return elapsed
+
+
+def mujoco_stage_vel() -> int:
+    import mujoco
+
+    return int(mujoco.mjtStage.mjSTAGE_VEL)
+
+
+def _make_peer(n_envs: int, seed: int):
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: gym.make("Humanoid-v5") for _ in range(n_envs)])
+    venv.seed(seed)
+    venv.reset()
+    return venv
+
+
+def _time_peer(venv, actions: np.ndarray) -> float:
+    start = time.perf_counter()
+    for k in range(actions.shape[0]):
+        venv.step(actions[k])
+    return time.perf_counter() - start
+
+
+def bench_env(
+    config: RunConfig,
+    *,
+    n_envs: int = 64,
+    steps: int = 200,
+    rounds: int = 3,
+    n_threads: int | None = None,
+    seed: int = 0,
+) -> EnvBench:
+    """Env, physics-only and peer throughput in env steps/s, interleaved over ``rounds``.
+
+    Each round times ``steps`` control steps of each of the three, one after the other;
+    the best round of each is reported, so that a burst of load from other processes
+    lowers one round rather than one side of a ratio.
+    """
+    from ablate.sim.vec_env import LocoManipVecEnv
+
+    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
+    env.reset()
+    peer = _make_peer(n_envs, seed)
+    rng = np.random.default_rng(seed)
+    a_clip = 1.0
+    peer_low, peer_high = peer.action_space.low, peer.action_space.high
+    warm = rng.uniform(-a_clip, a_clip, (10, n_envs, env.n_actions))
+    _time_env(env, warm)
+    _time_physics(env, env.physics_log or [])
+    _time_peer(peer, rng.uniform(peer_low, peer_high, (10, n_envs, peer_low.size)).astype(np.float32))
+    best = {"env": np.inf, "physics": np.inf, "peer": np.inf}
+    for _ in range(rounds):
+        actions = rng.uniform(-a_clip, a_clip, (steps, n_envs, env.n_actions))
+        best["env"] = min(best["env"], _time_env(env, actions))
+        assert env.physics_log is not None
+        best["physics"] = min(best["physics"], _time_physics(env, env.physics_log))
+        env.physics_log = None
+        peer_actions = rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(np.float32)
+        best["peer"] = min(best["peer"], _time_peer(peer, peer_actions))
+    peer.close()
+    per_s = {k: n_envs * steps / v for k, v in best.items()}
+    return EnvBench(
+        robot=config.robot.name,
+        n_envs=n_envs,
+        n_threads=env.batch.nthread,
+        steps=steps,
+        rounds=rounds,
+        env_steps_per_s=per_s["env"],
+        physics_only_steps_per_s=per_s["physics"],
+        peer_steps_per_s=per_s["peer"],
+    )

@@ -1,0 +1,246 @@
+"""Build the task's MuJoCo model from a resolved run record.
+
+The MJCF is loaded into an ``MjSpec`` and edited before compiling: its motors are
+replaced by position actuators (MuJoCo does the PD, so a control step is one
+``Batch.step(nstep=decimation)``), a floor is added if it has none, an
+end-effector site and a mocap target are added. Everything the step path
+indexes (joint addresses, actuator order, body ids) is resolved once here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ablate.errors import UserError
+from ablate.spec.schema import RunConfig
+
+EE_SITE = "ablate_end_effector"
+TARGET_BODY = "ablate_target"
+GROUPS = ("loco", "arm", "held")
+
+
+@dataclass(frozen=True)
+class SimModel:
+    """A compiled task model and the indices the step path uses.
+
+    Actuators are ordered loco joints, then arm joints, then held joints, so
+    ``ctrl[:, :n_loco]`` drives the locomotion branch.
+    """
+
+    model: mujoco.MjModel
+    joints: dict[str, tuple[str, ...]]  # group -> joint names
+    qpos_adr: dict[str, np.ndarray]  # group -> (n_joints,) int qpos addresses
+    dof_adr: dict[str, np.ndarray]  # group -> (n_joints,) int dof addresses
+    actuators: dict[str, np.ndarray]  # group -> (n_joints,) actuator ids
+    nominal_joint_pos: dict[str, np.ndarray]  # group -> (n_joints,) rad
+    init_qpos: np.ndarray  # (nq,) nominal standing state, feet on the floor
+    base_body: int
+    ee_site: int
+    ee_body: int
+    shoulder_body: int
+    foot_bodies: np.ndarray  # (2,) body ids, ordered left/right as found
+    target_mocap: int
+    palm_axis: np.ndarray  # (3,) end-effector body axis that points down at nominal
+    total_mass: float
+    nominal_height: float
+    standing_height: float  # base height with the feet on the floor at the nominal pose
+
+
+def nominal_pose(config: RunConfig) -> dict[str, float]:
+    """Joint -> nominal angle, rad. Read from the record where it holds one."""
+    pose = getattr(config.robot, "nominal_qpos", None)
+    if pose is None:
+        # The schema has no nominal-pose field yet; the preset is the one source.
+        from ablate.spec.robots import PRESETS
+
+        pose = PRESETS[config.robot.name].nominal_qpos
+    return dict(pose)
+
+
+def _mjcf_path(config: RunConfig) -> Path:
+    if config.robot.mjcf is None:
+        raise UserError("robot MJCF is not resolved", field="robot.mjcf")
+    path = Path(config.robot.mjcf)
+    if not path.is_file():
+        raise UserError(f"MJCF file {path} does not exist", field="robot.mjcf")
+    return path
+
+
+def _motor_force_limits(spec: mujoco.MjSpec) -> dict[str, float]:
+    """Joint -> the torque its original motor could give (|gear * ctrl|), where bounded."""
+    limits: dict[str, float] = {}
+    for act in spec.actuators:
+        if act.trntype != mujoco.mjtTrn.mjTRN_JOINT or not act.target:
+            continue
+        gear = abs(float(act.gear[0]))
+        if act.forcelimited == mujoco.mjtLimited.mjLIMITED_TRUE:
+            limits[act.target] = float(max(abs(act.forcerange[0]), abs(act.forcerange[1])))
+        elif act.ctrllimited == mujoco.mjtLimited.mjLIMITED_TRUE:
+            limits[act.target] = gear * float(max(abs(act.ctrlrange[0]), abs(act.ctrlrange[1])))
+    return limits
+
+
+def _has_floor(spec: mujoco.MjSpec) -> bool:
+    return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
+
+
+def build_spec(config: RunConfig) -> mujoco.MjSpec:
+    """The edited MjSpec of the task (not compiled)."""
+    robot, control = config.robot, config.control
+    assert robot.loco_joints is not None and robot.arm_joints is not None and robot.held_joints is not None
+    assert control.kp is not None and control.kd is not None and control.timestep is not None
+    spec = mujoco.MjSpec.from_file(str(_mjcf_path(config)))
+    limits = _motor_force_limits(spec)
+    for act in list(spec.actuators):
+        spec.delete(act)
+    joint_names = {j.name for j in spec.joints}
+    groups = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
+    for group, names in groups.items():
+        kp, kd = getattr(control.kp, group), getattr(control.kd, group)
+        for name in names:
+            if name not in joint_names:
+                raise UserError(
+                    f"joint {name!r} is not in the MJCF", field=f"robot.{group}_joints"
+                )
+            act = spec.add_actuator(name=f"pd_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            act.set_to_position(kp=kp, kv=kd)
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+            if name in limits:
+                act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+                act.forcerange = [-limits[name], limits[name]]
+    if not _has_floor(spec):
+        spec.worldbody.add_geom(
+            name="ablate_floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[50, 50, 0.1],
+            rgba=[0.8, 0.9, 0.8, 1],
+        )
+    ee_body = spec.body(robot.end_effector_body)
+    if ee_body is None:
+        raise UserError(f"body {robot.end_effector_body!r} is not in the MJCF", field="robot.end_effector_body")
+    ee_body.add_site(name=EE_SITE, pos=list(robot.end_effector_offset), size=[0.01, 0.01, 0.01])
+    target = spec.worldbody.add_body(name=TARGET_BODY, mocap=True, pos=[0, 0, -1])
+    target.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.03, 0, 0], contype=0, conaffinity=0,
+        rgba=[1, 0.2, 0.2, 0.6], group=2,
+    )
+    for name, field in ((robot.shoulder_body, "robot.shoulder_body"), (robot.base_body, "robot.base_body")):
+        if spec.body(name) is None:
+            raise UserError(f"body {name!r} is not in the MJCF", field=field)
+    spec.option.timestep = control.timestep
+    return spec
+
+
+def _foot_bodies(model: mujoco.MjModel, loco_joints: tuple[str, ...]) -> np.ndarray:
+    """The lowest colliding body below each deepest loco-jointed body (one per leg)."""
+    jbodies = {int(model.joint(n).bodyid[0]) for n in loco_joints}
+    # leaf-most bodies carrying loco joints: no loco-jointed descendant
+    def descendants(b: int) -> list[int]:
+        return [c for c in range(model.nbody) if _is_descendant(model, c, b)]
+
+    ends = [b for b in jbodies if not any(c in jbodies for c in descendants(b) if c != b)]
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    feet = []
+    for b in sorted(ends):
+        cands = [c for c in descendants(b) if any(
+            model.geom_bodyid[g] == c and (model.geom_contype[g] or model.geom_conaffinity[g])
+            for g in range(model.ngeom)
+        )]
+        if cands:
+            feet.append(min(cands, key=lambda c: data.xpos[c, 2]))
+    if len(feet) != 2:
+        raise UserError(
+            f"found {len(feet)} feet below the loco joints, expected 2", field="robot.loco_joints"
+        )
+    return np.array(feet, dtype=np.int64)
+
+
+def _is_descendant(model: mujoco.MjModel, child: int, ancestor: int) -> bool:
+    b = child
+    while b > 0:
+        if b == ancestor:
+            return True
+        b = int(model.body_parentid[b])
+    return ancestor == 0
+
+
+def build_model(config: RunConfig) -> SimModel:
+    """Compile the task model of a resolved record and index everything the env needs."""
+    robot = config.robot
+    assert robot.loco_joints is not None and robot.arm_joints is not None and robot.held_joints is not None
+    assert robot.nominal_height is not None
+    model = build_spec(config).compile()
+    groups = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
+    pose = nominal_pose(config)
+    qpos_adr, dof_adr, acts, nominal = {}, {}, {}, {}
+    for group, names in groups.items():
+        for name in names:
+            if model.joint(name).type[0] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise UserError(f"joint {name!r} is not a hinge", field=f"robot.{group}_joints")
+        qpos_adr[group] = np.array([model.joint(n).qposadr[0] for n in names], dtype=np.int64)
+        dof_adr[group] = np.array([model.joint(n).dofadr[0] for n in names], dtype=np.int64)
+        acts[group] = np.array([model.actuator(f"pd_{n}").id for n in names], dtype=np.int64)
+        nominal[group] = np.array([pose.get(n, 0.0) for n in names], dtype=np.float64)
+
+    base = model.body(robot.base_body).id
+    if model.body_jntnum[base] < 1 or model.jnt_type[model.body_jntadr[base]] != mujoco.mjtJoint.mjJNT_FREE:
+        raise UserError(f"base body {robot.base_body!r} has no free joint", field="robot.base_body")
+    free_qadr = int(model.jnt_qposadr[model.body_jntadr[base]])
+
+    data = mujoco.MjData(model)
+    qpos = model.qpos0.copy()
+    for group in GROUPS:
+        qpos[qpos_adr[group]] = nominal[group]
+    qpos[free_qadr : free_qadr + 3] = [0.0, 0.0, robot.nominal_height]
+    qpos[free_qadr + 3 : free_qadr + 7] = [1.0, 0.0, 0.0, 0.0]
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    feet = _foot_bodies(model, robot.loco_joints)
+    # lowest point of the feet's collision geoms: shift the base so it touches z = 0
+    lowest = np.inf
+    for g in range(model.ngeom):
+        if _is_descendant(model, int(model.geom_bodyid[g]), int(feet[0])) or _is_descendant(
+            model, int(model.geom_bodyid[g]), int(feet[1])
+        ):
+            if not (model.geom_contype[g] or model.geom_conaffinity[g]):
+                continue
+            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
+                low = data.geom_xpos[g, 2] - model.geom_size[g, 0]
+            else:
+                low = data.geom_xpos[g, 2] - model.geom_rbound[g]
+            lowest = min(lowest, float(low))
+    standing = robot.nominal_height - lowest
+    qpos[free_qadr + 2] = standing
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+
+    ee_site = model.site(EE_SITE).id
+    ee_body = int(model.site_bodyid[ee_site])
+    # the end-effector body axis that points most nearly down at the nominal pose is its palm
+    rot = data.xmat[ee_body].reshape(3, 3)
+    down_local = rot.T @ np.array([0.0, 0.0, -1.0])
+    axis = np.zeros(3)
+    k = int(np.argmax(np.abs(down_local)))
+    axis[k] = np.sign(down_local[k])
+    return SimModel(
+        model=model,
+        joints={g: tuple(groups[g]) for g in GROUPS},
+        qpos_adr=qpos_adr,
+        dof_adr=dof_adr,
+        actuators=acts,
+        nominal_joint_pos=nominal,
+        init_qpos=qpos,
+        base_body=base,
+        ee_site=ee_site,
+        ee_body=ee_body,
+        shoulder_body=model.body(robot.shoulder_body).id,
+        foot_bodies=feet,
+        target_mocap=int(model.body_mocapid[model.body(TARGET_BODY).id]),
+        palm_axis=axis,
+        total_mass=float(model.body_subtreemass[0]),
+        nominal_height=float(robot.nominal_height),
+        standing_height=float(standing),
+    )

@@ -1,0 +1,53 @@
+"""Observation terms: every name of ``ablate.spec.terms.OBS_TERM_SIZES``, vectorised.
+
+Each term maps (``TermInputs``, branch) to an (m, size) array; sizes equal the
+catalogue's for the branch's counts (a test holds the two in step).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ablate.sim.terms import TermInputs
+
+ObsTerm = Callable[[TermInputs, str], np.ndarray]
+
+
+def _gait(t: TermInputs, b: str) -> np.ndarray:
+    angle = 2.0 * np.pi * t.gait_phase
+    return np.stack([np.sin(angle), np.cos(angle)], axis=1)
+
+
+OBS_TERMS: dict[str, ObsTerm] = {
+    "base_lin_vel": lambda t, b: t.frame.lin_vel,
+    "base_ang_vel": lambda t, b: t.frame.ang_vel,
+    "projected_gravity": lambda t, b: t.frame.gravity,
+    "base_height": lambda t, b: t.frame.height[:, None],
+    "commands": lambda t, b: t.commands,
+    "gait_phase": _gait,
+    "joint_pos": lambda t, b: t.frame.joint_pos[b],
+    "joint_vel": lambda t, b: t.frame.joint_vel[b],
+    "loco_joint_pos": lambda t, b: t.frame.joint_pos["loco"],
+    "loco_joint_vel": lambda t, b: t.frame.joint_vel["loco"],
+    "arm_joint_pos": lambda t, b: t.frame.joint_pos["arm"],
+    "arm_joint_vel": lambda t, b: t.frame.joint_vel["arm"],
+    "last_action": lambda t, b: t.actions[b],
+    "ee_pos": lambda t, b: t.frame.ee,
+    "target_pos": lambda t, b: t.target,
+    "target_delta": lambda t, b: t.target - t.frame.ee,
+    "target_palm_dir": lambda t, b: t.palm_cmd,
+    "reach_time": lambda t, b: (t.steps_since_spawn / t.level.timeout_steps)[:, None],
+}
+
+
+def observe(t: TermInputs, branch: str, terms: tuple[str, ...], clip: float, out: np.ndarray) -> None:
+    """Write the branch's (m, d) observation, terms in order, clipped, into ``out`` (float32)."""
+    col = 0
+    for name in terms:
+        value = OBS_TERMS[name](t, branch)
+        width = value.shape[1]
+        out[:, col : col + width] = value
+        col += width
+    np.clip(out, -clip, clip, out=out)

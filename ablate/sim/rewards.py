@@ -1,0 +1,104 @@
+"""Reward terms per branch: every name of ``ablate.spec.terms.REWARD_TERMS``, vectorised.
+
+Each term maps ``TermInputs`` to an (m,) unweighted value; the env multiplies by
+the record's weight (``config.rewards.<branch>.<term>``). Tracking terms are
+``exp(-error^2 / sigma)`` kernels in [0, 1]; penalties are non-negative and carry
+negative weights in the record. The kernel widths below are part of the term's
+definition (docs/task.md lists them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ablate.sim.terms import TermInputs
+
+RewardTerm = Callable[[TermInputs], np.ndarray]
+
+VEL_SIGMA = 0.25  # (m/s)^2 and (rad/s)^2
+HEIGHT_SIGMA = 0.01  # m^2
+ORIENTATION_SIGMA = 0.05  # |g_xy|^2
+COM_SIGMA = 0.01  # m^2
+POSTURE_SIGMA = 1.0  # rad^2, summed over the loco joints
+STILL_SIGMA = 0.05  # (m/s)^2
+STILL_COMMAND = 0.05  # |command| below this counts as "stand still"
+FOOT_SLIP_SIGMA = 0.05  # (m/s)^2
+DISTANCE_SCALE = 0.2  # m: 1 - tanh(d / scale)
+REACH_SHARPNESS = 0.02  # m: width of the sigmoid around the position threshold
+SMOOTH_SIGMA = 0.5  # |delta action|^2
+PALM_SIGMA = 0.5  # rad^2
+
+
+def _standing(t: TermInputs) -> np.ndarray:
+    return np.linalg.norm(t.commands, axis=1) < STILL_COMMAND
+
+
+def _stance_wanted(t: TermInputs) -> np.ndarray:
+    """(m, 2) whether each foot should be on the ground: both when standing, alternating when walking."""
+    left_stance = np.sin(2.0 * np.pi * t.gait_phase) >= 0.0
+    walking = np.stack([left_stance, ~left_stance], axis=1)
+    return np.where(_standing(t)[:, None], True, walking)
+
+
+def _rate(t: TermInputs, b: str) -> np.ndarray:
+    return np.square(t.actions[b] - t.prev_actions[b]).sum(axis=1)
+
+
+def _jerk(t: TermInputs, b: str) -> np.ndarray:
+    return np.square(t.actions[b] - 2.0 * t.prev_actions[b] + t.prev2_actions[b]).sum(axis=1)
+
+
+def _palm_angle(t: TermInputs) -> np.ndarray:
+    cos = np.clip((t.frame.palm_dir * t.palm_cmd).sum(axis=1), -1.0, 1.0)
+    return np.arccos(cos)
+
+
+def _com_stability(t: TermInputs) -> np.ndarray:
+    support_centre = t.frame.feet_world[:, :, :2].mean(axis=1)
+    return np.exp(-np.square(t.frame.com_world[:, :2] - support_centre).sum(axis=1) / COM_SIGMA)
+
+
+LOCO_REWARDS: dict[str, RewardTerm] = {
+    "vx": lambda t: np.exp(-np.square(t.frame.lin_vel[:, 0] - t.commands[:, 0]) / VEL_SIGMA),
+    "vy": lambda t: np.exp(-np.square(t.frame.lin_vel[:, 1] - t.commands[:, 1]) / VEL_SIGMA),
+    "vyaw": lambda t: np.exp(-np.square(t.frame.ang_vel[:, 2] - t.commands[:, 2]) / VEL_SIGMA),
+    "height": lambda t: np.exp(-np.square(t.frame.height - t.nominal_height) / HEIGHT_SIGMA),
+    "orientation": lambda t: np.exp(-np.square(t.frame.gravity[:, :2]).sum(axis=1) / ORIENTATION_SIGMA),
+    "gait": lambda t: (t.foot_contact == _stance_wanted(t)).mean(axis=1),
+    "com_stability": _com_stability,
+    "leg_posture": lambda t: np.exp(-np.square(t.frame.joint_pos["loco"]).sum(axis=1) / POSTURE_SIGMA),
+    "standing_still": lambda t: _standing(t)
+    * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / STILL_SIGMA),
+    "foot_stability": lambda t: np.exp(
+        -(t.foot_contact * np.square(t.foot_speed)).sum(axis=1) / FOOT_SLIP_SIGMA
+    ),
+    "action_rate": lambda t: _rate(t, "loco"),
+    "jerk": lambda t: _jerk(t, "loco"),
+    "energy": lambda t: t.frame.power,
+    "alive": lambda t: np.ones(t.dist.shape[0]),
+}
+
+ARM_REWARDS: dict[str, RewardTerm] = {
+    "distance": lambda t: 1.0 - np.tanh(t.dist / DISTANCE_SCALE),
+    # a smooth step at the position threshold: ~1 inside, ~0 well outside
+    "reaching": lambda t: 1.0 / (1.0 + np.exp((t.dist - t.level.pos_threshold) / REACH_SHARPNESS)),
+    # progress towards the target within twice the threshold, where shaping is flattest
+    "final_push": lambda t: (t.dist < 2.0 * t.level.pos_threshold)
+    * np.clip((t.prev_dist - t.dist) / (t.level.pos_threshold * 0.1), 0.0, 1.0),
+    "smooth": lambda t: np.exp(-_rate(t, "arm") / SMOOTH_SIGMA),
+    "palm_orient": lambda t: (
+        np.exp(-np.square(_palm_angle(t)) / PALM_SIGMA)
+        if t.level.use_orientation
+        else np.zeros(t.dist.shape[0])
+    ),
+    "action_rate": lambda t: _rate(t, "arm"),
+    "jerk": lambda t: _jerk(t, "arm"),
+    "workspace_violation": lambda t: (np.linalg.norm(t.frame.ee, axis=1) > t.workspace_radius).astype(np.float64),
+    "alive": lambda t: np.ones(t.dist.shape[0]),
+    # neither robot has fingers: the term exists so that S6u's reward set is expressible
+    "gripper": lambda t: np.zeros(t.dist.shape[0]),
+}
+
+REWARDS: dict[str, dict[str, RewardTerm]] = {"loco": LOCO_REWARDS, "arm": ARM_REWARDS}

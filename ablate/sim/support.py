@@ -1,0 +1,50 @@
+"""The curriculum's body support: a spring-damper holding the pelvis up and upright.
+
+Like a hand held out to an infant, it carries part of the weight while standing is
+learned, and later levels fade it to zero. It is a world-frame wrench on the base
+body (``xfrc_applied``), recomputed each control step and held over its substeps.
+Gains are ``config.support`` at strength 1, scaled by robot mass / 50 kg, times the
+level's (or the evaluation's) ``support`` strength.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ablate.spec.schema import SupportSpec
+
+REFERENCE_MASS_KG = 50.0
+
+
+class PelvisSupport:
+    """Computes the (m, 6) support wrench for a strength in [0, 1]."""
+
+    def __init__(self, spec: SupportSpec, total_mass: float, nominal_height: float) -> None:
+        scale = total_mass / REFERENCE_MASS_KG
+        self.k_height = spec.height_stiffness * scale
+        self.d_height = spec.height_damping * scale
+        self.k_upright = spec.upright_stiffness * scale
+        self.d_upright = spec.upright_damping * scale
+        self.nominal_height = nominal_height
+
+    def wrench(
+        self, strength: float, height: np.ndarray, vz: np.ndarray, rot: np.ndarray, ang_vel_body: np.ndarray
+    ) -> np.ndarray:
+        """(m, 6) force then torque, world frame, at the base body's centre of mass.
+
+        height, vz: (m,); rot: (m, 3, 3) world from body; ang_vel_body: (m, 3).
+        """
+        m = height.shape[0]
+        out = np.zeros((m, 6))
+        if strength <= 0.0:
+            return out
+        # only push up: the support holds, it never pulls the robot down onto the floor
+        out[:, 2] = np.maximum(self.k_height * (self.nominal_height - height) - self.d_height * vz, 0.0)
+        up = rot[:, :, 2]  # body z axis in the world
+        # torque along up x ez rotates up towards ez (magnitude sin(tilt))
+        tilt_axis = np.stack([up[:, 1], -up[:, 0], np.zeros(m)], axis=1)
+        omega_world = np.matmul(rot, ang_vel_body[:, :, None])[:, :, 0]
+        omega_world[:, 2] = 0.0  # yaw is the robot's own business
+        out[:, 3:] = self.k_upright * tilt_axis - self.d_upright * omega_world
+        out *= strength
+        return out

@@ -1,0 +1,478 @@
+"""The loco-manipulation task as a stable-baselines3 ``VecEnv`` over ``mujoco.batch``.
+
+One model, ``n_envs`` simulations on a thread pool; a control step is one
+``Batch.step(nstep=decimation)`` and everything else (support, reaching,
+observations, rewards, terminations, resets) is numpy over all envs at once.
+
+Observations are ``{"loco": (n, d_loco), "arm": (n, d_arm)}`` float32; actions are
+``(n, a_loco + a_arm)``, loco first, each branch's block its applied joints then its
+unapplied extras; rewards are ``(n, 2)`` float32, columns ``[loco, arm]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import gymnasium as gym
+import mujoco
+import mujoco.batch
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from ablate.errors import UserError
+from ablate.sim.curriculum import Curriculum
+from ablate.sim.frame import Bindings, Frame, gather
+from ablate.sim.model import SimModel, build_model
+from ablate.sim.observations import OBS_TERMS, observe
+from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
+from ablate.sim.rewards import REWARDS
+from ablate.sim.support import PelvisSupport
+from ablate.sim.terms import TermInputs
+from ablate.spec.schema import BRANCHES, RunConfig
+
+# A fall: the base below this fraction of its nominal height, or tilted past this angle.
+FALL_HEIGHT_FRACTION = 0.6
+FALL_TILT_RAD = 1.0
+# A foot is in contact when its body is within this of its standing height.
+CONTACT_MARGIN_M = 0.03
+GAIT_FREQUENCY_HZ = 1.25
+INIT_JOINT_NOISE_RAD = 0.02
+
+COUNTERS = ("targets", "validated", "position_only", "timeouts", "falls", "diverged", "env_steps")
+_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+
+
+class LocoManipVecEnv(VecEnv):
+    """n_envs copies of the task of one resolved record (see the module docstring).
+
+    After each step, besides SB3's return values: ``reward_terms`` ("loco/vx", ...:
+    (n,) weighted values), ``truncated`` (n,), ``terminal_obs`` (dict of (n, d), valid
+    where done), ``counters`` (cumulative since ``reset_counters``), ``level``,
+    ``reach_rate``, ``ee_pos_body`` and ``target_body`` (n, 3), ``last_applied_actions``
+    (n, a_loco_applied + a_arm_applied).
+
+    ``protocol_mode`` builds the task from ``config.evaluation`` (its seed, support and
+    target rules; standing: zero command, walking: ``walking_command``) with no
+    curriculum; ``seed`` is then ignored, so every policy meets the same targets.
+    """
+
+    render_mode = None
+
+    def __init__(
+        self,
+        config: RunConfig,
+        *,
+        seed: int,
+        n_envs: int | None = None,
+        protocol_mode: Literal["standing", "walking"] | None = None,
+        n_threads: int | None = None,
+    ) -> None:
+        self.config = config
+        self.protocol_mode = protocol_mode
+        if n_envs is None:
+            n_envs = config.evaluation.n_envs if protocol_mode else config.budget.n_envs
+        self.sim: SimModel = build_model(config)
+        self.batch = mujoco.batch.Batch(self.sim.model, n_envs, nthread=n_threads or 0)
+        self.b = Bindings(self.batch)
+        self._check_terms()
+
+        derived = config.derived
+        self.obs_terms = {br: tuple(getattr(derived, br).obs_terms) for br in BRANCHES}
+        self.obs_dims = {br: getattr(derived, br).obs for br in BRANCHES}
+        self.action_dims = {br: getattr(derived, br).action for br in BRANCHES}
+        self.applied_dims = {br: getattr(derived, br).action_applied for br in BRANCHES}
+        for br in BRANCHES:
+            if self.applied_dims[br] != len(self.sim.joints[br]):
+                raise UserError(
+                    f"{self.applied_dims[br]} applied actions for {len(self.sim.joints[br])} joints",
+                    field=f"derived.{br}.action_applied",
+                )
+        self.n_actions = self.action_dims["loco"] + self.action_dims["arm"]
+        clip = config.observations.clip
+        observation_space = spaces.Dict(
+            {br: spaces.Box(-clip, clip, (self.obs_dims[br],), np.float32) for br in BRANCHES}
+        )
+        a_clip = config.control.action_clip
+        action_space = spaces.Box(-a_clip, a_clip, (self.n_actions,), np.float32)
+        super().__init__(n_envs, observation_space, action_space)
+
+        if protocol_mode is None:
+            assert config.curriculum.levels is not None
+            self.curriculum = Curriculum(
+                config.curriculum.levels, config.curriculum.start_level, config.curriculum.window
+            )
+            self._protocol_level: TaskLevel | None = None
+            self.seed_value = seed
+        else:
+            if protocol_mode not in ("standing", "walking"):
+                raise ValueError(f"protocol_mode must be 'standing' or 'walking', got {protocol_mode!r}")
+            self.curriculum = None  # type: ignore[assignment]
+            self._protocol_level = TaskLevel.from_protocol(config.evaluation, protocol_mode)
+            self.seed_value = config.evaluation.seed
+        self.reseed(self.seed_value)
+
+        self.support = PelvisSupport(config.support, self.sim.total_mass, self.sim.nominal_height)
+        self.dt = float(derived.policy_dt)
+        self.decimation = int(config.control.decimation or 1)
+        self.episode_steps_limit = int(derived.episode_steps)
+        self.action_scale = float(config.control.action_scale or 1.0)
+        self.weights = {br: dict(getattr(config.rewards, br)) for br in BRANCHES}
+        self.reward_scale = self.dt if config.rewards.scale_by_dt else 1.0
+        free = self.sim.model.body_jntadr[self.sim.base_body]
+        self.free_qadr = int(self.sim.model.jnt_qposadr[free])
+        self.free_dadr = int(self.sim.model.jnt_dofadr[free])
+        self.nominal_ctrl = np.zeros(self.sim.model.nu)
+        for g in ("loco", "arm", "held"):
+            self.nominal_ctrl[self.sim.actuators[g]] = self.sim.nominal_joint_pos[g]
+        self.joint_qadr = np.concatenate([self.sim.qpos_adr[g] for g in ("loco", "arm", "held")])
+
+        n = n_envs
+        self.commands = np.zeros((n, 3))
+        self.gait_phase = np.zeros(n)
+        self.episode_step = np.zeros(n, dtype=np.int64)
+        self.actions = {br: np.zeros((n, self.action_dims[br])) for br in BRANCHES}
+        self.prev_actions = {br: np.zeros((n, self.action_dims[br])) for br in BRANCHES}
+        self.prev2_actions = {br: np.zeros((n, self.action_dims[br])) for br in BRANCHES}
+        self.target_body = np.zeros((n, 3))
+        self.palm_cmd = np.zeros((n, 3))
+        self.ee_at_spawn = np.zeros((n, 3))
+        self.steps_since_spawn = np.zeros(n, dtype=np.int64)
+        self.prev_dist = np.zeros(n)
+        self.feet_prev = np.zeros((n, 2, 3))
+        self.ee_pos_body = np.zeros((n, 3))
+        self.last_applied_actions = np.zeros((n, self.applied_dims["loco"] + self.applied_dims["arm"]))
+        self.truncated = np.zeros(n, dtype=bool)
+        self.terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self.reward_terms: dict[str, np.ndarray] = {}
+        self.counters = dict.fromkeys(COUNTERS, 0)
+        self._obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self._pending: np.ndarray | None = None
+        # when a list, each physics call appends the (n, nstate) state it starts from (benchmarks)
+        self.physics_log: list[np.ndarray] | None = None
+
+        self.batch.reset()
+        self.b.qpos[:] = self.sim.init_qpos
+        self.b.ctrl[:] = self.nominal_ctrl
+        self.batch.forward(stage=_STAGE_VEL)
+        self._init_state = self.batch.state[0].copy()
+        self.feet_z0 = self.b.xpos[0, self.sim.foot_bodies, 2].copy()
+        self._warnings = self._warning_counts()
+
+    @staticmethod
+    def n_actions_of(config: RunConfig) -> int:
+        """Actor outputs of both branches, extras included: the action vector's width."""
+        return int(config.derived.loco.action + config.derived.arm.action)
+
+    # ------------------------------------------------------------------ the task level
+
+    @property
+    def task_level(self) -> TaskLevel:
+        if self._protocol_level is not None:
+            return self._protocol_level
+        return TaskLevel.from_level(self.curriculum.levels[self.curriculum.level], self.config.evaluation)
+
+    @property
+    def level(self) -> int:
+        """The curriculum level of the whole batch; -1 in protocol mode (the protocol's task)."""
+        return -1 if self.curriculum is None else self.curriculum.level
+
+    @property
+    def reach_rate(self) -> float:
+        """Validated fraction of the last ``curriculum.window`` targets (protocol mode: all)."""
+        if self.curriculum is not None:
+            return self.curriculum.reach_rate
+        return self.counters["validated"] / max(self.counters["targets"], 1)
+
+    def reseed(self, seed: int) -> None:
+        """Restart the random streams from ``seed`` (the next ``reset`` draws from them)."""
+        self.seed_value = seed
+        # independent streams, so that e.g. the initial states do not depend on how many
+        # targets a policy happened to finish
+        init_seq, target_seq, command_seq = np.random.SeedSequence(seed).spawn(3)
+        self._rng_init = np.random.default_rng(init_seq)
+        self._rng_target = np.random.default_rng(target_seq)
+        self._rng_command = np.random.default_rng(command_seq)
+
+    def reset_counters(self) -> None:
+        self.counters = dict.fromkeys(COUNTERS, 0)
+
+    # ------------------------------------------------------------------ SB3 VecEnv
+
+    def reset(self) -> dict[str, np.ndarray]:
+        everyone = np.arange(self.num_envs)
+        self._reset_envs(everyone)
+        self._obs_rows(everyone)
+        self.truncated[:] = False
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return {br: self._obs[br].copy() for br in BRANCHES}
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._pending = self._validate_actions(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._pending is None:
+            raise RuntimeError("step_wait called without step_async")
+        actions, self._pending = self._pending, None
+        return self._step(actions)
+
+    def close(self) -> None:
+        pass
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+        result = getattr(self, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        # all randomness is fixed by the constructor's seed (or the protocol's)
+        return [None] * self.num_envs
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    # ------------------------------------------------------------------ the step
+
+    def _validate_actions(self, actions: np.ndarray) -> np.ndarray:
+        actions = np.asarray(actions)
+        expected = (self.num_envs, self.n_actions)
+        if actions.shape != expected:
+            raise ValueError(f"actions must have shape {expected} (loco then arm), got {actions.shape}")
+        if not np.issubdtype(actions.dtype, np.number):
+            raise ValueError(f"actions must be numeric, got {actions.dtype}")
+        actions = actions.astype(np.float64)
+        bad = ~np.isfinite(actions).all(axis=1)
+        if bad.any():
+            envs = np.flatnonzero(bad)
+            shown = ", ".join(map(str, envs[:10])) + (", ..." if len(envs) > 10 else "")
+            raise ValueError(f"non-finite (NaN or inf) actions in envs {shown}")
+        return actions
+
+    def _apply_actions(self, actions: np.ndarray) -> None:
+        clip = self.config.control.action_clip
+        actions = np.clip(actions, -clip, clip)
+        split = self.action_dims["loco"]
+        blocks = {"loco": actions[:, :split], "arm": actions[:, split:]}
+        for br in BRANCHES:
+            self.prev2_actions[br], self.prev_actions[br] = self.prev_actions[br], self.actions[br]
+            self.actions[br] = blocks[br]
+        applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
+        applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
+        ctrl = self.b.ctrl
+        ctrl[:, self.sim.actuators["loco"]] = self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
+        ctrl[:, self.sim.actuators["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
+        self.last_applied_actions = np.concatenate([applied_loco, applied_arm], axis=1)
+
+    def _apply_support(self, strength: float) -> None:
+        xfrc = self.b.xfrc_applied
+        if strength <= 0.0:
+            xfrc[:, self.sim.base_body] = 0.0
+            return
+        qpos, qvel = self.b.qpos, self.b.qvel
+        rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
+        xfrc[:, self.sim.base_body] = self.support.wrench(
+            strength,
+            qpos[:, self.free_qadr + 2],
+            qvel[:, self.free_dadr + 2],
+            rot,
+            qvel[:, self.free_dadr + 3 : self.free_dadr + 6],
+        )
+
+    def _warning_counts(self) -> np.ndarray:
+        return self.batch.warning[:, :, 1].sum(axis=1)
+
+    def _physics(self) -> np.ndarray:
+        """Advance every env one control step; (n,) bool of those that diverged."""
+        failed = np.zeros(self.num_envs, dtype=bool)
+        if self.physics_log is not None:
+            self.physics_log.append(self.batch.state.copy())
+        try:
+            self.batch.step(nstep=self.decimation, stage=_STAGE_VEL)
+        except mujoco.batch.SimulationError as err:
+            failed[err.ids] = True
+        warnings = self._warning_counts()
+        diverged = failed | (warnings > self._warnings)
+        self._warnings = warnings
+        diverged |= ~np.isfinite(self.b.qpos).all(axis=1) | ~np.isfinite(self.b.qvel).all(axis=1)
+        return diverged
+
+    def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
+        feet = frame.feet_world
+        contact = feet[:, :, 2] < self.feet_z0 + CONTACT_MARGIN_M
+        speed = np.linalg.norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
+        return TermInputs(
+            frame=frame,
+            level=self.task_level,
+            commands=self.commands[rows],
+            gait_phase=self.gait_phase[rows],
+            actions={br: self.actions[br][rows] for br in BRANCHES},
+            prev_actions={br: self.prev_actions[br][rows] for br in BRANCHES},
+            prev2_actions={br: self.prev2_actions[br][rows] for br in BRANCHES},
+            target=self.target_body[rows],
+            palm_cmd=self.palm_cmd[rows],
+            steps_since_spawn=self.steps_since_spawn[rows],
+            dist=dist,
+            prev_dist=self.prev_dist[rows],
+            foot_contact=contact,
+            foot_speed=speed,
+            nominal_height=self.sim.nominal_height,
+            workspace_radius=self.task_level.target.workspace_radius,
+        )
+
+    def _step(self, actions: np.ndarray) -> VecEnvStepReturn:
+        n = self.num_envs
+        level = self.task_level
+        self._apply_actions(actions)
+        self._apply_support(level.support)
+        diverged = self._physics()
+
+        everyone = slice(None)
+        frame = gather(self.sim, self.b, everyone, self.free_qadr, self.free_dadr)
+        self.steps_since_spawn += 1
+        self.episode_step += 1
+        outcomes, dist = reach_outcomes(
+            level, frame.ee, self.target_body, self.ee_at_spawn, self.steps_since_spawn,
+            frame.palm_dir, self.palm_cmd,
+        )
+        inputs = self._inputs(frame, everyone, dist)
+
+        rewards = np.zeros((n, 2))
+        self.reward_terms = {}
+        for col, br in enumerate(BRANCHES):
+            terms = REWARDS[br]
+            for name, weight in self.weights[br].items():
+                value = weight * self.reward_scale * terms[name](inputs)
+                self.reward_terms[f"{br}/{name}"] = value
+                rewards[:, col] += value
+
+        up_z = -frame.gravity[:, 2]
+        fell = (frame.height < FALL_HEIGHT_FRACTION * self.sim.nominal_height) | (up_z < np.cos(FALL_TILT_RAD))
+        fell &= ~diverged
+        truncated = (self.episode_step >= self.episode_steps_limit) & ~fell & ~diverged
+        dones = fell | truncated | diverged
+        if diverged.any():
+            rewards[diverged] = 0.0
+            for value in self.reward_terms.values():
+                value[diverged] = 0.0
+
+        # every target that ends this step, by an outcome or with its episode
+        ended = outcomes.any | dones
+        c = self.counters
+        c["env_steps"] += n
+        c["targets"] += int(ended.sum())
+        c["validated"] += int(outcomes.validated.sum())
+        c["position_only"] += int(outcomes.position_only.sum())
+        c["timeouts"] += int(outcomes.timeout.sum())
+        c["falls"] += int(fell.sum())
+        c["diverged"] += int(diverged.sum())
+        if self.curriculum is not None:
+            self.curriculum.record(outcomes.validated[ended], n)
+
+        self.ee_pos_body = frame.ee.copy()
+        self.prev_dist = dist
+        self.feet_prev = frame.feet_world.copy()
+        self.gait_phase = (self.gait_phase + self.dt * GAIT_FREQUENCY_HZ) % 1.0
+
+        respawn = np.flatnonzero(outcomes.any & ~dones)
+        if respawn.size:
+            self._spawn_targets(respawn, frame.ee[respawn])
+
+        # observations of the post-step state; for done envs these are the terminal ones
+        for br in BRANCHES:
+            observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
+        self.truncated = truncated
+        infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        done_ids = np.flatnonzero(dones)
+        if done_ids.size:
+            for br in BRANCHES:
+                terminal = np.nan_to_num(self._obs[br][done_ids], nan=0.0, posinf=0.0, neginf=0.0)
+                self.terminal_obs[br][done_ids] = terminal
+            for i in done_ids:
+                infos[i] = {
+                    "terminal_observation": {br: self.terminal_obs[br][i].copy() for br in BRANCHES},
+                    "TimeLimit.truncated": bool(truncated[i]),
+                }
+                if diverged[i]:
+                    infos[i]["diverged"] = True
+            self._reset_envs(done_ids)
+            self._obs_rows(done_ids)
+        obs = {br: self._obs[br].copy() for br in BRANCHES}
+        return obs, rewards.astype(np.float32), dones, infos
+
+    # ------------------------------------------------------------------ resets
+
+    def _spawn_targets(self, ids: np.ndarray, ee: np.ndarray) -> None:
+        level = self.task_level
+        target = sample_targets(self._rng_target, ee, level.target)
+        self.target_body[ids] = target
+        self.palm_cmd[ids] = sample_palm_dirs(self._rng_target, ids.size, level)
+        self.ee_at_spawn[ids] = ee
+        self.steps_since_spawn[ids] = 0
+        self.prev_dist[ids] = np.linalg.norm(ee - target, axis=1)
+
+    def _reset_envs(self, ids: np.ndarray) -> None:
+        """Put ``ids`` back at the nominal standing state with fresh commands and targets."""
+        m = ids.size
+        state = np.broadcast_to(self._init_state, (m, self._init_state.size)).copy()
+        self.batch.state[ids] = state
+        noise = self._rng_init.uniform(-INIT_JOINT_NOISE_RAD, INIT_JOINT_NOISE_RAD, (m, self.joint_qadr.size))
+        qpos = self.b.qpos[ids]
+        qpos[:, self.joint_qadr] += noise
+        self.b.qpos[ids] = qpos
+        self.batch.forward(ids.astype(np.int32), stage=_STAGE_VEL)
+        self._warnings[ids] = self._warning_counts()[ids]
+
+        level = self.task_level
+        r = level.commands
+        lo = np.array([r.vx[0], r.vy[0], r.vyaw[0]])
+        hi = np.array([r.vx[1], r.vy[1], r.vyaw[1]])
+        self.commands[ids] = lo + (hi - lo) * self._rng_command.uniform(size=(m, 3))
+        self.gait_phase[ids] = self._rng_command.uniform(size=m)
+        self.episode_step[ids] = 0
+        for br in BRANCHES:
+            self.actions[br][ids] = 0.0
+            self.prev_actions[br][ids] = 0.0
+            self.prev2_actions[br][ids] = 0.0
+        frame = gather(self.sim, self.b, ids, self.free_qadr, self.free_dadr)
+        self.feet_prev[ids] = frame.feet_world
+        self.ee_pos_body[ids] = frame.ee
+        self._spawn_targets(ids, frame.ee)
+
+    def _obs_rows(self, ids: np.ndarray) -> None:
+        frame = gather(self.sim, self.b, ids, self.free_qadr, self.free_dadr)
+        dist = np.linalg.norm(frame.ee - self.target_body[ids], axis=1)
+        inputs = self._inputs(frame, ids, dist)
+        for br in BRANCHES:
+            out = np.empty((ids.size, self.obs_dims[br]), np.float32)
+            observe(inputs, br, self.obs_terms[br], self.config.observations.clip, out)
+            self._obs[br][ids] = out
+
+    # ------------------------------------------------------------------ checks
+
+    def _check_terms(self) -> None:
+        for br in BRANCHES:
+            for name in getattr(self.config.observations, br):
+                if name not in OBS_TERMS:
+                    raise UserError(
+                        f"unknown observation term {name!r}; known: {', '.join(sorted(OBS_TERMS))}",
+                        field=f"observations.{br}",
+                    )
+            for name in getattr(self.config.rewards, br):
+                if name not in REWARDS[br]:
+                    raise UserError(
+                        f"unknown {br} reward term {name!r}; known: {', '.join(sorted(REWARDS[br]))}",
+                        field=f"rewards.{br}.{name}",
+                    )

@@ -1,0 +1,46 @@
+"""Resolved run records for the sim tests, on both robots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ablate.spec.schema import RunConfig, RunSpec
+
+REPO = Path(__file__).resolve().parents[2]
+G1_MJCF = REPO.parent / "shared" / "robots" / "unitree_g1_23dof" / "g1_23dof.xml"
+ROBOTS = ("humanoid", "unitree_g1_23dof")
+
+
+def _spec_dict(robot: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    data: dict[str, Any] = {
+        "robot": {"name": robot},
+        "seed": 0,
+        "budget": {"n_envs": 8},
+        "ppo": {"minibatch_size": 64},
+    }
+    if robot == "unitree_g1_23dof":
+        data["robot"]["mjcf"] = str(G1_MJCF)
+    for dotted, value in overrides.items():
+        node = data
+        *path, last = dotted.split(".")
+        for key in path:
+            node = node.setdefault(key, {})
+        node[last] = value
+    return data
+
+
+def make_config(robot: str = "humanoid", **overrides: Any) -> RunConfig:
+    """Resolve a spec with dotted-path overrides (``make_config(**{"budget.n_envs": 4})``)."""
+    from ablate.spec.resolve import resolve
+
+    return resolve(RunSpec.model_validate(_spec_dict(robot, overrides)))
+
+
+@pytest.fixture(params=ROBOTS)
+def robot(request: pytest.FixtureRequest) -> str:
+    if request.param == "unitree_g1_23dof" and not G1_MJCF.is_file():
+        pytest.skip(f"G1 MJCF absent at {G1_MJCF}")
+    return str(request.param)
