@@ -15,16 +15,28 @@ from ablate.spec.loading import load_spec
     ("text", "expected"),
     [
         ("ppo:\n  gamma: [0.9\n", r"YAML syntax error at line 3, column 1"),
-        ("critic:\n  topology: dual\n", r"critic\.topology: input should be 'unified' or 'per_branch', got 'dual'"),
+        (
+            "critic:\n  topology: dual\n",
+            r"critic\.topology: input should be 'unified' or 'per_branch', got 'dual'",
+        ),
         ("ppo: {gama: 0.9}\n", r"ppo\.gama: unknown field 'gama'; allowed: gamma, gae_lambda"),
         ("budget: {n_envs: many}\n", r"budget\.n_envs: input should be a valid integer"),
-        ("optimizer: {learning_rate: -0.001}\n", r"optimizer\.learning_rate: input should be greater than 0, got -0.001"),
+        (
+            "optimizer: {learning_rate: -0.001}\n",
+            r"optimizer\.learning_rate: input should be greater than 0, got -0.001",
+        ),
         ("ppo: {gamma: 1.5}\n", r"ppo\.gamma: input should be less than or equal to 1, got 1.5"),
         ("ppo: {gamma: 0}\n", r"ppo\.gamma: input should be greater than 0, got 0"),
         ("budget: {n_envs: 0}\n", r"budget\.n_envs: input should be greater than 0, got 0"),
-        ("robot: {name: atlas}\n", r"robot\.name: input should be 'humanoid' or 'unitree_g1_23dof', got 'atlas'"),
+        (
+            "robot: {name: atlas}\n",
+            r"robot\.name: input should be 'humanoid' or 'unitree_g1_23dof', got 'atlas'",
+        ),
         ("budget: {}\nbudget: {n_envs: 2}\n", r"key 'budget' is given twice"),
-        ("ppo: {reward_clamp: [50, -10]}\n", r"ppo\.reward_clamp: must be \[low, high\] with low <= high"),
+        (
+            "ppo: {reward_clamp: [50, -10]}\n",
+            r"ppo\.reward_clamp: must be \[low, high\] with low <= high",
+        ),
         (
             "curriculum: {schedule: custom, levels: [{}, {pos_threshold: -1}]}\n",
             r"curriculum\.levels\[1\]\.pos_threshold: input should be greater than 0",

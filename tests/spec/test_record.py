@@ -24,10 +24,18 @@ from ablate.spec.record import (
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
 
-json_scalars = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False, allow_infinity=False) | st.text()
+json_scalars = (
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text()
+)
 json_values = st.recursive(
     json_scalars,
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
     max_leaves=20,
 )
 
@@ -75,12 +83,22 @@ def test_nan_cannot_be_hashed() -> None:
     lr=st.floats(min_value=1e-6, max_value=1e-2),
     seed=st.integers(min_value=0, max_value=2**31),
 )
-def test_record_round_trip_keeps_hash(tmp_path_factory: pytest.TempPathFactory, gamma: float, lr: float, seed: int) -> None:
-    rec = make_record(resolve(RunSpec.model_validate({"ppo": {"gamma": gamma}, "optimizer": {"learning_rate": lr}, "seed": seed})))
+def test_record_round_trip_keeps_hash(
+    tmp_path_factory: pytest.TempPathFactory, gamma: float, lr: float, seed: int
+) -> None:
+    rec = make_record(
+        resolve(
+            RunSpec.model_validate(
+                {"ppo": {"gamma": gamma}, "optimizer": {"learning_rate": lr}, "seed": seed}
+            )
+        )
+    )
     d = tmp_path_factory.mktemp("rec")
     write_record(d, rec)
     back = read_record(d / "record.json")
-    assert back == rec and back.config.ppo.gamma == gamma and back.config.optimizer.learning_rate == lr
+    assert (
+        back == rec and back.config.ppo.gamma == gamma and back.config.optimizer.learning_rate == lr
+    )
 
 
 def test_record_json_has_the_four_keys(record, tmp_path: Path) -> None:  # noqa: ANN001
@@ -90,7 +108,15 @@ def test_record_json_has_the_four_keys(record, tmp_path: Path) -> None:  # noqa:
     assert data["config_hash"] == config_hash(data["config"])
     prov = data["provenance"]
     assert {"commit", "dirty", "diff_sha256"} <= set(prov["git"])
-    assert {"python", "ablate", "mujoco", "torch", "stable-baselines3", "gymnasium", "numpy"} <= set(prov["versions"])
+    assert {
+        "python",
+        "ablate",
+        "mujoco",
+        "torch",
+        "stable-baselines3",
+        "gymnasium",
+        "numpy",
+    } <= set(prov["versions"])
     assert prov["versions"]["torch"]  # read from metadata, not imported
     assert prov["platform"] and prov["created_utc"]
     assert read_record(tmp_path) == record  # a run dir works as well as the file

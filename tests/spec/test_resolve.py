@@ -21,7 +21,11 @@ def test_humanoid_default_resolves_every_none() -> None:
     r = c.robot
     assert r.mjcf and Path(r.mjcf).is_absolute() and r.mjcf.endswith("humanoid.xml")
     assert r.mjcf_sha256 and len(r.mjcf_sha256) == 64
-    assert len(r.loco_joints or ()) == 11 and r.arm_joints == ("right_shoulder1", "right_shoulder2", "right_elbow")
+    assert len(r.loco_joints or ()) == 11 and r.arm_joints == (
+        "right_shoulder1",
+        "right_shoulder2",
+        "right_elbow",
+    )
     assert r.held_joints == ("left_shoulder1", "left_shoulder2", "left_elbow")
     assert c.control.timestep == 0.003 and c.control.decimation == 5 and c.control.kp is not None
     assert c.curriculum.levels is not None and len(c.curriculum.levels) == 13
@@ -62,7 +66,9 @@ def test_parameter_counts_by_formula() -> None:
     assert per.derived.loco.critic_params == mlp_params(per.derived.loco.obs, hidden, 1)
     assert uni.derived.n_critics == 1 and uni.derived.loco.critic_params == 0
     assert uni.derived.unified_critic_obs == uni.derived.loco.obs + uni.derived.arm.obs
-    assert uni.derived.unified_critic_params == mlp_params(uni.derived.unified_critic_obs, hidden, 1)
+    assert uni.derived.unified_critic_params == mlp_params(
+        uni.derived.unified_critic_obs, hidden, 1
+    )
     learned = resolve(spec(actor={"std": {"mode": "learned"}}))
     assert learned.derived.arm.actor_params == per.derived.arm.actor_params + per.derived.arm.action
 
@@ -84,7 +90,9 @@ def test_paper_table1_is_the_13_levels_of_notes() -> None:
     assert [lv.orientation_threshold for lv in levels[7:]] == [2.5, 2.0, 1.8, 1.5, 1.2, 1.0]
     assert [lv.orientation_cone for lv in levels[9:]] == [0.35, 0.7, 1.05, 1.4]
     assert [lv.pos_threshold for lv in levels[9:]] == [0.05, 0.05, 0.04, 0.04]
-    assert [lv.support for lv in levels[:5]] == [1.0] * 5 and all(lv.support == 0 for lv in levels[7:])
+    assert [lv.support for lv in levels[:5]] == [1.0] * 5 and all(
+        lv.support == 0 for lv in levels[7:]
+    )
     assert levels[12].success_rate is None and all(lv.success_rate for lv in levels[:12])
     assert levels[12].target.radius == (0.18, 0.40)
 
@@ -100,21 +108,39 @@ def test_paper_s6u_40_matches_the_paper_text() -> None:
         assert levels[boundary].commands.vx == (0.0, 0.0)
         assert levels[boundary + 9].commands.vx[1] > levels[boundary + 1].commands.vx[1] > 0
     assert not any(lv.gripper for lv in levels[:20]) and all(lv.gripper for lv in levels[20:])
-    assert all(lv.payload_kg == 0 for lv in levels[:30]) and all(lv.payload_kg > 0 for lv in levels[30:])
+    assert all(lv.payload_kg == 0 for lv in levels[:30]) and all(
+        lv.payload_kg > 0 for lv in levels[30:]
+    )
     assert levels[39].success_rate is None
 
 
 @pytest.mark.parametrize(
     ("data", "field", "needle"),
     [
-        ({"robot": {"arm_joints": ["right_shoulder1", "no_such_joint"]}}, "robot.arm_joints[1]", "not a hinge joint"),
-        ({"robot": {"loco_joints": ["abdomen_z", "right_elbow"]}}, "robot.arm_joints[2]", "already in"),
+        (
+            {"robot": {"arm_joints": ["right_shoulder1", "no_such_joint"]}},
+            "robot.arm_joints[1]",
+            "not a hinge joint",
+        ),
+        (
+            {"robot": {"loco_joints": ["abdomen_z", "right_elbow"]}},
+            "robot.arm_joints[2]",
+            "already in",
+        ),
         ({"robot": {"held_joints": ["left_elbow"]}}, "robot.held_joints", "in no group"),
         ({"robot": {"end_effector_body": "hand"}}, "robot.end_effector_body", "not a body"),
         ({"robot": {"mjcf": "/nonexistent/model.xml"}}, "robot.mjcf", "does not exist"),
         ({"robot": {"mjcf_sha256": "0" * 64}}, "robot.mjcf_sha256", "changed"),
-        ({"rewards": {"loco": {"vx": 1.0, "speed": 2.0}}}, "rewards.loco.speed", "unknown loco reward term"),
-        ({"observations": {"loco": ["base_lin_vel", "lidar"]}}, "observations.loco[1]", "unknown observation term"),
+        (
+            {"rewards": {"loco": {"vx": 1.0, "speed": 2.0}}},
+            "rewards.loco.speed",
+            "unknown loco reward term",
+        ),
+        (
+            {"observations": {"loco": ["base_lin_vel", "lidar"]}},
+            "observations.loco[1]",
+            "unknown observation term",
+        ),
         ({"curriculum": {"schedule": "custom"}}, "curriculum.levels", "custom"),
         ({"curriculum": {"start_level": 13}}, "curriculum.start_level", "0 to 12"),
         ({"ppo": {"minibatch_size": 10**6}}, "ppo.minibatch_size", "exceeds the rollout batch"),
@@ -134,12 +160,17 @@ def test_g1_without_a_model_path_is_refused(monkeypatch: pytest.MonkeyPatch) -> 
 
 
 def test_g1_unknown_joint_lists_the_real_ones(g1_env: Path) -> None:
-    with pytest.raises(UserError, match=r"robot\.arm_joints\[0\]: 'right_wrist_pitch_joint' .* allowed: .*right_wrist_roll_joint"):
+    with pytest.raises(
+        UserError,
+        match=r"robot\.arm_joints\[0\]: 'right_wrist_pitch_joint' .* allowed: .*right_wrist_roll_joint",
+    ):
         resolve(spec(robot={"name": "unitree_g1_23dof", "arm_joints": ["right_wrist_pitch_joint"]}))
 
 
 def test_not_an_mjcf_is_refused(tmp_path: Path) -> None:
     bad = tmp_path / "model.xml"
-    bad.write_text("<mujoco><worldbody><body><joint name='j' type='bogus'/></body></worldbody></mujoco>")
+    bad.write_text(
+        "<mujoco><worldbody><body><joint name='j' type='bogus'/></body></worldbody></mujoco>"
+    )
     with pytest.raises(UserError, match="not a valid MJCF"):
         resolve(spec(robot={"mjcf": str(bad)}))

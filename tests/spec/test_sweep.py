@@ -21,7 +21,10 @@ def sweep_file(tmp_path: Path, text: str = SMALL_SWEEP) -> Path:
 def test_plan_is_values_times_seeds(tmp_path: Path) -> None:
     plan = plan_sweep(load_sweep(sweep_file(tmp_path)))
     assert [(r.value, r.seed) for r in plan.runs] == [
-        ("unified", 1), ("unified", 2), ("per_branch", 1), ("per_branch", 2)
+        ("unified", 1),
+        ("unified", 2),
+        ("per_branch", 1),
+        ("per_branch", 2),
     ]
     assert plan.varied == "critic.topology" and plan.values == ("unified", "per_branch")
     for r in plan.runs:
@@ -33,8 +36,11 @@ def test_plan_is_values_times_seeds(tmp_path: Path) -> None:
     assert plan.held_constant > 300
     # same seed: only the varied field and what resolution derives from it
     assert plan.differing["1"] == [
-        "critic.topology", "derived.arm.critic_params", "derived.loco.critic_params",
-        "derived.n_critics", "derived.unified_critic_params",
+        "critic.topology",
+        "derived.arm.critic_params",
+        "derived.loco.critic_params",
+        "derived.n_critics",
+        "derived.unified_critic_params",
     ]
 
 
@@ -49,7 +55,10 @@ def test_overrides_seeds_budget_and_set(tmp_path: Path) -> None:
 
 
 def test_extends_a_spec_file(tmp_path: Path) -> None:
-    write(tmp_path / "specs" / "base.yaml", "ppo: {gamma: 0.97}\nbudget: {n_envs: 4, rollout_steps: 8}\n")
+    write(
+        tmp_path / "specs" / "base.yaml",
+        "ppo: {gamma: 0.97}\nbudget: {n_envs: 4, rollout_steps: 8}\n",
+    )
     path = write(
         tmp_path / "sweeps" / "x.yaml",
         "name: x\nextends: ../specs/base.yaml\nbase: {ppo: {minibatch_size: 16}}\n"
@@ -67,25 +76,73 @@ BAD = [
         "name: t\nvary: {ppo.gamma: [0.9, 0.99], ppo.clip_range: [0.1, 0.2]}\nseeds: 1\n",
         r"vary: must name exactly one field path, got 2 \(ppo\.gamma, ppo\.clip_range\)",
     ),
-    ("name: t\nvary: {ppo.gama: [0.9, 0.99]}\nseeds: 1\n", r"vary\.ppo\.gama\[0\]: field 'ppo\.gama' does not exist; allowed under 'ppo'"),
-    ("name: t\nvary: {ppo.gamma: [0.9]}\nseeds: 1\n", r"vary\.ppo\.gamma: needs two or more distinct values, got 1"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.90]}\nseeds: 1\n", r"vary\.ppo\.gamma: values \[0\] and \[1\] are the same"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 1.5]}\nseeds: 1\n", r"vary\.ppo\.gamma\[1\]: input should be less than or equal to 1"),
+    (
+        "name: t\nvary: {ppo.gama: [0.9, 0.99]}\nseeds: 1\n",
+        r"vary\.ppo\.gama\[0\]: field 'ppo\.gama' does not exist; allowed under 'ppo'",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9]}\nseeds: 1\n",
+        r"vary\.ppo\.gamma: needs two or more distinct values, got 1",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.90]}\nseeds: 1\n",
+        r"vary\.ppo\.gamma: values \[0\] and \[1\] are the same",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 1.5]}\nseeds: 1\n",
+        r"vary\.ppo\.gamma\[1\]: input should be less than or equal to 1",
+    ),
     ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: []\n", r"seeds: is empty"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [1, 2, 1]\n", r"seeds\[2\]: seed 1 is given twice"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 0\n", r"seeds: a seed count must be 1 or more"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [-1]\n", r"seeds: input should be|seeds\[0\]: seed -1 is negative"),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [1, 2, 1]\n",
+        r"seeds\[2\]: seed 1 is given twice",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 0\n",
+        r"seeds: a seed count must be 1 or more",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [-1]\n",
+        r"seeds: input should be|seeds\[0\]: seed -1 is negative",
+    ),
     ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\n", r"seeds: field required"),
-    ("name: t\nbase: {robot: {name: atlas}}\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n", r"base\.robot\.name: input should be 'humanoid' or 'unitree_g1_23dof', got 'atlas'"),
+    (
+        "name: t\nbase: {robot: {name: atlas}}\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n",
+        r"base\.robot\.name: input should be 'humanoid' or 'unitree_g1_23dof', got 'atlas'",
+    ),
     ("name: t\nvary: {seed: [1, 2]}\nseeds: 1\n", r"vary\.seed: the seed is not a field to vary"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {budget.n_env: 1}}\n", r"budgets\.smoke\.budget\.n_env: field 'budget\.n_env' does not exist"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {budget.n_envs: 0}}\n", r"budgets\.smoke\.budget\.n_envs: input should be greater than 0"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {ppo.gamma: 0.9}}\n", r"budgets\.smoke\.ppo\.gamma: overrides the varied field"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\ndefault_budget: smoke\n", r"default_budget: no budget named 'smoke'"),
-    ("name: 'a b'\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n", r"name: string should match pattern"),
-    ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nextra: 1\n", r"extra: unknown field 'extra'; allowed: name, description, extends"),
-    ("name: t\nextends: nope.yaml\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n", r"nope\.yaml: no such run-spec YAML file"),
-    ("name: t\nvary: {'curriculum.levels[3].pos_threshold': [0.1, 0.2]}\nseeds: 1\n", r"'curriculum\.levels' is null, not a mapping|is not a list"),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {budget.n_env: 1}}\n",
+        r"budgets\.smoke\.budget\.n_env: field 'budget\.n_env' does not exist",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {budget.n_envs: 0}}\n",
+        r"budgets\.smoke\.budget\.n_envs: input should be greater than 0",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nbudgets: {smoke: {ppo.gamma: 0.9}}\n",
+        r"budgets\.smoke\.ppo\.gamma: overrides the varied field",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\ndefault_budget: smoke\n",
+        r"default_budget: no budget named 'smoke'",
+    ),
+    (
+        "name: 'a b'\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n",
+        r"name: string should match pattern",
+    ),
+    (
+        "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\nextra: 1\n",
+        r"extra: unknown field 'extra'; allowed: name, description, extends",
+    ),
+    (
+        "name: t\nextends: nope.yaml\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 1\n",
+        r"nope\.yaml: no such run-spec YAML file",
+    ),
+    (
+        "name: t\nvary: {'curriculum.levels[3].pos_threshold': [0.1, 0.2]}\nseeds: 1\n",
+        r"'curriculum\.levels' is null, not a mapping|is not a list",
+    ),
 ]
 
 
@@ -101,7 +158,9 @@ def test_bad_overrides_at_plan_time(tmp_path: Path) -> None:
     sweep = load_sweep(sweep_file(tmp_path))
     with pytest.raises(UserError, match=r"--set: ppo\.gama: field 'ppo\.gama' does not exist"):
         plan_sweep(sweep, sets=["ppo.gama=1"])
-    with pytest.raises(UserError, match=r"--set: ppo\.gamma: input should be less than or equal to 1"):
+    with pytest.raises(
+        UserError, match=r"--set: ppo\.gamma: input should be less than or equal to 1"
+    ):
         plan_sweep(sweep, sets=["ppo.gamma=2"])
     with pytest.raises(UserError, match=r"--set: 'ppo\.gamma' is not PATH=VALUE"):
         plan_sweep(sweep, sets=["ppo.gamma"])
@@ -117,7 +176,9 @@ def test_bad_overrides_at_plan_time(tmp_path: Path) -> None:
 
 def test_joint_not_in_mjcf_names_the_sweep_file(tmp_path: Path) -> None:
     text = SMALL_SWEEP.replace("base:\n", "base:\n  robot: {arm_joints: [right_wrist]}\n")
-    with pytest.raises(UserError, match=r"s\.yaml: robot\.arm_joints\[0\]: 'right_wrist' is not a hinge joint"):
+    with pytest.raises(
+        UserError, match=r"s\.yaml: robot\.arm_joints\[0\]: 'right_wrist' is not a hinge joint"
+    ):
         plan_sweep(load_sweep(sweep_file(tmp_path, text)))
 
 
