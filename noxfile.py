@@ -1,0 +1,49 @@
+"""nox sessions: tests, lint, typecheck, gate.
+
+Every session that imports ablate installs torch==2.13.0 first, so that installing
+ablate's dependencies can never pull in another torch build; then ablate itself with its
+dev and ray extras. ``nox -s gate`` is the drift gate CI runs: every locked sweep under
+sweeps/ re-resolved with the current code and compared with its lock.
+"""
+
+from __future__ import annotations
+
+import nox
+
+nox.options.sessions = ["lint", "typecheck", "gate", "tests"]
+nox.options.reuse_existing_virtualenvs = True
+
+PYTHON = "3.11"
+
+
+def install(session: nox.Session) -> None:
+    session.install("torch==2.13.0")
+    session.install("-e", ".[dev,ray]")
+
+
+@nox.session(python=PYTHON)
+def tests(session: nox.Session) -> None:
+    """The whole suite (the README's test command)."""
+    install(session)
+    session.run("python", "-m", "pytest", "-q", "-p", "no:cacheprovider", *session.posargs)
+
+
+@nox.session(python=PYTHON)
+def lint(session: nox.Session) -> None:
+    """ruff over the package, the tests and this file."""
+    install(session)
+    session.run("ruff", "check", "ablate", "tests", "noxfile.py", *session.posargs)
+
+
+@nox.session(python=PYTHON)
+def typecheck(session: nox.Session) -> None:
+    """mypy over the package (configured in pyproject.toml)."""
+    install(session)
+    session.run("mypy", *session.posargs)
+
+
+@nox.session(python=PYTHON)
+def gate(session: nox.Session) -> None:
+    """The drift gate: exit 1 if any locked sweep no longer resolves to its lock."""
+    install(session)
+    session.run("ablate", "check", *session.posargs)
