@@ -68,6 +68,17 @@ def eval_cmd(
     ),
 ) -> None:
     """Evaluate done runs under their record's standardized protocol: eval.json and eval.mcap."""
+    import os
+    import sys
+
+    if (
+        render
+        and "MUJOCO_GL" not in os.environ
+        and "mujoco" not in sys.modules
+        and not os.environ.get("DISPLAY")
+    ):
+        # No display: MuJoCo's offscreen renderer through OSMesa (Debian: libosmesa6).
+        os.environ["MUJOCO_GL"] = "osmesa"
     from ablate.evaluate.harness import evaluate_run
 
     dirs = _run_dirs(target, records)

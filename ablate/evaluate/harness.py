@@ -95,7 +95,7 @@ def evaluate_mode(
     policy: Any,
     mode: str,
     log: _McapLog | None = None,
-    frames: list[np.ndarray] | None = None,
+    frames: list[tuple[str, np.ndarray]] | None = None,
 ) -> dict[str, Any]:
     """Run one protocol mode; returns its eval.json section."""
     from ablate.sim.frame import gather
@@ -155,7 +155,7 @@ def evaluate_mode(
                     }
                 )
         if renderer is not None and frames is not None and k % render_every == 0:
-            frames.append(renderer.render(mode))
+            frames.append((f"{mode} step {k}", renderer.render(mode)))
     result = acc.result()
     result["targets_cut_by_episode_end"] = truncated_targets
     result["env_counters"] = {k: int(v) for k, v in env.counters.items()}
@@ -202,15 +202,16 @@ class _Renderer:
         return self.renderer.render().copy()
 
 
-def _strip_png(frames: list[np.ndarray], path: Path) -> None:
+def _strip_png(frames: list[tuple[str, np.ndarray]], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(frames), figsize=(2.4 * len(frames), 2.0), squeeze=False)
-    for ax, img in zip(axes[0], frames, strict=True):
+    for ax, (title, img) in zip(axes[0], frames, strict=True):
         ax.imshow(img)
+        ax.set_title(title, fontsize=8)
         ax.axis("off")
     fig.tight_layout(pad=0.1)
     import io
@@ -243,7 +244,7 @@ def evaluate_run(
     torch.set_num_threads(1)
     policy = load_policy(run.path)
     log = _McapLog()
-    frames: list[np.ndarray] | None = [] if render else None
+    frames: list[tuple[str, np.ndarray]] | None = [] if render else None
     out: dict[str, Any] = {
         "schema_version": EVAL_SCHEMA_VERSION,
         "run_id": record.run_id,

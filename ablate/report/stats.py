@@ -505,6 +505,13 @@ def _with_verdict(c: Comparison, alpha: float, power: float, n_metrics: int) -> 
             f"({ci}; {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}): established at n={nx} vs {ny}."
         )
         return replace(c, verdict=text)
+    if c.x.sd == 0 and c.y.sd == 0 and c.x.mean == c.y.mean:
+        text = (
+            f"{c.metric}: not established at n={nx} vs {ny}; every seed of both arms gave {_fmt(c.x.mean)}, "
+            f"with no spread across seeds, so these runs cannot separate the arms on this metric; "
+            f"the smallest possible exact p is {_fmt(c.min_permutation_p)}."
+        )
+        return replace(c, verdict=text)
     detect = (
         f"with these seeds only a difference of at least {_fmt(c.smallest_detectable_effect)} "
         f"would be detected with {power:.0%} power"

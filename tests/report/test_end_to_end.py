@@ -1,0 +1,121 @@
+"""A real 3-seed smoke sweep of sweeps/critic_only.yaml: plan, train, eval, report, and the CLI.
+
+Smoke budget and 100 evaluation steps per mode (a --set on evaluation.steps_per_mode,
+so both arms share the one shorter protocol).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ablate.evaluate.harness import evaluate_run
+from ablate.report.build import make_report
+from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+
+REPO = Path(__file__).resolve().parents[2]
+SWEEP_FILE = REPO / "sweeps" / "critic_only.yaml"
+
+
+def _ablate(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "ablate", *args],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env={**os.environ, **(env or {})},
+        timeout=300,
+    )
+
+
+@pytest.fixture(scope="module")
+def smoke_sweep(tmp_path_factory):
+    from ablate.learn.train import train_run
+
+    records = tmp_path_factory.mktemp("records")
+    plan = plan_sweep(
+        load_sweep(SWEEP_FILE), budget="smoke", sets=["evaluation.steps_per_mode=100"]
+    )
+    dirs = materialize(plan, records)
+    for d in dirs:
+        train_run(d)
+    for d in dirs:
+        evaluate_run(d)
+    return records, plan.sweep.name, dirs
+
+
+def test_eval_writes_the_issue_fields(smoke_sweep):
+    _, _, dirs = smoke_sweep
+    data = json.loads((dirs[0] / "eval.json").read_text())
+    assert len(data["protocol_hash"]) == 64 and len(data["target_sequence_sha256"]) == 64
+    for mode in ("standing", "walking"):
+        m = data[mode]
+        for key in (
+            "validated_reach_rate",
+            "position_only_rate",
+            "mean_time_to_reach_steps",
+            "validated_per_1k_steps",
+            "timeout_rate",
+            "mean_displacement_m",
+            "arm_action_magnitude",
+            "falls",
+            "targets",
+            "validated",
+            "timeouts",
+            "steps",
+        ):
+            assert key in m
+        assert m["steps"] == 100
+    assert "velocity_tracking_error_xy_mps" in data["walking"]
+    assert (dirs[0] / "eval.mcap").stat().st_size > 0
+    # matched targets: one sequence for every run of the sweep
+    hashes = {json.loads((d / "eval.json").read_text())["target_sequence_sha256"] for d in dirs}
+    assert len(hashes) == 1
+
+
+def test_eval_is_bit_identical_on_rerun(smoke_sweep):
+    _, _, dirs = smoke_sweep
+    before = ((dirs[1] / "eval.json").read_bytes(), (dirs[1] / "eval.mcap").read_bytes())
+    evaluate_run(dirs[1])
+    assert ((dirs[1] / "eval.json").read_bytes(), (dirs[1] / "eval.mcap").read_bytes()) == before
+
+
+def test_report_on_the_smoke_sweep(smoke_sweep):
+    records, name, _ = smoke_sweep
+    r = make_report(records, name, baseline="unified")
+    out = records / name / "report"
+    assert sorted(p.name for p in out.iterdir()) == [
+        "benchmark.png",
+        "learning_curves.png",
+        "report.json",
+        "report.md",
+    ]
+    assert r["arms"] == ["unified", "per_branch"] and r["seeds"] == [1, 2, 3]
+    assert r["verdicts"] and all("not established at n=3 vs 3" in v for v in r["verdicts"])
+    assert {row["metric"] for row in r["training"]} >= {
+        "reward_loco",
+        "reward_arm",
+        "curriculum_level",
+    }
+
+
+def test_cli_report_eval_render_and_refusal(smoke_sweep):
+    records, name, dirs = smoke_sweep
+    res = _ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["baseline"] == "unified"  # the sweep file's first value
+
+    res = _ablate("eval", str(dirs[0]), "--mode", "standing", "--render")
+    assert res.returncode == 0, res.stderr
+    png = dirs[0] / "eval_render.png"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+    res = _ablate("report", name, "--records", str(records), "--metric", "standing.bogus")
+    assert res.returncode == 2
+    assert res.stderr.startswith("ablate: error: ") and res.stderr.count("\n") == 1
+    assert "Traceback" not in res.stderr
