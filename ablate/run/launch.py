@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Protocol
@@ -178,6 +179,43 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+class LazyPool:
+    """Opens the real pool at the first submit: a launch with nothing to run starts no Ray."""
+
+    def __init__(self, open_: Callable[[], Pool], workers: int) -> None:
+        self._open = open_
+        self._pool: Pool | None = None
+        self._workers = workers
+
+    def capacity(self) -> int:
+        return self._workers if self._pool is None else self._pool.capacity()
+
+    def in_flight(self) -> int:
+        return 0 if self._pool is None else self._pool.in_flight()
+
+    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
+        if self._pool is None:
+            self._pool = self._open()
+        self._pool.submit(run, retry_failed=retry_failed)
+
+    def poll(self) -> list[tuple[RunDir, RunOutcome]]:
+        return [] if self._pool is None else self._pool.poll()
+
+    def shutdown(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+
+def require_backend(backend: Backend) -> None:
+    """Refuse an unknown or uninstalled backend (one line saying how to install it)."""
+    if backend == "ray":
+        from ablate.run.ray_backend import require_ray
+
+        require_ray()
+    elif backend != "local":
+        raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
+
+
 def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
     if backend == "local":
         from ablate.run.local import LocalPool
@@ -213,11 +251,12 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     """Run every planned run of ``options.sweep`` that is not done; see the module docstring."""
     if options.workers is not None and options.workers < 1:
         raise UserError(f"--workers {options.workers}: must be at least 1")
+    require_backend(options.backend)  # before anything is written
     sweep_name, runs = prepare(options)
     workers = options.workers or default_workers()
     summary = LaunchSummary(sweep_name, options.records, options.backend, workers)
     started = time.monotonic()
-    pool = open_pool(options.backend, workers, options.address)
+    pool = LazyPool(lambda: open_pool(options.backend, workers, options.address), workers)
     try:
         with LiveView(quiet=options.quiet) as view:
             outcomes = schedule(

@@ -23,7 +23,7 @@ except ImportError:  # pragma: no cover - exercised by a subprocess test with ra
     ray = None  # type: ignore[assignment]
 
 
-def _require_ray() -> Any:
+def require_ray() -> Any:
     if ray is None:
         raise UserError(
             "--backend ray needs Ray, which is not installed: pip install 'ablate[ray]'"
@@ -43,7 +43,7 @@ class RayPool:
     def __init__(
         self, workers: int, *, address: str | None = None, retry_failed: bool = False
     ) -> None:
-        rt = _require_ray()
+        rt = require_ray()
         self.workers = workers
         self.retry_failed = retry_failed
         self._started_here = not rt.is_initialized()
