@@ -114,6 +114,8 @@ def diff(
             typer.echo(f"  a = {a}\n  b = {b}")
             for section, diffs in group_by_section(result.differences).items():
                 typer.echo(f"[{section}]")
+                # whole settings (curriculum.schedule) before list items (levels[3].vx)
+                diffs = sorted(diffs, key=lambda d: "[" in d.path)
                 shown = diffs if len(diffs) <= 12 else diffs[:10]
                 for d in shown:
                     typer.echo(f"  {d.path}: {_value(d.a)} vs {_value(d.b)}")
