@@ -238,9 +238,17 @@ def evaluate_run(
             f"run is {status.get('state', 'without status')}, not done; train it first",
             file=str(run.path),
         )
+    if not run.final_checkpoint.is_file():
+        raise UserError(
+            "is missing; the run is marked done but has no final policy",
+            file=str(run.final_checkpoint),
+        )
     config = record.config
     protocol = config.evaluation
     modes = tuple(modes or protocol.modes)
+    unknown = [m for m in modes if m not in ("standing", "walking")]
+    if unknown:
+        raise UserError(f"unknown mode {unknown[0]!r}; allowed: standing, walking", field="--mode")
     torch.set_num_threads(1)
     policy = load_policy(run.path)
     log = _McapLog()

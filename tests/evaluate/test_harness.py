@@ -95,3 +95,17 @@ def test_spawned_targets_are_the_candidates(config):
         else:
             assert np.linalg.norm(t - e) == pytest.approx(config.evaluation.min_target_distance)
     env.close()
+
+
+def test_eval_refuses_runs_without_a_policy(tmp_path):
+    from ablate.errors import UserError
+    from ablate.evaluate.harness import evaluate_run
+    from tests.report.conftest import make_run
+
+    planned = make_run(tmp_path, "unified", 0, state="planned", evaluated=False, telemetry=False)
+    with pytest.raises(UserError, match="run is planned, not done; train it first"):
+        evaluate_run(planned.path)
+    done = make_run(tmp_path, "unified", 1, evaluated=False, telemetry=False)
+    with pytest.raises(UserError, match="final.safetensors: is missing"):
+        evaluate_run(done.path)
+    assert not done.eval_json.exists()

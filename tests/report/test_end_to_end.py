@@ -72,7 +72,26 @@ def test_eval_writes_the_issue_fields(smoke_sweep):
             assert key in m
         assert m["steps"] == 100
     assert "velocity_tracking_error_xy_mps" in data["walking"]
-    assert (dirs[0] / "eval.mcap").stat().st_size > 0
+    from mcap.reader import make_reader
+
+    with open(dirs[0] / "eval.mcap", "rb") as f:
+        rows = [
+            json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/eval/step"])
+        ]
+    assert len(rows) == 200 and {r["mode"] for r in rows} == {"standing", "walking"}
+    first = rows[0]
+    assert len(first["ee_body"]) == len(first["target_body"]) == len(first["base_pos"]) == 3
+    assert len(first["joint_pos"]) > 10 and first["outcome"] in {
+        "none",
+        "validated",
+        "position_only",
+        "timeout",
+        "fall",
+    }
+    assert (
+        sum(r["outcome"] == "fall" for r in rows if r["mode"] == "standing")
+        == data["standing"]["falls"]
+    )
     # matched targets: one sequence for every run of the sweep
     hashes = {json.loads((d / "eval.json").read_text())["target_sequence_sha256"] for d in dirs}
     assert len(hashes) == 1
