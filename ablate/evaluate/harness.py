@@ -21,7 +21,7 @@ import copy
 import hashlib
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -93,7 +93,7 @@ class _McapLog:
 def evaluate_mode(
     config: Any,
     policy: Any,
-    mode: str,
+    mode: Literal["standing", "walking"],
     log: _McapLog | None = None,
     frames: list[tuple[str, np.ndarray]] | None = None,
 ) -> dict[str, Any]:
@@ -108,7 +108,7 @@ def evaluate_mode(
     candidates = candidate_targets(env, steps * n + n)
     acc = metrics.ModeAccumulator(mode, metrics.ReachCriteria.from_protocol(protocol), n)
     a_loco = env.applied_dims["loco"]
-    obs = env.reset()
+    obs: Any = env.reset()
     env.reset_counters()
     acc.spawn(np.arange(n))
     truncated_targets = 0
@@ -263,7 +263,7 @@ def evaluate_run(
         "modes": list(modes),
     }
     for mode in modes:
-        out[mode] = evaluate_mode(config, policy, mode, log, frames)
+        out[mode] = evaluate_mode(config, policy, mode, log, frames)  # type: ignore[arg-type]
     # Every mode draws from the same protocol stream; one hash covers the sequence.
     hashes = {out[m]["target_sequence_sha256"] for m in modes}
     out["target_sequence_sha256"] = hashes.pop() if len(hashes) == 1 else sorted(hashes)
