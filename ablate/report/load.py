@@ -219,6 +219,14 @@ def check_comparable(sweep: SweepData) -> None:
             f"runs were evaluated under {len(hashes)} different protocols; a report needs one",
             file=where,
         )
+    sequences = {str(r.eval.get("target_sequence_sha256")) for r in runs if r.eval}
+    if len(sequences) > 1:
+        raise UserError(
+            f"runs met {len(sequences)} different target sequences under one protocol "
+            "(target_sequence_sha256 differs: the env's target sampling changed between evaluations); "
+            "rerun `ablate eval` on every run",
+            file=where,
+        )
     seed_sets = {
         arm: sorted(r.seed for r in sweep.arm_runs(arm) if r.seed is not None) for arm in sweep.arms
     }

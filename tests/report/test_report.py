@@ -140,3 +140,12 @@ def test_holm_over_several_metrics_is_said(make_sweep):
     assert two["multiple_testing"].startswith("Holm over 2 tests")
     c = two["comparisons"][0]
     assert c["permutation_p_adjusted"] >= c["permutation_p"]
+
+
+def test_refuses_different_target_sequences(make_sweep, tmp_path):
+    records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
+    run = tmp_path / SWEEP / "unified-s1"
+    data = json.loads((run / "eval.json").read_text())
+    data["target_sequence_sha256"] = "cd" * 32
+    atomic_write_json(run / "eval.json", data)
+    _refused(records, r"runs met 2 different target sequences under one protocol")
