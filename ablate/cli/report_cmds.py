@@ -19,8 +19,10 @@ class EvalMode(StrEnum):
 
 
 def _sweep_name_and_baseline(target: str) -> tuple[str, str | None]:
-    """A sweep name, or a sweep YAML (its name, and its first varied value as the baseline)."""
+    """A sweep name or YAML -> (name, baseline): the first varied value of the sweep file, if found."""
     path = Path(target)
+    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{target}.yaml").is_file():
+        path = Path("sweeps") / f"{target}.yaml"  # a sweep name: its shipped file gives the order
     if path.suffix in (".yaml", ".yml") and path.is_file():
         from ablate.spec.sweep import load_sweep
 
