@@ -21,6 +21,10 @@ from ablate.spec.schema import RunConfig
 EE_SITE = "ablate_end_effector"
 TARGET_BODY = "ablate_target"
 GROUPS = ("loco", "arm", "held")
+# The position actuators' damping (kd) is stiff for light links (the G1's wrists, ~2e-4
+# kg m^2): explicit integration of it diverges at the control timestep, so the task
+# integrates actuator velocity terms implicitly, whatever the MJCF's own integrator.
+INTEGRATOR = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
 @dataclass(frozen=True)
@@ -130,6 +134,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         if spec.body(name) is None:
             raise UserError(f"body {name!r} is not in the MJCF", field=field)
     spec.option.timestep = control.timestep
+    spec.option.integrator = INTEGRATOR
     return spec
 
 

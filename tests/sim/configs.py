@@ -5,8 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import pytest
-
 from ablate.spec.schema import RunConfig, RunSpec
 
 REPO = Path(__file__).resolve().parents[2]
@@ -39,8 +37,8 @@ def make_config(robot: str = "humanoid", **overrides: Any) -> RunConfig:
     return resolve(RunSpec.model_validate(_spec_dict(robot, overrides)))
 
 
-@pytest.fixture(params=ROBOTS)
-def robot(request: pytest.FixtureRequest) -> str:
-    if request.param == "unitree_g1_23dof" and not G1_MJCF.is_file():
-        pytest.skip(f"G1 MJCF absent at {G1_MJCF}")
-    return str(request.param)
+def custom_levels(**fields: Any) -> list[dict[str, Any]]:
+    """One custom curriculum level (a terminal one) with the given fields."""
+    level: dict[str, Any] = {"success_rate": None}
+    level.update(fields)
+    return [level]

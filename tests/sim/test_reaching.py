@@ -1,0 +1,132 @@
+"""Eq. (1) on scripted end-effector paths, target sampling, and the env's outcome accounting."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_targets
+from ablate.sim.vec_env import LocoManipVecEnv
+from ablate.spec.schema import EvalProtocol, TargetSampling
+from tests.sim.configs import custom_levels, make_config
+
+PROTOCOL = EvalProtocol()
+LEVEL = TaskLevel.from_protocol(PROTOCOL, "standing")  # threshold 0.06, displacement 0.10, timeout 150
+
+
+def _run_path(path: np.ndarray, target: np.ndarray) -> tuple[str, int]:
+    """Follow an (T, 3) end-effector path from its first point; the first outcome and its step."""
+    spawn = path[0]
+    for k, ee in enumerate(path[1:], start=1):
+        out, _ = reach_outcomes(
+            LEVEL, ee[None], target[None], spawn[None], np.array([k]), np.zeros((1, 3)), np.zeros((1, 3))
+        )
+        for name in ("validated", "position_only", "timeout"):
+            if getattr(out, name)[0]:
+                return name, k
+    return "none", len(path) - 1
+
+
+def test_moving_to_the_target_validates() -> None:
+    target = np.array([0.3, 0.0, 0.0])
+    path = np.linspace([0.1, 0.0, 0.0], target, 40)
+    assert _run_path(path, target)[0] == "validated"
+
+
+def test_a_reach_without_displacement_is_position_only() -> None:
+    # the target spawned next to the hand: within the threshold but the hand barely moved
+    target = np.array([0.3, 0.0, 0.0])
+    path = np.linspace([0.26, 0.0, 0.0], [0.28, 0.0, 0.0], 10)
+    assert _run_path(path, target) == ("position_only", 1)
+
+
+def test_standing_still_away_from_the_target_times_out_at_the_limit() -> None:
+    target = np.array([0.3, 0.0, 0.0])
+    path = np.tile([0.1, 0.0, 0.0], (200, 1))
+    assert _run_path(path, target) == ("timeout", PROTOCOL.timeout_steps)
+
+
+def test_a_late_reach_is_not_validated() -> None:
+    target = np.array([0.3, 0.0, 0.0])
+    ee = np.array([[0.3, 0.0, 0.0]])
+    spawn = np.array([[0.0, 0.0, 0.0]])
+    out, _ = reach_outcomes(LEVEL, ee, target[None], spawn, np.array([151]), np.zeros((1, 3)), np.zeros((1, 3)))
+    assert not out.validated[0] and out.position_only[0]
+
+
+def test_orientation_gates_a_reach_when_the_level_uses_it() -> None:
+    level = TaskLevel(**{**LEVEL.__dict__, "use_orientation": True, "orientation_threshold": 0.5})
+    ee, target, spawn = np.array([[0.3, 0, 0]]), np.array([[0.3, 0, 0.01]]), np.zeros((1, 3))
+    down = np.array([[0.0, 0.0, -1.0]])
+    side = np.array([[1.0, 0.0, 0.0]])
+    ok, _ = reach_outcomes(level, ee, target, spawn, np.array([5]), down, down)
+    bad, _ = reach_outcomes(level, ee, target, spawn, np.array([5]), side, down)
+    assert ok.validated[0] and not bad.validated[0] and not bad.position_only[0]
+
+
+def test_sampled_targets_keep_their_distance_and_stay_in_the_workspace() -> None:
+    rng = np.random.default_rng(0)
+    ee = rng.uniform(-0.3, 0.3, (2000, 3))
+    for mode in ("relative", "mixed", "absolute"):
+        sampling = TargetSampling(radius=(0.18, 0.40), mode=mode, workspace_radius=0.40, min_distance=0.12)
+        targets = sample_targets(rng, ee, sampling)
+        assert (np.linalg.norm(targets - ee, axis=1) >= 0.12 - 1e-9).all(), mode
+        if mode == "absolute":
+            r = np.linalg.norm(targets, axis=1)
+            pushed = np.linalg.norm(targets - ee, axis=1) <= 0.12 + 1e-9
+            assert ((r >= 0.18 - 1e-9) & (r <= 0.40 + 1e-9) | pushed).all()
+
+
+def _env(**overrides: object) -> LocoManipVecEnv:
+    fields = {
+        "curriculum.schedule": "custom",
+        "curriculum.levels": custom_levels(pos_threshold=0.06),
+    }
+    fields.update(overrides)  # type: ignore[arg-type]
+    env = LocoManipVecEnv(make_config("humanoid", **fields), seed=0, n_envs=4, n_threads=1)
+    env.reset()
+    return env
+
+
+def test_env_counts_each_outcome_and_resamples_the_target() -> None:
+    env = _env()
+    zero = np.zeros((4, env.n_actions))
+    env.step(zero)
+    ee = env.ee_pos_body.copy()
+    # env 0: target at the hand, hand displaced since spawn -> validated
+    # env 1: target at the hand, no displacement -> position-only
+    # env 2: far target on its last step -> timeout; env 3: far target, early -> nothing
+    env.target_body[:2] = ee[:2]
+    env.ee_at_spawn[0] = ee[0] + np.array([0.2, 0.0, 0.0])
+    env.ee_at_spawn[1] = ee[1]
+    env.target_body[2:] = ee[2:] + np.array([0.0, 0.0, 0.3])
+    env.steps_since_spawn[2] = env.config.evaluation.timeout_steps - 1
+    env.steps_since_spawn[3] = 0
+    before = env.target_body.copy()
+    env.reset_counters()
+    env.step(zero)
+    c = env.counters
+    assert (c["validated"], c["position_only"], c["timeouts"], c["targets"]) == (1, 1, 1, 3)
+    assert (env.steps_since_spawn[:3] == 0).all() and env.steps_since_spawn[3] == 1
+    assert not np.allclose(env.target_body[:3], before[:3])
+    np.testing.assert_array_equal(env.target_body[3], before[3])
+
+
+def test_a_fall_terminates_and_a_timeout_truncates() -> None:
+    env = _env(**{"budget.episode_length_s": 0.15})  # 10 steps
+    zero = np.zeros((4, env.n_actions))
+    env.step(zero)
+    env.reset_counters()
+    qpos = env.b.qpos[1].copy()
+    qpos[env.free_qadr + 2] = 0.3  # env 1 drops below the fall height
+    env.b.qpos[1] = qpos
+    _, _, dones, infos = env.step(zero)
+    assert dones[1] and not infos[1]["TimeLimit.truncated"] and not env.truncated[1]
+    assert "terminal_observation" in infos[1] and set(infos[1]["terminal_observation"]) == {"loco", "arm"}
+    assert env.counters["falls"] == 1 and env.counters["targets"] == 1
+    assert not dones[0] and infos[0] == {}
+    for _ in range(20):
+        _, _, dones, infos = env.step(zero)
+        if dones[0]:
+            break
+    assert dones[0] and infos[0]["TimeLimit.truncated"] and env.truncated[0]
+    assert env.episode_step[0] == 0

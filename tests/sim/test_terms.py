@@ -1,0 +1,168 @@
+"""Observation and reward terms: the catalogue and the implementations in step; values on hand-built states."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ablate.sim.frame import Frame, gather
+from ablate.sim.observations import OBS_TERMS
+from ablate.sim.reaching import TaskLevel
+from ablate.sim.rewards import REWARDS
+from ablate.sim.terms import TermInputs
+from ablate.sim.vec_env import LocoManipVecEnv
+from ablate.spec.schema import CurriculumLevel, EvalProtocol
+from ablate.spec.terms import OBS_TERM_SIZES, REWARD_TERMS, BranchCounts
+from tests.sim.configs import make_config
+
+ALL_OBS = tuple(sorted(OBS_TERM_SIZES))
+
+
+def test_catalogue_and_implementations_name_the_same_terms() -> None:
+    assert set(OBS_TERMS) == set(OBS_TERM_SIZES)
+    for branch in ("loco", "arm"):
+        assert set(REWARDS[branch]) == set(REWARD_TERMS[branch])
+
+
+def test_every_observation_term_has_its_catalogue_size(robot: str) -> None:
+    config = make_config(
+        robot, **{"observations.loco": list(ALL_OBS), "observations.arm": list(ALL_OBS), "actions.arm.extra_unapplied": 7}
+    )
+    env = LocoManipVecEnv(config, seed=0, n_envs=3, n_threads=1)
+    obs = env.reset()
+    obs, _, _, _ = env.step(np.zeros((3, env.n_actions)))
+    # the env's own term inputs after a step
+    frame = gather(env.sim, env.b, slice(None), env.free_qadr, env.free_dadr)
+    frame_inputs = env._inputs(frame, slice(None), np.zeros(3))
+    for branch in ("loco", "arm"):
+        dims = getattr(config.derived, branch)
+        counts = BranchCounts(
+            joints=len(dims.joints), action=dims.action,
+            loco_joints=len(config.derived.loco.joints), arm_joints=len(config.derived.arm.joints),
+        )
+        for name in ALL_OBS:
+            value = OBS_TERMS[name](frame_inputs, branch)
+            assert value.shape == (3, OBS_TERM_SIZES[name](counts)), (branch, name)
+            assert value.shape[1] == dims.obs_terms[name]
+        assert obs[branch].shape == (3, dims.obs)
+        assert obs[branch].dtype == np.float32
+        assert env.observation_space[branch].shape == (dims.obs,)
+    assert env.action_space.shape == (config.derived.loco.action + config.derived.arm.action,)
+    assert config.derived.arm.action == config.derived.arm.action_applied + 7
+
+
+def _inputs(m: int = 2, **changes: object) -> TermInputs:
+    """A hand-built state: upright, standing still at nominal height, target 0.1 m from the hand."""
+    rot = np.broadcast_to(np.eye(3), (m, 3, 3)).copy()
+    frame = Frame(
+        base_pos=np.tile([0.0, 0.0, 1.0], (m, 1)),
+        base_rot=rot,
+        lin_vel=np.zeros((m, 3)),
+        ang_vel=np.zeros((m, 3)),
+        gravity=np.tile([0.0, 0.0, -1.0], (m, 1)),
+        joint_pos={"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))},
+        joint_vel={"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))},
+        ee_world=np.zeros((m, 3)),
+        ee=np.tile([0.2, 0.0, 0.0], (m, 1)),
+        shoulder_world=np.zeros((m, 3)),
+        palm_dir=np.tile([0.0, 0.0, -1.0], (m, 1)),
+        feet_world=np.tile([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]], (m, 1, 1)),
+        com_world=np.tile([0.0, 0.0, 0.9], (m, 1)),
+        power=np.full(m, 10.0),
+    )
+    level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), EvalProtocol())
+    zeros = {"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))}
+    fields: dict[str, object] = dict(
+        frame=frame, level=level, commands=np.zeros((m, 3)), gait_phase=np.zeros(m),
+        actions=dict(zeros), prev_actions=dict(zeros), prev2_actions=dict(zeros),
+        target=np.tile([0.3, 0.0, 0.0], (m, 1)), palm_cmd=np.zeros((m, 3)),
+        steps_since_spawn=np.zeros(m, dtype=np.int64), dist=np.full(m, 0.1), prev_dist=np.full(m, 0.1),
+        foot_contact=np.ones((m, 2), dtype=bool), foot_speed=np.zeros((m, 2)),
+        nominal_height=1.0, workspace_radius=0.4,
+    )
+    fields.update(changes)
+    return TermInputs(**fields)  # type: ignore[arg-type]
+
+
+def test_tracking_terms_peak_at_perfect_tracking_and_fall_off() -> None:
+    perfect = _inputs()
+    loco = REWARDS["loco"]
+    for name in ("vx", "vy", "vyaw", "height", "orientation", "gait", "com_stability", "leg_posture",
+                 "standing_still", "foot_stability", "alive"):
+        np.testing.assert_allclose(loco[name](perfect), 1.0, err_msg=name)
+    for name in ("action_rate", "jerk"):
+        np.testing.assert_allclose(loco[name](perfect), 0.0, err_msg=name)
+    np.testing.assert_allclose(loco["energy"](perfect), 10.0)
+    off = _inputs(commands=np.tile([0.5, 0.0, 0.0], (2, 1)))
+    np.testing.assert_allclose(loco["vx"](off), np.exp(-0.25 / 0.25))
+    assert (loco["standing_still"](off) == 0.0).all()  # walking command: no stand-still reward
+    # walking with both feet down: half the feet are where the gait wants them
+    np.testing.assert_allclose(loco["gait"](off), 0.5)
+
+
+def test_action_rate_and_jerk_are_squared_differences() -> None:
+    a = {"loco": np.ones((2, 4)), "arm": np.full((2, 2), 2.0)}
+    prev = {"loco": np.zeros((2, 4)), "arm": np.ones((2, 2))}
+    t = _inputs(actions=a, prev_actions=prev)
+    np.testing.assert_allclose(REWARDS["loco"]["action_rate"](t), 4.0)
+    np.testing.assert_allclose(REWARDS["arm"]["action_rate"](t), 2.0)
+    np.testing.assert_allclose(REWARDS["loco"]["jerk"](t), 4.0)  # 1 - 0 + 0 per joint
+    np.testing.assert_allclose(REWARDS["arm"]["jerk"](t), 0.0)  # 2 - 2 + 0
+
+
+def test_reaching_is_a_smooth_sigmoid_of_distance_at_the_threshold() -> None:
+    arm = REWARDS["arm"]
+    dist = np.array([0.0, 0.06, 0.3])
+    t = _inputs(m=3, dist=dist, prev_dist=dist)
+    r = arm["reaching"](t)
+    assert r[0] > 0.9 and r[2] < 1e-4
+    np.testing.assert_allclose(r[1], 0.5)
+    d = arm["distance"](t)
+    assert d[0] == 1.0 and d[0] > d[1] > d[2] > 0.0
+
+
+def test_palm_orient_only_with_orientation_and_gripper_is_zero() -> None:
+    arm = REWARDS["arm"]
+    off = _inputs(palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
+    assert (arm["palm_orient"](off) == 0.0).all()
+    oriented = TaskLevel.from_level(
+        CurriculumLevel(use_orientation=True, orientation_threshold=1.0), EvalProtocol()
+    )
+    on = _inputs(level=oriented, palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
+    np.testing.assert_allclose(arm["palm_orient"](on), 1.0)
+    tilted = _inputs(level=oriented, palm_cmd=np.tile([1.0, 0.0, 0.0], (2, 1)))
+    np.testing.assert_allclose(arm["palm_orient"](tilted), np.exp(-(np.pi / 2) ** 2 / 0.5))
+    assert (arm["gripper"](on) == 0.0).all()
+
+
+def test_workspace_violation_and_final_push() -> None:
+    arm = REWARDS["arm"]
+    outside = _inputs(frame=_inputs().frame)
+    outside.frame.ee[:] = [0.5, 0.0, 0.0]
+    assert (arm["workspace_violation"](outside) == 1.0).all()
+    assert (arm["workspace_violation"](_inputs()) == 0.0).all()
+    closing = _inputs(dist=np.array([0.05, 0.5]), prev_dist=np.array([0.06, 0.6]))
+    push = arm["final_push"](closing)
+    assert push[0] == 1.0 and push[1] == 0.0  # only near the target
+
+
+@pytest.mark.parametrize("scale_by_dt", [False, True])
+def test_env_rewards_are_the_weighted_sums_of_the_record_terms(scale_by_dt: bool) -> None:
+    weights = {"vx": 2.0, "alive": 0.5, "energy": -0.001}
+    config = make_config(
+        "humanoid",
+        **{"rewards.loco": weights, "rewards.arm": {"reaching": 3.0, "distance": 1.0}, "rewards.scale_by_dt": scale_by_dt},
+    )
+    env = LocoManipVecEnv(config, seed=1, n_envs=4, n_threads=1)
+    env.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        _, rewards, _, _ = env.step(rng.uniform(-1, 1, (4, env.n_actions)))
+    assert set(env.reward_terms) == {"loco/vx", "loco/alive", "loco/energy", "arm/reaching", "arm/distance"}
+    scale = env.dt if scale_by_dt else 1.0
+    np.testing.assert_allclose(env.reward_terms["loco/alive"], 0.5 * scale)
+    loco = env.reward_terms["loco/vx"] + env.reward_terms["loco/alive"] + env.reward_terms["loco/energy"]
+    arm = env.reward_terms["arm/reaching"] + env.reward_terms["arm/distance"]
+    np.testing.assert_allclose(rewards[:, 0], loco, rtol=1e-6)
+    np.testing.assert_allclose(rewards[:, 1], arm, rtol=1e-6)
+    assert rewards.dtype == np.float32 and rewards.shape == (4, 2)
