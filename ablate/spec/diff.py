@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.spec.loading import load_spec, with_file
+from ablate.spec.loading import load_spec, load_yaml, with_file
 from ablate.spec.paths import ABSENT, flatten_aligned, parse_path
 from ablate.spec.record import LOCATION_FIELDS, RunRecord, canonical_json, make_record, read_record
 from ablate.spec.resolve import resolve
@@ -123,6 +123,11 @@ def load_comparable(target: str, *, records_dir: Path) -> RunRecord:
     if path.is_dir():
         return read_record(path)
     if path.suffix in (".yaml", ".yml"):
+        if path.is_file() and "vary" in load_yaml(path, what="run-spec YAML file"):
+            raise UserError(
+                "is a sweep, not a run spec; plan it with --records and compare two of its runs by run id",
+                file=str(path),
+            )
         spec = load_spec(path)
         try:
             config = resolve(spec, base_dir=path.parent)

@@ -235,6 +235,12 @@ def load_sweep(path: Path) -> Sweep:
     path = Path(path)
     file = str(path)
     raw = load_yaml(path, what="sweep YAML file")
+    if "vary" not in raw and "name" not in raw and set(raw) & set(RunSpec.model_fields):
+        raise UserError(
+            "is a run spec, not a sweep (a sweep has name, base or extends, vary, seeds); "
+            "use it as a sweep's extends:, or give it to ablate diff / show",
+            file=file,
+        )
     sf: SweepFile = validate_model(SweepFile, raw, file=file)
 
     if sf.extends is not None:

@@ -154,6 +154,15 @@ def test_bad_sweeps_are_one_line(tmp_path: Path, text: str, expected: str) -> No
     assert "\n" not in message and re.search(expected, message), message
 
 
+def test_a_run_spec_is_not_a_sweep_and_vice_versa() -> None:
+    from ablate.spec.diff import load_comparable
+
+    with pytest.raises(UserError, match=r"s6s\.yaml: is a run spec, not a sweep"):
+        load_sweep(SWEEPS / "paper" / "s6s.yaml")
+    with pytest.raises(UserError, match=r"critic_only\.yaml: is a sweep, not a run spec"):
+        load_comparable(str(SWEEPS / "critic_only.yaml"), records_dir=Path("run_records"))
+
+
 def test_bad_overrides_at_plan_time(tmp_path: Path) -> None:
     sweep = load_sweep(sweep_file(tmp_path))
     with pytest.raises(UserError, match=r"--set: ppo\.gama: field 'ppo\.gama' does not exist"):
