@@ -168,6 +168,14 @@ def check(
     """Re-resolve locked sweeps with the current code: exit 0 when nothing drifted, 1 when anything did."""
     from ablate.spec.lock import check_locks, default_locked_sweeps
 
+    if not sweeps and not sweeps_dir.is_dir():
+        # a gate run from the wrong folder must not pass by finding nothing to check
+        from ablate.errors import UserError
+
+        raise UserError(
+            f"no such folder {sweeps_dir}; run from the repository root or pass --sweeps-dir",
+            file="--sweeps-dir",
+        )
     paths = list(sweeps) if sweeps else default_locked_sweeps(sweeps_dir)
     report = check_locks(paths, records_dir=records)
     if as_json:

@@ -6,6 +6,8 @@ import re
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ablate.errors import UserError
 from ablate.io import RunDir
@@ -231,3 +233,31 @@ def test_shipped_critic_only_sweep() -> None:
     c = smoke.runs[0].record.config
     assert c.budget.n_envs * c.budget.rollout_steps * c.budget.iterations <= 512
     assert set(sweep.budgets) >= {"smoke", "quick"}
+
+
+SCALARS = {
+    "ppo.gamma": st.floats(min_value=0.5, max_value=1.0, exclude_min=True),
+    "ppo.clip_range": st.floats(min_value=0.01, max_value=1.0),
+    "optimizer.learning_rate": st.floats(min_value=1e-6, max_value=1e-2),
+    "rewards.loco.vx": st.floats(min_value=-10, max_value=10),
+    "budget.iterations": st.integers(min_value=1, max_value=10**6),
+    "optimizer.split": st.sampled_from(["shared", "per_branch"]),
+    "ppo.ratio": st.sampled_from(["joint", "per_branch"]),
+}
+
+
+@settings(max_examples=15, deadline=None)
+@given(data=st.data(), path=st.sampled_from(sorted(SCALARS)))
+def test_same_seed_runs_differ_in_the_varied_field_only(
+    tmp_path_factory: pytest.TempPathFactory, data: st.DataObject, path: str
+) -> None:
+    values = data.draw(st.lists(SCALARS[path], min_size=2, max_size=3, unique=True))
+    text = (
+        "name: prop\nbase: {budget: {n_envs: 4, rollout_steps: 8}, ppo: {minibatch_size: 16}}\n"
+        f"vary: {{{path}: {values!r}}}\nseeds: 2\n"
+    )
+    plan = plan_sweep(load_sweep(write(tmp_path_factory.mktemp("p") / "s.yaml", text)))
+    assert len(plan.runs) == 2 * len(values)
+    for differing in plan.differing.values():
+        assert [p for p in differing if not p.startswith("derived.")] == [path]
+    assert len({r.run_id for r in plan.runs}) == len(plan.runs)
