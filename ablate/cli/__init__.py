@@ -19,7 +19,7 @@ bench_app = typer.Typer(help="Benchmarks, measured as ratios against a baseline 
 app.add_typer(bench_app, name="bench")
 
 # Registration order is the order of `ablate --help`.
-from ablate.cli import spec_cmds  # noqa: E402,F401  plan, diff, lock, check, show
+from ablate.cli import spec_cmds  # noqa: E402,F401,I001  plan, diff, lock, check, show
 from ablate.cli import train_cmds  # noqa: E402,F401  train, bench train
 from ablate.cli import sim_cmds  # noqa: E402,F401  bench env
 from ablate.cli import launch_cmds  # noqa: E402,F401  launch, status
