@@ -157,3 +157,30 @@ def test_compare_many_holm_corrects_and_says_so():
     assert a.permutation_p_adjusted == pytest.approx(2 * a.permutation_p)
     assert "Holm-corrected over 2 metrics" in a.verdict
     assert a.to_dict()["x"]["n"] == 5
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_values = st.lists(st.integers(-50, 50).map(float), min_size=2, max_size=5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_values, _values)
+def test_permutation_p_is_symmetric_and_bounded(x, y):
+    p = stats.permutation_test(x, y)
+    assert p == pytest.approx(stats.permutation_test(y, x))
+    assert stats.min_permutation_p(len(x), len(y)) - 1e-12 <= p <= 1.0
+    # one-sided in the observed direction never exceeds two-sided
+    direction = "greater" if np.mean(y) >= np.mean(x) else "less"
+    assert stats.permutation_test(x, y, direction) <= p + 1e-12
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=8))
+def test_holm_is_monotone_and_no_smaller_than_raw(p):
+    adj = stats.holm(p)
+    assert all(a >= r - 1e-15 for a, r in zip(adj, p, strict=True))
+    order = np.argsort(p, kind="stable")
+    ranked = [adj[i] for i in order]
+    assert ranked == sorted(ranked) and max(adj) <= 1.0
