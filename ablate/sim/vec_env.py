@@ -40,6 +40,12 @@ CONTACT_MARGIN_M = 0.03
 GAIT_FREQUENCY_HZ = 1.25
 INIT_JOINT_NOISE_RAD = 0.02
 
+# A persistent batch keeps one MjData per env, so that the stage computed after each step
+# (positions and velocities, for the observations) is where the next step starts, free;
+# it is used while that memory stays under this bound, which it does for the humanoid
+# at any n_envs here (34 kB each) and for the G1 (855 kB each) up to ~600 envs.
+PERSISTENT_MEMORY_BYTES = 512 * 2**20
+
 COUNTERS = ("targets", "validated", "position_only", "timeouts", "falls", "diverged", "env_steps")
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 
@@ -74,7 +80,10 @@ class LocoManipVecEnv(VecEnv):
         if n_envs is None:
             n_envs = config.evaluation.n_envs if protocol_mode else config.budget.n_envs
         self.sim: SimModel = build_model(config)
-        self.batch = mujoco.batch.Batch(self.sim.model, n_envs, nthread=n_threads or 0)
+        nbytes = mujoco.MjData(self.sim.model).nbuffer * n_envs
+        self.batch = mujoco.batch.Batch(
+            self.sim.model, n_envs, nthread=n_threads or 0, persistent=nbytes <= PERSISTENT_MEMORY_BYTES
+        )
         self.b = Bindings(self.batch)
         self._check_terms()
 
@@ -98,6 +107,7 @@ class LocoManipVecEnv(VecEnv):
         action_space = spaces.Box(-a_clip, a_clip, (self.n_actions,), np.float32)
         super().__init__(n_envs, observation_space, action_space)
 
+        self._levels: dict[int, TaskLevel] = {}
         if protocol_mode is None:
             assert config.curriculum.levels is not None
             self.curriculum = Curriculum(
@@ -171,7 +181,10 @@ class LocoManipVecEnv(VecEnv):
     def task_level(self) -> TaskLevel:
         if self._protocol_level is not None:
             return self._protocol_level
-        return TaskLevel.from_level(self.curriculum.levels[self.curriculum.level], self.config.evaluation)
+        index = self.curriculum.level
+        if index not in self._levels:
+            self._levels[index] = TaskLevel.from_level(self.curriculum.levels[index], self.config.evaluation)
+        return self._levels[index]
 
     @property
     def level(self) -> int:
