@@ -252,11 +252,23 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     if options.workers is not None and options.workers < 1:
         raise UserError(f"--workers {options.workers}: must be at least 1")
     require_backend(options.backend)  # before anything is written
-    sweep_name, runs = prepare(options)
     workers = options.workers or default_workers()
-    summary = LaunchSummary(sweep_name, options.records, options.backend, workers)
     started = time.monotonic()
-    pool = LazyPool(lambda: open_pool(options.backend, workers, options.address), workers)
+    pool: Pool
+    if options.backend == "local":
+        from ablate.run.local import LocalPool
+
+        # Workers import torch and MuJoCo (seconds) while the sweep is planned.
+        pool = LocalPool(workers)
+        pool.warm(workers)
+    else:
+        pool = LazyPool(lambda: open_pool(options.backend, workers, options.address), workers)
+    try:
+        sweep_name, runs = prepare(options)
+    except BaseException:
+        pool.shutdown()
+        raise
+    summary = LaunchSummary(sweep_name, options.records, options.backend, workers)
     try:
         with LiveView(quiet=options.quiet) as view:
             outcomes = schedule(

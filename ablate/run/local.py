@@ -1,15 +1,18 @@
-"""The local backend: a pool of worker processes, one fresh process per run.
+"""The local backend: a pool of worker processes, each running one run at a time.
 
-Each run gets its own ``python -m ablate.run.worker`` process, with one torch and one
-BLAS thread, so ``workers`` runs use ``workers`` cores and a crash of one process
-(SIGKILL, segfault, out of memory) ends that run only. Workers run in their own
-session (a Ctrl-C at the terminal reaches the launcher, which stops them) and die with
-the launcher (Linux ``PR_SET_PDEATHSIG``), leaving their runs ``interrupted``.
+Each worker is a ``python -m ablate.run.worker`` process with one torch and one BLAS
+thread, so ``workers`` runs use ``workers`` cores. A worker imports torch and MuJoCo
+once and then trains run after run (the trainer seeds everything from the record, so a
+reused process trains the same bytes as a fresh one: a test checks it); it is replaced
+after ``runs_per_worker`` runs. A crash of one worker (SIGKILL, segfault, out of
+memory) ends the one run it was on; the pool starts a new worker for the next. Workers
+run in their own session (a Ctrl-C at the terminal reaches the launcher, which stops
+them) and die with the launcher (Linux ``PR_SET_PDEATHSIG``), leaving their runs
+``interrupted``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import signal
@@ -17,7 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
@@ -28,21 +31,34 @@ from ablate.run.worker import THREAD_ENV, RunOutcome
 
 @dataclass
 class _Worker:
-    run: RunDir
     process: subprocess.Popen[bytes]
-    outcome_file: Path
     stderr: IO[bytes]
-    started: float
+    runs: int = 0
+    run: RunDir | None = None
+    outcome_file: Path | None = None
+    submitted: float = 0.0
+
+    def tail(self) -> str:
+        """What the worker printed outside a run's log, and the end of that run's log."""
+        self.stderr.seek(0)
+        text = self.stderr.read()[-4000:].decode("utf-8", "replace")
+        if self.run is not None and (self.run.path / "worker.log").exists():
+            text += (self.run.path / "worker.log").read_bytes()[-4000:].decode("utf-8", "replace")
+        return text
 
 
 class LocalPool:
-    """Runs at most ``workers`` runs at once, each in a fresh worker process."""
+    """Runs at most ``workers`` runs at once on as many worker processes."""
 
-    def __init__(self, workers: int, *, retry_failed: bool = False) -> None:
+    def __init__(
+        self, workers: int, *, retry_failed: bool = False, runs_per_worker: int = 16
+    ) -> None:
         self.workers = workers
         self.retry_failed = retry_failed
+        self.runs_per_worker = runs_per_worker
         self._scratch = tempfile.TemporaryDirectory(prefix="ablate-launch-")
-        self._active: dict[int, _Worker] = {}
+        self._workers: list[_Worker] = []
+        self._requests = 0
         self._env = {**os.environ, **{name: "1" for name in THREAD_ENV}}
 
     def __enter__(self) -> LocalPool:
@@ -51,84 +67,106 @@ class LocalPool:
     def __exit__(self, *exc: object) -> None:
         self.shutdown()
 
+    def _busy(self) -> list[_Worker]:
+        return [w for w in self._workers if w.run is not None]
+
     def capacity(self) -> int:
-        return self.workers - len(self._active)
+        return self.workers - len(self._busy())
 
     def in_flight(self) -> int:
-        return len(self._active)
+        return len(self._busy())
 
-    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
-        retry = self.retry_failed if retry_failed is None else retry_failed
-        outcome_file = (
-            Path(self._scratch.name) / f"{run.path.name}.{len(os.listdir(self._scratch.name))}.json"
-        )
+    def _spawn(self) -> _Worker:
         stderr = tempfile.TemporaryFile(dir=self._scratch.name)
-        cmd = [
-            sys.executable,
-            "-m",
-            "ablate.run.worker",
-            str(run.path),
-            "--outcome",
-            str(outcome_file),
-            "--parent-pid",
-            str(os.getpid()),
-        ]
-        if retry:
-            cmd.append("--retry-failed")
         process = subprocess.Popen(
-            cmd,
-            stdin=subprocess.DEVNULL,
+            [sys.executable, "-m", "ablate.run.worker", "--parent-pid", str(os.getpid())],
+            stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=stderr,
             env=self._env,
             start_new_session=True,
         )
-        self._active[process.pid] = _Worker(run, process, outcome_file, stderr, time.monotonic())
+        worker = _Worker(process, stderr)
+        self._workers.append(worker)
+        return worker
+
+    def warm(self, n: int) -> None:
+        """Start up to ``n`` idle workers now, so their imports overlap the launcher's planning."""
+        while len(self._workers) < min(n, self.workers):
+            self._spawn()
+
+    def _retire(self, worker: _Worker) -> None:
+        self._workers.remove(worker)
+        if worker.process.stdin is not None:
+            try:
+                worker.process.stdin.close()  # EOF: an idle worker exits
+            except OSError:
+                pass
+        worker.stderr.close()
+
+    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
+        retry = self.retry_failed if retry_failed is None else retry_failed
+        self._requests += 1
+        outcome_file = Path(self._scratch.name) / f"outcome-{self._requests}.json"
+        request = {"run_dir": str(run.path), "outcome": str(outcome_file), "retry_failed": retry}
+        for _ in range(2):  # an idle worker may have died since; then a fresh one
+            worker = next((w for w in self._workers if w.run is None), None) or self._spawn()
+            try:
+                assert worker.process.stdin is not None
+                worker.process.stdin.write((json.dumps(request) + "\n").encode())
+                worker.process.stdin.flush()
+            except OSError:
+                self._retire(worker)
+                continue
+            worker.run, worker.outcome_file, worker.submitted = run, outcome_file, time.monotonic()
+            return
+        raise RuntimeError("could not start a worker process")
 
     def worker_pids(self) -> dict[str, int]:
         """Run id -> pid of the worker process now on it."""
-        return {w.run.path.name: pid for pid, w in self._active.items()}
+        return {w.run.path.name: w.process.pid for w in self._busy() if w.run is not None}
 
     def poll(self) -> list[tuple[RunDir, RunOutcome]]:
-        """Outcomes of the workers that exited since the last poll."""
+        """Outcomes of the runs that ended since the last poll."""
         finished = []
-        for pid, worker in list(self._active.items()):
+        for worker in list(self._workers):
             code = worker.process.poll()
-            if code is None:
+            if worker.run is None:
+                if code is not None:  # an idle worker died: nothing was lost
+                    self._retire(worker)
                 continue
-            del self._active[pid]
-            outcome = dataclasses.replace(
-                self._outcome(worker, code), worker_seconds=time.monotonic() - worker.started
-            )
-            finished.append((worker.run, outcome))
+            run, outcome_file = worker.run, worker.outcome_file
+            assert outcome_file is not None
+            if outcome_file.exists():
+                outcome = RunOutcome.from_json(json.loads(outcome_file.read_text()))
+            elif code is not None:
+                outcome = journal_lost_worker(run, describe_exit(code), worker.tail())
+            else:
+                continue
+            outcome = replace(outcome, worker_seconds=time.monotonic() - worker.submitted)
+            finished.append((run, outcome))
+            worker.run = worker.outcome_file = None
+            worker.runs += 1
+            if code is not None or worker.runs >= self.runs_per_worker:
+                self._retire(worker)
         return finished
 
-    def _outcome(self, worker: _Worker, code: int) -> RunOutcome:
-        try:
-            if code == 0 and worker.outcome_file.exists():
-                return RunOutcome.from_json(json.loads(worker.outcome_file.read_text()))
-            worker.stderr.seek(0)
-            tail = worker.stderr.read()[-4000:].decode("utf-8", "replace")
-            log = worker.run.path / "worker.log"  # where a worker writes once it holds the run
-            if log.exists():
-                tail += log.read_bytes()[-4000:].decode("utf-8", "replace")
-            return journal_lost_worker(worker.run, describe_exit(code), tail)
-        finally:
-            worker.stderr.close()
-
     def shutdown(self) -> None:
-        """Stop every worker (their runs are left ``interrupted``, to be rerun)."""
-        for worker in self._active.values():
+        """Stop every worker (the runs they were on are left ``interrupted``, to be rerun)."""
+        processes = []
+        for worker in list(self._workers):
+            busy = worker.run is not None
+            self._retire(worker)
             if worker.process.poll() is None:
-                worker.process.send_signal(signal.SIGTERM)
-        for worker in self._active.values():
+                # An idle worker holds no run (it may still be importing): kill it outright.
+                worker.process.send_signal(signal.SIGTERM if busy else signal.SIGKILL)
+            processes.append(worker.process)
+        for process in processes:
             try:
-                worker.process.wait(timeout=10)
+                process.wait(timeout=10)
             except subprocess.TimeoutExpired:
-                worker.process.kill()
-                worker.process.wait()
-            worker.stderr.close()
-        self._active.clear()
+                process.kill()
+                process.wait()
         self._scratch.cleanup()
 
 

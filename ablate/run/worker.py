@@ -8,11 +8,14 @@ keeps a crash (SIGKILL, segfault, out of memory) to that one run.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import socket
 import sys
 import time
 import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -83,39 +86,44 @@ def execute_run(
             return RunOutcome(
                 run_id, "already_failed", reason=status.get("reason"), host=host, pid=pid
             )
-        if log_to_run_dir:
-            _redirect_output(run.path / "worker.log")
-        clear_attempt(run)
-        started = time.time()
-        run.write_status(
-            "running",
-            attempt=int(status.get("attempt", 0)) + 1,
-            host=host,
-            pid=pid,
-            started_unix=started,
-            reason=None,
-        )
-        try:
-            limit_threads()
-            from ablate.learn.train import train_run
+        with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
+            return _attempt(run, status, host, pid)
 
-            train_run(run.path)
-        except Exception as err:
-            _journal_exception(run, err)
-        seconds = time.time() - started
-        final = run.read_status() or {}
-        if final.get("state") == "done":
-            return RunOutcome(run_id, "done", train_seconds=seconds, host=host, pid=pid)
-        if final.get("state") != "failed":
-            write_failure(
-                run,
-                "the trainer returned without marking the run done",
-                "no exception was raised\n",
-            )
-            final = run.read_status() or {}
-        return RunOutcome(
-            run_id, "failed", reason=final.get("reason"), train_seconds=seconds, host=host, pid=pid
+
+def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOutcome:
+    """One attempt at a claimed run, from scratch; the caller holds the run's lock."""
+    run_id = run.path.name
+    clear_attempt(run)
+    started = time.time()
+    run.write_status(
+        "running",
+        attempt=int(status.get("attempt", 0)) + 1,
+        host=host,
+        pid=pid,
+        started_unix=started,
+        reason=None,
+    )
+    try:
+        limit_threads()
+        from ablate.learn.train import train_run
+
+        train_run(run.path)
+    except Exception as err:
+        _journal_exception(run, err)
+    seconds = time.time() - started
+    final = run.read_status() or {}
+    if final.get("state") == "done":
+        return RunOutcome(run_id, "done", train_seconds=seconds, host=host, pid=pid)
+    if final.get("state") != "failed":
+        write_failure(
+            run,
+            "the trainer returned without marking the run done",
+            "no exception was raised\n",
         )
+        final = run.read_status() or {}
+    return RunOutcome(
+        run_id, "failed", reason=final.get("reason"), train_seconds=seconds, host=host, pid=pid
+    )
 
 
 def _journal_exception(run: RunDir, err: Exception) -> None:
@@ -129,14 +137,28 @@ def _journal_exception(run: RunDir, err: Exception) -> None:
     write_failure(run, reason, text)
 
 
-def _redirect_output(log: Path) -> None:
-    # Only after the claim: a worker that finds the run done or busy must not touch its files.
+@contextmanager
+def _output_to(log: Path) -> Iterator[None]:
+    """Send fds 1 and 2 to ``log`` for one run, then back.
+
+    Only after the claim: a worker that finds the run done or busy must not touch its files.
+    """
     sys.stdout.flush()
     sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
     fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)
     os.close(fd)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
 
 
 def _die_with_parent(parent_pid: int) -> None:
@@ -152,20 +174,46 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
+def serve(parent_pid: int | None) -> int:
+    """Run requests from stdin, one JSON line each: ``{run_dir, outcome, retry_failed}``.
+
+    The heavy imports (torch, mujoco) are paid once per worker, not once per run; each
+    outcome is written atomically to the request's ``outcome`` path, which is how the
+    launcher learns the run is over. EOF on stdin: exit.
+    """
+    if parent_pid is not None:
+        _die_with_parent(parent_pid)
+    try:
+        limit_threads()
+        import torch
+
+        import ablate.learn.train  # noqa: F401  warm-up; an import error is journalled per run
+
+        # The trainer turns this on; its first call imports torch._dynamo (about 1.5 s),
+        # paid here, while the launcher plans, instead of inside the first run.
+        torch.use_deterministic_algorithms(True)
+    except Exception:
+        pass
+    while True:
+        line = sys.stdin.readline()
+        if not line:
+            # Everything this worker wrote is already atomic and fsynced; skipping the
+            # interpreter's teardown of torch saves about a second per worker.
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(0)
+        request = json.loads(line)
+        outcome = execute_run(
+            Path(request["run_dir"]), retry_failed=request["retry_failed"], log_to_run_dir=True
+        )
+        atomic_write_json(Path(request["outcome"]), outcome.to_json())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ablate.run.worker", description=__doc__)
-    parser.add_argument("run_dir", type=Path)
-    parser.add_argument(
-        "--outcome", type=Path, required=True, help="where to write the RunOutcome JSON"
-    )
-    parser.add_argument("--retry-failed", action="store_true")
-    parser.add_argument("--parent-pid", type=int, default=None)
+    parser.add_argument("--parent-pid", type=int, default=None, help="die when this process dies")
     args = parser.parse_args(argv)
-    if args.parent_pid is not None:
-        _die_with_parent(args.parent_pid)
-    outcome = execute_run(args.run_dir, retry_failed=args.retry_failed, log_to_run_dir=True)
-    atomic_write_json(args.outcome, outcome.to_json())
-    return 0
+    return serve(args.parent_pid)
 
 
 if __name__ == "__main__":
