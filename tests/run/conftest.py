@@ -57,6 +57,40 @@ def read_json_log(log: Path) -> dict[str, Any]:
         raise AssertionError(f"not JSON:\n{text}\n{log.with_suffix('.err').read_text()}") from None
 
 
+def ablate_on_tty(*args: str | Path, timeout: float = 300) -> tuple[int, str]:
+    """``python -m ablate ARGS`` with stdout on a pseudo-terminal: (exit code, what it drew)."""
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    env = {**os.environ, "COLUMNS": "120", "TERM": "xterm"}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "ablate", *map(str, args)],
+        cwd=REPO,
+        stdout=slave,
+        stderr=slave,
+        stdin=subprocess.DEVNULL,
+        env=env,
+    )
+    os.close(slave)
+    chunks = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([master], [], [], 0.1)
+        if ready:
+            try:
+                data = os.read(master, 65536)
+            except OSError:  # the child closed the terminal
+                break
+            if not data:
+                break
+            chunks.append(data)
+        elif process.poll() is not None:
+            break
+    os.close(master)
+    return process.wait(timeout=10), b"".join(chunks).decode("utf-8", "replace")
+
+
 def launch_smoke(records: Path, *extra: str) -> subprocess.CompletedProcess[str]:
     return ablate("launch", SWEEP, *SMOKE, "--records", records, "--allow-dirty", *extra)
 

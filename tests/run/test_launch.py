@@ -14,6 +14,7 @@ from tests.run.conftest import (
     SMOKE,
     SWEEP,
     ablate,
+    ablate_on_tty,
     by_value,
     kill,
     launch_json,
@@ -196,15 +197,20 @@ def test_a_failing_run_does_not_stop_the_others(tmp_path: Path) -> None:
     sweep = tmp_path / "lr_blowup.yaml"
     sweep.write_text(LR_SWEEP)
     records = tmp_path / "records"
-    result = ablate("launch", sweep, "--records", records, "--allow-dirty", "--workers", "1")
-    assert result.returncode == 1, result.stdout + result.stderr
+    # On a terminal: the live table, not log lines.
+    code, drawn = ablate_on_tty(
+        "launch", sweep, "--records", records, "--allow-dirty", "--workers", "1"
+    )
+    assert code == 1, drawn
     fine, blown = by_value(records, "lr_blowup")["0.0003"], by_value(records, "lr_blowup")["1e_30"]
     assert status(fine)["state"] == "done"
     assert status(blown)["state"] == "failed"
     assert "iteration 0" in status(blown)["reason"]
     assert "Traceback" in (blown / "traceback.txt").read_text()
-    assert f"failed {blown.name}: at iteration 0" in result.stdout
-    assert "--retry-failed" in result.stdout
+    assert "sweep lr_blowup" in drawn and "┏" in drawn and "1/2 done, 1 failed" in drawn
+    assert f"ablate: {fine.name} done" not in drawn
+    assert f"failed {blown.name}: at iteration 0" in drawn
+    assert "--retry-failed" in drawn
 
 
 def test_drift_from_the_lock_refuses_with_the_field_diff(tmp_path: Path) -> None:
