@@ -282,6 +282,13 @@ def render_markdown(r: dict[str, Any]) -> str:
         "## Verdict",
         "",
     ]
+    n_est = sum(c["established"] for c in r["comparisons"])
+    if r["comparisons"]:
+        seeds = len(r["seeds"])
+        lines += [
+            f"{n_est} of {len(r['comparisons'])} tested differences established at n={seeds} seeds per arm.",
+            "",
+        ]
     if r["verdicts"]:
         lines += [f"- {v}" for v in r["verdicts"]]
     else:

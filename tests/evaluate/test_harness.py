@@ -109,3 +109,24 @@ def test_eval_refuses_runs_without_a_policy(tmp_path):
     with pytest.raises(UserError, match="final.safetensors: is missing"):
         evaluate_run(done.path)
     assert not done.eval_json.exists()
+
+
+def test_g1_protocol_evaluation_accounts_like_the_env():
+    from pathlib import Path
+
+    g1 = Path(__file__).resolve().parents[2].parent / "shared/robots/unitree_g1_23dof/g1_23dof.xml"
+    if not g1.is_file():
+        pytest.skip(f"G1 model not at {g1}")
+    spec = {
+        "seed": 0,
+        "robot": {"name": "unitree_g1_23dof", "mjcf": str(g1)},
+        "budget": {"n_envs": 8},
+        "ppo": {"minibatch_size": 64},
+        "evaluation": {"steps_per_mode": 160, "support": 1.0},
+    }
+    config = resolve(RunSpec.model_validate(spec))
+    _, arm_out = _policies(config)
+    r = evaluate_mode(config, arm_out, "standing")
+    env = r["env_counters"]
+    assert r["steps"] == 160 and r["timeouts"] == env["timeouts"] and r["falls"] == env["falls"]
+    assert r["targets"] + r["targets_cut_by_episode_end"] == env["targets"] >= 1
