@@ -123,18 +123,40 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
     }
 
 
-def test_cli_report_eval_render_and_refusal(smoke_sweep):
-    records, name, dirs = smoke_sweep
+def test_cli_report_and_refusal(smoke_sweep):
+    records, name, _ = smoke_sweep
     res = _ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["baseline"] == "unified"  # the sweep file's first value
-
-    res = _ablate("eval", str(dirs[0]), "--mode", "standing", "--render")
-    assert res.returncode == 0, res.stderr
-    png = dirs[0] / "eval_render.png"
-    assert png.read_bytes()[:4] == b"\x89PNG"
 
     res = _ablate("report", name, "--records", str(records), "--metric", "standing.bogus")
     assert res.returncode == 2
     assert res.stderr.startswith("ablate: error: ") and res.stderr.count("\n") == 1
     assert "Traceback" not in res.stderr
+
+
+def _gl_backend_absent() -> str | None:
+    import ctypes.util
+
+    if (
+        os.environ.get("MUJOCO_GL")
+        or os.environ.get("DISPLAY")
+        or ctypes.util.find_library("OSMesa")
+    ):
+        return None
+    return "no GL backend: no display, MUJOCO_GL unset and no libOSMesa (apt-get install -y libosmesa6)"
+
+
+@pytest.mark.skipif(_gl_backend_absent() is not None, reason=str(_gl_backend_absent()))
+def test_cli_eval_render_writes_an_image_strip(smoke_sweep):
+    _, _, dirs = smoke_sweep
+    # both modes, so the run keeps a complete eval.json for the other tests of this module
+    res = _ablate("eval", str(dirs[0]), "--mode", "both", "--render")
+    assert res.returncode == 0, res.stderr
+    png = dirs[0] / "eval_render.png"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    import matplotlib.image
+
+    img = matplotlib.image.imread(png)
+    assert img.shape[1] > 4 * img.shape[0]  # a strip of frames
+    assert img[..., :3].std() > 0.05  # not a blank canvas
