@@ -23,7 +23,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from ablate.errors import UserError
 from ablate.sim.curriculum import Curriculum
-from ablate.sim.frame import Bindings, Frame, gather
+from ablate.sim.frame import Bindings, Frame, gather, to_world
 from ablate.sim.model import SimModel, build_model
 from ablate.sim.observations import OBS_TERMS, observe
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
@@ -82,7 +82,10 @@ class LocoManipVecEnv(VecEnv):
         self.sim: SimModel = build_model(config)
         nbytes = mujoco.MjData(self.sim.model).nbuffer * n_envs
         self.batch = mujoco.batch.Batch(
-            self.sim.model, n_envs, nthread=n_threads or 0, persistent=nbytes <= PERSISTENT_MEMORY_BYTES
+            self.sim.model,
+            n_envs,
+            nthread=n_threads or 0,
+            persistent=nbytes <= PERSISTENT_MEMORY_BYTES,
         )
         self.b = Bindings(self.batch)
         self._check_terms()
@@ -117,7 +120,9 @@ class LocoManipVecEnv(VecEnv):
             self.seed_value = seed
         else:
             if protocol_mode not in ("standing", "walking"):
-                raise ValueError(f"protocol_mode must be 'standing' or 'walking', got {protocol_mode!r}")
+                raise ValueError(
+                    f"protocol_mode must be 'standing' or 'walking', got {protocol_mode!r}"
+                )
             self.curriculum = None  # type: ignore[assignment]
             self._protocol_level = TaskLevel.from_protocol(config.evaluation, protocol_mode)
             self.seed_value = config.evaluation.seed
@@ -152,7 +157,9 @@ class LocoManipVecEnv(VecEnv):
         self.prev_dist = np.zeros(n)
         self.feet_prev = np.zeros((n, 2, 3))
         self.ee_pos_body = np.zeros((n, 3))
-        self.last_applied_actions = np.zeros((n, self.applied_dims["loco"] + self.applied_dims["arm"]))
+        self.last_applied_actions = np.zeros(
+            (n, self.applied_dims["loco"] + self.applied_dims["arm"])
+        )
         self.truncated = np.zeros(n, dtype=bool)
         self.terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
         self.reward_terms: dict[str, np.ndarray] = {}
@@ -183,7 +190,9 @@ class LocoManipVecEnv(VecEnv):
             return self._protocol_level
         index = self.curriculum.level
         if index not in self._levels:
-            self._levels[index] = TaskLevel.from_level(self.curriculum.levels[index], self.config.evaluation)
+            self._levels[index] = TaskLevel.from_level(
+                self.curriculum.levels[index], self.config.evaluation
+            )
         return self._levels[index]
 
     @property
@@ -217,6 +226,7 @@ class LocoManipVecEnv(VecEnv):
         everyone = np.arange(self.num_envs)
         self._reset_envs(everyone)
         self._obs_rows(everyone)
+        self._place_target_markers()
         self.truncated[:] = False
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return {br: self._obs[br].copy() for br in BRANCHES}
@@ -239,11 +249,19 @@ class LocoManipVecEnv(VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         setattr(self, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         result = getattr(self, method_name)(*method_args, **method_kwargs)
         return [result for _ in self._indices(indices)]
 
-    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
         return [False for _ in self._indices(indices)]
 
     def seed(self, seed: int | None = None) -> Sequence[None | int]:
@@ -263,7 +281,9 @@ class LocoManipVecEnv(VecEnv):
         actions = np.asarray(actions)
         expected = (self.num_envs, self.n_actions)
         if actions.shape != expected:
-            raise ValueError(f"actions must have shape {expected} (loco then arm), got {actions.shape}")
+            raise ValueError(
+                f"actions must have shape {expected} (loco then arm), got {actions.shape}"
+            )
         if not np.issubdtype(actions.dtype, np.number):
             raise ValueError(f"actions must be numeric, got {actions.dtype}")
         actions = actions.astype(np.float64)
@@ -285,8 +305,12 @@ class LocoManipVecEnv(VecEnv):
         applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
         applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
         ctrl = self.b.ctrl
-        ctrl[:, self.sim.actuators["loco"]] = self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
-        ctrl[:, self.sim.actuators["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
+        ctrl[:, self.sim.actuators["loco"]] = (
+            self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
+        )
+        ctrl[:, self.sim.actuators["arm"]] = (
+            self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
+        )
         self.last_applied_actions = np.concatenate([applied_loco, applied_arm], axis=1)
 
     def _apply_support(self, strength: float) -> None:
@@ -357,8 +381,13 @@ class LocoManipVecEnv(VecEnv):
         self.steps_since_spawn += 1
         self.episode_step += 1
         outcomes, dist = reach_outcomes(
-            level, frame.ee, self.target_body, self.ee_at_spawn, self.steps_since_spawn,
-            frame.palm_dir, self.palm_cmd,
+            level,
+            frame.ee,
+            self.target_body,
+            self.ee_at_spawn,
+            self.steps_since_spawn,
+            frame.palm_dir,
+            self.palm_cmd,
         )
         inputs = self._inputs(frame, everyone, dist)
 
@@ -372,7 +401,9 @@ class LocoManipVecEnv(VecEnv):
                 rewards[:, col] += value
 
         up_z = -frame.gravity[:, 2]
-        fell = (frame.height < FALL_HEIGHT_FRACTION * self.sim.nominal_height) | (up_z < np.cos(FALL_TILT_RAD))
+        fell = (frame.height < FALL_HEIGHT_FRACTION * self.sim.nominal_height) | (
+            up_z < np.cos(FALL_TILT_RAD)
+        )
         fell &= ~diverged
         truncated = (self.episode_step >= self.episode_steps_limit) & ~fell & ~diverged
         dones = fell | truncated | diverged
@@ -415,15 +446,24 @@ class LocoManipVecEnv(VecEnv):
                 self.terminal_obs[br][done_ids] = terminal
             for i in done_ids:
                 infos[i] = {
-                    "terminal_observation": {br: self.terminal_obs[br][i].copy() for br in BRANCHES},
+                    "terminal_observation": {
+                        br: self.terminal_obs[br][i].copy() for br in BRANCHES
+                    },
                     "TimeLimit.truncated": bool(truncated[i]),
                 }
                 if diverged[i]:
                     infos[i]["diverged"] = True
             self._reset_envs(done_ids)
             self._obs_rows(done_ids)
+        self._place_target_markers()
         obs = {br: self._obs[br].copy() for br in BRANCHES}
         return obs, rewards.astype(np.float32), dones, infos
+
+    def _place_target_markers(self) -> None:
+        """Move each env's mocap marker to its target, in the world (for rendering and logs)."""
+        rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
+        shoulder = self.b.xpos[:, self.sim.shoulder_body]
+        self.b.mocap_pos[:, self.sim.target_mocap] = shoulder + to_world(rot, self.target_body)
 
     # ------------------------------------------------------------------ resets
 
@@ -441,7 +481,9 @@ class LocoManipVecEnv(VecEnv):
         m = ids.size
         state = np.broadcast_to(self._init_state, (m, self._init_state.size)).copy()
         self.batch.state[ids] = state
-        noise = self._rng_init.uniform(-INIT_JOINT_NOISE_RAD, INIT_JOINT_NOISE_RAD, (m, self.joint_qadr.size))
+        noise = self._rng_init.uniform(
+            -INIT_JOINT_NOISE_RAD, INIT_JOINT_NOISE_RAD, (m, self.joint_qadr.size)
+        )
         qpos = self.b.qpos[ids]
         qpos[:, self.joint_qadr] += noise
         self.b.qpos[ids] = qpos

@@ -140,3 +140,13 @@ def test_gym_view_passes_check_env(robot: str) -> None:
     obs, _ = env.reset(seed=5)
     again, _ = env.reset(seed=5)
     np.testing.assert_array_equal(obs, again)
+
+
+def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
+    env = LocoManipVecEnv(make_config("humanoid"), seed=0, n_envs=2, n_threads=1)
+    env.reset()
+    env.step(np.zeros((2, env.n_actions)))
+    rot = env.b.xmat[:, env.sim.base_body].reshape(-1, 3, 3)
+    shoulder = env.b.xpos[:, env.sim.shoulder_body]
+    marker = env.b.mocap_pos[:, env.sim.target_mocap]
+    np.testing.assert_allclose(np.einsum("nji,nj->ni", rot, marker - shoulder), env.target_body, atol=1e-12)
