@@ -228,14 +228,24 @@ def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
     raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
 
 
-def prepare(options: LaunchOptions) -> tuple[str, list[RunDir]]:
-    """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order."""
+def prepare(
+    options: LaunchOptions, *, planned: Callable[[int], None] | None = None
+) -> tuple[str, list[RunDir]]:
+    """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order.
+
+    ``planned(n)`` is told, right after planning, how many runs may need a worker.
+    """
     from ablate.spec import sweep as sweep_mod
 
     sweep = sweep_mod.load_sweep(options.sweep)
     plan = sweep_mod.plan_sweep(
         sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
     )
+    if planned is not None:
+        root = options.records / sweep.name
+        settled = {"done"} if options.retry_failed else {"done", "failed"}
+        states = [(RunDir(root / r.run_id).read_status() or {}).get("state") for r in plan.runs]
+        planned(sum(state not in settled for state in states))
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     # Two launches materialising at once must not both find a record missing and both
@@ -255,16 +265,17 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     workers = options.workers or default_workers()
     started = time.monotonic()
     pool: Pool
+    warm: Callable[[int], None] | None = None
     if options.backend == "local":
         from ablate.run.local import LocalPool
 
-        # Workers import torch and MuJoCo (seconds) while the sweep is planned.
-        pool = LocalPool(workers)
-        pool.warm(workers)
+        pool = local = LocalPool(workers)
+        # Workers import torch and MuJoCo (seconds) while the lock and the records are checked.
+        warm = local.warm
     else:
         pool = LazyPool(lambda: open_pool(options.backend, workers, options.address), workers)
     try:
-        sweep_name, runs = prepare(options)
+        sweep_name, runs = prepare(options, planned=warm)
     except BaseException:
         pool.shutdown()
         raise
