@@ -96,8 +96,13 @@ def evaluate_mode(
     mode: Literal["standing", "walking"],
     log: _McapLog | None = None,
     frames: list[tuple[str, np.ndarray]] | None = None,
+    n_frames: int = 8,
 ) -> dict[str, Any]:
-    """Run one protocol mode; returns its eval.json section."""
+    """Run one protocol mode; returns its eval.json section.
+
+    ``log`` receives every step (eval.mcap); ``frames``, when given, receives ``n_frames``
+    rendered images of env 0, evenly spread over the mode.
+    """
     from ablate.sim.frame import gather
     from ablate.sim.vec_env import LocoManipVecEnv
 
@@ -112,7 +117,7 @@ def evaluate_mode(
     env.reset_counters()
     acc.spawn(np.arange(n))
     truncated_targets = 0
-    render_every = max(1, steps // 8) if frames is not None else 0
+    render_every = max(1, steps // n_frames) if frames is not None else 0
     renderer = _Renderer(env) if frames is not None else None
     for k in range(steps):
         target = env.target_body.copy()
@@ -263,7 +268,7 @@ def evaluate_run(
         "modes": list(modes),
     }
     for mode in modes:
-        out[mode] = evaluate_mode(config, policy, mode, log, frames)  # type: ignore[arg-type]
+        out[mode] = evaluate_mode(config, policy, mode, log, frames, max(2, 8 // len(modes)))  # type: ignore[arg-type]
     # Every mode draws from the same protocol stream; one hash covers the sequence.
     hashes = {out[m]["target_sequence_sha256"] for m in modes}
     out["target_sequence_sha256"] = hashes.pop() if len(hashes) == 1 else sorted(hashes)

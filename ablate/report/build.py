@@ -364,13 +364,19 @@ def render_markdown(r: dict[str, Any]) -> str:
                 f"| {'n < 10: not given' if boot is None else f'[{_num(boot[0])}, {_num(boot[1])}]'} |"
             )
     lines += ["", "## Per-seed values", ""]
-    names = [row["metric"] for row in r["table"]]
-    lines += ["| run | arm | seed | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 3)]
-    for run in r["runs"]:
-        vals = [_num(run["eval"].get(n), METRIC_BY_KEY[n.partition(".")[2]].percent) for n in names]
+    # one column per run (arm, seed), one row per metric: readable with many metrics
+    runs = r["runs"]
+    lines += [
+        "| metric | " + " | ".join(f"{run['arm']} s{run['seed']}" for run in runs) + " |",
+        "|" + "---|" * (len(runs) + 1),
+    ]
+    for row in r["table"]:
+        name = row["metric"]
+        percent = METRIC_BY_KEY[name.partition(".")[2]].percent
         lines.append(
-            f"| {run['run_id']} | {run['arm']} | {run['seed']} | " + " | ".join(vals) + " |"
+            f"| {name} | " + " | ".join(_num(run["eval"].get(name), percent) for run in runs) + " |"
         )
+    lines += ["", "Runs: " + ", ".join(f"`{run['run_id']}`" for run in runs) + "."]
     if r["skipped"]:
         lines += [
             "",
