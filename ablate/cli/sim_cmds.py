@@ -13,11 +13,16 @@ from ablate.cli import app, bench_app  # noqa: F401
 @bench_app.command("env")
 def bench_env_cmd(
     robot: Annotated[
-        Literal["humanoid", "unitree_g1_23dof"], typer.Option(help="robot preset to build the task for")
+        Literal["humanoid", "unitree_g1_23dof"],
+        typer.Option(help="robot preset to build the task for"),
     ] = "humanoid",
     n_envs: Annotated[int, typer.Option(min=1, help="parallel simulations")] = 64,
-    steps: Annotated[int, typer.Option(min=10, help="control steps timed per round and measurement")] = 200,
-    rounds: Annotated[int, typer.Option(min=1, help="interleaved rounds; the best of each is reported")] = 3,
+    steps: Annotated[
+        int, typer.Option(min=10, help="control steps timed per round and measurement")
+    ] = 200,
+    rounds: Annotated[
+        int, typer.Option(min=1, help="interleaved rounds; the best of each is reported")
+    ] = 3,
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
     mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
@@ -35,14 +40,24 @@ def bench_env_cmd(
             "ppo": {"minibatch_size": min(4096, n_envs * 24)},
         }
     )
-    result = bench_env(resolve(spec), n_envs=n_envs, steps=steps, rounds=rounds, n_threads=threads or None)
+    result = bench_env(
+        resolve(spec), n_envs=n_envs, steps=steps, rounds=rounds, n_threads=threads or None
+    )
     out = result.as_dict()
     if as_json:
         typer.echo(json.dumps(out, sort_keys=True))
         return
     for key in (
-        "robot", "n_envs", "n_threads", "steps", "rounds", "env_steps_per_s", "physics_only_steps_per_s",
-        "peer_steps_per_s", "env_over_physics", "env_over_peer",
+        "robot",
+        "n_envs",
+        "n_threads",
+        "steps",
+        "rounds",
+        "env_steps_per_s",
+        "physics_only_steps_per_s",
+        "peer_steps_per_s",
+        "env_over_physics",
+        "env_over_peer",
     ):
         value = out[key]
         typer.echo(f"{key:26s} {value:.3f}" if isinstance(value, float) else f"{key:26s} {value}")

@@ -124,7 +124,9 @@ def bench_env(
     warm = rng.uniform(-a_clip, a_clip, (10, n_envs, env.n_actions))
     _time_env(env, warm)
     _time_physics(env, env.physics_log or [])
-    _time_peer(peer, rng.uniform(peer_low, peer_high, (10, n_envs, peer_low.size)).astype(np.float32))
+    _time_peer(
+        peer, rng.uniform(peer_low, peer_high, (10, n_envs, peer_low.size)).astype(np.float32)
+    )
     best = {"env": np.inf, "physics": np.inf, "peer": np.inf}
     for _ in range(rounds):
         actions = rng.uniform(-a_clip, a_clip, (steps, n_envs, env.n_actions))
@@ -132,7 +134,9 @@ def bench_env(
         assert env.physics_log is not None
         best["physics"] = min(best["physics"], _time_physics(env, env.physics_log))
         env.physics_log = None
-        peer_actions = rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(np.float32)
+        peer_actions = rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(
+            np.float32
+        )
         best["peer"] = min(best["peer"], _time_peer(peer, peer_actions))
     peer.close()
     per_s = {k: n_envs * steps / v for k, v in best.items()}

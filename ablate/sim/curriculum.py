@@ -14,7 +14,13 @@ from ablate.spec.schema import CurriculumLevel
 
 
 class Curriculum:
-    def __init__(self, levels: tuple[CurriculumLevel, ...], start_level: int, window: int, advance: bool = True):
+    def __init__(
+        self,
+        levels: tuple[CurriculumLevel, ...],
+        start_level: int,
+        window: int,
+        advance: bool = True,
+    ):
         if not levels:
             raise ValueError("a curriculum needs at least one level")
         self.levels = levels
@@ -56,7 +62,11 @@ class Curriculum:
 
     def _maybe_advance(self) -> bool:
         current = self.levels[self.level]
-        if not self.advance_enabled or current.success_rate is None or self.level + 1 >= len(self.levels):
+        if (
+            not self.advance_enabled
+            or current.success_rate is None
+            or self.level + 1 >= len(self.levels)
+        ):
             return False
         if (
             self._filled >= self.window

@@ -65,7 +65,9 @@ class Frame:
         return self.base_pos[:, 2]
 
 
-def gather(sim: SimModel, b: Bindings, rows: np.ndarray | slice, free_qadr: int, free_dadr: int) -> Frame:
+def gather(
+    sim: SimModel, b: Bindings, rows: np.ndarray | slice, free_qadr: int, free_dadr: int
+) -> Frame:
     """Read the frame of ``rows`` from the bound (current-state) derived fields."""
     qpos, qvel = b.qpos[rows], b.qvel[rows]
     xmat = b.xmat[rows]

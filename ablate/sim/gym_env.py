@@ -20,8 +20,12 @@ from ablate.spec.schema import BRANCHES, RunConfig
 class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": []}
 
-    def __init__(self, config: RunConfig, *, seed: int = 0, protocol_mode: str | None = None) -> None:
-        self._vec = LocoManipVecEnv(config, seed=seed, n_envs=1, protocol_mode=protocol_mode, n_threads=1)  # type: ignore[arg-type]
+    def __init__(
+        self, config: RunConfig, *, seed: int = 0, protocol_mode: str | None = None
+    ) -> None:
+        self._vec = LocoManipVecEnv(
+            config, seed=seed, n_envs=1, protocol_mode=protocol_mode, n_threads=1
+        )  # type: ignore[arg-type]
         d = sum(self._vec.obs_dims.values())
         clip = config.observations.clip
         self.observation_space = spaces.Box(-clip, clip, (d,), np.float32)
@@ -35,7 +39,9 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
     def _flat(obs: dict[str, np.ndarray]) -> np.ndarray:
         return np.concatenate([obs[br][0] for br in BRANCHES]).astype(np.float32)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         if seed is not None:
             self._vec.reseed(seed)
@@ -45,7 +51,9 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
         obs, rewards, dones, infos = self._vec.step(np.asarray(action, dtype=np.float64)[None, :])
         info: dict[str, Any] = {"reward_branches": rewards[0].copy(), "level": self._vec.level}
         if dones[0]:
-            flat = self._flat({br: v[None, :] for br, v in infos[0]["terminal_observation"].items()})
+            flat = self._flat(
+                {br: v[None, :] for br, v in infos[0]["terminal_observation"].items()}
+            )
             truncated = bool(infos[0]["TimeLimit.truncated"])
             info["diverged"] = bool(infos[0].get("diverged", False))
             return flat, float(rewards[0].sum()), not truncated, truncated, info

@@ -95,7 +95,11 @@ def _has_floor(spec: mujoco.MjSpec) -> bool:
 def build_spec(config: RunConfig) -> mujoco.MjSpec:
     """The edited MjSpec of the task (not compiled)."""
     robot, control = config.robot, config.control
-    assert robot.loco_joints is not None and robot.arm_joints is not None and robot.held_joints is not None
+    assert (
+        robot.loco_joints is not None
+        and robot.arm_joints is not None
+        and robot.held_joints is not None
+    )
     assert control.kp is not None and control.kd is not None and control.timestep is not None
     spec = mujoco.MjSpec.from_file(str(_mjcf_path(config)))
     limits = _motor_force_limits(spec)
@@ -107,10 +111,10 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         kp, kd = getattr(control.kp, group), getattr(control.kd, group)
         for name in names:
             if name not in joint_names:
-                raise UserError(
-                    f"joint {name!r} is not in the MJCF", field=f"robot.{group}_joints"
-                )
-            act = spec.add_actuator(name=f"pd_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+                raise UserError(f"joint {name!r} is not in the MJCF", field=f"robot.{group}_joints")
+            act = spec.add_actuator(
+                name=f"pd_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT
+            )
             act.set_to_position(kp=kp, kv=kd)
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
             if name in limits:
@@ -118,19 +122,30 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
                 act.forcerange = [-limits[name], limits[name]]
     if not _has_floor(spec):
         spec.worldbody.add_geom(
-            name="ablate_floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[50, 50, 0.1],
+            name="ablate_floor",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[50, 50, 0.1],
             rgba=[0.8, 0.9, 0.8, 1],
         )
     ee_body = spec.body(robot.end_effector_body)
     if ee_body is None:
-        raise UserError(f"body {robot.end_effector_body!r} is not in the MJCF", field="robot.end_effector_body")
+        raise UserError(
+            f"body {robot.end_effector_body!r} is not in the MJCF", field="robot.end_effector_body"
+        )
     ee_body.add_site(name=EE_SITE, pos=list(robot.end_effector_offset), size=[0.01, 0.01, 0.01])
     target = spec.worldbody.add_body(name=TARGET_BODY, mocap=True, pos=[0, 0, -1])
     target.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.03, 0, 0], contype=0, conaffinity=0,
-        rgba=[1, 0.2, 0.2, 0.6], group=2,
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.03, 0, 0],
+        contype=0,
+        conaffinity=0,
+        rgba=[1, 0.2, 0.2, 0.6],
+        group=2,
     )
-    for name, field in ((robot.shoulder_body, "robot.shoulder_body"), (robot.base_body, "robot.base_body")):
+    for name, field in (
+        (robot.shoulder_body, "robot.shoulder_body"),
+        (robot.base_body, "robot.base_body"),
+    ):
         if spec.body(name) is None:
             raise UserError(f"body {name!r} is not in the MJCF", field=field)
     spec.option.timestep = control.timestep
@@ -141,6 +156,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
 def _foot_bodies(model: mujoco.MjModel, loco_joints: tuple[str, ...]) -> np.ndarray:
     """The lowest colliding body below each deepest loco-jointed body (one per leg)."""
     jbodies = {int(model.joint(n).bodyid[0]) for n in loco_joints}
+
     # leaf-most bodies carrying loco joints: no loco-jointed descendant
     def descendants(b: int) -> list[int]:
         return [c for c in range(model.nbody) if _is_descendant(model, c, b)]
@@ -150,10 +166,14 @@ def _foot_bodies(model: mujoco.MjModel, loco_joints: tuple[str, ...]) -> np.ndar
     mujoco.mj_forward(model, data)
     feet = []
     for b in sorted(ends):
-        cands = [c for c in descendants(b) if any(
-            model.geom_bodyid[g] == c and (model.geom_contype[g] or model.geom_conaffinity[g])
-            for g in range(model.ngeom)
-        )]
+        cands = [
+            c
+            for c in descendants(b)
+            if any(
+                model.geom_bodyid[g] == c and (model.geom_contype[g] or model.geom_conaffinity[g])
+                for g in range(model.ngeom)
+            )
+        ]
         if cands:
             feet.append(min(cands, key=lambda c: data.xpos[c, 2]))
     if len(feet) != 2:
@@ -175,7 +195,11 @@ def _is_descendant(model: mujoco.MjModel, child: int, ancestor: int) -> bool:
 def build_model(config: RunConfig) -> SimModel:
     """Compile the task model of a resolved record and index everything the env needs."""
     robot = config.robot
-    assert robot.loco_joints is not None and robot.arm_joints is not None and robot.held_joints is not None
+    assert (
+        robot.loco_joints is not None
+        and robot.arm_joints is not None
+        and robot.held_joints is not None
+    )
     assert robot.nominal_height is not None
     model = build_spec(config).compile()
     groups = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
@@ -191,7 +215,10 @@ def build_model(config: RunConfig) -> SimModel:
         nominal[group] = np.array([pose.get(n, 0.0) for n in names], dtype=np.float64)
 
     base = model.body(robot.base_body).id
-    if model.body_jntnum[base] < 1 or model.jnt_type[model.body_jntadr[base]] != mujoco.mjtJoint.mjJNT_FREE:
+    if (
+        model.body_jntnum[base] < 1
+        or model.jnt_type[model.body_jntadr[base]] != mujoco.mjtJoint.mjJNT_FREE
+    ):
         raise UserError(f"base body {robot.base_body!r} has no free joint", field="robot.base_body")
     free_qadr = int(model.jnt_qposadr[model.body_jntadr[base]])
 

@@ -42,7 +42,9 @@ OBS_TERMS: dict[str, ObsTerm] = {
 }
 
 
-def observe(t: TermInputs, branch: str, terms: tuple[str, ...], clip: float, out: np.ndarray) -> None:
+def observe(
+    t: TermInputs, branch: str, terms: tuple[str, ...], clip: float, out: np.ndarray
+) -> None:
     """Write the branch's (m, d) observation, terms in order, clipped, into ``out`` (float32)."""
     col = 0
     for name in terms:

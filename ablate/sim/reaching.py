@@ -45,9 +45,15 @@ class TaskLevel:
     def from_level(level: CurriculumLevel, protocol: EvalProtocol) -> TaskLevel:
         # the curriculum levels carry no displacement or time limit: training uses eq. (1)'s,
         # as the evaluation protocol states them
+        # [learn dev fix] a target closer than threshold + displacement is reached "position
+        # only" before it can be validated (at L0-1 every relative target was exactly 0.12 m away
+        # against a 0.12 m threshold, so validated reaches were impossible and no level advanced)
+        reachable = level.pos_threshold + protocol.displacement_threshold
         return TaskLevel(
             commands=level.commands,
-            target=level.target,
+            target=level.target.model_copy(
+                update={"min_distance": max(level.target.min_distance, reachable)}
+            ),
             pos_threshold=level.pos_threshold,
             displacement_threshold=protocol.displacement_threshold,
             timeout_steps=protocol.timeout_steps,
@@ -104,10 +110,14 @@ def sample_targets(rng: np.random.Generator, ee: np.ndarray, target: TargetSampl
     span = max(target.radius[1] - target.radius[0], target.min_distance)
     length = rng.uniform(target.min_distance, span, m)
     relative = ee + direction * length[:, None]
-    use_relative = rng.uniform(size=m) < {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
+    use_relative = (
+        rng.uniform(size=m) < {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
+    )
     out = np.where(use_relative[:, None], relative, absolute)
     r = np.linalg.norm(out, axis=1, keepdims=True)
-    out = np.where(r > target.workspace_radius, out * (target.workspace_radius / np.maximum(r, 1e-9)), out)
+    out = np.where(
+        r > target.workspace_radius, out * (target.workspace_radius / np.maximum(r, 1e-9)), out
+    )
     delta = out - ee
     d = np.linalg.norm(delta, axis=1, keepdims=True)
     away = np.where(d > 1e-9, delta / np.maximum(d, 1e-9), direction)
@@ -121,7 +131,9 @@ def sample_palm_dirs(rng: np.random.Generator, m: int, level: TaskLevel) -> np.n
     cone = level.orientation_cone or 0.0
     tilt = rng.uniform(0.0, cone, m)
     heading = rng.uniform(-np.pi, np.pi, m)
-    return np.stack([np.sin(tilt) * np.cos(heading), np.sin(tilt) * np.sin(heading), -np.cos(tilt)], axis=1)
+    return np.stack(
+        [np.sin(tilt) * np.cos(heading), np.sin(tilt) * np.sin(heading), -np.cos(tilt)], axis=1
+    )
 
 
 @dataclass

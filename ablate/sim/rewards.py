@@ -65,12 +65,17 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "vy": lambda t: np.exp(-np.square(t.frame.lin_vel[:, 1] - t.commands[:, 1]) / VEL_SIGMA),
     "vyaw": lambda t: np.exp(-np.square(t.frame.ang_vel[:, 2] - t.commands[:, 2]) / VEL_SIGMA),
     "height": lambda t: np.exp(-np.square(t.frame.height - t.nominal_height) / HEIGHT_SIGMA),
-    "orientation": lambda t: np.exp(-np.square(t.frame.gravity[:, :2]).sum(axis=1) / ORIENTATION_SIGMA),
+    "orientation": lambda t: np.exp(
+        -np.square(t.frame.gravity[:, :2]).sum(axis=1) / ORIENTATION_SIGMA
+    ),
     "gait": lambda t: (t.foot_contact == _stance_wanted(t)).mean(axis=1),
     "com_stability": _com_stability,
-    "leg_posture": lambda t: np.exp(-np.square(t.frame.joint_pos["loco"]).sum(axis=1) / POSTURE_SIGMA),
-    "standing_still": lambda t: _standing(t)
-    * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / STILL_SIGMA),
+    "leg_posture": lambda t: np.exp(
+        -np.square(t.frame.joint_pos["loco"]).sum(axis=1) / POSTURE_SIGMA
+    ),
+    "standing_still": lambda t: (
+        _standing(t) * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / STILL_SIGMA)
+    ),
     "foot_stability": lambda t: np.exp(
         -(t.foot_contact * np.square(t.foot_speed)).sum(axis=1) / FOOT_SLIP_SIGMA
     ),
@@ -85,8 +90,10 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     # a smooth step at the position threshold: ~1 inside, ~0 well outside
     "reaching": lambda t: 1.0 / (1.0 + np.exp((t.dist - t.level.pos_threshold) / REACH_SHARPNESS)),
     # progress towards the target within twice the threshold, where shaping is flattest
-    "final_push": lambda t: (t.dist < 2.0 * t.level.pos_threshold)
-    * np.clip((t.prev_dist - t.dist) / (t.level.pos_threshold * 0.1), 0.0, 1.0),
+    "final_push": lambda t: (
+        (t.dist < 2.0 * t.level.pos_threshold)
+        * np.clip((t.prev_dist - t.dist) / (t.level.pos_threshold * 0.1), 0.0, 1.0)
+    ),
     "smooth": lambda t: np.exp(-_rate(t, "arm") / SMOOTH_SIGMA),
     "palm_orient": lambda t: (
         np.exp(-np.square(_palm_angle(t)) / PALM_SIGMA)
@@ -95,7 +102,9 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     ),
     "action_rate": lambda t: _rate(t, "arm"),
     "jerk": lambda t: _jerk(t, "arm"),
-    "workspace_violation": lambda t: (np.linalg.norm(t.frame.ee, axis=1) > t.workspace_radius).astype(np.float64),
+    "workspace_violation": lambda t: (
+        np.linalg.norm(t.frame.ee, axis=1) > t.workspace_radius
+    ).astype(np.float64),
     "alive": lambda t: np.ones(t.dist.shape[0]),
     # neither robot has fingers: the term exists so that S6u's reward set is expressible
     "gripper": lambda t: np.zeros(t.dist.shape[0]),

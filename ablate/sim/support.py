@@ -28,7 +28,12 @@ class PelvisSupport:
         self.nominal_height = nominal_height
 
     def wrench(
-        self, strength: float, height: np.ndarray, vz: np.ndarray, rot: np.ndarray, ang_vel_body: np.ndarray
+        self,
+        strength: float,
+        height: np.ndarray,
+        vz: np.ndarray,
+        rot: np.ndarray,
+        ang_vel_body: np.ndarray,
     ) -> np.ndarray:
         """(m, 6) force then torque, world frame, at the base body's centre of mass.
 
@@ -39,7 +44,9 @@ class PelvisSupport:
         if strength <= 0.0:
             return out
         # only push up: the support holds, it never pulls the robot down onto the floor
-        out[:, 2] = np.maximum(self.k_height * (self.nominal_height - height) - self.d_height * vz, 0.0)
+        out[:, 2] = np.maximum(
+            self.k_height * (self.nominal_height - height) - self.d_height * vz, 0.0
+        )
         up = rot[:, :, 2]  # body z axis in the world
         # torque along up x ez rotates up towards ez (magnitude sin(tilt))
         tilt_axis = np.stack([up[:, 1], -up[:, 0], np.zeros(m)], axis=1)

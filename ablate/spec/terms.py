@@ -44,15 +44,34 @@ OBS_TERM_SIZES: dict[str, Callable[[BranchCounts], int]] = {
 
 LOCO_REWARD_TERMS: frozenset[str] = frozenset(
     {
-        "vx", "vy", "vyaw", "height", "orientation", "gait", "com_stability",
-        "leg_posture", "standing_still", "foot_stability", "action_rate", "jerk",
-        "energy", "alive",
+        "vx",
+        "vy",
+        "vyaw",
+        "height",
+        "orientation",
+        "gait",
+        "com_stability",
+        "leg_posture",
+        "standing_still",
+        "foot_stability",
+        "action_rate",
+        "jerk",
+        "energy",
+        "alive",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(
     {
-        "distance", "reaching", "final_push", "smooth", "palm_orient", "action_rate",
-        "jerk", "workspace_violation", "alive", "gripper",
+        "distance",
+        "reaching",
+        "final_push",
+        "smooth",
+        "palm_orient",
+        "action_rate",
+        "jerk",
+        "workspace_violation",
+        "alive",
+        "gripper",
     }
 )
 REWARD_TERMS: dict[str, frozenset[str]] = {"loco": LOCO_REWARD_TERMS, "arm": ARM_REWARD_TERMS}

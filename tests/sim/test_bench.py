@@ -23,21 +23,49 @@ def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
 def test_bench_env_cli_prints_json_for_either_robot() -> None:
     proc = subprocess.run(
         [
-            sys.executable, "-m", "ablate", "bench", "env", "--robot", "unitree_g1_23dof",
-            "--mjcf", str(G1_MJCF), "--n-envs", "2", "--steps", "10", "--rounds", "1", "--threads", "1", "--json",
+            sys.executable,
+            "-m",
+            "ablate",
+            "bench",
+            "env",
+            "--robot",
+            "unitree_g1_23dof",
+            "--mjcf",
+            str(G1_MJCF),
+            "--n-envs",
+            "2",
+            "--steps",
+            "10",
+            "--rounds",
+            "1",
+            "--threads",
+            "1",
+            "--json",
         ],
-        cwd=REPO, capture_output=True, text=True, timeout=300,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["robot"] == "unitree_g1_23dof" and out["n_envs"] == 2
-    assert {"env_steps_per_s", "physics_only_steps_per_s", "peer_steps_per_s", "env_over_physics", "env_over_peer"} <= set(out)
+    assert {
+        "env_steps_per_s",
+        "physics_only_steps_per_s",
+        "peer_steps_per_s",
+        "env_over_physics",
+        "env_over_peer",
+    } <= set(out)
 
 
 def test_bench_env_cli_refuses_an_unknown_robot_in_one_line() -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "ablate", "bench", "env", "--robot", "atlas"],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
@@ -47,7 +75,10 @@ def test_bench_env_cli_names_a_missing_mjcf_in_one_line(tmp_path) -> None:
     missing = tmp_path / "nope.xml"
     proc = subprocess.run(
         [sys.executable, "-m", "ablate", "bench", "env", "--mjcf", str(missing), "--steps", "10"],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"ablate: error: robot.mjcf: MJCF file {missing} does not exist"

@@ -12,7 +12,9 @@ from tests.sim.configs import make_config
 
 def _levels(n: int = 3) -> tuple[CurriculumLevel, ...]:
     body = dict(success_rate=0.5, min_reaches=10, min_steps=100)
-    return tuple(CurriculumLevel(**body) for _ in range(n - 1)) + (CurriculumLevel(success_rate=None),)
+    return tuple(CurriculumLevel(**body) for _ in range(n - 1)) + (
+        CurriculumLevel(success_rate=None),
+    )
 
 
 def test_advances_only_above_the_rate_with_enough_reaches_and_steps() -> None:
@@ -61,8 +63,14 @@ def test_env_reports_its_level_and_starts_where_the_record_says() -> None:
 
 
 def test_env_advances_when_its_targets_are_validated() -> None:
-    levels = [dict(success_rate=0.3, min_reaches=4, min_steps=8, pos_threshold=0.06), dict(success_rate=None)]
-    config = make_config("humanoid", **{"curriculum.schedule": "custom", "curriculum.levels": levels, "curriculum.window": 4})
+    levels = [
+        dict(success_rate=0.3, min_reaches=4, min_steps=8, pos_threshold=0.06),
+        dict(success_rate=None),
+    ]
+    config = make_config(
+        "humanoid",
+        **{"curriculum.schedule": "custom", "curriculum.levels": levels, "curriculum.window": 4},
+    )
     env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
     env.reset()
     zero = np.zeros((4, env.n_actions))

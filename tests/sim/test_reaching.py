@@ -10,7 +10,8 @@ from ablate.spec.schema import EvalProtocol, TargetSampling
 from tests.sim.configs import custom_levels, make_config
 
 PROTOCOL = EvalProtocol()
-LEVEL = TaskLevel.from_protocol(PROTOCOL, "standing")  # threshold 0.06, displacement 0.10, timeout 150
+# threshold 0.06, displacement 0.10, timeout 150
+LEVEL = TaskLevel.from_protocol(PROTOCOL, "standing")
 
 
 def _run_path(path: np.ndarray, target: np.ndarray) -> tuple[str, int]:
@@ -18,7 +19,13 @@ def _run_path(path: np.ndarray, target: np.ndarray) -> tuple[str, int]:
     spawn = path[0]
     for k, ee in enumerate(path[1:], start=1):
         out, _ = reach_outcomes(
-            LEVEL, ee[None], target[None], spawn[None], np.array([k]), np.zeros((1, 3)), np.zeros((1, 3))
+            LEVEL,
+            ee[None],
+            target[None],
+            spawn[None],
+            np.array([k]),
+            np.zeros((1, 3)),
+            np.zeros((1, 3)),
         )
         for name in ("validated", "position_only", "timeout"):
             if getattr(out, name)[0]:
@@ -49,7 +56,9 @@ def test_a_late_reach_is_not_validated() -> None:
     target = np.array([0.3, 0.0, 0.0])
     ee = np.array([[0.3, 0.0, 0.0]])
     spawn = np.array([[0.0, 0.0, 0.0]])
-    out, _ = reach_outcomes(LEVEL, ee, target[None], spawn, np.array([151]), np.zeros((1, 3)), np.zeros((1, 3)))
+    out, _ = reach_outcomes(
+        LEVEL, ee, target[None], spawn, np.array([151]), np.zeros((1, 3)), np.zeros((1, 3))
+    )
     assert not out.validated[0] and out.position_only[0]
 
 
@@ -67,7 +76,9 @@ def test_sampled_targets_keep_their_distance_and_stay_in_the_workspace() -> None
     rng = np.random.default_rng(0)
     ee = rng.uniform(-0.3, 0.3, (2000, 3))
     for mode in ("relative", "mixed", "absolute"):
-        sampling = TargetSampling(radius=(0.18, 0.40), mode=mode, workspace_radius=0.40, min_distance=0.12)
+        sampling = TargetSampling(
+            radius=(0.18, 0.40), mode=mode, workspace_radius=0.40, min_distance=0.12
+        )
         targets = sample_targets(rng, ee, sampling)
         assert (np.linalg.norm(targets - ee, axis=1) >= 0.12 - 1e-9).all(), mode
         if mode == "absolute":
@@ -121,7 +132,10 @@ def test_a_fall_terminates_and_a_timeout_truncates() -> None:
     env.b.qpos[1] = qpos
     _, _, dones, infos = env.step(zero)
     assert dones[1] and not infos[1]["TimeLimit.truncated"] and not env.truncated[1]
-    assert "terminal_observation" in infos[1] and set(infos[1]["terminal_observation"]) == {"loco", "arm"}
+    assert "terminal_observation" in infos[1] and set(infos[1]["terminal_observation"]) == {
+        "loco",
+        "arm",
+    }
     assert env.counters["falls"] == 1 and env.counters["targets"] == 1
     assert not dones[0] and infos[0] == {}
     for _ in range(20):

@@ -26,7 +26,12 @@ def test_catalogue_and_implementations_name_the_same_terms() -> None:
 
 def test_every_observation_term_has_its_catalogue_size(robot: str) -> None:
     config = make_config(
-        robot, **{"observations.loco": list(ALL_OBS), "observations.arm": list(ALL_OBS), "actions.arm.extra_unapplied": 7}
+        robot,
+        **{
+            "observations.loco": list(ALL_OBS),
+            "observations.arm": list(ALL_OBS),
+            "actions.arm.extra_unapplied": 7,
+        },
     )
     env = LocoManipVecEnv(config, seed=0, n_envs=3, n_threads=1)
     obs = env.reset()
@@ -37,8 +42,10 @@ def test_every_observation_term_has_its_catalogue_size(robot: str) -> None:
     for branch in ("loco", "arm"):
         dims = getattr(config.derived, branch)
         counts = BranchCounts(
-            joints=len(dims.joints), action=dims.action,
-            loco_joints=len(config.derived.loco.joints), arm_joints=len(config.derived.arm.joints),
+            joints=len(dims.joints),
+            action=dims.action,
+            loco_joints=len(config.derived.loco.joints),
+            arm_joints=len(config.derived.arm.joints),
         )
         for name in ALL_OBS:
             value = OBS_TERMS[name](frame_inputs, branch)
@@ -73,12 +80,22 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
     level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), EvalProtocol())
     zeros = {"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))}
     fields: dict[str, object] = dict(
-        frame=frame, level=level, commands=np.zeros((m, 3)), gait_phase=np.zeros(m),
-        actions=dict(zeros), prev_actions=dict(zeros), prev2_actions=dict(zeros),
-        target=np.tile([0.3, 0.0, 0.0], (m, 1)), palm_cmd=np.zeros((m, 3)),
-        steps_since_spawn=np.zeros(m, dtype=np.int64), dist=np.full(m, 0.1), prev_dist=np.full(m, 0.1),
-        foot_contact=np.ones((m, 2), dtype=bool), foot_speed=np.zeros((m, 2)),
-        nominal_height=1.0, workspace_radius=0.4,
+        frame=frame,
+        level=level,
+        commands=np.zeros((m, 3)),
+        gait_phase=np.zeros(m),
+        actions=dict(zeros),
+        prev_actions=dict(zeros),
+        prev2_actions=dict(zeros),
+        target=np.tile([0.3, 0.0, 0.0], (m, 1)),
+        palm_cmd=np.zeros((m, 3)),
+        steps_since_spawn=np.zeros(m, dtype=np.int64),
+        dist=np.full(m, 0.1),
+        prev_dist=np.full(m, 0.1),
+        foot_contact=np.ones((m, 2), dtype=bool),
+        foot_speed=np.zeros((m, 2)),
+        nominal_height=1.0,
+        workspace_radius=0.4,
     )
     fields.update(changes)
     return TermInputs(**fields)  # type: ignore[arg-type]
@@ -87,8 +104,19 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
 def test_tracking_terms_peak_at_perfect_tracking_and_fall_off() -> None:
     perfect = _inputs()
     loco = REWARDS["loco"]
-    for name in ("vx", "vy", "vyaw", "height", "orientation", "gait", "com_stability", "leg_posture",
-                 "standing_still", "foot_stability", "alive"):
+    for name in (
+        "vx",
+        "vy",
+        "vyaw",
+        "height",
+        "orientation",
+        "gait",
+        "com_stability",
+        "leg_posture",
+        "standing_still",
+        "foot_stability",
+        "alive",
+    ):
         np.testing.assert_allclose(loco[name](perfect), 1.0, err_msg=name)
     for name in ("action_rate", "jerk"):
         np.testing.assert_allclose(loco[name](perfect), 0.0, err_msg=name)
@@ -131,7 +159,7 @@ def test_palm_orient_only_with_orientation_and_gripper_is_zero() -> None:
     on = _inputs(level=oriented, palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
     np.testing.assert_allclose(arm["palm_orient"](on), 1.0)
     tilted = _inputs(level=oriented, palm_cmd=np.tile([1.0, 0.0, 0.0], (2, 1)))
-    np.testing.assert_allclose(arm["palm_orient"](tilted), np.exp(-(np.pi / 2) ** 2 / 0.5))
+    np.testing.assert_allclose(arm["palm_orient"](tilted), np.exp(-((np.pi / 2) ** 2) / 0.5))
     assert (arm["gripper"](on) == 0.0).all()
 
 
@@ -151,17 +179,31 @@ def test_env_rewards_are_the_weighted_sums_of_the_record_terms(scale_by_dt: bool
     weights = {"vx": 2.0, "alive": 0.5, "energy": -0.001}
     config = make_config(
         "humanoid",
-        **{"rewards.loco": weights, "rewards.arm": {"reaching": 3.0, "distance": 1.0}, "rewards.scale_by_dt": scale_by_dt},
+        **{
+            "rewards.loco": weights,
+            "rewards.arm": {"reaching": 3.0, "distance": 1.0},
+            "rewards.scale_by_dt": scale_by_dt,
+        },
     )
     env = LocoManipVecEnv(config, seed=1, n_envs=4, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
     for _ in range(5):
         _, rewards, _, _ = env.step(rng.uniform(-1, 1, (4, env.n_actions)))
-    assert set(env.reward_terms) == {"loco/vx", "loco/alive", "loco/energy", "arm/reaching", "arm/distance"}
+    assert set(env.reward_terms) == {
+        "loco/vx",
+        "loco/alive",
+        "loco/energy",
+        "arm/reaching",
+        "arm/distance",
+    }
     scale = env.dt if scale_by_dt else 1.0
     np.testing.assert_allclose(env.reward_terms["loco/alive"], 0.5 * scale)
-    loco = env.reward_terms["loco/vx"] + env.reward_terms["loco/alive"] + env.reward_terms["loco/energy"]
+    loco = (
+        env.reward_terms["loco/vx"]
+        + env.reward_terms["loco/alive"]
+        + env.reward_terms["loco/energy"]
+    )
     arm = env.reward_terms["arm/reaching"] + env.reward_terms["arm/distance"]
     np.testing.assert_allclose(rewards[:, 0], loco, rtol=1e-6)
     np.testing.assert_allclose(rewards[:, 1], arm, rtol=1e-6)

@@ -19,7 +19,13 @@ def _rollout(config, seed: int, n_threads: int, steps: int = 40, n_envs: int = 4
     trace = [obs["loco"].copy(), obs["arm"].copy()]
     for _ in range(steps):
         obs, rewards, dones, _ = env.step(rng.uniform(-1, 1, (n_envs, env.n_actions)))
-        trace += [obs["loco"].copy(), obs["arm"].copy(), rewards.copy(), dones.copy(), env.target_body.copy()]
+        trace += [
+            obs["loco"].copy(),
+            obs["arm"].copy(),
+            rewards.copy(),
+            dones.copy(),
+            env.target_body.copy(),
+        ]
     return trace
 
 
@@ -37,7 +43,9 @@ def test_same_record_and_seed_give_bit_identical_rollouts_at_any_thread_count(ro
 def test_the_two_arms_of_a_seed_see_the_same_states_and_targets() -> None:
     per_branch = make_config("humanoid", **{"critic.topology": "per_branch"})
     unified = make_config("humanoid", **{"critic.topology": "unified", "ppo.ratio": "joint"})
-    for a, b in zip(_rollout(per_branch, 3, 1, steps=10), _rollout(unified, 3, 1, steps=10), strict=True):
+    for a, b in zip(
+        _rollout(per_branch, 3, 1, steps=10), _rollout(unified, 3, 1, steps=10), strict=True
+    ):
         assert a.tobytes() == b.tobytes()
 
 
@@ -49,7 +57,8 @@ def test_is_an_sb3_vec_env_with_the_record_dims() -> None:
     assert env.action_space.shape == (12 + 5 + 7,)
     obs = env.reset()
     assert {k: v.shape for k, v in obs.items()} == {
-        "loco": (env.num_envs, config.derived.loco.obs), "arm": (env.num_envs, config.derived.arm.obs)
+        "loco": (env.num_envs, config.derived.loco.obs),
+        "arm": (env.num_envs, config.derived.arm.obs),
     }
     actions = np.zeros((env.num_envs, 24))
     actions[:, 17:] = 5.0  # the unapplied extras never reach the robot
@@ -100,7 +109,9 @@ def test_a_diverged_simulation_is_reset_counted_and_reported_without_poisoning_t
     assert dones[2] and infos[2].get("diverged") is True
     assert np.isfinite(faulty.b.qpos).all() and np.isfinite(faulty.b.qvel).all()
     for br in ("loco", "arm"):
-        assert np.isfinite(obs_f[br]).all() and np.isfinite(infos[2]["terminal_observation"][br]).all()
+        assert (
+            np.isfinite(obs_f[br]).all() and np.isfinite(infos[2]["terminal_observation"][br]).all()
+        )
     assert np.isfinite(rew_f).all() and (rew_f[2] == 0).all()
     others = [0, 1, 3]
     np.testing.assert_array_equal(obs_f["loco"][others], obs_c["loco"][others])
@@ -117,7 +128,8 @@ def test_protocol_mode_uses_the_evaluation_task_and_its_own_seed(mode: str) -> N
     assert a.num_envs == 3 and a.level == -1
     a.reset()
     b.reset()
-    np.testing.assert_array_equal(a.target_body, b.target_body)  # the protocol's seed, not the run's
+    # the protocol's seed, not the run's
+    np.testing.assert_array_equal(a.target_body, b.target_body)
     level = a.task_level
     assert level.pos_threshold == config.evaluation.pos_threshold
     assert level.timeout_steps == config.evaluation.timeout_steps
@@ -149,4 +161,6 @@ def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
     rot = env.b.xmat[:, env.sim.base_body].reshape(-1, 3, 3)
     shoulder = env.b.xpos[:, env.sim.shoulder_body]
     marker = env.b.mocap_pos[:, env.sim.target_mocap]
-    np.testing.assert_allclose(np.einsum("nji,nj->ni", rot, marker - shoulder), env.target_body, atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("nji,nj->ni", rot, marker - shoulder), env.target_body, atol=1e-12
+    )
