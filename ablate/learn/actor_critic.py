@@ -187,7 +187,9 @@ class MultiBranchActorCritic(nn.Module):
         for b, sl in self.action_slices().items():
             dist = self.branch_distribution(b, obs)
             log_probs.append(dist.log_prob(actions[:, sl]))
-            entropies.append(dist.entropy())
+            entropy = dist.entropy()
+            assert entropy is not None  # a diagonal Gaussian has a closed form
+            entropies.append(entropy)
         return values, th.stack(log_probs, dim=1), th.stack(entropies, dim=1)
 
     def set_training_mode(self, mode: bool) -> None:

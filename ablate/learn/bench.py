@@ -63,9 +63,8 @@ def _env_steps_per_s(config: Any, n_steps: int) -> float:
     env = LocoManipVecEnv(config, seed=1, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
-    actions = (
-        0.3 * rng.standard_normal((n_steps, env.num_envs, env.action_space.shape[0]))
-    ).astype(np.float32)  # type: ignore[index]
+    shape = (n_steps, env.num_envs, env.n_actions)
+    actions = (0.3 * rng.standard_normal(shape)).astype(np.float32)
     env.step(actions[0])
     t0 = time.perf_counter()
     for a in actions[1:]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -33,6 +33,8 @@ from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.buffer import MultiCriticRolloutBuffer, MultiCriticSamples
 from ablate.learn.config import LearnerConfig
 from ablate.learn.schedules import learning_rate_at, std_at
+
+ObsDict = dict[str, np.ndarray]
 
 
 @dataclass
@@ -254,29 +256,31 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             out = np.clip(out, *self.config.reward_clamp)
         return out.astype(np.float32, copy=False)
 
-    def collect_rollouts(
+    def _obs_tensors(self, obs: Any) -> dict[str, th.Tensor]:
+        return {k: th.as_tensor(v, device=self.device) for k, v in cast(ObsDict, obs).items()}
+
+    def collect_rollouts(  # type: ignore[override]
         self,
         env: VecEnv,
         callback: BaseCallback,
         rollout_buffer: MultiCriticRolloutBuffer,
         n_rollout_steps: int,
-    ) -> bool:  # type: ignore[override]
-        assert self._last_obs is not None
+    ) -> bool:
+        """SB3's loop; rewards are routed per critic, clamped and (optionally) bootstrapped."""
+        assert self._last_obs is not None and self._last_episode_starts is not None
         self.policy.set_training_mode(False)
         n_steps = 0
         rollout_buffer.reset()
         callback.on_rollout_start()
-        low, high = self.action_space.low, self.action_space.high  # type: ignore[union-attr]
+        box = cast(spaces.Box, self.action_space)
         while n_steps < n_rollout_steps:
             t0 = time.perf_counter()
             with th.no_grad():
-                obs_tensor = {
-                    k: th.as_tensor(v, device=self.device) for k, v in self._last_obs.items()
-                }  # type: ignore[union-attr]
-                actions, values, log_probs = self.policy(obs_tensor)
+                actions, values, log_probs = self.policy(self._obs_tensors(self._last_obs))
             actions_np = actions.cpu().numpy()
             t1 = time.perf_counter()
-            new_obs, rewards, dones, infos = env.step(np.clip(actions_np, low, high))
+            # SB3's rule: sampled actions are stored unclipped, sent clipped to the space
+            new_obs, rewards, dones, infos = env.step(np.clip(actions_np, box.low, box.high))
             t2 = time.perf_counter()
             self.timings["inference"] += t1 - t0
             self.timings["env"] += t2 - t1
@@ -290,19 +294,17 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             if self.config.timeouts == "bootstrap":
                 self._bootstrap_timeouts(critic_rewards, dones, infos)
             rollout_buffer.add(
-                self._last_obs,
+                cast(ObsDict, self._last_obs),
                 actions_np,
                 critic_rewards,
                 self._last_episode_starts,
                 values,
-                log_probs,  # type: ignore[arg-type]
+                log_probs,
             )
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
         with th.no_grad():
-            values = self.policy.predict_values(
-                {k: th.as_tensor(v, device=self.device) for k, v in new_obs.items()}
-            )  # type: ignore[union-attr]
+            values = self.policy.predict_values(self._obs_tensors(new_obs))
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
         if self.config.advantage_normalization == "per_rollout":
             rollout_buffer.normalize_advantages()

@@ -230,5 +230,5 @@ def train_run(run_dir: Path) -> None:
         raise TrainingFailed(reason) from exc
     finally:
         telemetry.close()
-        if algo is not None:
+        if algo is not None and algo.env is not None:
             algo.env.close()
