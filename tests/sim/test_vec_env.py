@@ -164,3 +164,15 @@ def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
     np.testing.assert_allclose(
         np.einsum("nji,nj->ni", rot, marker - shoulder), env.target_body, atol=1e-12
     )
+
+
+def test_persistent_and_shared_batches_give_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ablate.sim.vec_env as vec_env
+
+    config = make_config("humanoid", **{"budget.episode_length_s": 0.3})
+    monkeypatch.setattr(vec_env, "PERSISTENT_MEMORY_BYTES", 1 << 40)
+    persistent = _rollout(config, seed=2, n_threads=1)
+    monkeypatch.setattr(vec_env, "PERSISTENT_MEMORY_BYTES", 0)
+    shared = _rollout(config, seed=2, n_threads=1)
+    for a, b in zip(persistent, shared, strict=True):
+        assert a.tobytes() == b.tobytes()
