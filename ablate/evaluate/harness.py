@@ -124,9 +124,11 @@ def evaluate_mode(
         spawn_ee = env.ee_at_spawn.copy()
         since = env.steps_since_spawn + 1
         actions = policy(obs)
-        obs, _, dones, _ = env.step(actions)
+        obs, _, dones, infos = env.step(actions)
         truncated = env.truncated & dones
-        fell = dones & ~truncated
+        # a diverged simulation is reset by the env and counted there, not as a fall
+        diverged = np.array([bool(info.get("diverged")) for info in infos])
+        fell = dones & ~truncated & ~diverged
         ee = env.ee_pos_body
         frame = gather(env.sim, env.b, slice(None), env.free_qadr, env.free_dadr)
         velocity = np.concatenate([frame.lin_vel[:, :2], frame.ang_vel[:, 2:3]], axis=1)
@@ -139,8 +141,8 @@ def evaluate_mode(
             command=env.commands if mode == "walking" else None,
             base_velocity=velocity if mode == "walking" else None,
         )
-        # A target open when its episode's time limit resets the env ends uncounted.
-        cut = truncated & (outcome == metrics.NONE)
+        # A target open when its episode's time limit (or a divergence) resets the env ends uncounted.
+        cut = (truncated | diverged) & (outcome == metrics.NONE)
         truncated_targets += int(cut.sum())
         acc.close(np.flatnonzero(cut))
         acc.spawn(np.flatnonzero((outcome != metrics.NONE) | dones))
