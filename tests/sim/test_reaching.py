@@ -87,19 +87,19 @@ def test_sampled_targets_keep_their_distance_and_stay_in_the_workspace() -> None
             assert ((r >= 0.18 - 1e-9) & (r <= 0.40 + 1e-9) | pushed).all()
 
 
-def _env(**overrides: object) -> LocoManipVecEnv:
+def _env(robot: str, **overrides: object) -> LocoManipVecEnv:
     fields = {
         "curriculum.schedule": "custom",
         "curriculum.levels": custom_levels(pos_threshold=0.06),
     }
     fields.update(overrides)  # type: ignore[arg-type]
-    env = LocoManipVecEnv(make_config("humanoid", **fields), seed=0, n_envs=4, n_threads=1)
+    env = LocoManipVecEnv(make_config(robot, **fields), seed=0, n_envs=4, n_threads=1)
     env.reset()
     return env
 
 
-def test_env_counts_each_outcome_and_resamples_the_target() -> None:
-    env = _env()
+def test_env_counts_each_outcome_and_resamples_the_target(robot: str) -> None:
+    env = _env(robot)
     zero = np.zeros((4, env.n_actions))
     env.step(zero)
     ee = env.ee_pos_body.copy()
@@ -122,8 +122,8 @@ def test_env_counts_each_outcome_and_resamples_the_target() -> None:
     np.testing.assert_array_equal(env.target_body[3], before[3])
 
 
-def test_a_fall_terminates_and_a_timeout_truncates() -> None:
-    env = _env(**{"budget.episode_length_s": 0.15})  # 10 steps
+def test_a_fall_terminates_and_a_timeout_truncates(robot: str) -> None:
+    env = _env(robot, **{"budget.episode_length_s": 0.2})  # 10-13 steps
     zero = np.zeros((4, env.n_actions))
     env.step(zero)
     env.reset_counters()

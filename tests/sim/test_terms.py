@@ -175,10 +175,12 @@ def test_workspace_violation_and_final_push() -> None:
 
 
 @pytest.mark.parametrize("scale_by_dt", [False, True])
-def test_env_rewards_are_the_weighted_sums_of_the_record_terms(scale_by_dt: bool) -> None:
+def test_env_rewards_are_the_weighted_sums_of_the_record_terms(
+    robot: str, scale_by_dt: bool
+) -> None:
     weights = {"vx": 2.0, "alive": 0.5, "energy": -0.001}
     config = make_config(
-        "humanoid",
+        robot,
         **{
             "rewards.loco": weights,
             "rewards.arm": {"reaching": 3.0, "distance": 1.0},
