@@ -98,12 +98,13 @@ def bench_launch(
     budget: str = typer.Option("smoke", "--budget"),
     seeds: int = typer.Option(3, "--seeds", help="runs = values x seeds"),
     workers: int = typer.Option(2, "--workers"),
+    sets: list[str] = typer.Option([], "--set", help="PATH=VALUE override, repeatable"),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Launch overhead: wall time of a fresh sweep against the ideal, sum of run times / workers."""
     from ablate.run.bench import bench_launch as run_bench
 
-    result = run_bench(sweep, budget=budget, seeds=seeds, workers=workers)
+    result = run_bench(sweep, budget=budget, seeds=seeds, workers=workers, sets=tuple(sets))
     if as_json:
         typer.echo(json.dumps(result, indent=2))
     else:

@@ -1,23 +1,28 @@
 """``ablate bench launch``: how close a launch comes to perfect packing of its runs on its workers.
 
 The ideal wall time of a sweep is the sum of its run times divided by the workers;
-the ratio wall / ideal is the launcher's overhead (scheduling gaps, planning, process
-start-up), measured in one run on this machine. Two ideals are reported: with run
-time as the trainer's wall time (strict: process start-up and imports count as
-overhead) and as the worker process's whole life.
+wall / ideal is the launcher's overhead (planning, worker start-up, scheduling gaps,
+shutdown), measured in one run on this machine. A run's time is the trainer's own wall
+time (``train_seconds``: strict, worker start-up counts as overhead); the time a worker
+slot was held per run (``slot_seconds``: claim, journal, training) gives a second ideal.
+The load average is reported too: on a shared machine it says how far to trust the ratio.
 """
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 
-def bench_launch(sweep: Path, *, budget: str, seeds: int, workers: int) -> dict[str, Any]:
+def bench_launch(
+    sweep: Path, *, budget: str, seeds: int, workers: int, sets: tuple[str, ...] = ()
+) -> dict[str, Any]:
     from ablate.run.launch import LaunchOptions, launch
 
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="ablate-bench-launch-") as records:
         started = time.monotonic()
         summary = launch(
@@ -25,33 +30,34 @@ def bench_launch(sweep: Path, *, budget: str, seeds: int, workers: int) -> dict[
                 sweep=sweep,
                 seeds=seeds,
                 budget=budget,
+                sets=sets,
                 workers=workers,
                 records=Path(records),
                 allow_dirty=True,
                 quiet=True,
             )
         )
-        wall_total = time.monotonic() - started
+        wall = time.monotonic() - started
     ran = summary.ran
     train = [r.train_seconds or 0.0 for r in ran]
-    process = [r.worker_seconds or 0.0 for r in ran]
+    slot = [r.worker_seconds or 0.0 for r in ran]
     ideal_train = sum(train) / workers
-    ideal_process = sum(process) / workers
+    ideal_slot = sum(slot) / workers
     return {
         "runs": len(ran),
         "failed": len(summary.failed),
         "workers": workers,
         "budget": budget,
-        "run_train_seconds": [round(t, 2) for t in train],
-        "run_process_seconds": [round(t, 2) for t in process],
-        "wall_s_schedule": round(summary.wall_s, 2),
-        "wall_s_total": round(wall_total, 2),
-        "ideal_s_train": round(ideal_train, 2),
-        "ideal_s_process": round(ideal_process, 2),
-        "ratio_schedule_vs_train": round(summary.wall_s / ideal_train, 3) if ideal_train else None,
-        "ratio_schedule_vs_process": round(summary.wall_s / ideal_process, 3)
-        if ideal_process
-        else None,
-        "ratio_total_vs_train": round(wall_total / ideal_train, 3) if ideal_train else None,
+        "sets": list(sets),
+        "cpu_count": os.cpu_count(),
+        "load_average_before": round(load_before, 2),
+        "load_average_after": round(os.getloadavg()[0], 2),
+        "run_train_seconds": [round(t, 3) for t in train],
+        "run_slot_seconds": [round(t, 3) for t in slot],
+        "wall_s": round(wall, 3),
+        "ideal_s": round(ideal_train, 3),
+        "ideal_s_slot": round(ideal_slot, 3),
+        "ratio": round(wall / ideal_train, 3) if ideal_train else None,
+        "ratio_slot": round(wall / ideal_slot, 3) if ideal_slot else None,
         "target_ratio": 1.15,
     }

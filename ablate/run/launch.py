@@ -313,9 +313,15 @@ def schedule(
     *,
     retry_failed: bool,
     refresh_s: float = 1.0,
-    tick_s: float = 0.2,
+    tick_s: float = 0.05,
+    wait_check_s: float = 0.5,
 ) -> dict[str, RunOutcome]:
-    """Feed ``pool`` until every run has an outcome. Runs another process holds are waited for."""
+    """Feed ``pool`` until every run has an outcome. Runs another process holds are waited for.
+
+    Every ``tick_s`` the pool is polled (a finished run's slot is refilled within a tick);
+    the view is redrawn every ``refresh_s``; runs held elsewhere are re-probed every
+    ``wait_check_s``.
+    """
     # Only runs that had failed before this launch are retried, and once: a run that
     # fails again here, or fails in a concurrent launch meanwhile, stays failed.
     retry = {
@@ -337,7 +343,7 @@ def schedule(
             continue
         pending.append(run)
     waiting: list[RunDir] = []
-    last_refresh = 0.0
+    last_refresh = last_wait_check = 0.0
     while pending or waiting or pool.in_flight():
         while pending and pool.capacity() > 0:
             run = pending.popleft()
@@ -351,12 +357,13 @@ def schedule(
                 waiting.append(run)
             else:
                 outcomes[run.path.name] = outcome
-        if waiting:
+        now = time.monotonic()
+        if waiting and now - last_wait_check >= wait_check_s:
             # Whoever held it finished or died; a fresh worker finds out which and acts.
             freed = [r for r in waiting if not lock_is_held(r)]
             waiting = [r for r in waiting if r not in freed]
             pending.extend(freed)
-        now = time.monotonic()
+            last_wait_check = now
         if now - last_refresh >= refresh_s:
             view.update(sweep_progress(sweep_name, runs, workers=workers))
             last_refresh = now
