@@ -323,17 +323,15 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             and infos[i].get("terminal_observation") is not None
             and infos[i].get("TimeLimit.truncated", False)
         ]
-        if not idx:
-            return
-        terminal = {
-            k: th.as_tensor(
-                np.stack([infos[i]["terminal_observation"][k] for i in idx]), device=self.device
-            )
-            for k in self.config.branches
-        }
-        with th.no_grad():
-            tv = self.policy.predict_values(terminal).cpu().numpy()
-        critic_rewards[idx] += self.gamma * tv
+        # one env at a time, as SB3 does: a batch of one rounds like the peer (truncations are rare)
+        for i in idx:
+            terminal = {
+                k: th.as_tensor(infos[i]["terminal_observation"][k], device=self.device)[None]
+                for k in self.config.branches
+            }
+            with th.no_grad():
+                discounted = self.gamma * self.policy.predict_values(terminal)[0]
+            critic_rewards[i] += discounted.cpu().numpy()
 
     # ------------------------------------------------------------------ update
 

@@ -16,14 +16,21 @@ from ablate.learn.ppo import MultiCriticPPO
 N_ENVS, N_STEPS, BATCH, EPOCHS, HIDDEN, SEED = 2, 32, 16, 2, (32, 32), 3
 
 
-def _vec_env() -> DummyVecEnv:
-    return DummyVecEnv([lambda: gym.make("Humanoid-v5") for _ in range(N_ENVS)])
+ENVS = {
+    "humanoid": lambda: gym.make("Humanoid-v5"),
+    # truncated every 7 steps: exercises the timeout bootstrap inside one rollout
+    "pendulum_short": lambda: gym.make("Pendulum-v1", max_episode_steps=7),
+}
 
 
-def _peer() -> PPO:
+def _vec_env(name: str) -> DummyVecEnv:
+    return DummyVecEnv([ENVS[name] for _ in range(N_ENVS)])
+
+
+def _peer(name: str) -> PPO:
     return PPO(
         "MlpPolicy",
-        _vec_env(),
+        _vec_env(name),
         learning_rate=3e-4,
         n_steps=N_STEPS,
         batch_size=BATCH,
@@ -42,8 +49,8 @@ def _peer() -> PPO:
     )
 
 
-def _ours(ratio: str) -> MultiCriticPPO:
-    env = SingleBranchVecEnv(_vec_env())
+def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> MultiCriticPPO:
+    env = SingleBranchVecEnv(_vec_env(name))
     config = LearnerConfig(
         branches=("loco",),
         obs_dims={"loco": env.observation_space["loco"].shape[0]},  # type: ignore[index]
@@ -67,21 +74,24 @@ def _ours(ratio: str) -> MultiCriticPPO:
         minibatch_size=BATCH,
         ratio=ratio,  # type: ignore[arg-type]
         advantage_normalization="per_minibatch",
-        timeouts="bootstrap",
+        timeouts=timeouts,  # type: ignore[arg-type]
         n_steps=N_STEPS,
         iterations=1,
     )
     return MultiCriticPPO(env, config, seed=SEED)
 
 
-@pytest.mark.parametrize("ratio", ["per_branch", "joint"])
-def test_first_rollout_and_update_match_sb3(ratio: str) -> None:
+@pytest.mark.parametrize(
+    ("env_name", "ratio"),
+    [("humanoid", "per_branch"), ("humanoid", "joint"), ("pendulum_short", "per_branch")],
+)
+def test_first_rollout_and_update_match_sb3(env_name: str, ratio: str) -> None:
     th.set_num_threads(1)
-    peer = _peer()
+    peer = _peer(env_name)
     peer_init = [p.detach().clone() for p in peer.policy.parameters()]
     peer.learn(total_timesteps=N_STEPS * N_ENVS)
 
-    ours = _ours(ratio)
+    ours = _ours(env_name, ratio)
     ours_init = [p.detach().clone() for p in ours.policy.parameters()]
     callback = ours.setup_learn(N_STEPS * N_ENVS)
     ours.apply_schedules(0)
@@ -99,3 +109,19 @@ def test_first_rollout_and_update_match_sb3(ratio: str) -> None:
         assert th.equal(a, b)  # bit-identical, not merely close
         moved += int(not th.equal(a, a0))
     assert moved == len(ours_init)  # the update changed every tensor, so equality is not vacuous
+
+
+def test_terminal_timeouts_differ_from_bootstrap_exactly_at_truncations() -> None:
+    th.set_num_threads(1)
+    returns, rewards = {}, {}
+    for mode in ("bootstrap", "terminal"):
+        algo = _ours("pendulum_short", "per_branch", timeouts=mode)
+        callback = algo.setup_learn(N_STEPS * N_ENVS)
+        algo.collect_rollouts(algo.env, callback, algo.rollout_buffer, N_STEPS)  # type: ignore[arg-type]
+        rewards[mode] = algo.rollout_buffer.rewards[..., 0].copy()
+        returns[mode] = algo.rollout_buffer.returns[..., 0].copy()
+    truncated = np.zeros((N_STEPS, N_ENVS), dtype=bool)
+    truncated[6::7] = True  # steps 7, 14, ... end an episode by the time limit
+    assert (rewards["bootstrap"][truncated] != rewards["terminal"][truncated]).all()
+    assert (rewards["bootstrap"][~truncated] == rewards["terminal"][~truncated]).all()
+    assert not np.array_equal(returns["bootstrap"], returns["terminal"])
