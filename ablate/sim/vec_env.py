@@ -389,6 +389,12 @@ class LocoManipVecEnv(VecEnv):
             frame.palm_dir,
             self.palm_cmd,
         )
+        if diverged.any():
+            # a diverged simulation's hand is wherever MuJoCo's reset left it: no outcome
+            for name in ("validated", "position_only", "timeout"):
+                getattr(outcomes, name)[diverged] = False
+        # rows=everyone makes the inputs views of the env's arrays: the observations below
+        # see the targets respawned after the rewards
         inputs = self._inputs(frame, everyone, dist)
 
         rewards = np.zeros((n, 2))

@@ -114,12 +114,16 @@ def test_env_counts_each_outcome_and_resamples_the_target(robot: str) -> None:
     env.steps_since_spawn[3] = 0
     before = env.target_body.copy()
     env.reset_counters()
-    env.step(zero)
+    obs, _, _, _ = env.step(zero)
     c = env.counters
     assert (c["validated"], c["position_only"], c["timeouts"], c["targets"]) == (1, 1, 1, 3)
     assert (env.steps_since_spawn[:3] == 0).all() and env.steps_since_spawn[3] == 1
     assert not np.allclose(env.target_body[:3], before[:3])
     np.testing.assert_array_equal(env.target_body[3], before[3])
+    # the next observation already shows the new targets
+    terms = env.config.derived.arm.obs_terms
+    start = sum(size for name, size in list(terms.items())[: list(terms).index("target_pos")])
+    np.testing.assert_allclose(obs["arm"][:, start : start + 3], env.target_body, rtol=1e-6)
 
 
 def test_a_fall_terminates_and_a_timeout_truncates(robot: str) -> None:
