@@ -19,10 +19,10 @@ def bench_env_cmd(
     n_envs: Annotated[int, typer.Option(min=1, help="parallel simulations")] = 64,
     steps: Annotated[
         int, typer.Option(min=10, help="control steps timed per round and measurement")
-    ] = 200,
+    ] = 100,
     rounds: Annotated[
         int, typer.Option(min=1, help="interleaved rounds; the best of each is reported")
-    ] = 3,
+    ] = 5,
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
     mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,

@@ -102,8 +102,8 @@ def bench_env(
     config: RunConfig,
     *,
     n_envs: int = 64,
-    steps: int = 200,
-    rounds: int = 3,
+    steps: int = 100,
+    rounds: int = 5,
     n_threads: int | None = None,
     seed: int = 0,
 ) -> EnvBench:
