@@ -193,9 +193,13 @@ class LazyPool:
     def in_flight(self) -> int:
         return 0 if self._pool is None else self._pool.in_flight()
 
-    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
-        if self._pool is None:
+    def open_if(self, runs_to_do: int) -> None:
+        if runs_to_do > 0 and self._pool is None:
             self._pool = self._open()
+
+    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
+        self.open_if(1)
+        assert self._pool is not None
         self._pool.submit(run, retry_failed=retry_failed)
 
     def poll(self) -> list[tuple[RunDir, RunOutcome]]:
@@ -233,7 +237,8 @@ def prepare(
 ) -> tuple[str, list[RunDir]]:
     """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order.
 
-    ``planned(n)`` is told, right after planning, how many runs may need a worker.
+    ``planned(n)`` is told, once the refusals have passed and before anything is written,
+    how many runs may need a worker (to start workers, or to join a Ray cluster, early).
     """
     from ablate.spec import sweep as sweep_mod
 
@@ -241,13 +246,13 @@ def prepare(
     plan = sweep_mod.plan_sweep(
         sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
     )
+    refuse_drift(options.sweep)
+    refuse_dirty(options.allow_dirty)
     if planned is not None:
         root = options.records / sweep.name
         settled = {"done"} if options.retry_failed else {"done", "failed"}
         states = [(RunDir(root / r.run_id).read_status() or {}).get("state") for r in plan.runs]
         planned(sum(state not in settled for state in states))
-    refuse_drift(options.sweep)
-    refuse_dirty(options.allow_dirty)
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.
     sweep_dir = options.records / sweep.name
@@ -265,15 +270,19 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     workers = options.workers or default_workers()
     started = time.monotonic()
     pool: Pool
-    warm: Callable[[int], None] | None = None
+    warm: Callable[[int], None]
     if options.backend == "local":
         from ablate.run.local import LocalPool
 
         pool = local = LocalPool(workers)
-        # Workers import torch and MuJoCo (seconds) while the lock and the records are checked.
+        # Workers import torch and MuJoCo (seconds) while the records are written.
         warm = local.warm
     else:
-        pool = LazyPool(lambda: open_pool(options.backend, workers, options.address), workers)
+        pool = lazy = LazyPool(
+            lambda: open_pool(options.backend, workers, options.address), workers
+        )
+        # Join the cluster before writing records: a wrong --address writes nothing.
+        warm = lazy.open_if
     try:
         sweep_name, runs = prepare(options, planned=warm)
     except BaseException:

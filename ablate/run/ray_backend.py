@@ -10,6 +10,7 @@ The only module that imports ray.
 
 from __future__ import annotations
 
+import socket
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +30,20 @@ def require_ray() -> Any:
             "--backend ray needs Ray, which is not installed: pip install 'ablate[ray]'"
         )
     return ray
+
+
+def _reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Refuse at once an address where nothing listens (ray.init would retry for minutes)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or "://" in address or not port.isdigit():
+        return  # "auto", "ray://...": left to Ray
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as err:
+        raise UserError(
+            f"--address {address}: no Ray cluster answers there ({err.strerror or err}); "
+            "start one with `ray start --head` (docs/cluster.md)"
+        ) from None
 
 
 def _execute_in_task(run_path: str, retry_failed: bool) -> dict[str, Any]:
@@ -51,6 +66,7 @@ class RayPool:
             if address is None:
                 rt.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
             else:
+                _reachable(address)
                 try:
                     rt.init(address=address, log_to_driver=False)
                 except ConnectionError as err:
