@@ -26,3 +26,18 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
     # Launching again through Ray runs nothing.
     again = launch_json(launch_smoke(records, "--backend", "ray", "--workers", "2", "--json"))
     assert again["ran"] == 0 and again["done"] == 2
+
+
+def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path: Path) -> None:
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    records = tmp_path / "records"
+    result = launch_smoke(records, "--backend", "ray", "--address", f"127.0.0.1:{port}")
+    assert result.returncode == 2
+    assert result.stderr.startswith(
+        f"ablate: error: --address 127.0.0.1:{port}: no Ray cluster answers"
+    )
+    assert not records.exists()
