@@ -56,8 +56,10 @@ class LocoManipVecEnv(VecEnv):
     After each step, besides SB3's return values: ``reward_terms`` ("loco/vx", ...:
     (n,) weighted values), ``truncated`` (n,), ``terminal_obs`` (dict of (n, d), valid
     where done), ``counters`` (cumulative since ``reset_counters``), ``level``,
-    ``reach_rate``, ``ee_pos_body`` and ``target_body`` (n, 3), ``last_applied_actions``
-    (n, a_loco_applied + a_arm_applied).
+    ``reach_rate``, ``ee_pos_body`` (n, 3: where the hand ended the step, also in the envs
+    that were then reset), ``target_body`` (n, 3: the target the next step aims at, new
+    where one was respawned or the env reset), ``last_applied_actions``
+    (n, a_loco_applied + a_arm_applied). Body-frame positions are from the shoulder.
 
     ``protocol_mode`` builds the task from ``config.evaluation`` (its seed, support and
     target rules; standing: zero command, walking: ``walking_command``) with no
@@ -224,8 +226,9 @@ class LocoManipVecEnv(VecEnv):
 
     def reset(self) -> dict[str, np.ndarray]:
         everyone = np.arange(self.num_envs)
-        self._reset_envs(everyone)
-        self._obs_rows(everyone)
+        frame = self._reset_envs(everyone)
+        self.ee_pos_body[:] = frame.ee
+        self._obs_rows(everyone, frame)
         self._place_target_markers()
         self.truncated[:] = False
         self.reset_infos = [{} for _ in range(self.num_envs)]
@@ -459,8 +462,8 @@ class LocoManipVecEnv(VecEnv):
                 }
                 if diverged[i]:
                     infos[i]["diverged"] = True
-            self._reset_envs(done_ids)
-            self._obs_rows(done_ids)
+            # ee_pos_body keeps where the hand ended the step, also for the envs reset here
+            self._obs_rows(done_ids, self._reset_envs(done_ids))
         self._place_target_markers()
         obs = {br: self._obs[br].copy() for br in BRANCHES}
         return obs, rewards.astype(np.float32), dones, infos
@@ -482,7 +485,7 @@ class LocoManipVecEnv(VecEnv):
         self.steps_since_spawn[ids] = 0
         self.prev_dist[ids] = np.linalg.norm(ee - target, axis=1)
 
-    def _reset_envs(self, ids: np.ndarray) -> None:
+    def _reset_envs(self, ids: np.ndarray) -> Frame:
         """Put ``ids`` back at the nominal standing state with fresh commands and targets."""
         m = ids.size
         state = np.broadcast_to(self._init_state, (m, self._init_state.size)).copy()
@@ -509,11 +512,11 @@ class LocoManipVecEnv(VecEnv):
             self.prev2_actions[br][ids] = 0.0
         frame = gather(self.sim, self.b, ids, self.free_qadr, self.free_dadr)
         self.feet_prev[ids] = frame.feet_world
-        self.ee_pos_body[ids] = frame.ee
         self._spawn_targets(ids, frame.ee)
+        return frame
 
-    def _obs_rows(self, ids: np.ndarray) -> None:
-        frame = gather(self.sim, self.b, ids, self.free_qadr, self.free_dadr)
+    def _obs_rows(self, ids: np.ndarray, frame: Frame) -> None:
+        """Observations of ``ids`` from their (post-reset) ``frame``."""
         dist = np.linalg.norm(frame.ee - self.target_body[ids], axis=1)
         inputs = self._inputs(frame, ids, dist)
         for br in BRANCHES:
