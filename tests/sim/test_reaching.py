@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ablate.sim.frame import gather
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_targets
 from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.schema import EvalProtocol, TargetSampling
@@ -141,6 +142,14 @@ def test_a_fall_terminates_and_a_timeout_truncates(robot: str) -> None:
         "arm",
     }
     assert env.counters["falls"] == 1 and env.counters["targets"] == 1
+    # the hand's logged position is where the step ended (the terminal observation's),
+    # not where the reset put it
+    terms = env.config.derived.arm.obs_terms
+    start = sum(size for name, size in list(terms.items())[: list(terms).index("ee_pos")])
+    terminal_ee = infos[1]["terminal_observation"]["arm"][start : start + 3]
+    np.testing.assert_allclose(env.ee_pos_body[1], terminal_ee, rtol=1e-6, atol=1e-7)
+    reset_ee = gather(env.sim, env.b, np.array([1]), env.free_qadr, env.free_dadr).ee[0]
+    assert not np.allclose(reset_ee, terminal_ee, atol=1e-6)
     assert not dones[0] and infos[0] == {}
     for _ in range(20):
         _, _, dones, infos = env.step(zero)
