@@ -19,9 +19,26 @@ budgets:
     budget.checkpoint_every: 3
     ppo.minibatch_size: 64
     ppo.epochs: 2
-  # placeholder until measured: the learning developer tunes this block and relocks
+  # measured (see docs/training.md): ~5.5 min a run with two side by side on 2 cores,
+  # 11 min with four; by iteration ~75 both topologies pass level 2, and both end at L4.
+  # Same for both arms. Three choices beyond the sizes, each for a reason:
+  # - rewards.scale_by_dt: per-step rewards x policy dt (as Isaac Lab does); unscaled returns
+  #   (~2,500) cannot be fitted by a value-clipped critic in a few hundred iterations
+  #   (explained variance stayed ~0 and the unified arm never left L0)
+  # - curriculum: Table I's stand+reach levels L0-4 as given, L4 made terminal; the walking
+  #   levels drop the pelvis support, which needs far more than 10 min to learn to carry
   quick:
     budget.n_envs: 64
     budget.rollout_steps: 24
-    budget.iterations: 150
+    budget.iterations: 250
+    budget.checkpoint_every: 50
     ppo.minibatch_size: 512
+    ppo.epochs: 5
+    rewards.scale_by_dt: true
+    curriculum.schedule: custom
+    curriculum.levels:
+      - {min_steps: 20000}
+      - {target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
+      - {target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
+      - {target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
+      - {target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
