@@ -7,7 +7,7 @@ that ends an episode returns the terminal observation; call ``reset`` next.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -21,11 +21,15 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": []}
 
     def __init__(
-        self, config: RunConfig, *, seed: int = 0, protocol_mode: str | None = None
+        self,
+        config: RunConfig,
+        *,
+        seed: int = 0,
+        protocol_mode: Literal["standing", "walking"] | None = None,
     ) -> None:
         self._vec = LocoManipVecEnv(
             config, seed=seed, n_envs=1, protocol_mode=protocol_mode, n_threads=1
-        )  # type: ignore[arg-type]
+        )
         d = sum(self._vec.obs_dims.values())
         clip = config.observations.clip
         self.observation_space = spaces.Box(-clip, clip, (d,), np.float32)
@@ -45,7 +49,8 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         if seed is not None:
             self._vec.reseed(seed)
-        return self._flat(self._vec.reset()), {"level": self._vec.level}
+        obs = self._vec.reset()
+        return self._flat(obs), {"level": self._vec.level}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, rewards, dones, infos = self._vec.step(np.asarray(action, dtype=np.float64)[None, :])
@@ -57,4 +62,4 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
             truncated = bool(infos[0]["TimeLimit.truncated"])
             info["diverged"] = bool(infos[0].get("diverged", False))
             return flat, float(rewards[0].sum()), not truncated, truncated, info
-        return self._flat(obs), float(rewards[0].sum()), False, False, info
+        return self._flat(obs), float(rewards[0].sum()), False, False, info  # type: ignore[arg-type]

@@ -132,6 +132,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         raise UserError(
             f"body {robot.end_effector_body!r} is not in the MJCF", field="robot.end_effector_body"
         )
+    assert robot.end_effector_offset is not None
     ee_body.add_site(name=EE_SITE, pos=list(robot.end_effector_offset), size=[0.01, 0.01, 0.01])
     target = spec.worldbody.add_body(name=TARGET_BODY, mocap=True, pos=[0, 0, -1])
     target.add_geom(
@@ -142,12 +143,13 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         rgba=[1, 0.2, 0.2, 0.6],
         group=2,
     )
-    for name, field in (
+    bodies: tuple[tuple[str | None, str], ...] = (
         (robot.shoulder_body, "robot.shoulder_body"),
         (robot.base_body, "robot.base_body"),
-    ):
-        if spec.body(name) is None:
-            raise UserError(f"body {name!r} is not in the MJCF", field=field)
+    )
+    for body_name, field in bodies:
+        if body_name is None or spec.body(body_name) is None:
+            raise UserError(f"body {body_name!r} is not in the MJCF", field=field)
     spec.option.timestep = control.timestep
     spec.option.integrator = INTEGRATOR
     return spec

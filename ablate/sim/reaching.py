@@ -108,11 +108,10 @@ def sample_targets(rng: np.random.Generator, ee: np.ndarray, target: TargetSampl
     direction = rng.normal(size=(m, 3))
     direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
     span = max(target.radius[1] - target.radius[0], target.min_distance)
-    length = rng.uniform(target.min_distance, span, m)
+    length = np.asarray(rng.uniform(target.min_distance, span, m))
     relative = ee + direction * length[:, None]
-    use_relative = (
-        rng.uniform(size=m) < {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
-    )
+    share = {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
+    use_relative = np.asarray(rng.uniform(size=m)) < share
     out = np.where(use_relative[:, None], relative, absolute)
     r = np.linalg.norm(out, axis=1, keepdims=True)
     out = np.where(

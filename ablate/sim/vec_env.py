@@ -466,7 +466,7 @@ class LocoManipVecEnv(VecEnv):
             self._obs_rows(done_ids, self._reset_envs(done_ids))
         self._place_target_markers()
         obs = {br: self._obs[br].copy() for br in BRANCHES}
-        return obs, rewards.astype(np.float32), dones, infos
+        return obs, rewards.astype(np.float32), dones, infos  # type: ignore[return-value]
 
     def _place_target_markers(self) -> None:
         """Move each env's mocap marker to its target, in the world (for rendering and logs)."""
