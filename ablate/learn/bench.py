@@ -27,8 +27,14 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
         raise UserError(
             f"unknown robot {robot!r}; allowed: {', '.join(ROBOT_SETS)}", file="--robot"
         )
-    sets = list(ROBOT_SETS[robot]) + ([f"budget.n_envs={n_envs}"] if n_envs else [])
-    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="quick", sets=sets)
+    sweep = load_sweep(SWEEP)
+    sets = list(ROBOT_SETS[robot])
+    if n_envs:
+        # same number of minibatches per epoch as the quick budget
+        quick = plan_sweep(sweep, seeds=1, budget="quick", sets=sets).runs[0].record.config
+        minibatch = max(1, quick.ppo.minibatch_size * n_envs // quick.budget.n_envs)
+        sets += [f"budget.n_envs={n_envs}", f"ppo.minibatch_size={minibatch}"]
+    plan = plan_sweep(sweep, seeds=1, budget="quick", sets=sets)
     return {r.record.config.critic.topology: r.record.config for r in plan.runs}
 
 
