@@ -18,11 +18,11 @@ def bench_env_cmd(
     ] = "humanoid",
     n_envs: Annotated[int, typer.Option(min=1, help="parallel simulations")] = 64,
     steps: Annotated[
-        int, typer.Option(min=10, help="control steps timed per round and measurement")
-    ] = 100,
+        int, typer.Option(min=1, help="control steps timed per round and measurement")
+    ] = 20,
     rounds: Annotated[
-        int, typer.Option(min=1, help="interleaved rounds; the best of each is reported")
-    ] = 5,
+        int, typer.Option(min=1, help="interleaved rounds; rates are totals over all of them")
+    ] = 25,
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
     mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,

@@ -1,7 +1,7 @@
 """``ablate bench env``: the task env against its physics limit and a gymnasium peer.
 
-All three are measured in one process, one after the other, so that their ratios
-hold on a loaded machine even where the absolute numbers do not.
+All three are measured in one process, interleaved in short rounds, so that their
+ratios hold on a loaded machine even where the absolute numbers do not.
 
 - env: ``LocoManipVecEnv.step`` with uniform random actions (physics, support,
   observations, rewards, resets);
@@ -102,16 +102,17 @@ def bench_env(
     config: RunConfig,
     *,
     n_envs: int = 64,
-    steps: int = 100,
-    rounds: int = 5,
+    steps: int = 20,
+    rounds: int = 25,
     n_threads: int | None = None,
     seed: int = 0,
 ) -> EnvBench:
-    """Env, physics-only and peer throughput in env steps/s, interleaved over ``rounds``.
+    """Env, physics-only and peer throughput in env steps/s, finely interleaved.
 
-    Each round times ``steps`` control steps of each of the three, one after the other;
-    the best round of each is reported, so that a burst of load from other processes
-    lowers one round rather than one side of a ratio.
+    Each of ``rounds`` rounds times ``steps`` control steps of the env, then the replay of
+    exactly those steps' physics, then ``steps`` steps of the peer; each rate is its total
+    steps over its total time. Rounds of a fraction of a second spread a loaded machine's
+    bursts over all three alike, so the ratios hold where the absolute numbers do not.
     """
     from ablate.sim.vec_env import LocoManipVecEnv
 
@@ -119,27 +120,27 @@ def bench_env(
     env.reset()
     peer = _make_peer(n_envs, seed)
     rng = np.random.default_rng(seed)
-    a_clip = 1.0
     peer_low, peer_high = peer.action_space.low, peer.action_space.high
-    warm = rng.uniform(-a_clip, a_clip, (10, n_envs, env.n_actions))
-    _time_env(env, warm)
+
+    def env_actions() -> np.ndarray:
+        return rng.uniform(-1.0, 1.0, (steps, n_envs, env.n_actions))
+
+    def peer_actions() -> np.ndarray:
+        return rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(np.float32)
+
+    # warm up caches and lazily bound fields
+    _time_env(env, env_actions())
     _time_physics(env, env.physics_log or [])
-    _time_peer(
-        peer, rng.uniform(peer_low, peer_high, (10, n_envs, peer_low.size)).astype(np.float32)
-    )
-    best = {"env": np.inf, "physics": np.inf, "peer": np.inf}
+    _time_peer(peer, peer_actions())
+    total = {"env": 0.0, "physics": 0.0, "peer": 0.0}
     for _ in range(rounds):
-        actions = rng.uniform(-a_clip, a_clip, (steps, n_envs, env.n_actions))
-        best["env"] = min(best["env"], _time_env(env, actions))
+        total["env"] += _time_env(env, env_actions())
         assert env.physics_log is not None
-        best["physics"] = min(best["physics"], _time_physics(env, env.physics_log))
+        total["physics"] += _time_physics(env, env.physics_log)
         env.physics_log = None
-        peer_actions = rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(
-            np.float32
-        )
-        best["peer"] = min(best["peer"], _time_peer(peer, peer_actions))
+        total["peer"] += _time_peer(peer, peer_actions())
     peer.close()
-    per_s = {k: n_envs * steps / v for k, v in best.items()}
+    per_s = {k: n_envs * steps * rounds / v for k, v in total.items()}
     return EnvBench(
         robot=config.robot.name,
         n_envs=n_envs,
