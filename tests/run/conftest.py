@@ -138,6 +138,21 @@ def trained_tensors(run: Path) -> dict[str, bytes]:
     return out
 
 
+def assert_same_training(run: Path, reference_run: Path) -> None:
+    """``run`` trained to the same bytes as ``reference_run`` (same record, same code)."""
+    code = [
+        json.loads((r / "record.json").read_text())["provenance"]["git"]
+        for r in (run, reference_run)
+    ]
+    same_code = (
+        code[0]["commit"] == code[1]["commit"] and code[0]["diff_sha256"] == code[1]["diff_sha256"]
+    )
+    assert trained_tensors(run) == trained_tensors(reference_run), (
+        f"{run.name} trained to other bytes than the reference"
+        + ("" if same_code else " (but the code changed in between: provenance.git differs)")
+    )
+
+
 def wait_for(
     predicate: Callable[[], bool], what: str, timeout: float = 180, tick: float = 0.02
 ) -> None:

@@ -15,6 +15,7 @@ from tests.run.conftest import (
     SWEEP,
     ablate,
     ablate_on_tty,
+    assert_same_training,
     by_value,
     kill,
     launch_json,
@@ -25,7 +26,6 @@ from tests.run.conftest import (
     start_ablate,
     started_training,
     status,
-    trained_tensors,
     wait_for,
 )
 
@@ -102,7 +102,7 @@ def test_resume_after_sigkill_of_the_launcher(reference, tmp_path: Path) -> None
     # Rerun from scratch ends bit-identical to the uninterrupted reference run.
     reference_runs = run_dirs(reference[0])
     for run in (first, second):
-        assert trained_tensors(run) == trained_tensors(reference_runs[run.name])
+        assert_same_training(run, reference_runs[run.name])
 
 
 def test_sigkill_of_one_worker_fails_that_run_only_and_retry_reruns_it(
@@ -144,7 +144,7 @@ def test_sigkill_of_one_worker_fails_that_run_only_and_retry_reruns_it(
     assert status(victim)["attempt"] == 2 and status(victim)["reason"] is None
     assert not (victim / "traceback.txt").exists()
     assert snapshot(other) == other_before
-    assert trained_tensors(victim) == trained_tensors(run_dirs(reference[0])[victim.name])
+    assert_same_training(victim, run_dirs(reference[0])[victim.name])
 
 
 def test_two_concurrent_launches_run_each_run_once(reference, tmp_path: Path) -> None:
@@ -171,7 +171,7 @@ def test_two_concurrent_launches_run_each_run_once(reference, tmp_path: Path) ->
     assert sorted(trained) == sorted(runs)  # each run trained by exactly one of the two
     for run in runs.values():
         assert status(run)["state"] == "done" and status(run)["attempt"] == 1
-        assert trained_tensors(run) == trained_tensors(run_dirs(reference[0])[run.name])
+        assert_same_training(run, run_dirs(reference[0])[run.name])
 
 
 LR_SWEEP = """\

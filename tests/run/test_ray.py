@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.run.conftest import launch_json, launch_smoke, run_dirs, status, trained_tensors
+from tests.run.conftest import assert_same_training, launch_json, launch_smoke, run_dirs, status
 
 
 def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_path: Path) -> None:
@@ -22,7 +22,7 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
     for run_id, run in run_dirs(records).items():
         assert status(run)["state"] == "done"
         # The same record trains to the same bytes in a Ray task as in a local worker.
-        assert trained_tensors(run) == trained_tensors(local[run_id])
+        assert_same_training(run, local[run_id])
     # Launching again through Ray runs nothing.
     again = launch_json(launch_smoke(records, "--backend", "ray", "--workers", "2", "--json"))
     assert again["ran"] == 0 and again["done"] == 2
