@@ -35,7 +35,9 @@ def mlp(in_dim: int, hidden: tuple[int, ...], activation: str) -> nn.Sequential:
     """Linear+activation per hidden layer (the head is separate, as in SB3's MlpExtractor)."""
     layers: list[nn.Module] = []
     for width in hidden:
-        layers += [nn.Linear(in_dim, width), ACTIVATIONS[activation]()]
+        act = ACTIVATIONS[activation]
+        # in place where torch allows it: the backward reads the output, not the input
+        layers += [nn.Linear(in_dim, width), act() if act is nn.Tanh else act(inplace=True)]
         in_dim = width
     return nn.Sequential(*layers)
 

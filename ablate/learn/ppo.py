@@ -80,7 +80,13 @@ def build_optimizers(
 ) -> dict[str, th.optim.Optimizer]:
     cls = th.optim.AdamW if config.optimizer == "adamw" else th.optim.Adam
     return {
-        name: cls(params, lr=config.learning_rate, eps=config.eps, weight_decay=config.weight_decay)
+        name: cls(
+            params,
+            lr=config.learning_rate,
+            eps=config.eps,
+            weight_decay=config.weight_decay,
+            foreach=True,
+        )
         for name, params in groups.items()
     }
 
