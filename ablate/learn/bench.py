@@ -38,85 +38,126 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
     return {r.record.config.critic.topology: r.record.config for r in plan.runs}
 
 
-def _train_fps(config: Any, iterations: int) -> dict[str, float]:
-    from ablate.learn.train import build_learner
+class _Ours:
+    """One learner on the record's env, stepped one PPO iteration at a time."""
 
-    algo = build_learner(config, seed=1)
-    callback = algo.setup_learn(config.derived.total_env_steps)
+    def __init__(self, config: Any) -> None:
+        from ablate.learn.train import build_learner
 
-    def one(i: int) -> None:
-        algo.apply_schedules(i)
-        algo.collect_rollouts(algo.env, callback, algo.rollout_buffer, algo.n_steps)  # type: ignore[arg-type]
+        self.algo = build_learner(config, seed=1)
+        self.callback = self.algo.setup_learn(config.derived.total_env_steps)
+        self.i = 0
+        self.wall = 0.0
+        self.steps = 0
+
+    def iteration(self, timed: bool = True) -> None:
+        algo = self.algo
+        t0 = time.perf_counter()
+        algo.apply_schedules(self.i)
+        algo.collect_rollouts(algo.env, self.callback, algo.rollout_buffer, algo.n_steps)  # type: ignore[arg-type]
         algo.train()
+        self.i += 1
+        if timed:
+            self.wall += time.perf_counter() - t0
+            self.steps += algo.n_steps * algo.n_envs
+        else:  # warm-up: first-touch allocations, lazy imports
+            algo.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
 
-    one(0)  # warm-up: first-touch allocations, lazy imports
-    algo.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
-    t0 = time.perf_counter()
-    for i in range(1, iterations + 1):
-        one(i)
-    wall = time.perf_counter() - t0
-    steps = iterations * algo.n_steps * algo.n_envs
-    out = {"fps": steps / wall}
-    for k, v in algo.timings.items():
-        out[f"frac_{k}"] = v / wall
-    out["frac_other"] = max(0.0, 1.0 - sum(algo.timings.values()) / wall)
-    return out
-
-
-def _env_steps_per_s(config: Any, n_steps: int) -> float:
-    from ablate.sim.vec_env import LocoManipVecEnv
-
-    env = LocoManipVecEnv(config, seed=1, n_threads=1)
-    env.reset()
-    rng = np.random.default_rng(0)
-    shape = (n_steps, env.num_envs, env.n_actions)
-    actions = (0.3 * rng.standard_normal(shape)).astype(np.float32)
-    env.step(actions[0])
-    t0 = time.perf_counter()
-    for a in actions[1:]:
-        env.step(a)
-    return (n_steps - 1) * env.num_envs / (time.perf_counter() - t0)
+    def result(self) -> dict[str, float]:
+        out = {"fps": self.steps / self.wall}
+        for k, v in self.algo.timings.items():
+            out[f"frac_{k}"] = v / self.wall
+        out["frac_other"] = max(0.0, 1.0 - sum(self.algo.timings.values()) / self.wall)
+        return out
 
 
-def _peer_fps(config: Any, iterations: int) -> float:
-    import gymnasium as gym
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv
+class _EnvOnly:
+    """The record's env alone, stepped with fixed random actions."""
 
-    n_envs, n_steps = config.budget.n_envs, config.budget.rollout_steps
-    env = DummyVecEnv([lambda: gym.make("Humanoid-v5") for _ in range(n_envs)])
-    hidden = list(config.actor.network.hidden)
-    peer = PPO(
-        "MlpPolicy",
-        env,
-        n_steps=n_steps,
-        batch_size=config.ppo.minibatch_size,
-        n_epochs=config.ppo.epochs,
-        policy_kwargs={"net_arch": {"pi": hidden, "vf": list(config.critic.network.hidden)}},
-        seed=1,
-        device="cpu",
-    )
-    batch = n_steps * n_envs
-    peer.learn(total_timesteps=batch)  # warm-up iteration
-    t0 = time.perf_counter()
-    peer.learn(total_timesteps=iterations * batch, reset_num_timesteps=False)
-    return iterations * batch / (time.perf_counter() - t0)
+    def __init__(self, config: Any) -> None:
+        from ablate.sim.vec_env import LocoManipVecEnv
+
+        self.env = LocoManipVecEnv(config, seed=1, n_threads=1)
+        self.env.reset()
+        rng = np.random.default_rng(0)
+        shape = (config.budget.rollout_steps, self.env.num_envs, self.env.n_actions)
+        self.actions = (0.3 * rng.standard_normal(shape)).astype(np.float32)
+        self.wall = 0.0
+        self.steps = 0
+
+    def iteration(self, timed: bool = True) -> None:
+        t0 = time.perf_counter()
+        for a in self.actions:
+            self.env.step(a)
+        if timed:
+            self.wall += time.perf_counter() - t0
+            self.steps += self.actions.shape[0] * self.env.num_envs
+
+
+class _Peer:
+    """SB3's PPO MlpPolicy on gymnasium Humanoid-v5 under DummyVecEnv, same sizes."""
+
+    def __init__(self, config: Any) -> None:
+        import gymnasium as gym
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        n_envs, n_steps = config.budget.n_envs, config.budget.rollout_steps
+        env = DummyVecEnv([lambda: gym.make("Humanoid-v5") for _ in range(n_envs)])
+        self.batch = n_steps * n_envs
+        self.ppo = PPO(
+            "MlpPolicy",
+            env,
+            n_steps=n_steps,
+            batch_size=config.ppo.minibatch_size,
+            n_epochs=config.ppo.epochs,
+            policy_kwargs={
+                "net_arch": {
+                    "pi": list(config.actor.network.hidden),
+                    "vf": list(config.critic.network.hidden),
+                }
+            },
+            seed=1,
+            device="cpu",
+        )
+        self.first = True
+        self.wall = 0.0
+        self.steps = 0
+
+    def iteration(self, timed: bool = True) -> None:
+        t0 = time.perf_counter()
+        self.ppo.learn(total_timesteps=self.batch, reset_num_timesteps=self.first)
+        self.first = False
+        if timed:
+            self.wall += time.perf_counter() - t0
+            self.steps += self.batch
 
 
 def bench_train(
     robot: str = "humanoid", n_envs: int | None = None, iterations: int = 5
 ) -> dict[str, Any]:
+    """Interleaved, one iteration of each contender per round, so load drift hits all alike."""
     th.set_num_threads(1)
     configs = quick_configs(robot, n_envs)
-    result: dict[str, Any] = {"robot": robot}
-    for topology in ("unified", "per_branch"):
-        for k, v in _train_fps(configs[topology], iterations).items():
-            result[f"{topology}/{k}"] = round(v, 3) if k.startswith("frac") else round(v, 1)
     config = configs["per_branch"]
+    ours = {t: _Ours(configs[t]) for t in ("unified", "per_branch")}
+    env_only = _EnvOnly(config)
+    peer = _Peer(config)
+    contenders = [*ours.values(), env_only, peer]
+    for c in contenders:
+        c.iteration(timed=False)
+    for _ in range(iterations):
+        for c in contenders:
+            c.iteration()
+    result: dict[str, Any] = {"robot": robot}
+    for topology, learner in ours.items():
+        for k, v in learner.result().items():
+            result[f"{topology}/{k}"] = round(v, 3) if k.startswith("frac") else round(v, 1)
     result["n_envs"] = config.budget.n_envs
     result["rollout_steps"] = config.budget.rollout_steps
-    result["env_steps_per_s"] = round(_env_steps_per_s(config, 4 * config.budget.rollout_steps), 1)
-    result["peer_fps"] = round(_peer_fps(config, iterations), 1)
+    result["iterations"] = iterations
+    result["env_steps_per_s"] = round(env_only.steps / env_only.wall, 1)
+    result["peer_fps"] = round(peer.steps / peer.wall, 1)
     result["ratio_per_branch_over_unified"] = round(
         result["per_branch/fps"] / result["unified/fps"], 3
     )
