@@ -138,12 +138,13 @@ def bench_train(
 ) -> dict[str, Any]:
     """Interleaved, one iteration of each contender per round, so load drift hits all alike."""
     th.set_num_threads(1)
+    th.distributions.Distribution.set_default_validate_args(False)  # as train_run does
     configs = quick_configs(robot, n_envs)
     config = configs["per_branch"]
     ours = {t: _Ours(configs[t]) for t in ("unified", "per_branch")}
     env_only = _EnvOnly(config)
     peer = _Peer(config)
-    contenders = [*ours.values(), env_only, peer]
+    contenders: list[_Ours | _EnvOnly | _Peer] = [*ours.values(), env_only, peer]
     for c in contenders:
         c.iteration(timed=False)
     for _ in range(iterations):

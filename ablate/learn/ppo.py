@@ -346,6 +346,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         for opt in self.optimizers.values():
             opt.step()
 
+    def parameters_finite(self) -> bool:
+        return all(bool(th.isfinite(p).all()) for ps in self.param_groups.values() for p in ps)
+
     def train(self) -> None:
         t0 = time.perf_counter()
         self.last_update = self.update()
@@ -382,10 +385,14 @@ class MultiCriticPPO(OnPolicyAlgorithm):
                     opt.zero_grad()
                 loss.backward()
                 self.step_optimizers()
+                # stop at the first step that breaks a parameter, before a forward trips on it
+                if not self.parameters_finite():
+                    finite = False
+                    continue_training = False
+                    break
             self._n_updates += 1
             if not continue_training:
                 break
-        finite = finite and all(bool(th.isfinite(p).all()) for p in self.policy.parameters())
         buf = self.rollout_buffer
         values = buf.values.reshape(-1, c.n_critics)
         returns = buf.returns.reshape(-1, c.n_critics)

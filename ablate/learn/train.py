@@ -158,6 +158,10 @@ def train_run(run_dir: Path) -> None:
     seed = _check_seed(config, run.record)
     th.set_num_threads(1)
     th.use_deterministic_algorithms(True)
+    # non-finite values are caught by the update's own checks, which name the iteration;
+    # torch's argument validation would raise from inside a distribution instead (and costs time)
+    validate_before = th.distributions.Distribution._validate_args
+    th.distributions.Distribution.set_default_validate_args(False)
     iterations = config.budget.iterations
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
     run.checkpoints.mkdir(parents=True, exist_ok=True)
@@ -216,19 +220,20 @@ def train_run(run_dir: Path) -> None:
         )
         run.write_status("done", iteration=iterations, iterations=iterations, reason=None)
     except BaseException as exc:
-        reason = (
-            str(exc)
-            if isinstance(exc, TrainingFailed | UserError)
-            else f"{type(exc).__name__}: {exc}"
-        )
-        if iteration >= 0 and not isinstance(exc, TrainingFailed):
-            reason = f"at iteration {iteration}: {reason}"
+        if isinstance(exc, TrainingFailed | UserError):
+            reason = str(exc)
+        else:  # one short line; the whole story is in traceback.txt
+            first = (str(exc).splitlines() or [""])[0][:200]
+            reason = f"{type(exc).__name__}: {first}"
+            if iteration >= 0:
+                reason = f"at iteration {iteration}: {reason}"
         atomic_write_text(run.traceback, traceback.format_exc())
         run.write_status("failed", reason=reason)
         if isinstance(exc, UserError | KeyboardInterrupt):
             raise
         raise TrainingFailed(reason) from exc
     finally:
+        th.distributions.Distribution.set_default_validate_args(validate_before)
         telemetry.close()
         if algo is not None and algo.env is not None:
             algo.env.close()

@@ -114,7 +114,8 @@ def test_divergence_fails_naming_the_iteration_and_keeps_files(tmp_path: Path) -
         train_run(run_dir)
     run = RunDir(run_dir)
     status = json.loads(run.status.read_text())
-    assert status["state"] == "failed" and "iteration 0" in status["reason"]
+    assert status["state"] == "failed"
+    assert status["reason"] == "non-finite loss or parameters at iteration 0"
     assert run.traceback.is_file()
     read_telemetry(run.telemetry)  # finished and readable, even if empty
     assert run.record.is_file()
