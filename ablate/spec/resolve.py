@@ -13,6 +13,7 @@ compiling meshes, a few ms); never torch.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -99,6 +100,29 @@ def _check_joints(field: str, names: Sequence[str], mjcf: MjcfInfo, seen: dict[s
         seen[name] = field
 
 
+def _resolve_nominal_qpos(
+    given: dict[str, float] | None,
+    preset_pose: dict[str, float],
+    joints: Sequence[str],
+    mjcf: MjcfInfo,
+) -> dict[str, float]:
+    """Every controlled and held joint's nominal angle: given, else the preset's, else 0."""
+    given = given or {}
+    for name, angle in given.items():
+        if name not in joints:
+            raise UserError(
+                f"'{name}' is not a controlled or held joint of {mjcf.path.name}; "
+                f"allowed: {_allowed(joints)}",
+                field=f"robot.nominal_qpos.{name}",
+            )
+        if not math.isfinite(angle):
+            raise UserError(
+                f"nominal angle {angle} is not finite; give an angle in rad",
+                field=f"robot.nominal_qpos.{name}",
+            )
+    return {name: float(given.get(name, preset_pose.get(name, 0.0))) for name in joints}
+
+
 def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, MjcfInfo]:
     preset = robots.PRESETS[spec.name]
     if spec.mjcf is not None:
@@ -147,6 +171,10 @@ def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, M
             field="robot.held_joints",
         )
 
+    nominal = _resolve_nominal_qpos(
+        spec.nominal_qpos, preset.nominal_qpos, (*loco, *arm, *held), mjcf
+    )
+
     resolved: dict[str, object] = {}
     for field, given, default_body in (
         ("end_effector_body", spec.end_effector_body, preset.end_effector_body),
@@ -174,6 +202,7 @@ def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, M
             "nominal_height": spec.nominal_height
             if spec.nominal_height is not None
             else preset.nominal_height,
+            "nominal_qpos": nominal,
             **resolved,
         }
     )

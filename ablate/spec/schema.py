@@ -15,6 +15,7 @@ No torch here: this module is imported by plan, diff, lock, check and show.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -70,6 +71,12 @@ class RobotSpec(Frozen):
     shoulder_body: str | None = Field(None, description="body whose origin centres target sampling (resolved)")
     base_body: str | None = Field(None, description="floating base body, frame of body-frame quantities (resolved)")
     nominal_height: PositiveFloat | None = Field(None, description="standing base height, m (resolved)")
+    nominal_qpos: dict[str, float] | None = Field(
+        None,
+        description="nominal joint pose, joint -> rad: PD targets are residuals on it, held joints "
+        "stay at it (resolved: every controlled and held joint; a joint not given takes the "
+        "preset's angle, 0 where the preset has none)",
+    )
 
 
 # --------------------------------------------------------------------------- control
@@ -99,6 +106,10 @@ class SupportSpec(Frozen):
     height_damping: NonNegFloat = Field(200.0, description="N s/m at strength 1 (scaled likewise)")
     upright_stiffness: NonNegFloat = Field(400.0, description="N m/rad at strength 1 (scaled likewise)")
     upright_damping: NonNegFloat = Field(40.0, description="N m s/rad at strength 1 (scaled likewise)")
+    reference_mass: PositiveFloat = Field(
+        50.0,
+        description="kg: the gains above are for a robot of this mass and scale with mass / it",
+    )
 
 
 # --------------------------------------------------------------------------- curriculum
@@ -146,6 +157,15 @@ class CurriculumLevel(Frozen):
     success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
     min_reaches: int = Field(50, ge=0, description="reaches at this level before it may advance")
     min_steps: int = Field(2000, ge=0, description="env steps (summed over envs) at this level before it may advance")
+    # eq. (1)'s other two conditions; the defaults are the evaluation protocol's
+    displacement_threshold: NonNegFloat = Field(
+        0.10,
+        description="m the hand must move from where it was at spawn for a reach to be validated",
+    )
+    timeout_steps: PositiveInt = Field(
+        150,
+        description="policy steps a target stays before it times out; a later reach is position-only",
+    )
 
 
 class CurriculumSpec(Frozen):
@@ -346,6 +366,101 @@ class EvalProtocol(Frozen):
     support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
 
 
+# --------------------------------------------------------------------------- task constants
+
+
+class RewardKernels(Frozen):
+    """The widths inside the reward terms (docs/task.md gives each term's formula)."""
+
+    velocity_sigma: PositiveFloat = Field(
+        0.25,
+        description="(m/s)^2 and (rad/s)^2: vx, vy, vyaw = exp(-(v - cmd)^2 / sigma), base frame",
+    )
+    height_sigma: PositiveFloat = Field(
+        0.01, description="m^2: height = exp(-(h - h_nom)^2 / sigma)"
+    )
+    orientation_sigma: PositiveFloat = Field(
+        0.05,
+        description="unitless: orientation = exp(-|g_xy|^2 / sigma), g the unit gravity in the base frame",
+    )
+    com_stability_sigma: PositiveFloat = Field(
+        0.01, description="m^2: com_stability = exp(-|com_xy - feet_mid_xy|^2 / sigma)"
+    )
+    leg_posture_sigma: PositiveFloat = Field(
+        1.0,
+        description="rad^2: leg_posture = exp(-|q_loco - q_nom|^2 / sigma), summed over the loco joints",
+    )
+    standing_still_sigma: PositiveFloat = Field(
+        0.05, description="(m/s)^2: standing_still = [standing] exp(-|v_xy|^2 / sigma)"
+    )
+    foot_slip_sigma: PositiveFloat = Field(
+        0.05, description="(m/s)^2: foot_stability = exp(-sum contact * foot_speed^2 / sigma)"
+    )
+    distance_scale: PositiveFloat = Field(0.2, description="m: distance = 1 - tanh(dist / scale)")
+    reaching_sharpness: PositiveFloat = Field(
+        0.02, description="m: reaching = 1 / (1 + exp((dist - pos_threshold) / sharpness))"
+    )
+    final_push_radius: PositiveFloat = Field(
+        2.0, description="x pos_threshold: final_push pays only within this distance of the target"
+    )
+    final_push_progress: PositiveFloat = Field(
+        0.1,
+        description="x pos_threshold: progress in one step that earns the full final_push (clipped to 1)",
+    )
+    smooth_sigma: PositiveFloat = Field(
+        0.5,
+        description="(action units)^2: smooth = exp(-|a_t - a_t-1|^2 / sigma) of the arm's outputs",
+    )
+    palm_orient_sigma: PositiveFloat = Field(
+        0.5, description="rad^2: palm_orient = exp(-angle^2 / sigma) on levels that use orientation"
+    )
+
+
+class TaskSpec(Frozen):
+    """The task's own constants: what a fall, a contact, the gait and the target sector are."""
+
+    fall_height_fraction: float = Field(
+        0.6,
+        gt=0.0,
+        le=1.0,
+        description="a fall: the base below this fraction of robot.nominal_height",
+    )
+    fall_tilt: PositiveFloat = Field(
+        1.0, description="rad: a fall also when the base tilts past this from upright"
+    )
+    contact_margin: PositiveFloat = Field(
+        0.03,
+        description="m: a foot is in contact while its body is within this of its standing height",
+    )
+    gait_frequency: PositiveFloat = Field(
+        1.25, description="Hz of the gait phase clock (observed as sin/cos)"
+    )
+    standing_command: NonNegFloat = Field(
+        0.05,
+        description="a |command| (m/s, rad/s) below this is 'stand still': both feet down, standing_still pays",
+    )
+    init_joint_noise: NonNegFloat = Field(
+        0.02,
+        description="rad: at reset every controlled and held joint starts at nominal + U(-noise, noise)",
+    )
+    integrator: Literal["implicitfast", "implicit", "euler", "rk4"] = Field(
+        "implicitfast",
+        description="MuJoCo integrator, whatever the MJCF's own (the actuators' damping on the G1's "
+        "light wrist links diverges under explicit euler at 2 ms)",
+    )
+    target_azimuth: Range = Field(
+        (-math.pi / 2, math.pi / 6),
+        description="rad, base frame (0 forward, + left): the sector absolute targets are drawn in "
+        "(default straight right, -pi/2, to 30 deg left of forward, pi/6)",
+    )
+    reward_kernels: RewardKernels = RewardKernels()
+
+    @field_validator("target_azimuth")
+    @classmethod
+    def _azimuth(cls, r: Range) -> Range:
+        return _ordered(r)
+
+
 # --------------------------------------------------------------------------- the run spec
 
 
@@ -356,6 +471,7 @@ class RunSpec(Frozen):
     control: ControlSpec = ControlSpec()
     support: SupportSpec = SupportSpec()
     curriculum: CurriculumSpec = CurriculumSpec()
+    task: TaskSpec = TaskSpec()
     observations: ObservationSpec = ObservationSpec()
     rewards: RewardSpec = RewardSpec()
     actions: ActionSpec = ActionSpec()

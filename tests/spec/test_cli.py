@@ -138,6 +138,18 @@ def test_diff_exit_codes(tmp_path: Path) -> None:
     assert ignored.returncode == 0 and "ignored: seed" in ignored.stdout
 
 
+def test_unknown_nominal_joint_is_one_line_exit_2(tmp_path: Path) -> None:
+    run = write(
+        tmp_path / "run.yaml", "robot:\n  nominal_qpos: {right_knee: 0.1, right_wrist: 0.2}\n"
+    )
+    result = ablate("diff", str(run), str(run))
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr.startswith("ablate: error: ") and result.stderr.count("\n") == 1
+    assert "robot.nominal_qpos.right_wrist: 'right_wrist' is not a controlled or held joint" in (
+        result.stderr
+    )
+
+
 def test_paper_diff_cli_names_the_confounds() -> None:
     if not G1_MJCF.exists():
         pytest.skip(f"G1 model not found at {G1_MJCF}")

@@ -144,6 +144,16 @@ def test_paper_s6u_40_matches_the_paper_text() -> None:
         ({"curriculum": {"schedule": "custom"}}, "curriculum.levels", "custom"),
         ({"curriculum": {"start_level": 13}}, "curriculum.start_level", "0 to 12"),
         ({"ppo": {"minibatch_size": 10**6}}, "ppo.minibatch_size", "exceeds the rollout batch"),
+        (
+            {"robot": {"nominal_qpos": {"right_knee": 0.1, "right_wrist": 0.2}}},
+            "robot.nominal_qpos.right_wrist",
+            "not a controlled or held joint",
+        ),
+        (
+            {"robot": {"nominal_qpos": {"right_knee": float("nan")}}},
+            "robot.nominal_qpos.right_knee",
+            "not finite",
+        ),
     ],
 )
 def test_resolution_refuses_names_that_do_not_exist(data: dict, field: str, needle: str) -> None:
@@ -174,3 +184,43 @@ def test_not_an_mjcf_is_refused(tmp_path: Path) -> None:
     )
     with pytest.raises(UserError, match="not a valid MJCF"):
         resolve(spec(robot={"mjcf": str(bad)}))
+
+
+def test_nominal_pose_lists_every_controlled_and_held_joint() -> None:
+    c = resolve(RunSpec())
+    r = c.robot
+    joints = (*(r.loco_joints or ()), *(r.arm_joints or ()), *(r.held_joints or ()))
+    assert r.nominal_qpos == dict.fromkeys(joints, 0.0)  # the humanoid's preset pose is all zero
+    bent = resolve(spec(robot={"nominal_qpos": {"right_knee": -0.3}})).robot.nominal_qpos
+    assert bent is not None and bent["right_knee"] == -0.3 and bent["left_knee"] == 0.0
+    assert list(bent) == list(joints)
+
+
+def test_g1_nominal_pose_comes_from_the_preset_and_a_given_angle_wins(g1_env: Path) -> None:
+    from ablate.spec.robots import G1_23DOF
+
+    c = resolve(spec(robot={"name": "unitree_g1_23dof"}))
+    pose = c.robot.nominal_qpos
+    assert pose is not None and len(pose) == 12 + 5 + 6
+    assert pose["left_knee_joint"] == G1_23DOF.nominal_qpos["left_knee_joint"] == 0.3
+    assert pose["waist_yaw_joint"] == 0.0
+    given = resolve(
+        spec(robot={"name": "unitree_g1_23dof", "nominal_qpos": {"left_knee_joint": 0.5}})
+    )
+    assert given.robot.nominal_qpos is not None
+    assert given.robot.nominal_qpos["left_knee_joint"] == 0.5
+    assert given.robot.nominal_qpos["right_knee_joint"] == 0.3
+    # a resolved record re-resolves to itself
+    assert resolve(RunSpec.model_validate(c.model_dump(exclude={"derived"}))) == c
+
+
+def test_task_constants_and_level_reach_limits_are_record_fields() -> None:
+    c = resolve(RunSpec())
+    assert c.task.fall_height_fraction == 0.6 and c.task.integrator == "implicitfast"
+    assert c.task.reward_kernels.velocity_sigma == 0.25
+    levels = c.curriculum.levels or ()
+    # the levels' defaults are the evaluation protocol's, so training and evaluation agree
+    assert {lv.displacement_threshold for lv in levels} == {c.evaluation.displacement_threshold}
+    assert {lv.timeout_steps for lv in levels} == {c.evaluation.timeout_steps}
+    with pytest.raises(ValueError, match="target_azimuth"):
+        spec(task={"target_azimuth": [1.0, -1.0]})
