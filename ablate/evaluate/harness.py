@@ -46,7 +46,8 @@ def candidate_targets(env: Any, count: int) -> np.ndarray:
     rng = copy.deepcopy(env._rng_target)  # the env's stream, untouched
     far = np.full((1, 3), 1e3)
     target = env.task_level.target
-    return np.concatenate([sample_targets(rng, far, target) for _ in range(count)], axis=0)
+    azimuth = env.task_level.azimuth
+    return np.concatenate([sample_targets(rng, far, target, azimuth) for _ in range(count)], axis=0)
 
 
 class _McapLog:

@@ -21,10 +21,15 @@ from ablate.spec.schema import RunConfig
 EE_SITE = "ablate_end_effector"
 TARGET_BODY = "ablate_target"
 GROUPS = ("loco", "arm", "held")
-# The position actuators' damping (kd) is stiff for light links (the G1's wrists, ~2e-4
-# kg m^2): explicit integration of it diverges at the control timestep, so the task
-# integrates actuator velocity terms implicitly, whatever the MJCF's own integrator.
-INTEGRATOR = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+# config.task.integrator -> MuJoCo's enum. The default, implicitfast, integrates the
+# position actuators' damping implicitly: it is stiff on light links (the G1's wrists,
+# ~2e-4 kg m^2) and diverges under explicit euler at the control timestep.
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
 
 
 @dataclass(frozen=True)
@@ -55,13 +60,19 @@ class SimModel:
 
 
 def nominal_pose(config: RunConfig) -> dict[str, float]:
-    """Joint -> nominal angle, rad. Read from the record where it holds one."""
-    pose = getattr(config.robot, "nominal_qpos", None)
+    """Joint -> nominal angle, rad: the record's ``robot.nominal_qpos``, every joint listed."""
+    robot = config.robot
+    pose = robot.nominal_qpos
     if pose is None:
-        # The schema has no nominal-pose field yet; the preset is the one source.
-        from ablate.spec.robots import PRESETS
-
-        pose = PRESETS[config.robot.name].nominal_qpos
+        raise UserError("the nominal pose is not resolved", field="robot.nominal_qpos")
+    for group in GROUPS:
+        for name in getattr(robot, f"{group}_joints") or ():
+            if name not in pose:
+                raise UserError(
+                    f"joint {name!r} has no nominal angle; a resolved record lists every "
+                    "controlled and held joint",
+                    field="robot.nominal_qpos",
+                )
     return dict(pose)
 
 
@@ -151,7 +162,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         if body_name is None or spec.body(body_name) is None:
             raise UserError(f"body {body_name!r} is not in the MJCF", field=field)
     spec.option.timestep = control.timestep
-    spec.option.integrator = INTEGRATOR
+    spec.option.integrator = INTEGRATORS[config.task.integrator]
     return spec
 
 
@@ -214,7 +225,7 @@ def build_model(config: RunConfig) -> SimModel:
         qpos_adr[group] = np.array([model.joint(n).qposadr[0] for n in names], dtype=np.int64)
         dof_adr[group] = np.array([model.joint(n).dofadr[0] for n in names], dtype=np.int64)
         acts[group] = np.array([model.actuator(f"pd_{n}").id for n in names], dtype=np.int64)
-        nominal[group] = np.array([pose.get(n, 0.0) for n in names], dtype=np.float64)
+        nominal[group] = np.array([pose[n] for n in names], dtype=np.float64)
 
     base = model.body(robot.base_body).id
     if (

@@ -18,11 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ablate.spec.schema import CommandRanges, CurriculumLevel, EvalProtocol, TargetSampling
+from ablate.spec.schema import (
+    CommandRanges,
+    CurriculumLevel,
+    EvalProtocol,
+    TargetSampling,
+    TaskSpec,
+)
 
-# Azimuth sector (body frame, x forward, y left) the right hand's targets are drawn in:
-# from straight right to 30 degrees left of forward.
-AZIMUTH_RANGE = (-np.pi / 2, np.pi / 6)
 PALM_DOWN = np.array([0.0, 0.0, -1.0])
 
 
@@ -40,32 +43,32 @@ class TaskLevel:
     orientation_cone: float | None
     gripper: bool
     support: float
+    azimuth: tuple[float, float]  # rad, the absolute targets' sector (config.task.target_azimuth)
 
     @staticmethod
-    def from_level(level: CurriculumLevel, protocol: EvalProtocol) -> TaskLevel:
-        # the curriculum levels carry no displacement or time limit: training uses eq. (1)'s,
-        # as the evaluation protocol states them
+    def from_level(level: CurriculumLevel, task: TaskSpec) -> TaskLevel:
         # [learn dev fix] a target closer than threshold + displacement is reached "position
         # only" before it can be validated (at L0-1 every relative target was exactly 0.12 m away
         # against a 0.12 m threshold, so validated reaches were impossible and no level advanced)
-        reachable = level.pos_threshold + protocol.displacement_threshold
+        reachable = level.pos_threshold + level.displacement_threshold
         return TaskLevel(
             commands=level.commands,
             target=level.target.model_copy(
                 update={"min_distance": max(level.target.min_distance, reachable)}
             ),
             pos_threshold=level.pos_threshold,
-            displacement_threshold=protocol.displacement_threshold,
-            timeout_steps=protocol.timeout_steps,
+            displacement_threshold=level.displacement_threshold,
+            timeout_steps=level.timeout_steps,
             use_orientation=level.use_orientation,
             orientation_threshold=level.orientation_threshold,
             orientation_cone=level.orientation_cone,
             gripper=level.gripper,
             support=level.support,
+            azimuth=task.target_azimuth,
         )
 
     @staticmethod
-    def from_protocol(protocol: EvalProtocol, mode: str) -> TaskLevel:
+    def from_protocol(protocol: EvalProtocol, mode: str, task: TaskSpec) -> TaskLevel:
         commands = CommandRanges() if mode == "standing" else protocol.walking_command
         return TaskLevel(
             commands=commands,
@@ -84,27 +87,36 @@ class TaskLevel:
             orientation_cone=None,
             gripper=False,
             support=protocol.support,
+            azimuth=task.target_azimuth,
         )
 
 
-def sample_absolute(rng: np.random.Generator, m: int, target: TargetSampling) -> np.ndarray:
-    """(m, 3) points on the shell around the shoulder: radius, height and azimuth ranges."""
+def sample_absolute(
+    rng: np.random.Generator, m: int, target: TargetSampling, azimuth: tuple[float, float]
+) -> np.ndarray:
+    """(m, 3) points on the shell around the shoulder: radius, height and azimuth (rad) ranges."""
     radius = rng.uniform(target.radius[0], target.radius[1], m)
     dz = np.clip(rng.uniform(target.height[0], target.height[1], m), -radius, radius)
-    azimuth = rng.uniform(AZIMUTH_RANGE[0], AZIMUTH_RANGE[1], m)
+    angle = rng.uniform(azimuth[0], azimuth[1], m)
     horizontal = np.sqrt(np.maximum(radius**2 - dz**2, 0.0))
-    return np.stack([horizontal * np.cos(azimuth), horizontal * np.sin(azimuth), dz], axis=1)
+    return np.stack([horizontal * np.cos(angle), horizontal * np.sin(angle), dz], axis=1)
 
 
-def sample_targets(rng: np.random.Generator, ee: np.ndarray, target: TargetSampling) -> np.ndarray:
+def sample_targets(
+    rng: np.random.Generator,
+    ee: np.ndarray,
+    target: TargetSampling,
+    azimuth: tuple[float, float],
+) -> np.ndarray:
     """(m, 3) new targets for end-effectors at ``ee`` (m, 3), body frame from the shoulder.
 
     relative: an offset from the end-effector, length in [min_distance, radius span];
-    absolute: on the shell; mixed: each target one or the other, evenly. All are kept
-    in the workspace ball and pushed to at least ``min_distance`` from the end-effector.
+    absolute: on the shell, in the ``azimuth`` sector (rad; ``TaskLevel.azimuth``); mixed:
+    each target one or the other, evenly. All are kept in the workspace ball and pushed to
+    at least ``min_distance`` from the end-effector.
     """
     m = ee.shape[0]
-    absolute = sample_absolute(rng, m, target)
+    absolute = sample_absolute(rng, m, target, azimuth)
     direction = rng.normal(size=(m, 3))
     direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
     span = max(target.radius[1] - target.radius[0], target.min_distance)

@@ -3,8 +3,9 @@
 Each term maps ``TermInputs`` to an (m,) unweighted value; the env multiplies by
 the record's weight (``config.rewards.<branch>.<term>``). Tracking terms are
 ``exp(-error^2 / sigma)`` kernels in [0, 1]; penalties are non-negative and carry
-negative weights in the record. The kernel widths below are part of the term's
-definition (docs/task.md lists them).
+negative weights in the record. The kernel widths are record fields
+(``config.task.reward_kernels``, as ``TermInputs.kernels``), part of each
+term's definition (docs/task.md lists them).
 """
 
 from __future__ import annotations
@@ -17,22 +18,9 @@ from ablate.sim.terms import TermInputs
 
 RewardTerm = Callable[[TermInputs], np.ndarray]
 
-VEL_SIGMA = 0.25  # (m/s)^2 and (rad/s)^2
-HEIGHT_SIGMA = 0.01  # m^2
-ORIENTATION_SIGMA = 0.05  # |g_xy|^2
-COM_SIGMA = 0.01  # m^2
-POSTURE_SIGMA = 1.0  # rad^2, summed over the loco joints
-STILL_SIGMA = 0.05  # (m/s)^2
-STILL_COMMAND = 0.05  # |command| below this counts as "stand still"
-FOOT_SLIP_SIGMA = 0.05  # (m/s)^2
-DISTANCE_SCALE = 0.2  # m: 1 - tanh(d / scale)
-REACH_SHARPNESS = 0.02  # m: width of the sigmoid around the position threshold
-SMOOTH_SIGMA = 0.5  # |delta action|^2
-PALM_SIGMA = 0.5  # rad^2
-
 
 def _standing(t: TermInputs) -> np.ndarray:
-    return np.linalg.norm(t.commands, axis=1) < STILL_COMMAND
+    return np.linalg.norm(t.commands, axis=1) < t.standing_command
 
 
 def _stance_wanted(t: TermInputs) -> np.ndarray:
@@ -57,27 +45,39 @@ def _palm_angle(t: TermInputs) -> np.ndarray:
 
 def _com_stability(t: TermInputs) -> np.ndarray:
     support_centre = t.frame.feet_world[:, :, :2].mean(axis=1)
-    return np.exp(-np.square(t.frame.com_world[:, :2] - support_centre).sum(axis=1) / COM_SIGMA)
+    return np.exp(
+        -np.square(t.frame.com_world[:, :2] - support_centre).sum(axis=1)
+        / t.kernels.com_stability_sigma
+    )
 
 
 LOCO_REWARDS: dict[str, RewardTerm] = {
-    "vx": lambda t: np.exp(-np.square(t.frame.lin_vel[:, 0] - t.commands[:, 0]) / VEL_SIGMA),
-    "vy": lambda t: np.exp(-np.square(t.frame.lin_vel[:, 1] - t.commands[:, 1]) / VEL_SIGMA),
-    "vyaw": lambda t: np.exp(-np.square(t.frame.ang_vel[:, 2] - t.commands[:, 2]) / VEL_SIGMA),
-    "height": lambda t: np.exp(-np.square(t.frame.height - t.nominal_height) / HEIGHT_SIGMA),
+    "vx": lambda t: np.exp(
+        -np.square(t.frame.lin_vel[:, 0] - t.commands[:, 0]) / t.kernels.velocity_sigma
+    ),
+    "vy": lambda t: np.exp(
+        -np.square(t.frame.lin_vel[:, 1] - t.commands[:, 1]) / t.kernels.velocity_sigma
+    ),
+    "vyaw": lambda t: np.exp(
+        -np.square(t.frame.ang_vel[:, 2] - t.commands[:, 2]) / t.kernels.velocity_sigma
+    ),
+    "height": lambda t: np.exp(
+        -np.square(t.frame.height - t.nominal_height) / t.kernels.height_sigma
+    ),
     "orientation": lambda t: np.exp(
-        -np.square(t.frame.gravity[:, :2]).sum(axis=1) / ORIENTATION_SIGMA
+        -np.square(t.frame.gravity[:, :2]).sum(axis=1) / t.kernels.orientation_sigma
     ),
     "gait": lambda t: (t.foot_contact == _stance_wanted(t)).mean(axis=1),
     "com_stability": _com_stability,
     "leg_posture": lambda t: np.exp(
-        -np.square(t.frame.joint_pos["loco"]).sum(axis=1) / POSTURE_SIGMA
+        -np.square(t.frame.joint_pos["loco"]).sum(axis=1) / t.kernels.leg_posture_sigma
     ),
     "standing_still": lambda t: (
-        _standing(t) * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / STILL_SIGMA)
+        _standing(t)
+        * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / t.kernels.standing_still_sigma)
     ),
     "foot_stability": lambda t: np.exp(
-        -(t.foot_contact * np.square(t.foot_speed)).sum(axis=1) / FOOT_SLIP_SIGMA
+        -(t.foot_contact * np.square(t.foot_speed)).sum(axis=1) / t.kernels.foot_slip_sigma
     ),
     "action_rate": lambda t: _rate(t, "loco"),
     "jerk": lambda t: _jerk(t, "loco"),
@@ -86,17 +86,23 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
 }
 
 ARM_REWARDS: dict[str, RewardTerm] = {
-    "distance": lambda t: 1.0 - np.tanh(t.dist / DISTANCE_SCALE),
+    "distance": lambda t: 1.0 - np.tanh(t.dist / t.kernels.distance_scale),
     # a smooth step at the position threshold: ~1 inside, ~0 well outside
-    "reaching": lambda t: 1.0 / (1.0 + np.exp((t.dist - t.level.pos_threshold) / REACH_SHARPNESS)),
+    "reaching": lambda t: (
+        1.0 / (1.0 + np.exp((t.dist - t.level.pos_threshold) / t.kernels.reaching_sharpness))
+    ),
     # progress towards the target within twice the threshold, where shaping is flattest
     "final_push": lambda t: (
-        (t.dist < 2.0 * t.level.pos_threshold)
-        * np.clip((t.prev_dist - t.dist) / (t.level.pos_threshold * 0.1), 0.0, 1.0)
+        (t.dist < t.kernels.final_push_radius * t.level.pos_threshold)
+        * np.clip(
+            (t.prev_dist - t.dist) / (t.level.pos_threshold * t.kernels.final_push_progress),
+            0.0,
+            1.0,
+        )
     ),
-    "smooth": lambda t: np.exp(-_rate(t, "arm") / SMOOTH_SIGMA),
+    "smooth": lambda t: np.exp(-_rate(t, "arm") / t.kernels.smooth_sigma),
     "palm_orient": lambda t: (
-        np.exp(-np.square(_palm_angle(t)) / PALM_SIGMA)
+        np.exp(-np.square(_palm_angle(t)) / t.kernels.palm_orient_sigma)
         if t.level.use_orientation
         else np.zeros(t.dist.shape[0])
     ),

@@ -3,7 +3,8 @@
 Like a hand held out to an infant, it carries part of the weight while standing is
 learned, and later levels fade it to zero. It is a world-frame wrench on the base
 body (``xfrc_applied``), recomputed each control step and held over its substeps.
-Gains are ``config.support`` at strength 1, scaled by robot mass / 50 kg, times the
+Gains are ``config.support`` at strength 1, scaled by robot mass / ``support.reference_mass``
+(50 kg by default), times the
 level's (or the evaluation's) ``support`` strength.
 """
 
@@ -13,14 +14,12 @@ import numpy as np
 
 from ablate.spec.schema import SupportSpec
 
-REFERENCE_MASS_KG = 50.0
-
 
 class PelvisSupport:
     """Computes the (m, 6) support wrench for a strength in [0, 1]."""
 
     def __init__(self, spec: SupportSpec, total_mass: float, nominal_height: float) -> None:
-        scale = total_mass / REFERENCE_MASS_KG
+        scale = total_mass / spec.reference_mass
         self.k_height = spec.height_stiffness * scale
         self.d_height = spec.height_damping * scale
         self.k_upright = spec.upright_stiffness * scale

@@ -8,6 +8,7 @@ import numpy as np
 
 from ablate.sim.frame import Frame
 from ablate.sim.reaching import TaskLevel
+from ablate.spec.schema import RewardKernels
 
 
 @dataclass
@@ -30,3 +31,5 @@ class TermInputs:
     foot_speed: np.ndarray  # (m, 2) horizontal foot speed, m/s
     nominal_height: float
     workspace_radius: float
+    kernels: RewardKernels  # config.task.reward_kernels
+    standing_command: float  # config.task.standing_command

@@ -32,14 +32,6 @@ from ablate.sim.support import PelvisSupport
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, RunConfig
 
-# A fall: the base below this fraction of its nominal height, or tilted past this angle.
-FALL_HEIGHT_FRACTION = 0.6
-FALL_TILT_RAD = 1.0
-# A foot is in contact when its body is within this of its standing height.
-CONTACT_MARGIN_M = 0.03
-GAIT_FREQUENCY_HZ = 1.25
-INIT_JOINT_NOISE_RAD = 0.02
-
 # A persistent batch keeps one MjData per env, so that the stage computed after each step
 # (positions and velocities, for the observations) is where the next step starts, free;
 # it is used while that memory stays under this bound, which it does for the humanoid
@@ -78,6 +70,7 @@ class LocoManipVecEnv(VecEnv):
         n_threads: int | None = None,
     ) -> None:
         self.config = config
+        self.task = config.task
         self.protocol_mode = protocol_mode
         if n_envs is None:
             n_envs = config.evaluation.n_envs if protocol_mode else config.budget.n_envs
@@ -126,7 +119,9 @@ class LocoManipVecEnv(VecEnv):
                     f"protocol_mode must be 'standing' or 'walking', got {protocol_mode!r}"
                 )
             self.curriculum = None  # type: ignore[assignment]
-            self._protocol_level = TaskLevel.from_protocol(config.evaluation, protocol_mode)
+            self._protocol_level = TaskLevel.from_protocol(
+                config.evaluation, protocol_mode, config.task
+            )
             self.seed_value = config.evaluation.seed
         self.reseed(self.seed_value)
 
@@ -193,7 +188,7 @@ class LocoManipVecEnv(VecEnv):
         index = self.curriculum.level
         if index not in self._levels:
             self._levels[index] = TaskLevel.from_level(
-                self.curriculum.levels[index], self.config.evaluation
+                self.curriculum.levels[index], self.config.task
             )
         return self._levels[index]
 
@@ -351,7 +346,7 @@ class LocoManipVecEnv(VecEnv):
 
     def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
         feet = frame.feet_world
-        contact = feet[:, :, 2] < self.feet_z0 + CONTACT_MARGIN_M
+        contact = feet[:, :, 2] < self.feet_z0 + self.task.contact_margin
         speed = np.linalg.norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
         return TermInputs(
             frame=frame,
@@ -370,6 +365,8 @@ class LocoManipVecEnv(VecEnv):
             foot_speed=speed,
             nominal_height=self.sim.nominal_height,
             workspace_radius=self.task_level.target.workspace_radius,
+            kernels=self.task.reward_kernels,
+            standing_command=self.task.standing_command,
         )
 
     def _step(self, actions: np.ndarray) -> VecEnvStepReturn:
@@ -410,8 +407,8 @@ class LocoManipVecEnv(VecEnv):
                 rewards[:, col] += value
 
         up_z = -frame.gravity[:, 2]
-        fell = (frame.height < FALL_HEIGHT_FRACTION * self.sim.nominal_height) | (
-            up_z < np.cos(FALL_TILT_RAD)
+        fell = (frame.height < self.task.fall_height_fraction * self.sim.nominal_height) | (
+            up_z < np.cos(self.task.fall_tilt)
         )
         fell &= ~diverged
         truncated = (self.episode_step >= self.episode_steps_limit) & ~fell & ~diverged
@@ -437,7 +434,7 @@ class LocoManipVecEnv(VecEnv):
         self.ee_pos_body = frame.ee.copy()
         self.prev_dist = dist
         self.feet_prev = frame.feet_world.copy()
-        self.gait_phase = (self.gait_phase + self.dt * GAIT_FREQUENCY_HZ) % 1.0
+        self.gait_phase = (self.gait_phase + self.dt * self.task.gait_frequency) % 1.0
 
         respawn = np.flatnonzero(outcomes.any & ~dones)
         if respawn.size:
@@ -478,7 +475,7 @@ class LocoManipVecEnv(VecEnv):
 
     def _spawn_targets(self, ids: np.ndarray, ee: np.ndarray) -> None:
         level = self.task_level
-        target = sample_targets(self._rng_target, ee, level.target)
+        target = sample_targets(self._rng_target, ee, level.target, level.azimuth)
         self.target_body[ids] = target
         self.palm_cmd[ids] = sample_palm_dirs(self._rng_target, ids.size, level)
         self.ee_at_spawn[ids] = ee
@@ -490,9 +487,8 @@ class LocoManipVecEnv(VecEnv):
         m = ids.size
         state = np.broadcast_to(self._init_state, (m, self._init_state.size)).copy()
         self.batch.state[ids] = state
-        noise = self._rng_init.uniform(
-            -INIT_JOINT_NOISE_RAD, INIT_JOINT_NOISE_RAD, (m, self.joint_qadr.size)
-        )
+        noise_rad = self.task.init_joint_noise
+        noise = self._rng_init.uniform(-noise_rad, noise_rad, (m, self.joint_qadr.size))
         qpos = self.b.qpos[ids]
         qpos[:, self.joint_qadr] += noise
         self.b.qpos[ids] = qpos

@@ -1,9 +1,8 @@
 """Robot presets: branch split, bodies, nominal pose and default gains per robot.
 
-Resolution reads these to fill the ``None`` fields of a spec; the sim builds its
-model from the resolved record, never from here, with one exception: the nominal joint
-pose (``nominal_qpos``), which the schema has no field for yet, so the sim reads it from
-the preset of ``config.robot.name`` (``ablate.sim.model.nominal_pose``). mujoco + stdlib only (no torch).
+Resolution reads these to fill the ``None`` fields of a spec (the nominal pose included:
+``robot.nominal_qpos`` lists every controlled and held joint); the sim builds its model
+from the resolved record, never from here. mujoco + stdlib only (no torch).
 """
 
 from __future__ import annotations

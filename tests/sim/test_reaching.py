@@ -7,12 +7,13 @@ import numpy as np
 from ablate.sim.frame import gather
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_targets
 from ablate.sim.vec_env import LocoManipVecEnv
-from ablate.spec.schema import EvalProtocol, TargetSampling
+from ablate.spec.schema import EvalProtocol, TargetSampling, TaskSpec
 from tests.sim.configs import custom_levels, make_config
 
 PROTOCOL = EvalProtocol()
 # threshold 0.06, displacement 0.10, timeout 150
-LEVEL = TaskLevel.from_protocol(PROTOCOL, "standing")
+TASK = TaskSpec()
+LEVEL = TaskLevel.from_protocol(PROTOCOL, "standing", TASK)
 
 
 def _run_path(path: np.ndarray, target: np.ndarray) -> tuple[str, int]:
@@ -80,7 +81,7 @@ def test_sampled_targets_keep_their_distance_and_stay_in_the_workspace() -> None
         sampling = TargetSampling(
             radius=(0.18, 0.40), mode=mode, workspace_radius=0.40, min_distance=0.12
         )
-        targets = sample_targets(rng, ee, sampling)
+        targets = sample_targets(rng, ee, sampling, TASK.target_azimuth)
         assert (np.linalg.norm(targets - ee, axis=1) >= 0.12 - 1e-9).all(), mode
         if mode == "absolute":
             r = np.linalg.norm(targets, axis=1)

@@ -11,7 +11,7 @@ from ablate.sim.reaching import TaskLevel
 from ablate.sim.rewards import REWARDS
 from ablate.sim.terms import TermInputs
 from ablate.sim.vec_env import LocoManipVecEnv
-from ablate.spec.schema import CurriculumLevel, EvalProtocol
+from ablate.spec.schema import CurriculumLevel, TaskSpec
 from ablate.spec.terms import OBS_TERM_SIZES, REWARD_TERMS, BranchCounts
 from tests.sim.configs import make_config
 
@@ -77,7 +77,7 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         com_world=np.tile([0.0, 0.0, 0.9], (m, 1)),
         power=np.full(m, 10.0),
     )
-    level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), EvalProtocol())
+    level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), TaskSpec())
     zeros = {"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))}
     fields: dict[str, object] = dict(
         frame=frame,
@@ -96,6 +96,8 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         foot_speed=np.zeros((m, 2)),
         nominal_height=1.0,
         workspace_radius=0.4,
+        kernels=TaskSpec().reward_kernels,
+        standing_command=TaskSpec().standing_command,
     )
     fields.update(changes)
     return TermInputs(**fields)  # type: ignore[arg-type]
@@ -154,7 +156,7 @@ def test_palm_orient_only_with_orientation_and_gripper_is_zero() -> None:
     off = _inputs(palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
     assert (arm["palm_orient"](off) == 0.0).all()
     oriented = TaskLevel.from_level(
-        CurriculumLevel(use_orientation=True, orientation_threshold=1.0), EvalProtocol()
+        CurriculumLevel(use_orientation=True, orientation_threshold=1.0), TaskSpec()
     )
     on = _inputs(level=oriented, palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
     np.testing.assert_allclose(arm["palm_orient"](on), 1.0)

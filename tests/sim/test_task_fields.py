@@ -1,0 +1,145 @@
+"""Every task constant is a record field the sim reads: changing one changes the rollout."""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import mujoco
+import numpy as np
+import pytest
+
+from ablate.sim.model import build_model
+from ablate.sim.vec_env import LocoManipVecEnv
+from ablate.spec.schema import RewardKernels, TaskSpec
+from tests.sim.configs import custom_levels, make_config
+
+# One changed value per field, chosen so that a 40-step random rollout on an unsupported,
+# walking, oriented level shows it (a sector that excludes the default one, widths that
+# move every kernel, a radius so large that final_push always applies).
+TASK_CHANGES: dict[str, Any] = {
+    "task.fall_height_fraction": 1.0,
+    "task.fall_tilt": 0.2,
+    "task.contact_margin": 1e-4,
+    "task.gait_frequency": 2.0,
+    "task.standing_command": 10.0,
+    "task.init_joint_noise": 0.05,
+    "task.integrator": "euler",
+    "task.target_azimuth": [0.6, 1.2],
+}
+KERNEL_CHANGES: dict[str, Any] = {
+    "task.reward_kernels.final_push_radius": 100.0,
+    "task.reward_kernels.final_push_progress": 0.01,
+}
+KERNEL_CHANGES.update(
+    {
+        f"task.reward_kernels.{name}": 3.0 * value
+        for name, value in RewardKernels().model_dump().items()
+        if f"task.reward_kernels.{name}" not in KERNEL_CHANGES
+    }
+)
+LEVEL = {
+    "success_rate": None,
+    "support": 0.0,
+    "commands": {"vx": [0.0, 0.5], "vy": [-0.1, 0.1], "vyaw": [-0.2, 0.2]},
+    "target": {"radius": [0.18, 0.40], "mode": "absolute"},
+    "use_orientation": True,
+    "orientation_threshold": 1.0,
+    "orientation_cone": 0.5,
+}
+
+
+# held in both rollouts of a field's comparison: what makes its term pay at all
+CONTEXT: dict[str, dict[str, Any]] = {
+    # standing_still pays only under a stand-still command
+    "task.reward_kernels.standing_still_sigma": {"task.standing_command": 10.0},
+}
+
+
+def _rollout(overrides: dict[str, Any], steps: int = 40) -> str:
+    fields = {"curriculum.schedule": "custom", "curriculum.levels": custom_levels(**LEVEL)}
+    config = make_config("humanoid", **{**fields, **overrides})
+    env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+    h = hashlib.sha256()
+    obs: Any = env.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        for br in ("loco", "arm"):
+            h.update(obs[br].tobytes())
+        obs, rewards, dones, _ = env.step(rng.uniform(-1.0, 1.0, (4, env.n_actions)))
+        h.update(rewards.tobytes() + dones.tobytes())
+        for name in sorted(env.reward_terms):
+            h.update(name.encode() + np.ascontiguousarray(env.reward_terms[name]).tobytes())
+    return h.hexdigest()
+
+
+def test_the_changes_cover_every_task_field() -> None:
+    fields = {f"task.{n}" for n in TaskSpec.model_fields if n != "reward_kernels"}
+    assert set(TASK_CHANGES) == fields
+    kernels = {f"task.reward_kernels.{n}" for n in RewardKernels.model_fields}
+    assert set(KERNEL_CHANGES) == kernels
+
+
+@pytest.fixture(scope="module")
+def default_rollout() -> str:
+    return _rollout({})
+
+
+@pytest.mark.parametrize("path", [*TASK_CHANGES, *KERNEL_CHANGES])
+def test_each_task_field_changes_the_rollout(path: str, default_rollout: str) -> None:
+    value = {**TASK_CHANGES, **KERNEL_CHANGES}[path]
+    context = CONTEXT.get(path, {})
+    base = _rollout(context) if context else default_rollout
+    assert _rollout({**context, path: value}) != base, f"{path} does not reach the sim"
+
+
+@pytest.mark.parametrize(
+    "path, value",
+    [
+        ("curriculum.levels", custom_levels(**{**LEVEL, "timeout_steps": 3})),
+        ("curriculum.levels", custom_levels(**{**LEVEL, "displacement_threshold": 0.3})),
+        ("support.reference_mass", 20.0),
+        ("robot.nominal_qpos", {"right_elbow": -0.5}),
+    ],
+)
+def test_level_reach_limits_support_mass_and_nominal_pose_reach_the_sim(
+    path: str, value: Any, default_rollout: str
+) -> None:
+    overrides: dict[str, Any] = {path: value}
+    if path != "curriculum.levels":
+        # the support acts only with strength > 0
+        overrides["curriculum.levels"] = custom_levels(**{**LEVEL, "support": 1.0})
+        base = _rollout({"curriculum.levels": overrides["curriculum.levels"]})
+    else:
+        base = default_rollout
+    assert _rollout(overrides) != base
+
+
+def _timeouts(**level: Any) -> int:
+    config = make_config(
+        "humanoid",
+        **{"curriculum.schedule": "custom", "curriculum.levels": custom_levels(**level)},
+    )
+    env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+    for name, value in level.items():
+        assert getattr(env.task_level, name) == value
+    env.reset()
+    for _ in range(12):
+        env.step(np.zeros((2, env.n_actions)))
+    return int(env.counters["timeouts"])
+
+
+def test_the_level_timeout_ends_targets_in_training() -> None:
+    # under the default 150 steps nothing times out in 12; under 5, targets do
+    assert _timeouts() == 0
+    assert _timeouts(timeout_steps=5, displacement_threshold=0.0) >= 2
+
+
+def test_integrator_and_nominal_pose_come_from_the_record() -> None:
+    config = make_config("humanoid", **{"task.integrator": "rk4"})
+    assert build_model(config).model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    bent = make_config("humanoid", **{"robot.nominal_qpos": {"right_elbow": -0.5}})
+    sim = build_model(bent)
+    elbow = bent.robot.arm_joints.index("right_elbow")  # type: ignore[union-attr]
+    assert sim.nominal_joint_pos["arm"][elbow] == -0.5
+    assert sim.init_qpos[sim.qpos_adr["arm"][elbow]] == -0.5
