@@ -64,7 +64,11 @@ def nominal_pose(config: RunConfig) -> dict[str, float]:
     robot = config.robot
     pose = robot.nominal_qpos
     if pose is None:
-        raise UserError("the nominal pose is not resolved", field="robot.nominal_qpos")
+        raise UserError(
+            "the nominal pose is not resolved (a record made before robot.nominal_qpos "
+            "existed: plan it again)",
+            field="robot.nominal_qpos",
+        )
     for group in GROUPS:
         for name in getattr(robot, f"{group}_joints") or ():
             if name not in pose:

@@ -143,3 +143,14 @@ def test_integrator_and_nominal_pose_come_from_the_record() -> None:
     elbow = bent.robot.arm_joints.index("right_elbow")  # type: ignore[union-attr]
     assert sim.nominal_joint_pos["arm"][elbow] == -0.5
     assert sim.init_qpos[sim.qpos_adr["arm"][elbow]] == -0.5
+
+
+def test_a_record_without_a_nominal_pose_is_refused_not_guessed() -> None:
+    from ablate.errors import UserError
+
+    config = make_config("humanoid")
+    old = config.model_copy(
+        update={"robot": config.robot.model_copy(update={"nominal_qpos": None})}
+    )
+    with pytest.raises(UserError, match=r"robot\.nominal_qpos: .*plan it again"):
+        build_model(old)
