@@ -71,13 +71,16 @@ def _check_seed(config: RunConfig, record_file: Path) -> int:
     return config.seed
 
 
-def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path) -> None:
-    """Initialise branches from parent checkpoints, after verifying their sha256."""
+def _verify_transfers(config: RunConfig, record_file: Path) -> None:
+    """Every parent checkpoint exists and has the sha256 the record pins (before anything is written)."""
     for i, t in enumerate(config.transfer):
         path = Path(t.checkpoint)
-        field = f"config.transfer[{i}].checkpoint"
         if not path.is_file():
-            raise UserError(f"{path} does not exist", file=str(record_file), field=field)
+            raise UserError(
+                f"{path} does not exist",
+                file=str(record_file),
+                field=f"config.transfer[{i}].checkpoint",
+            )
         digest = sha256_file(path)
         if digest != t.checkpoint_sha256:
             raise UserError(
@@ -85,6 +88,12 @@ def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path)
                 file=str(record_file),
                 field=f"config.transfer[{i}].checkpoint_sha256",
             )
+
+
+def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path) -> None:
+    """Initialise branches from parent checkpoints (verified by ``_verify_transfers``)."""
+    for i, t in enumerate(config.transfer):
+        path = Path(t.checkpoint)
         parent = branch_keys(load_checkpoint(path), t.branch)
         own = branch_keys(algo.policy.state_dict(), t.branch)
         bad = sorted(k for k in own if k not in parent or parent[k].shape != own[k].shape)
@@ -92,7 +101,7 @@ def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path)
             raise UserError(
                 f"{path} has no {t.branch} actor of this shape (mismatch: {', '.join(bad[:3])})",
                 file=str(record_file),
-                field=field,
+                field=f"config.transfer[{i}].checkpoint",
             )
         algo.policy.load_state_dict(parent, strict=False)
 
@@ -156,6 +165,7 @@ def train_run(run_dir: Path) -> None:
     record = read_record(run.record)
     config = record.config
     seed = _check_seed(config, run.record)
+    _verify_transfers(config, run.record)
     th.set_num_threads(1)
     th.use_deterministic_algorithms(True)
     # non-finite values are caught by the update's own checks, which name the iteration;

@@ -149,5 +149,7 @@ def test_tampered_parent_checkpoint_is_refused(tmp_path: Path) -> None:
         f'transfer=[{{"branch": "loco", "checkpoint": "{ckpt}", "frozen": true}}]',
     )["per_branch"]
     ckpt.write_bytes(ckpt.read_bytes() + b" ")
+    before = sorted(p.name for p in child.iterdir())
     with pytest.raises(UserError, match="sha256"):
         train_run(child)
+    assert sorted(p.name for p in child.iterdir()) == before  # nothing written
