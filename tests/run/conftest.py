@@ -147,10 +147,16 @@ def assert_same_training(run: Path, reference_run: Path) -> None:
     same_code = (
         code[0]["commit"] == code[1]["commit"] and code[0]["diff_sha256"] == code[1]["diff_sha256"]
     )
+    note = "" if same_code else " (but the code changed in between: provenance.git differs)"
     assert trained_tensors(run) == trained_tensors(reference_run), (
-        f"{run.name} trained to other bytes than the reference"
-        + ("" if same_code else " (but the code changed in between: provenance.git differs)")
+        f"{run.name} trained to other weights than the reference{note}"
     )
+    # Checkpoints carry no timestamps: equal training gives equal files, byte for byte.
+    checkpoints = sorted(p.name for p in (reference_run / "checkpoints").iterdir())
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == checkpoints
+    for name in checkpoints:
+        a, b = (r / "checkpoints" / name for r in (run, reference_run))
+        assert a.read_bytes() == b.read_bytes(), f"{run.name}: {name} differs in bytes{note}"
 
 
 def wait_for(

@@ -209,7 +209,7 @@ def test_a_failing_run_does_not_stop_the_others(tmp_path: Path) -> None:
     assert "Traceback" in (blown / "traceback.txt").read_text()
     assert "sweep lr_blowup" in drawn and "┏" in drawn and "1/2 done, 1 failed" in drawn
     assert f"ablate: {fine.name} done" not in drawn
-    assert f"failed {blown.name}: at iteration 0" in drawn
+    assert f"failed {blown.name}: {status(blown)['reason'].splitlines()[0][:40]}" in drawn
     assert "--retry-failed" in drawn
 
 
