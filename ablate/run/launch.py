@@ -176,7 +176,11 @@ def refuse_dirty(allow_dirty: bool) -> None:
 
 
 def default_workers() -> int:
-    return os.cpu_count() or 1
+    """The cores this process may run on (a container or taskset may allow fewer than exist)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
 
 
 class LazyPool:
