@@ -25,6 +25,7 @@ import torch as th
 import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import VecEnv
@@ -233,6 +234,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
     ) -> BaseCallback:
         """SB3's ``_setup_learn`` (env reset, counters); returns the callback to pass on."""
         self.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
+        # SB3's default logger makes a /tmp/SB3-<time> folder per run; telemetry.mcap is ours.
+        if not self._custom_logger:
+            self.set_logger(Logger(folder=None, output_formats=[]))
         _, callback = self._setup_learn(
             total_timesteps, callback=callback, reset_num_timesteps=True, progress_bar=False
         )
