@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -50,6 +51,14 @@ def train(
     out: Annotated[
         Path | None, typer.Option("--out", help="run directory to create when TARGET is a spec")
     ] = None,
+    sim_threads: Annotated[
+        int | None,
+        typer.Option(
+            "--sim-threads",
+            min=1,
+            help="physics threads (default: all cores); results are bit-identical at any count",
+        ),
+    ] = None,
 ) -> None:
     """Train one run; its record is frozen and written before the first step."""
     if target.is_dir():
@@ -64,7 +73,7 @@ def train(
     from ablate.learn.train import TrainingFailed, train_run
 
     try:
-        train_run(run_dir)
+        train_run(run_dir, sim_threads=sim_threads or (os.cpu_count() or 1))
     except TrainingFailed as exc:
         typer.echo(f"ablate: training failed: {exc} (see {run_dir / 'traceback.txt'})", err=True)
         raise typer.Exit(1) from None
@@ -78,12 +87,23 @@ def bench_train(
         int | None, typer.Option("--n-envs", help="default: the quick budget's")
     ] = None,
     iterations: Annotated[int, typer.Option(help="measured iterations per topology")] = 5,
+    sim_threads: Annotated[
+        int | None,
+        typer.Option(
+            "--sim-threads", min=1, help="physics threads of ours (default: all cores); torch: 1"
+        ),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
 ) -> None:
     """Training fps per topology, env-only steps/s and SB3 PPO's fps on Humanoid-v5, in one run."""
     from ablate.learn.bench import bench_train as run_bench
 
-    result = run_bench(robot=robot, n_envs=n_envs, iterations=iterations)
+    result = run_bench(
+        robot=robot,
+        n_envs=n_envs,
+        iterations=iterations,
+        sim_threads=sim_threads or (os.cpu_count() or 1),
+    )
     if as_json:
         typer.echo(json.dumps(result, indent=2, sort_keys=True))
         return

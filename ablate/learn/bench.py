@@ -41,10 +41,10 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
 class _Ours:
     """One learner on the record's env, stepped one PPO iteration at a time."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: Any, sim_threads: int) -> None:
         from ablate.learn.train import build_learner
 
-        self.algo = build_learner(config, seed=1)
+        self.algo = build_learner(config, seed=1, sim_threads=sim_threads)
         self.callback = self.algo.setup_learn(config.derived.total_env_steps)
         self.i = 0
         self.wall = 0.0
@@ -74,10 +74,10 @@ class _Ours:
 class _EnvOnly:
     """The record's env alone, stepped with fixed random actions."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: Any, sim_threads: int) -> None:
         from ablate.sim.vec_env import LocoManipVecEnv
 
-        self.env = LocoManipVecEnv(config, seed=1, n_threads=1)
+        self.env = LocoManipVecEnv(config, seed=1, n_threads=sim_threads)
         self.env.reset()
         rng = np.random.default_rng(0)
         shape = (config.budget.rollout_steps, self.env.num_envs, self.env.n_actions)
@@ -134,15 +134,20 @@ class _Peer:
 
 
 def bench_train(
-    robot: str = "humanoid", n_envs: int | None = None, iterations: int = 5
+    robot: str = "humanoid", n_envs: int | None = None, iterations: int = 5, sim_threads: int = 1
 ) -> dict[str, Any]:
-    """Interleaved, one iteration of each contender per round, so load drift hits all alike."""
+    """Interleaved, one iteration of each contender per round, so load drift hits all alike.
+
+    Torch runs on one thread for every contender. ``sim_threads`` sizes our physics pool
+    (as a lone ``ablate train`` does); the peer's DummyVecEnv steps its envs serially,
+    which is what a user has without a batched simulator.
+    """
     th.set_num_threads(1)
     th.distributions.Distribution.set_default_validate_args(False)  # as train_run does
     configs = quick_configs(robot, n_envs)
     config = configs["per_branch"]
-    ours = {t: _Ours(configs[t]) for t in ("unified", "per_branch")}
-    env_only = _EnvOnly(config)
+    ours = {t: _Ours(configs[t], sim_threads) for t in ("unified", "per_branch")}
+    env_only = _EnvOnly(config, sim_threads)
     peer = _Peer(config)
     contenders: list[_Ours | _EnvOnly | _Peer] = [*ours.values(), env_only, peer]
     for c in contenders:
@@ -150,7 +155,7 @@ def bench_train(
     for _ in range(iterations):
         for c in contenders:
             c.iteration()
-    result: dict[str, Any] = {"robot": robot}
+    result: dict[str, Any] = {"robot": robot, "sim_threads": sim_threads, "torch_threads": 1}
     for topology, learner in ours.items():
         for k, v in learner.result().items():
             result[f"{topology}/{k}"] = round(v, 3) if k.startswith("frac") else round(v, 1)

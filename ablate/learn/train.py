@@ -151,16 +151,26 @@ def _message(
     return msg
 
 
-def build_learner(config: RunConfig, *, seed: int, n_envs: int | None = None) -> MultiCriticPPO:
-    """The env of the record and the learner on it, seeded (same seed: same initial env states)."""
+def build_learner(
+    config: RunConfig, *, seed: int, n_envs: int | None = None, sim_threads: int = 1
+) -> MultiCriticPPO:
+    """The env of the record and the learner on it, seeded (same seed: same initial env states).
+
+    ``sim_threads`` sizes the physics thread pool; mujoco.batch is bit-identical at any
+    count, so it changes speed only. Torch stays on one thread either way.
+    """
     from ablate.sim.vec_env import LocoManipVecEnv
 
-    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=1)
+    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=sim_threads)
     return MultiCriticPPO(env, learner_config_from_run(config), seed=seed)
 
 
-def train_run(run_dir: Path) -> None:
-    """Train the run in ``run_dir`` to its budget. Raises TrainingFailed after recording a failure."""
+def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
+    """Train the run in ``run_dir`` to its budget. Raises TrainingFailed after recording a failure.
+
+    ``sim_threads``: physics threads (1 where runs share the cores, as launch's workers do;
+    the results are bit-identical at any count).
+    """
     run = RunDir(Path(run_dir))
     record = read_record(run.record)
     config = record.config
@@ -179,7 +189,7 @@ def train_run(run_dir: Path) -> None:
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
-        algo = build_learner(config, seed=seed)
+        algo = build_learner(config, seed=seed, sim_threads=sim_threads)
         _apply_transfers(algo, config, run.record)
         env = algo.env
         stats = RolloutStats()
