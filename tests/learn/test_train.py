@@ -74,11 +74,12 @@ def test_smoke_training_g1(tmp_path: Path) -> None:
     _check_done(runs["per_branch"])
 
 
-def test_rerun_is_bit_identical(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sim_threads_b", [1, 2], ids=["same-threads", "1-vs-2-physics-threads"])
+def test_rerun_is_bit_identical(tmp_path: Path, sim_threads_b: int) -> None:
     a = smoke_runs(tmp_path / "a")["per_branch"]
     b = smoke_runs(tmp_path / "b")["per_branch"]
-    train_run(a)
-    train_run(b)
+    train_run(a, sim_threads=1)
+    train_run(b, sim_threads=sim_threads_b)
     for name in ("final.safetensors", *(p.name for p in RunDir(a).checkpoints.iterdir())):
         assert (RunDir(a).checkpoints / name).read_bytes() == (
             RunDir(b).checkpoints / name
