@@ -222,6 +222,10 @@ class LocoManipVecEnv(VecEnv):
     def reset(self) -> dict[str, np.ndarray]:
         everyone = np.arange(self.num_envs)
         frame = self._reset_envs(everyone)
+        if self.curriculum is not None and self.task.stagger_episodes:
+            # without this every env times out on the same step, and each iteration that holds
+            # it sees the whole batch respawn at once (a dip in reward and reaches)
+            self.episode_step[:] = self._rng_init.integers(0, self.episode_steps_limit, everyone.size)
         self.ee_pos_body[:] = frame.ee
         self._obs_rows(everyone, frame)
         self._place_target_markers()

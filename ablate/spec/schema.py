@@ -443,6 +443,11 @@ class TaskSpec(Frozen):
         0.02,
         description="rad: at reset every controlled and held joint starts at nominal + U(-noise, noise)",
     )
+    stagger_episodes: bool = Field(
+        True,
+        description="training: each env's first episode starts at a random step of its time limit, "
+        "so timeouts do not land on one step for every env (as rsl_rl does); protocol mode never does",
+    )
     integrator: Literal["implicitfast", "implicit", "euler", "rk4"] = Field(
         "implicitfast",
         description="MuJoCo integrator, whatever the MJCF's own (the actuators' damping on the G1's "

@@ -18,6 +18,9 @@ def _spec_dict(robot: str, overrides: dict[str, Any]) -> dict[str, Any]:
         "seed": 0,
         "budget": {"n_envs": 8},
         "ppo": {"minibatch_size": 64},
+        # the mechanics tests script episodes from their first step; staggered starts are
+        # tested on their own (test_task_fields.py)
+        "task": {"stagger_episodes": False},
     }
     if robot == "unitree_g1_23dof":
         data["robot"]["mjcf"] = str(G1_MJCF)

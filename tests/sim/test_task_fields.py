@@ -24,6 +24,7 @@ TASK_CHANGES: dict[str, Any] = {
     "task.gait_frequency": 2.0,
     "task.standing_command": 10.0,
     "task.init_joint_noise": 0.05,
+    "task.stagger_episodes": True,  # the sim tests default to False (configs.py)
     "task.integrator": "euler",
     "task.target_azimuth": [0.6, 1.2],
 }
@@ -53,6 +54,8 @@ LEVEL = {
 CONTEXT: dict[str, dict[str, Any]] = {
     # standing_still pays only under a stand-still command
     "task.reward_kernels.standing_still_sigma": {"task.standing_command": 10.0},
+    # the first episodes must end within the rollout for their start steps to show
+    "task.stagger_episodes": {"budget.episode_length_s": 0.3},
 }
 
 
@@ -154,3 +157,30 @@ def test_a_record_without_a_nominal_pose_is_refused_not_guessed() -> None:
     )
     with pytest.raises(UserError, match=r"robot\.nominal_qpos: .*plan it again"):
         build_model(old)
+
+
+@pytest.mark.parametrize("stagger", [True, False])
+def test_staggered_episodes_spread_the_first_timeouts(stagger: bool) -> None:
+    # 20-step episodes, support on so nothing falls: only time limits end episodes
+    config = make_config(
+        "humanoid",
+        **{"budget.episode_length_s": 0.3, "task.stagger_episodes": stagger},
+    )
+    env = LocoManipVecEnv(config, seed=0, n_envs=16, n_threads=1)
+    env.reset()
+    first_end = np.full(16, -1)
+    for t in range(env.episode_steps_limit):
+        _, _, dones, _ = env.step(np.zeros((16, env.n_actions), np.float32))
+        first_end[(first_end < 0) & env.truncated] = t
+    assert (first_end >= 0).all()
+    if stagger:
+        assert np.unique(first_end).size > 4
+    else:
+        assert (first_end == env.episode_steps_limit - 1).all()
+
+
+def test_protocol_mode_never_staggers() -> None:
+    config = make_config("humanoid", **{"task.stagger_episodes": True})
+    env = LocoManipVecEnv(config, seed=0, protocol_mode="standing", n_threads=1)
+    env.reset()
+    assert (env.episode_step == 0).all()
