@@ -26,6 +26,12 @@ CURVES: dict[str, tuple[str, str]] = {
     "validated_reach_rate": ("validated reach rate (training)", "validated_reach_rate"),
     "curriculum_level": ("curriculum level", "curriculum_level"),
 }
+# The range a series can take; a t-band over 3 seeds easily spills past it, and the
+# figures clip what they draw to it (the numbers in report.json are not clipped).
+CURVE_RANGE: dict[str, tuple[float | None, float | None]] = {
+    "validated_reach_rate": (0.0, 1.0),
+    "curriculum_level": (0.0, None),
+}
 # Per-iteration counts, summed over training for the training-time table.
 COUNTERS: dict[str, tuple[str, str]] = {
     "validated_reaches": ("validated reaches (training, total)", "validated_reaches"),

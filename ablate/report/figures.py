@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ablate.report.curves import CURVES, band, read_curves
+from ablate.report.curves import CURVE_RANGE, CURVES, band, read_curves
 from ablate.report.load import SweepData
 
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
@@ -43,6 +43,8 @@ def learning_curves(sweep: SweepData) -> bytes:
             if b is None:
                 continue
             it, mean, lo, hi = b
+            low, high = CURVE_RANGE.get(name, (None, None))
+            lo, hi = np.clip(lo, low, high), np.clip(hi, low, high)
             ax.plot(it, mean, color=color, lw=2, label=f"{arm} (n={len(curves)})")
             ax.fill_between(it, lo, hi, color=color, alpha=0.18, lw=0)
             drawn = True
