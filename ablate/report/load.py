@@ -20,6 +20,7 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.evaluate.protocol import protocol_hash
 from ablate.io import RunDir
+from ablate.spec.loading import read_json_file
 from ablate.spec.record import RunRecord, read_record
 
 MIN_RUNS_PER_ARM = 3
@@ -65,16 +66,9 @@ def _arm_label(value: Any) -> str:
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
+    if not path.is_file():
         return None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise UserError(
-            f"is not valid JSON (line {exc.lineno}: {exc.msg})", file=str(path)
-        ) from None
+    data = read_json_file(path)
     if not isinstance(data, dict):
         raise UserError("is not a JSON object", file=str(path))
     return data

@@ -7,6 +7,7 @@ the field path, what is wrong and what is allowed.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,18 @@ def read_text_file(path: Path, *, what: str = "file") -> str:
         raise UserError(
             f"is not UTF-8 text (undecodable byte at offset {exc.start}: a binary file?); expected a {what}",
             file=name,
+        ) from None
+
+
+def read_json_file(path: Path, *, what: str = "JSON file", hint: str = "") -> Any:
+    """Parse a JSON file, or a UserError naming the file and where the JSON breaks (``hint`` appended)."""
+    text = read_text_file(path, what=what)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        where = f"line {exc.lineno}, column {exc.colno}: {exc.msg}"
+        raise UserError(
+            f"is not valid JSON ({where})" + (f"; {hint}" if hint else ""), file=str(path)
         ) from None
 
 

@@ -18,7 +18,7 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.io import atomic_write_text
 from ablate.spec.diff import Difference, compare_data
-from ablate.spec.loading import read_text_file
+from ablate.spec.loading import read_json_file
 from ablate.spec.paths import ABSENT
 from ablate.spec.record import LOCATION_FIELDS, canonical_json, config_hash, read_record
 from ablate.spec.sweep import NO_BUDGET, Plan, load_sweep, plan_sweep
@@ -116,13 +116,7 @@ class DriftReport:
 
 
 def _read_lock(lock: Path) -> dict[str, Any]:
-    text = read_text_file(lock, what="lock file")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise UserError(
-            f"is not valid JSON (line {exc.lineno}: {exc.msg}); relock it", file=str(lock)
-        ) from None
+    doc = read_json_file(lock, what="lock file", hint="relock it")
     if not isinstance(doc, dict) or doc.get("lock_version") != LOCK_VERSION or "plans" not in doc:
         raise UserError(
             f"is not an ablate lock (version {LOCK_VERSION}); relock it", file=str(lock)

@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ablate.errors import UserError
 from ablate.io import RunDir, atomic_write_text
-from ablate.spec.loading import load_spec, read_text_file, validate_model
+from ablate.spec.loading import load_spec, read_json_file, validate_model
 from ablate.spec.schema import RunConfig
 
 __all__ = [
@@ -257,11 +257,5 @@ def read_record(path: Path) -> RunRecord:
     """Read and verify a record; ``path`` is a run directory or a record.json."""
     path = Path(path)
     file = RunDir(path).record if path.is_dir() else path
-    text = read_text_file(file, what="record.json")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise UserError(
-            f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=str(file)
-        ) from None
+    data = read_json_file(file, what="record.json")
     return record_from_dict(data, file=str(file))
