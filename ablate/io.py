@@ -1,24 +1,79 @@
-"""Files on disk: atomic writes and the run-directory layout. stdlib only.
+"""Files on disk: atomic writes, the run-directory layout and status. stdlib only.
 
 Every layer that writes into a run directory goes through here, so that no
 completed file is ever left half-written: content goes to a temporary file in the
 same folder, is fsynced, and is renamed over the target.
+
+A run directory is written only inside itself: a target that is a symbolic link, or
+lies under one, is refused (:func:`confined`), so a planted link cannot make ablate
+write outside its records dir.
+
+Fault injection (the tests' crash suite): ``ABLATE_FAULT=<boundary>`` makes the process
+that crosses ``<boundary>`` SIGKILL itself (and, in a launch worker, its launcher: a power
+cut at that point) right after the write. Boundaries are the written file's name
+(``final.safetensors``, ``telemetry.mcap``, ``eval.json``, ...), ``status.json:<state>``
+for status writes; ``<boundary>#k`` stops at the k-th crossing instead of the first.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import signal
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from ablate.errors import UserError
+
 RunState = Literal["planned", "running", "done", "failed"]
+RUN_STATES: tuple[str, ...] = ("planned", "running", "done", "failed")
+
+#: status.json is small; anything bigger is not one of ours.
+STATUS_MAX_BYTES = 1 << 20
+
+# --------------------------------------------------------------------------- fault injection
+
+FAULT_ENV = "ABLATE_FAULT"
+#: pids a fault also kills (a launch worker puts its launcher here).
+FAULT_ALSO_KILL: list[int] = []
+_crossings: dict[str, int] = {}
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
+def fault_point(boundary: str) -> None:
+    """Stop here, with SIGKILL, when ``$ABLATE_FAULT`` names ``boundary`` (see the module doc)."""
+    wanted = os.environ.get(FAULT_ENV)
+    if not wanted:
+        return
+    name, _, nth = wanted.partition("#")
+    if name != boundary:
+        return
+    _crossings[boundary] = _crossings.get(boundary, 0) + 1
+    if _crossings[boundary] != (int(nth) if nth else 1):
+        return
+    for pid in FAULT_ALSO_KILL:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+# --------------------------------------------------------------------------- writes
+
+
+def _fsync_dir(folder: Path) -> None:
+    dir_fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes, *, boundary: str | None = None) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -33,19 +88,136 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         except FileNotFoundError:
             pass
         raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
+    _fsync_dir(path.parent)
+    fault_point(boundary or path.name)
+
+
+def atomic_write_text(path: Path, text: str, *, boundary: str | None = None) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"), boundary=boundary)
+
+
+def atomic_write_json(path: Path, obj: Any, *, boundary: str | None = None) -> None:
+    text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    atomic_write_text(path, text, boundary=boundary)
+
+
+def fsync_file(path: Path) -> None:
+    """Flush a file written by other means (an mcap writer) and its folder entry to disk."""
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
     try:
-        os.fsync(dir_fd)
+        os.fsync(fd)
     finally:
-        os.close(dir_fd)
+        os.close(fd)
+    _fsync_dir(path.parent)
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
-def atomic_write_json(path: Path, obj: Any) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+# --------------------------------------------------------------------------- confinement
+
+
+def link_in(root: Path, target: Path) -> Path | None:
+    """The first symbolic link on the way from ``root`` (exclusive) down to ``target`` (inclusive)."""
+    try:
+        rel = target.relative_to(root)
+    except ValueError:
+        return target
+    current = root
+    for part in rel.parts:
+        current = current / part
+        if current.is_symlink():
+            return current
+    return None
+
+
+def confined(root: Path, target: Path) -> Path:
+    """``target`` if ablate may write it: inside ``root``, no ``..``, no symbolic link on the way.
+
+    A UserError names the offending path (and where a link points) otherwise.
+    """
+    if ".." in target.parts or ".." in root.parts:
+        raise UserError(
+            "contains '..'; ablate writes only inside its records dir, give the run directory itself",
+            file=str(target),
+        )
+    link = link_in(root, target)
+    if link is not None:
+        if link == target and not target.is_symlink():
+            raise UserError(f"lies outside {root}; ablate writes only inside it", file=str(target))
+        raise UserError(
+            f"is a symbolic link (to {os.readlink(link)}); ablate follows no links out of a run "
+            "directory: remove it",
+            file=str(link),
+        )
+    return target
+
+
+# --------------------------------------------------------------------------- run directories
+
+
+class BrokenFile(UserError):
+    """A file ablate wrote is unreadable or not what ablate writes (truncated, edited, replaced)."""
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def read_small_json(path: Path, *, limit: int, what: str) -> Any:
+    """Parse a JSON file ablate wrote; BrokenFile (one line naming it) when it is not one."""
+    if path.is_symlink():
+        raise BrokenFile(
+            f"is a symbolic link (to {os.readlink(path)}); ablate reads no links in a run directory",
+            file=str(path),
+        )
+    try:
+        size = path.stat().st_size
+        if size > limit:
+            raise BrokenFile(f"is {size} bytes; a {what} is at most {limit}", file=str(path))
+        text = path.read_bytes().decode("utf-8")
+        return json.loads(text, parse_constant=_refuse_constant)
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) else str(exc).splitlines()[0]
+        raise BrokenFile(f"is not a readable {what} ({why})", file=str(path)) from None
+
+
+def check_status(data: Any, file: str) -> dict[str, Any]:
+    """``data`` if it has the shape of a status.json, else BrokenFile naming the field."""
+    if not isinstance(data, dict):
+        raise BrokenFile(f"is not a JSON object (got {type(data).__name__})", file=file)
+    state = data.get("state", "planned")
+    if state not in RUN_STATES:
+        raise BrokenFile(
+            f"is {state!r}; allowed: {', '.join(RUN_STATES)}", file=file, field="state"
+        )
+    for key in ("iteration", "iterations", "attempt"):
+        value = data.get(key)
+        if value is not None and (type(value) is not int or value < 0):
+            raise BrokenFile(
+                f"is {value!r}; allowed: an integer >= 0 or absent", file=file, field=key
+            )
+    for key in ("fps", "updated_unix", "started_unix"):
+        value = data.get(key)
+        if value is not None and (type(value) not in (int, float)):
+            raise BrokenFile(f"is {value!r}; allowed: a number", file=file, field=key)
+    reason = data.get("reason")
+    if reason is not None and not isinstance(reason, str):
+        raise BrokenFile(f"is {reason!r}; allowed: text", file=file, field="reason")
+    artifacts = data.get("artifacts")
+    if artifacts is not None and not (
+        isinstance(artifacts, dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in artifacts.items())
+    ):
+        raise BrokenFile("is not a mapping of file -> sha256", file=file, field="artifacts")
+    return data
 
 
 @dataclass(frozen=True)
@@ -90,16 +262,76 @@ class RunDir:
     def lock(self) -> Path:
         return self.path / ".run.lock"
 
+    #: every name ablate reads or writes in a run directory; none may be a symbolic link
+    NAMES: tuple[str, ...] = (
+        "record.json",
+        "status.json",
+        "telemetry.mcap",
+        "checkpoints",
+        "eval.json",
+        "eval.mcap",
+        "eval_render.png",
+        "traceback.txt",
+        "worker.log",
+        ".run.lock",
+    )
+
+    def check_links(self) -> None:
+        """UserError naming the first symbolic link among the run's files (nothing is written)."""
+        if ".." in self.path.parts:
+            confined(self.path, self.path)
+        for name in self.NAMES:
+            target = self.path / name
+            if target.is_symlink():
+                confined(self.path, target)
+        if self.checkpoints.is_dir() and not self.checkpoints.is_symlink():
+            for entry in self.checkpoints.iterdir():
+                if entry.is_symlink():
+                    confined(self.path, entry)
+
+    def output(self, target: Path) -> Path:
+        """``target`` (a path in this run directory) if ablate may write it; see :func:`confined`."""
+        return confined(self.path, target)
+
     def read_status(self) -> dict[str, Any] | None:
+        """status.json, checked for shape; None when absent; BrokenFile when unreadable."""
         try:
-            return json.loads(self.status.read_text())
+            data = read_small_json(self.status, limit=STATUS_MAX_BYTES, what="status.json")
         except FileNotFoundError:
             return None
+        return check_status(data, str(self.status))
+
+    def read_status_lenient(self) -> dict[str, Any]:
+        """status.json as far as it can be read: ``{}`` when absent or broken (to be rewritten)."""
+        try:
+            return self.read_status() or {}
+        except BrokenFile:
+            return {}
 
     def write_status(self, state: RunState, **fields: Any) -> None:
         """Replace status.json atomically; ``fields`` add progress (iteration, fps, level, reason, ...)."""
-        current = self.read_status() or {}
+        current = self.read_status_lenient()
+        if state != "done":  # a manifest describes a done run's files, nothing else
+            current.pop("artifacts", None)
+            current.pop("config_hash", None)
         current.update(fields)
         current["state"] = state
         current["updated_unix"] = time.time()
-        atomic_write_json(self.status, current)
+        atomic_write_json(self.output(self.status), current, boundary=f"status.json:{state}")
+
+    def artifact_paths(self) -> list[Path]:
+        """What a done run's manifest binds: every checkpoint and the telemetry."""
+        checkpoints = sorted(p for p in self.checkpoints.iterdir() if p.is_file())
+        return [*checkpoints, self.telemetry]
+
+    def write_done(self, config_hash: str, **fields: Any) -> None:
+        """Mark the run done, last: the manifest binds its record's hash and each artifact's sha256.
+
+        The artifacts must be complete and closed (fsynced) before this is called.
+        """
+        for path in [self.checkpoints, *self.artifact_paths()]:
+            self.output(path)
+        if not self.final_checkpoint.is_file():
+            raise RuntimeError(f"{self.final_checkpoint} is missing; a run without it is not done")
+        artifacts = {str(p.relative_to(self.path)): sha256_file(p) for p in self.artifact_paths()}
+        self.write_status("done", config_hash=config_hash, artifacts=artifacts, **fields)

@@ -42,6 +42,12 @@ def launch(
     allow_dirty: bool = typer.Option(
         False, "--allow-dirty", help="launch from a dirty git tree (recorded)"
     ),
+    all_or_nothing: bool = typer.Option(
+        False,
+        "--all-or-nothing",
+        help="refuse the whole launch when any run's record on disk does not verify "
+        "(default: that run fails alone)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="no live view; print a JSON summary"),
 ) -> None:
     """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent."""
@@ -62,6 +68,7 @@ def launch(
                 retry_failed=retry_failed,
                 allow_dirty=allow_dirty,
                 quiet=as_json,
+                all_or_nothing=all_or_nothing,
             )
         )
     except KeyboardInterrupt:

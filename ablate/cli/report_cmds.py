@@ -35,6 +35,11 @@ def _sweep_name_and_baseline(target: str) -> tuple[str, str | None]:
 def _run_dirs(target: str, records: Path) -> list[Path]:
     """RUN (a run directory or a run id) or SWEEP (a name, a sweep YAML or a sweep folder) -> run dirs."""
     path = Path(target)
+    if ".." in path.parts:
+        raise UserError(
+            "contains '..'; ablate writes only inside its records dir, give the run directory itself",
+            file=target,
+        )
     if path.is_dir() and (path / "record.json").is_file():
         return [path]
     if path.is_dir():
@@ -87,13 +92,14 @@ def eval_cmd(
     modes = ("standing", "walking") if mode == EvalMode.both else (mode.value,)
     if len(dirs) > 1:
         from ablate.io import RunDir
+        from ablate.run.verify import verify_done
 
-        done = [d for d in dirs if (RunDir(d).read_status() or {}).get("state") == "done"]
+        done = [d for d in dirs if verify_done(RunDir(d)).ok]
         if not done:
             raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
         for d in dirs:
             if d not in done:
-                typer.echo(f"{d.name}: not done, skipped", err=True)
+                typer.echo(f"{d.name}: not verified done, skipped", err=True)
         dirs = done
     results = {}
     for d in dirs:

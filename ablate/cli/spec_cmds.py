@@ -158,7 +158,10 @@ def check(
         None, help="sweep YAMLs (default: every sweep under sweeps/ with a lock)"
     ),
     records: Path | None = typer.Option(
-        None, "--records", help="also verify the hash of every record under DIR"
+        None,
+        "--records",
+        help="also verify every run under DIR: record hash and labels, a done run's artifact "
+        "hashes, eval.json's binding",
     ),
     sweeps_dir: Path = typer.Option(
         SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
@@ -177,7 +180,11 @@ def check(
             file="--sweeps-dir",
         )
     paths = list(sweeps) if sweeps else default_locked_sweeps(sweeps_dir)
-    report = check_locks(paths, records_dir=records)
+    report = check_locks(paths)
+    if records is not None:
+        import dataclasses
+
+        report = dataclasses.replace(report, records=verify_records(records))
     if as_json:
         _echo_json(report.to_json())
     else:
@@ -192,14 +199,39 @@ def check(
                 typer.echo(f"  ... and {len(r.differences) - 20} more (--json lists all)")
         for rec in report.records:
             if not rec.ok:
-                typer.echo(f"bad record: {rec.error}")
+                typer.echo(f"bad run: {rec.error}")
         n_ok = sum(r.ok for r in report.records)
         summary = f"{len(report.runs) - len(drifted)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
         if records is not None:
-            summary += f"; {n_ok}/{len(report.records)} records verify under {records}"
+            summary += f"; {n_ok}/{len(report.records)} run directories verify under {records}"
         typer.echo(("drift: " if report.drift else "ok: ") + summary)
     if report.drift:
         raise typer.Exit(code=1)
+
+
+def verify_records(records: Path) -> list[Any]:
+    """One RecordCheck per run directory under ``records``: the whole integrity chain.
+
+    Hashes files (records, artifacts, eval.json); loads no model, imports no torch.
+    """
+    from ablate.errors import UserError
+    from ablate.evaluate.binding import verified_eval
+    from ablate.io import RunDir
+    from ablate.run.verify import state_of
+    from ablate.spec.lock import RecordCheck
+
+    checks = []
+    for record in sorted(Path(records).glob("*/*/record.json")):
+        run = RunDir(record.parent)
+        verdict = state_of(run)
+        error = verdict.problem if verdict.state == "corrupt" else None
+        if error is None and verdict.ok:
+            try:
+                verified_eval(run, verdict)
+            except UserError as err:
+                error = str(err)
+        checks.append(RecordCheck(str(record), error is None, error))
+    return checks
 
 
 @app.command()

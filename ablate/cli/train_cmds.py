@@ -11,11 +11,11 @@ import typer
 
 from ablate.cli import app, bench_app
 from ablate.errors import UserError
+from ablate.io import RunDir
 
 
 def _record_from_spec(spec_path: Path, out: Path | None) -> Path:
     """Resolve a run-spec YAML and write its record to ``out`` before any training step."""
-    from ablate.io import RunDir
     from ablate.spec.record import load_spec, make_record, write_record
     from ablate.spec.resolve import resolve
 
@@ -59,8 +59,18 @@ def train(
             help="physics threads (default: all cores); results are bit-identical at any count",
         ),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force", help="retrain a done run from scratch, replacing its outputs (it says which)"
+        ),
+    ] = False,
 ) -> None:
-    """Train one run; its record is frozen and written before the first step."""
+    """Train one run; its record is frozen and written before the first step.
+
+    The run's lock is held throughout (the one launch workers take), so a run a launch is
+    training is refused, and a done run is refused unless ``--force``.
+    """
     if target.is_dir():
         if out is not None:
             raise UserError("is only for a spec; a run directory trains in place", file="--out")
@@ -70,14 +80,56 @@ def train(
     else:
         raise UserError("does not exist; give a run directory or a run-spec YAML", file=str(target))
 
-    from ablate.learn.train import TrainingFailed, train_run
+    from ablate.run.journal import clear_attempt, hold_run_lock
+    from ablate.run.verify import state_of
 
-    try:
-        train_run(run_dir, sim_threads=sim_threads or (os.cpu_count() or 1))
-    except TrainingFailed as exc:
-        typer.echo(f"ablate: training failed: {exc} (see {run_dir / 'traceback.txt'})", err=True)
-        raise typer.Exit(1) from None
+    run = RunDir(run_dir)
+    run.check_links()
+    with hold_run_lock(run) as claimed:
+        if not claimed:
+            raise UserError(
+                "is held by another process (a launch worker is training it); wait for it, "
+                "or stop that launch first",
+                file=str(run_dir),
+            )
+        verdict = state_of(run)
+        if verdict.state == "done" and not force:
+            raise UserError(
+                "is done and its files verify; nothing to train. `ablate train --force` retrains "
+                "it from scratch, replacing its checkpoints, telemetry and evaluation",
+                file=str(run_dir),
+            )
+        outputs = _outputs(run)
+        if outputs:
+            what = "done run" if verdict.state == "done" else f"{verdict.state} run"
+            typer.echo(
+                f"ablate: retraining the {what} {run_dir} from scratch; removing "
+                + ", ".join(outputs),
+                err=True,
+            )
+        clear_attempt(run, overwrite_done=True)
+        from ablate.learn.train import TrainingFailed, train_run
+
+        try:
+            train_run(run_dir, sim_threads=sim_threads or (os.cpu_count() or 1))
+        except TrainingFailed as exc:
+            typer.echo(
+                f"ablate: training failed: {exc} (see {run_dir / 'traceback.txt'})", err=True
+            )
+            raise typer.Exit(1) from None
     typer.echo(f"done: {run_dir}")
+
+
+def _outputs(run: RunDir) -> list[str]:
+    """What an earlier attempt left that a retrain removes, for the user to see."""
+    out = []
+    if run.checkpoints.is_dir():
+        n = sum(1 for p in run.checkpoints.iterdir() if p.is_file())
+        out.append(f"{run.checkpoints.name}/ ({n} files)")
+    for path in (run.telemetry, run.eval_json, run.eval_mcap, run.traceback):
+        if path.exists():
+            out.append(path.name)
+    return out
 
 
 @bench_app.command("train")

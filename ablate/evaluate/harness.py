@@ -236,21 +236,22 @@ def evaluate_run(
     """Evaluate a done run under its record's protocol; writes eval.json, eval.mcap (and eval_render.png)."""
     import torch
 
+    from ablate.evaluate.binding import seal
     from ablate.learn.policy import load_policy
+    from ablate.run.verify import verify_done
 
     run = RunDir(Path(run_dir))
+    run.output(run.path)  # no '..': eval writes only inside the run directory
+    run.check_links()
     record = read_record(run.record)
-    status = run.read_status() or {}
-    if status.get("state") != "done":
-        raise UserError(
-            f"run is {status.get('state', 'without status')}, not done; train it first",
-            file=str(run.path),
-        )
-    if not run.final_checkpoint.is_file():
-        raise UserError(
-            "is missing; the run is marked done but has no final policy",
-            file=str(run.final_checkpoint),
-        )
+    verdict = verify_done(run)
+    if not verdict.ok:
+        if verdict.state == "corrupt":
+            raise UserError(
+                f"is marked done but does not verify ({verdict.problem}); relaunch to rerun it",
+                file=str(run.path),
+            )
+        raise UserError(f"run is {verdict.state}, not done; train it first", file=str(run.path))
     config = record.config
     protocol = config.evaluation
     modes = tuple(modes or protocol.modes)
@@ -265,7 +266,8 @@ def evaluate_run(
         "schema_version": EVAL_SCHEMA_VERSION,
         "run_id": record.run_id,
         "config_hash": record.config_hash,
-        "checkpoint_sha256": hashlib.sha256(run.final_checkpoint.read_bytes()).hexdigest(),
+        # the checkpoint the manifest binds (verified above): the policy loaded below
+        "checkpoint_sha256": verdict.final_checkpoint_sha256,
         "protocol_hash": protocol_hash(protocol),
         "protocol": protocol_dict(protocol),
         "modes": list(modes),
@@ -275,9 +277,14 @@ def evaluate_run(
     # Every mode draws from the same protocol stream; one hash covers the sequence.
     hashes = {out[m]["target_sequence_sha256"] for m in modes}
     out["target_sequence_sha256"] = hashes.pop() if len(hashes) == 1 else sorted(hashes)
-    atomic_write_bytes(run.eval_mcap, log.finish())
+    mcap = log.finish()
+    out["eval_mcap_sha256"] = hashlib.sha256(mcap).hexdigest()
+    atomic_write_bytes(run.output(run.eval_mcap), mcap)
     if frames:
-        _strip_png(frames, run.path / "eval_render.png")
+        _strip_png(frames, run.output(run.path / "eval_render.png"))
         out["render"] = "eval_render.png"
-    atomic_write_json(run.eval_json, out)
+    # sealed: run id, config hash, checkpoint and protocol hashes bind it to this run, and
+    # content_sha256 covers every metric (ablate.evaluate.binding.check_eval verifies)
+    out = seal(out)
+    atomic_write_json(run.output(run.eval_json), out)
     return out

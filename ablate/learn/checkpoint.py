@@ -6,14 +6,15 @@ so equal training gives equal bytes.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 import torch as th
 from safetensors.torch import load_file, save
 
-from ablate.io import atomic_write_bytes
+from ablate.io import atomic_write_bytes, sha256_file
+
+__all__ = ["save_checkpoint", "load_checkpoint", "sha256_file", "branch_keys"]
 
 
 def save_checkpoint(
@@ -28,14 +29,6 @@ def save_checkpoint(
 
 def load_checkpoint(path: Path) -> dict[str, th.Tensor]:
     return load_file(str(path))
-
-
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def branch_keys(state: dict[str, th.Tensor], branch: str) -> dict[str, th.Tensor]:

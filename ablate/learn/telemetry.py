@@ -27,12 +27,15 @@ deterministic given the record.
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
 
 from mcap.writer import CompressionType, Writer
+
+from ablate.io import fault_point, fsync_file
 
 TOPIC = "/train/iteration"
 SCHEMA_NAME = "ablate.TrainIteration"
@@ -44,7 +47,9 @@ class TelemetryWriter:
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115  closed in close()
+        # O_NOFOLLOW: a planted symbolic link must not make this write outside the run dir
+        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o644)
+        self._file: IO[bytes] = os.fdopen(fd, "wb")
         # small chunks: a killed process loses at most one chunk of messages
         self._writer = Writer(self._file, chunk_size=32 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="ablate")
@@ -75,12 +80,17 @@ class TelemetryWriter:
         self._writer.add_message(self._channel, log_time=now, data=data, publish_time=now)
 
     def close(self) -> None:
+        """Finish the file (its summary and footer), fsync it and its folder entry; idempotent."""
         if self._file.closed:
             return
         try:
             self._writer.finish()
+            self._file.flush()
+            os.fsync(self._file.fileno())
         finally:
             self._file.close()
+        fsync_file(self.path)
+        fault_point("telemetry.mcap")
 
     def __enter__(self) -> TelemetryWriter:
         return self

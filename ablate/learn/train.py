@@ -2,9 +2,12 @@
 
 Order of effects, so that nothing already written is lost: the record exists
 before this starts; ``status.json`` says ``running``; per iteration one telemetry
-message; periodic checkpoints; ``final.safetensors``; ``status.json`` ``done``.
+message; periodic checkpoints; ``final.safetensors``; the telemetry closed and fsynced;
+``status.json`` ``done`` with the manifest (record hash, sha256 of every artifact), last.
 Any exception (non-finite losses or parameters included) leaves ``failed`` with
-the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file.
+the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file;
+SystemExit and KeyboardInterrupt (the process stopped, not the run) leave ``running``,
+which reads as interrupted once the process is gone.
 """
 
 from __future__ import annotations
@@ -184,8 +187,8 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     th.distributions.Distribution.set_default_validate_args(False)
     iterations = config.budget.iterations
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
-    run.checkpoints.mkdir(parents=True, exist_ok=True)
-    telemetry = TelemetryWriter(run.telemetry)
+    run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
+    telemetry = TelemetryWriter(run.output(run.telemetry))
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
@@ -238,7 +241,15 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             env_steps=algo.num_timesteps,
             config_hash=record.config_hash,
         )
-        run.write_status("done", iteration=iterations, iterations=iterations, reason=None)
+        # done is written last: after the telemetry is closed and fsynced, with the sha256
+        # of every artifact, so a done run's files are complete whenever it says done.
+        telemetry.close()
+        run.write_done(record.config_hash, iteration=iterations, iterations=iterations, reason=None)
+    except (SystemExit, KeyboardInterrupt):
+        # The process is being stopped (Ctrl-C, a Ray driver gone), not the run failing:
+        # status stays running, the lock goes with the process, so the run reads as
+        # interrupted and the next launch resumes it.
+        raise
     except BaseException as exc:
         if isinstance(exc, TrainingFailed | UserError):
             reason = str(exc)
@@ -247,9 +258,9 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             reason = f"{type(exc).__name__}: {first}"
             if iteration >= 0:
                 reason = f"at iteration {iteration}: {reason}"
-        atomic_write_text(run.traceback, traceback.format_exc())
+        atomic_write_text(run.output(run.traceback), traceback.format_exc())
         run.write_status("failed", reason=reason)
-        if isinstance(exc, UserError | KeyboardInterrupt):
+        if isinstance(exc, UserError):
             raise
         raise TrainingFailed(reason) from exc
     finally:

@@ -18,9 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
+from ablate.evaluate.binding import verified_eval
 from ablate.evaluate.protocol import protocol_hash
 from ablate.io import RunDir
-from ablate.spec.loading import read_json_file
+from ablate.run.verify import state_of
 from ablate.spec.record import RunRecord, read_record
 
 MIN_RUNS_PER_ARM = 3
@@ -65,15 +66,6 @@ def _arm_label(value: Any) -> str:
     return value if isinstance(value, str) else json.dumps(value, sort_keys=True)
 
 
-def _read_json(path: Path) -> dict[str, Any] | None:
-    if not path.is_file():
-        return None
-    data = read_json_file(path)
-    if not isinstance(data, dict):
-        raise UserError("is not a JSON object", file=str(path))
-    return data
-
-
 def record_differences(a: RunRecord, b: RunRecord) -> list[str]:
     """Dotted paths where two records differ, by the spec's diff rule (``ablate diff``).
 
@@ -100,14 +92,21 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
     varied: set[str] = set()
     for d in dirs:
         run = RunDir(d)
-        rec = read_record(run.record)
+        rec = read_record(run.record)  # verifies the hash, and that the labels follow from it
         if rec.run is None or rec.run.varied is None:
             raise UserError(
                 "names no varied field (run.varied); it was not planned from a sweep",
                 file=str(run.record),
             )
+        # Every artifact is verified before use: a run that says done but whose files fail
+        # their hashes, and an eval.json not bound to this run, refuse the report.
+        verdict = state_of(run)
+        if verdict.state == "corrupt":
+            raise UserError(
+                f"does not verify: {verdict.problem}; relaunch the sweep to rerun it",
+                file=str(run.path),
+            )
         varied.add(rec.run.varied.path)
-        status = run.read_status() or {}
         runs.append(
             RunData(
                 run_id=rec.run.run_id,
@@ -116,8 +115,8 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
                 config=rec.config.model_dump(mode="json"),
                 seed=rec.config.seed,
                 arm=_arm_label(rec.run.varied.value),
-                state=status.get("state"),
-                eval=_read_json(run.eval_json),
+                state=verdict.state,
+                eval=verified_eval(run, verdict) if verdict.ok else None,
             )
         )
     if len(varied) != 1:

@@ -9,7 +9,9 @@ not written anywhere: it is whoever holds the run's OS file lock (``.run.lock``,
 - ``running`` with the lock free: its worker died (SIGKILL, reboot): *interrupted*;
   the next claim starts it again from scratch, which the trainer's determinism makes
   bit-identical to an uninterrupted run;
-- ``done`` is final: never claimed again, its files never touched again.
+- ``done`` is final once verified (:func:`ablate.run.verify.verify_done`: the manifest's
+  hashes match the files): never claimed again, its files never touched again. A ``done``
+  whose files fail verification is *corrupt*: not done, so the next claim reruns it.
 """
 
 from __future__ import annotations
@@ -24,8 +26,9 @@ from filelock import FileLock, Timeout
 
 from ablate.io import RunDir
 
-#: What a run looks like from disk. ``interrupted`` is ``running`` without a lock holder.
-DisplayState = Literal["planned", "running", "interrupted", "done", "failed", "missing"]
+#: What a run looks like from disk. ``interrupted`` is ``running`` without a lock holder;
+#: ``corrupt``: its files fail verification (see :mod:`ablate.run.verify`), so it is not done.
+DisplayState = Literal["planned", "running", "interrupted", "done", "failed", "corrupt", "missing"]
 
 
 def _file_lock(path: Path) -> FileLock:
@@ -61,15 +64,20 @@ def lock_is_held(run: RunDir) -> bool:
         return not got
 
 
+def display(run: RunDir, *, cached: bool = False) -> tuple[DisplayState, str | None]:
+    """(state, why) as a reader should see it: ``running`` split into alive and interrupted,
+    ``done`` verified (``corrupt`` with the reason otherwise). ``cached``: see verify_done."""
+    from ablate.run.verify import state_of
+
+    verdict = state_of(run, cached=cached)
+    if verdict.state == "running":
+        return ("running" if lock_is_held(run) else "interrupted"), None
+    return verdict.state, verdict.problem
+
+
 def display_state(run: RunDir) -> DisplayState:
-    """The run's state as a reader should see it: ``running`` split into alive and interrupted."""
-    status = run.read_status()
-    if status is None:
-        return "missing"
-    state = status.get("state", "planned")
-    if state == "running":
-        return "running" if lock_is_held(run) else "interrupted"
-    return state
+    """The state of :func:`display`."""
+    return display(run)[0]
 
 
 # Outputs of an attempt. A claimed run that is not done starts again from scratch, so
@@ -77,11 +85,16 @@ def display_state(run: RunDir) -> DisplayState:
 _ATTEMPT_OUTPUTS = ("telemetry.mcap", "checkpoints", "traceback.txt", "eval.json", "eval.mcap")
 
 
-def clear_attempt(run: RunDir) -> None:
-    """Remove what an unfinished attempt left (never called on a ``done`` run)."""
-    status = run.read_status()
-    if status is not None and status.get("state") == "done":
+def clear_attempt(run: RunDir, *, overwrite_done: bool = False) -> None:
+    """Remove what an unfinished attempt left; a verified done run only with ``overwrite_done``.
+
+    A symbolic link among the outputs is refused (UserError naming it), never followed.
+    """
+    from ablate.run.verify import verify_done
+
+    if not overwrite_done and verify_done(run).ok:
         raise RuntimeError(f"{run.path}: refusing to clear a done run")
+    run.check_links()
     for name in _ATTEMPT_OUTPUTS:
         target = run.path / name
         if target.is_dir():
@@ -97,6 +110,7 @@ def write_failure(run: RunDir, reason: str, traceback_text: str) -> None:
     from ablate.io import atomic_write_text
 
     atomic_write_text(
-        run.traceback, traceback_text if traceback_text.endswith("\n") else traceback_text + "\n"
+        run.output(run.traceback),
+        traceback_text if traceback_text.endswith("\n") else traceback_text + "\n",
     )
     run.write_status("failed", reason=reason)

@@ -6,10 +6,13 @@ Order of events, each a guarantee:
    field diff), a dirty git tree (exit 2, unless ``allow_dirty``; the records' provenance
    then says dirty);
 2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
-   run is frozen before any starts;
-3. run each run that is not done, at most ``workers`` at once; a run another launch
-   holds is waited for, never run twice; a failed run is left failed unless
-   ``retry_failed``;
+   run is frozen before any starts; a run whose record on disk does not verify (tampered,
+   another config, a link) fails alone, with one line, and nothing of it is written,
+   unless ``all_or_nothing`` refuses the whole launch for it;
+3. run each run that is not verified done (:func:`ablate.run.verify.verify_done`: a
+   ``done`` whose files fail their hashes is corrupt and rerun), at most ``workers`` at
+   once; a run another launch holds is waited for, never run twice; a failed run is left
+   failed unless ``retry_failed``;
 4. summarise: exit 0 when every run is done, 1 otherwise.
 """
 
@@ -19,7 +22,7 @@ import os
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
@@ -29,6 +32,7 @@ from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
 from ablate.run.progress import LiveView, SweepProgress, one_line, sweep_progress
+from ablate.run.verify import state_of
 from ablate.run.worker import RunOutcome
 
 Backend = Literal["local", "ray"]
@@ -57,6 +61,7 @@ class LaunchOptions:
     retry_failed: bool = False
     allow_dirty: bool = False
     quiet: bool = False
+    all_or_nothing: bool = False
 
 
 @dataclass
@@ -236,10 +241,40 @@ def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
     raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
 
 
+def refused_records(plan: Any, records: Path) -> dict[str, str]:
+    """Run id -> why, for each planned run whose files on disk cannot be trusted to run it.
+
+    A record that does not verify or is of another config, a symbolic link among the run's
+    files, an unreadable status beside a missing record: that run fails alone.
+    """
+    from ablate.io import BrokenFile
+    from ablate.spec.record import read_record
+
+    refused: dict[str, str] = {}
+    for r in plan.runs:
+        run = RunDir(records / plan.sweep.name / r.run_id)
+        try:
+            run.check_links()
+            if run.record.exists():
+                existing = read_record(run.record)
+                if existing.config_hash != r.config_hash:
+                    raise UserError(
+                        f"holds a record of another config (hash {existing.config_hash[:12]}, "
+                        f"planned {r.config_hash[:12]}); refusing to overwrite it",
+                        file=str(run.record),
+                    )
+            else:
+                run.read_status()
+        except (UserError, BrokenFile) as err:
+            refused[r.run_id] = str(err)
+    return refused
+
+
 def prepare(
     options: LaunchOptions, *, planned: Callable[[int], None] | None = None
-) -> tuple[str, list[RunDir]]:
-    """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order.
+) -> tuple[str, list[RunDir], dict[str, str]]:
+    """Plan, refuse, materialise. Returns the sweep name, its run directories in plan order,
+    and the runs refused for their files on disk (run id -> one line; nothing of them written).
 
     ``planned(n)`` is told, once the refusals have passed and before anything is written,
     how many runs may need a worker (to start workers, or to join a Ray cluster, early).
@@ -252,18 +287,24 @@ def prepare(
     )
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
+    refused = refused_records(plan, options.records)
+    if refused and options.all_or_nothing:
+        run_id, why = next(iter(refused.items()))
+        more = f" (and {len(refused) - 1} more runs)" if len(refused) > 1 else ""
+        raise UserError(f"{why}{more}; --all-or-nothing: nothing was launched")
     if planned is not None:
         root = options.records / sweep.name
         settled = {"done"} if options.retry_failed else {"done", "failed"}
-        states = [(RunDir(root / r.run_id).read_status() or {}).get("state") for r in plan.runs]
-        planned(sum(state not in settled for state in states))
+        states = [RunDir(root / r.run_id).read_status_lenient().get("state") for r in plan.runs]
+        planned(sum(state not in settled for state in states) - len(refused))
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.
     sweep_dir = options.records / sweep.name
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with FileLock(sweep_dir / ".materialize.lock"):
-        paths = sweep_mod.materialize(plan, options.records)
-    return sweep.name, [RunDir(Path(p)) for p in paths]
+        kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
+        sweep_mod.materialize(kept, options.records)
+    return sweep.name, [RunDir(sweep_dir / r.run_id) for r in plan.runs], refused
 
 
 def launch(options: LaunchOptions) -> LaunchSummary:
@@ -288,7 +329,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
         # Join the cluster before writing records: a wrong --address writes nothing.
         warm = lazy.open_if
     try:
-        sweep_name, runs = prepare(options, planned=warm)
+        sweep_name, runs, refused = prepare(options, planned=warm)
     except BaseException:
         pool.shutdown()
         raise
@@ -296,20 +337,32 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     try:
         with LiveView(quiet=options.quiet) as view:
             outcomes = schedule(
-                pool, runs, sweep_name, workers, view, retry_failed=options.retry_failed
+                pool,
+                [r for r in runs if r.path.name not in refused],
+                sweep_name,
+                workers,
+                view,
+                retry_failed=options.retry_failed,
             )
     finally:
         pool.shutdown()
+    outcomes.update(
+        {run_id: RunOutcome(run_id, "refused", reason=why) for run_id, why in refused.items()}
+    )
     summary.wall_s = time.monotonic() - started
     for run in runs:
-        status = run.read_status() or {}
         outcome = outcomes.get(run.path.name)
+        verdict = state_of(run)
+        state = "corrupt" if run.path.name in refused else verdict.state
+        reason = None
+        if state != "done":
+            reason = one_line((outcome.reason if outcome else None) or verdict.problem)
         summary.runs.append(
             RunSummary(
                 run_id=run.path.name,
-                state=status.get("state", "planned"),
+                state=state,
                 result=outcome.result if outcome else "already_done",
-                reason=one_line(status.get("reason")) if status.get("state") != "done" else None,
+                reason=reason,
                 train_seconds=outcome.train_seconds if outcome else None,
                 worker_seconds=outcome.worker_seconds if outcome else None,
             )
@@ -337,24 +390,20 @@ def schedule(
     """
     # Only runs that had failed before this launch are retried, and once: a run that
     # fails again here, or fails in a concurrent launch meanwhile, stays failed.
-    retry = {
-        r.path.name
-        for r in runs
-        if retry_failed and (r.read_status() or {}).get("state") == "failed"
-    }
+    verdicts = {r.path.name: state_of(r) for r in runs}
+    retry = {name for name, v in verdicts.items() if retry_failed and v.state == "failed"}
     pending: deque[RunDir] = deque()
     outcomes: dict[str, RunOutcome] = {}
     for run in runs:
-        state = (run.read_status() or {}).get("state")
-        if state == "done":
+        verdict = verdicts[run.path.name]
+        if verdict.state == "done":
             continue
-        if state == "failed" and run.path.name not in retry:
-            status = run.read_status() or {}
+        if verdict.state == "failed" and run.path.name not in retry:
             outcomes[run.path.name] = RunOutcome(
-                run.path.name, "already_failed", reason=status.get("reason")
+                run.path.name, "already_failed", reason=verdict.problem
             )
             continue
-        pending.append(run)
+        pending.append(run)  # planned, interrupted, corrupt (rerun from scratch), retried
     waiting: list[RunDir] = []
     last_refresh = last_wait_check = 0.0
     while pending or waiting or pool.in_flight():

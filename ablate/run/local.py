@@ -186,10 +186,12 @@ def journal_lost_worker(run: RunDir, how: str, log_tail: str) -> RunOutcome:
     with hold_run_lock(run) as claimed:
         if not claimed:  # it died before claiming, and another launch holds the run
             return RunOutcome(run_id, "busy")
-        status = run.read_status() or {}
-        state = status.get("state", "planned")
-        if state == "done":  # died after journalling done (while writing its outcome)
+        from ablate.run.verify import verify_done
+
+        if verify_done(run).ok:  # died after journalling done (while writing its outcome)
             return RunOutcome(run_id, "done")
+        status = run.read_status_lenient()
+        state = status.get("state", "planned")
         where = ""
         if state == "running" and status.get("iteration") is not None:
             where = f" at iteration {status.get('iteration')}/{status.get('iterations', '?')}"

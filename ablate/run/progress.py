@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ablate.io import RunDir
-from ablate.run.journal import DisplayState, display_state
+from ablate.run.journal import DisplayState, display
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,8 @@ class SweepProgress:
         return sum(r.state == state for r in self.runs)
 
     def to_json(self) -> dict[str, Any]:
-        counts = {s: self.count(s) for s in ("planned", "running", "interrupted", "done", "failed")}
+        states = ("planned", "running", "interrupted", "done", "failed", "corrupt")
+        counts = {s: self.count(s) for s in states}
         return {
             "sweep": self.sweep,
             "total": self.total,
@@ -83,8 +84,8 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
 
 
 def run_progress(run: RunDir) -> RunProgress:
-    status = run.read_status() or {}
-    state = display_state(run)
+    status = run.read_status_lenient()
+    state, why = display(run, cached=True)
     iterations, total = _totals(run)
     iterations = status.get("iterations") or iterations
     iteration = int(status.get("iteration") or 0)
@@ -102,7 +103,7 @@ def run_progress(run: RunDir) -> RunProgress:
         level=status.get("level"),
         env_steps=steps,
         env_steps_total=total,
-        reason=one_line(status.get("reason")) if state == "failed" else None,
+        reason=one_line(why) if state in ("failed", "corrupt") else None,
         attempt=status.get("attempt"),
     )
 
@@ -121,7 +122,7 @@ def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None
 
 
 def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
-    todo = [v for v in views if v.state in ("planned", "running", "interrupted")]
+    todo = [v for v in views if v.state in ("planned", "running", "interrupted", "corrupt")]
     if not todo:
         return 0.0
     running = [v for v in views if v.state == "running" and v.fps]
@@ -159,6 +160,7 @@ _STYLE = {
     "failed": "red",
     "running": "cyan",
     "interrupted": "yellow",
+    "corrupt": "magenta",
     "planned": "dim",
 }
 
@@ -185,16 +187,18 @@ def render_table(progress: SweepProgress) -> Any:
             "" if r.level is None else str(r.level),
         )
     reasons = [
-        Text.from_markup(f"[red]failed[/] {escape(r.run_id)}: {escape(r.reason or '')}")
+        Text.from_markup(
+            f"[{_STYLE[r.state]}]{r.state}[/] {escape(r.run_id)}: {escape(r.reason or '')}"
+        )
         for r in progress.runs
-        if r.state == "failed"
+        if r.state in ("failed", "corrupt")
     ]
     return Group(table, *reasons)
 
 
 def summary_line(progress: SweepProgress) -> str:
     parts = [f"{progress.count('done')}/{progress.total} done"]
-    for state in ("running", "failed", "interrupted"):
+    for state in ("running", "failed", "corrupt", "interrupted"):
         if progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
     if any(progress.count(s) for s in ("planned", "running", "interrupted")):

@@ -20,12 +20,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ablate.io import RunDir, atomic_write_json, atomic_write_text
+from ablate.errors import UserError
+from ablate.io import FAULT_ALSO_KILL, RunDir, atomic_write_json, atomic_write_text
 from ablate.run.journal import clear_attempt, hold_run_lock, write_failure
+from ablate.run.verify import state_of, verify_done
 
 #: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock.
 #: ``already_done``/``already_failed``: nothing to do (a failed run needs ``--retry-failed``).
-Result = Literal["done", "failed", "busy", "already_done", "already_failed"]
+#: ``refused``: its files on disk cannot be trusted (a tampered record, a link); not run.
+Result = Literal["done", "failed", "busy", "already_done", "already_failed", "refused"]
 
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -68,32 +71,35 @@ def execute_run(
 ) -> RunOutcome:
     """Run ``run_path`` unless it is done, failed (without ``retry_failed``) or held elsewhere.
 
-    A claimed run that is not done (planned, interrupted, or failed and retried) starts
-    from scratch: what an earlier attempt left is removed first. The trainer writes
+    A claimed run that is not verified done (planned, interrupted, corrupt, or failed and
+    retried) starts from scratch: what an earlier attempt left is removed first. A run
+    with a symbolic link among its files fails with one line naming it; nothing is written. The trainer writes
     ``running -> done|failed``; an exception it did not journal is journalled here.
     """
     run = RunDir(Path(run_path))
     run_id = run.path.name
     host, pid = socket.gethostname(), os.getpid()
+    try:
+        run.check_links()  # before the lock: its file too must not lead outside
+    except UserError as err:
+        return RunOutcome(run_id, "failed", reason=str(err), host=host, pid=pid)
     with hold_run_lock(run) as claimed:
         if not claimed:
             return RunOutcome(run_id, "busy", host=host, pid=pid)
-        status = run.read_status() or {}
-        state = status.get("state", "planned")
-        if state == "done":
+        # A done run is done only when its files verify; a corrupt one is rerun.
+        verdict = state_of(run)
+        if verdict.state == "done":
             return RunOutcome(run_id, "already_done", host=host, pid=pid)
-        if state == "failed" and not retry_failed:
-            return RunOutcome(
-                run_id, "already_failed", reason=status.get("reason"), host=host, pid=pid
-            )
+        if verdict.state == "failed" and not retry_failed:
+            return RunOutcome(run_id, "already_failed", reason=verdict.problem, host=host, pid=pid)
         with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
-            return _attempt(run, status, host, pid)
+            return _attempt(run, verdict.status or {}, host, pid)
 
 
 def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOutcome:
     """One attempt at a claimed run, from scratch; the caller holds the run's lock."""
     run_id = run.path.name
-    clear_attempt(run)
+    clear_attempt(run, overwrite_done=True)  # the caller found it not verified done
     started = time.time()
     run.write_status(
         "running",
@@ -111,16 +117,18 @@ def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOut
     except Exception as err:
         _journal_exception(run, err)
     seconds = time.time() - started
-    final = run.read_status() or {}
-    if final.get("state") == "done":
+    verdict = verify_done(run)
+    if verdict.ok:
         return RunOutcome(run_id, "done", train_seconds=seconds, host=host, pid=pid)
+    final = run.read_status_lenient()
     if final.get("state") != "failed":
         write_failure(
             run,
-            "the trainer returned without marking the run done",
+            "the trainer returned without a verified done run: "
+            + (verdict.problem or "it did not mark the run done"),
             "no exception was raised\n",
         )
-        final = run.read_status() or {}
+        final = run.read_status_lenient()
     return RunOutcome(
         run_id, "failed", reason=final.get("reason"), train_seconds=seconds, host=host, pid=pid
     )
@@ -128,12 +136,15 @@ def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOut
 
 def _journal_exception(run: RunDir, err: Exception) -> None:
     text = traceback.format_exc()
-    status = run.read_status() or {}
+    status = run.read_status_lenient()
     if status.get("state") == "failed":  # the trainer journalled it; keep its reason
         if not run.traceback.exists():
-            atomic_write_text(run.traceback, text)
+            atomic_write_text(run.output(run.traceback), text)
         return
-    reason = f"{type(err).__name__}: {err}".splitlines()[0][:500]
+    if isinstance(err, UserError):  # one line that names the file already
+        reason = str(err).splitlines()[0][:500]
+    else:
+        reason = f"{type(err).__name__}: {err}".splitlines()[0][:500]
     write_failure(run, reason, text)
 
 
@@ -146,7 +157,7 @@ def _output_to(log: Path) -> Iterator[None]:
     sys.stdout.flush()
     sys.stderr.flush()
     saved = os.dup(1), os.dup(2)
-    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)
     os.close(fd)
@@ -183,6 +194,7 @@ def serve(parent_pid: int | None) -> int:
     """
     if parent_pid is not None:
         _die_with_parent(parent_pid)
+        FAULT_ALSO_KILL.append(parent_pid)  # ABLATE_FAULT: a power cut takes the launcher too
     try:
         limit_threads()
         import torch
@@ -206,7 +218,7 @@ def serve(parent_pid: int | None) -> int:
         outcome = execute_run(
             Path(request["run_dir"]), retry_failed=request["retry_failed"], log_to_run_dir=True
         )
-        atomic_write_json(Path(request["outcome"]), outcome.to_json())
+        atomic_write_json(Path(request["outcome"]), outcome.to_json(), boundary="outcome")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,11 +39,25 @@ def _construct_mapping(
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
+#: Size bounds, checked before any parsing: a spec or sweep is a few KB; its expanded
+#: form (anchors and aliases followed) a few thousand values, a few levels deep.
+MAX_YAML_BYTES = 256 * 1024
+MAX_YAML_VALUES = 100_000
+MAX_YAML_DEPTH = 32
+MAX_JSON_BYTES = 256 << 20
+MAX_RECORD_BYTES = 4 << 20
 
-def read_text_file(path: Path, *, what: str = "file") -> str:
-    """The file's text, or a UserError saying why it cannot be had."""
+
+def read_text_file(path: Path, *, what: str = "file", limit: int | None = None) -> str:
+    """The file's text, or a UserError saying why it cannot be had (``limit``: most bytes)."""
     name = str(path)
     try:
+        if limit is not None:
+            size = path.stat().st_size
+            if size > limit:
+                raise UserError(
+                    f"is {size:,} bytes; a {what} is at most {limit:,} bytes", file=name
+                )
         data = path.read_bytes()
     except FileNotFoundError:
         raise UserError(f"no such {what}", file=name) from None
@@ -64,12 +78,25 @@ def read_text_file(path: Path, *, what: str = "file") -> str:
         ) from None
 
 
-def read_json_file(path: Path, *, what: str = "JSON file", hint: str = "") -> Any:
-    """Parse a JSON file, or a UserError naming the file and where the JSON breaks (``hint`` appended)."""
-    text = read_text_file(path, what=what)
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number ablate writes")
+
+
+def read_json_file(
+    path: Path, *, what: str = "JSON file", hint: str = "", limit: int = MAX_JSON_BYTES
+) -> Any:
+    """Parse a JSON file, or a UserError naming the file and where the JSON breaks (``hint`` appended).
+
+    NaN and Infinity are refused: ablate never writes them.
+    """
+    text = read_text_file(path, what=what, limit=limit)
     try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
+        return json.loads(text, parse_constant=_no_constant)
+    except ValueError as exc:
+        if not isinstance(exc, json.JSONDecodeError):
+            raise UserError(
+                f"is not valid JSON ({exc})" + (f"; {hint}" if hint else ""), file=str(path)
+            ) from None
         where = f"line {exc.lineno}, column {exc.colno}: {exc.msg}"
         raise UserError(
             f"is not valid JSON ({where})" + (f"; {hint}" if hint else ""), file=str(path)
@@ -78,9 +105,14 @@ def read_json_file(path: Path, *, what: str = "JSON file", hint: str = "") -> An
 
 def load_yaml(path: Path, *, what: str = "YAML file") -> dict[str, Any]:
     """Safe-load a YAML mapping. Empty files and non-mapping documents are refused."""
-    text = read_text_file(path, what=what)
+    text = read_text_file(path, what=what, limit=MAX_YAML_BYTES)
     try:
         data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise UserError(
+            f"nests too deep to read; a {what} is at most {MAX_YAML_DEPTH} levels deep",
+            file=str(path),
+        ) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
@@ -98,7 +130,36 @@ def load_yaml(path: Path, *, what: str = "YAML file") -> dict[str, Any]:
             f"top level is a {type(data).__name__}, expected a mapping of field: value",
             file=str(path),
         )
+    check_expanded_size(data, file=str(path), what=what)
     return data
+
+
+def check_expanded_size(data: Any, *, file: str, what: str) -> None:
+    """Refuse data whose expanded form (aliases followed) exceeds the bounds, before validation.
+
+    Walks at most ``MAX_YAML_VALUES`` values, so a billion-laughs document costs nothing.
+    """
+    count = 0
+    stack: list[tuple[Any, int]] = [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        count += 1
+        if count > MAX_YAML_VALUES:
+            raise UserError(
+                f"expands (anchors and aliases followed) to more than {MAX_YAML_VALUES:,} values; "
+                f"a {what} holds far fewer",
+                file=file,
+            )
+        if depth > MAX_YAML_DEPTH:
+            raise UserError(
+                f"nests more than {MAX_YAML_DEPTH} levels deep; a {what} needs far fewer",
+                file=file,
+            )
+        if isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values())
+            count += len(value)  # the keys
+        elif isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value)
 
 
 def dotted(loc: tuple[int | str, ...]) -> str:

@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ablate.errors import UserError
 from ablate.io import RunDir, atomic_write_text
-from ablate.spec.loading import load_spec, read_json_file, validate_model
+from ablate.spec.loading import MAX_RECORD_BYTES, load_spec, read_json_file, validate_model
 from ablate.spec.schema import RunConfig
 
 __all__ = [
@@ -250,12 +250,58 @@ def record_from_dict(data: Any, *, file: str) -> RunRecord:
             file=file,
             field="config_hash",
         )
-    return validate_model(RunRecord, data, file=file)
+    record: RunRecord = validate_model(RunRecord, data, file=file)
+    check_labels(record, data["config"], file=file)
+    return record
+
+
+def check_labels(record: RunRecord, config: dict[str, Any], *, file: str) -> None:
+    """The ``run`` section is outside the hash, so it must follow from the hashed config.
+
+    The varied value is the config's value at the varied path, and the run id is the one
+    the planner derives from sweep, value, ``config.seed`` and ``config_hash``. A label
+    that does not follow (a swapped arm, an edited id) is a UserError naming the field.
+    """
+    from ablate.spec.paths import get_path, parse_path
+
+    run = record.run
+    if run is None or run.varied is None:
+        return
+    try:
+        actual = get_path(config, parse_path(run.varied.path))
+    except (ValueError, KeyError, IndexError, TypeError):
+        raise UserError(
+            f"names {run.varied.path!r}, which is no field of config",
+            file=file,
+            field="run.varied.path",
+        ) from None
+    if canonical_json(actual) != canonical_json(run.varied.value):
+        raise UserError(
+            f"is {run.varied.value!r}, but config.{run.varied.path} is {actual!r}: the run's "
+            "label does not follow from its hashed config; refusing it",
+            file=file,
+            field="run.varied.value",
+        )
+    from ablate.spec.sweep import run_id_for
+
+    expected = run_id_for(run.sweep, run.varied.value, record.config.seed, record.config_hash)
+    if run.run_id != expected:
+        raise UserError(
+            f"is {run.run_id!r}, but sweep, varied value, config.seed and config_hash give "
+            f"{expected!r}; refusing it",
+            file=file,
+            field="run.run_id",
+        )
 
 
 def read_record(path: Path) -> RunRecord:
     """Read and verify a record; ``path`` is a run directory or a record.json."""
     path = Path(path)
     file = RunDir(path).record if path.is_dir() else path
-    data = read_json_file(file, what="record.json")
+    if file.is_symlink():
+        raise UserError(
+            "is a symbolic link; a record is read only from a regular file in its run directory",
+            file=str(file),
+        )
+    data = read_json_file(file, what="record.json", limit=MAX_RECORD_BYTES)
     return record_from_dict(data, file=str(file))

@@ -15,10 +15,12 @@ No torch here: this module is imported by plan, diff, lock, check and show.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Annotated, Literal
+import typing
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 BranchName = Literal["loco", "arm"]
 BRANCHES: tuple[BranchName, ...] = ("loco", "arm")
@@ -28,11 +30,60 @@ NonNegFloat = Annotated[float, Field(ge=0.0)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 UnitFloat = Annotated[float, Field(ge=0.0, le=1.0)]
 
+# Upper bounds of counts, sizes and durations: far above any real run, low enough that
+# nothing downstream overflows (a C int, a float to int) or allocates without end.
+MAX_ENVS = 65_536
+MAX_ITERATIONS = 10_000_000
+MAX_STEPS = 1_000_000
+MAX_SECONDS = 86_400.0  # one day of simulated time per episode
+MAX_LAYER = 65_536
+MAX_LEVELS = 256
+MAX_SEED = 2**32 - 1  # numpy's seeding takes 32 bits
+
+
+@functools.cache
+def _numeric_not_bool(annotation: Any) -> bool:
+    """Whether ``annotation`` holds int or float somewhere, and bool nowhere."""
+    seen: set[Any] = set()
+    stack = [annotation]
+    while stack:
+        t = stack.pop()
+        if t is bool:
+            return False
+        seen.add(t)
+        stack.extend(a for a in typing.get_args(t) if not isinstance(a, str | int | float | bool))
+    return int in seen or float in seen
+
+
+def _holds_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_holds_bool(v) for v in value)
+    if isinstance(value, dict):
+        return any(_holds_bool(v) for v in value.values())
+    return False
+
 
 class Frozen(BaseModel):
-    """Immutable, strict base: unknown fields are errors, instances are hashable values."""
+    """Immutable, strict base: unknown fields are errors, instances are hashable values.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    Every number is finite (NaN, inf and 1e309 are refused, in any field) and a boolean is
+    never taken for a number (YAML ``true`` is not the integer 1).
+    """
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_a_number(cls, value: Any, info: ValidationInfo) -> Any:
+        if _holds_bool(value) and info.field_name is not None:
+            field = cls.model_fields.get(info.field_name)
+            if field is not None and _numeric_not_bool(field.annotation):
+                raise ValueError(f"must be a number, not a boolean (got {value!r})")
+        return value
 
 
 Range = tuple[float, float]
@@ -91,8 +142,8 @@ class BranchGains(Frozen):
 class ControlSpec(Frozen):
     """PD position control around the nominal pose; MuJoCo position actuators do the PD."""
 
-    timestep: PositiveFloat | None = Field(None, description="physics timestep, s (resolved from the MJCF)")
-    decimation: PositiveInt | None = Field(None, description="physics substeps per policy step (resolved)")
+    timestep: PositiveFloat | None = Field(None, le=1.0, description="physics timestep, s (resolved from the MJCF)")
+    decimation: PositiveInt | None = Field(None, le=1000, description="physics substeps per policy step (resolved)")
     kp: BranchGains | None = Field(None, description="position gains per joint group, N m/rad (resolved)")
     kd: BranchGains | None = Field(None, description="damping per joint group, N m s/rad (resolved)")
     action_scale: float | None = Field(None, gt=0.0, description="rad per unit action, residual on nominal (resolved)")
@@ -155,8 +206,8 @@ class CurriculumLevel(Frozen):
     payload_kg: NonNegFloat = 0.0
     support: UnitFloat = Field(1.0, description="strength of the pelvis support, 0 (none) to 1")
     success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
-    min_reaches: int = Field(50, ge=0, description="reaches at this level before it may advance")
-    min_steps: int = Field(2000, ge=0, description="env steps (summed over envs) at this level before it may advance")
+    min_reaches: int = Field(50, ge=0, le=10**9, description="reaches at this level before it may advance")
+    min_steps: int = Field(2000, ge=0, le=10**12, description="env steps (summed over envs) at this level before it may advance")
     # eq. (1)'s other two conditions; the defaults are the evaluation protocol's
     displacement_threshold: NonNegFloat = Field(
         0.10,
@@ -164,6 +215,7 @@ class CurriculumLevel(Frozen):
     )
     timeout_steps: PositiveInt = Field(
         150,
+        le=MAX_STEPS,
         description="policy steps a target stays before it times out; a later reach is position-only",
     )
 
@@ -172,9 +224,11 @@ class CurriculumSpec(Frozen):
     schedule: Literal["paper_table1", "paper_s6u_40", "custom"] = Field(
         "paper_table1", description="named preset; custom: levels given in full"
     )
-    levels: tuple[CurriculumLevel, ...] | None = Field(None, description="resolved from the schedule when None")
-    start_level: int = Field(0, ge=0)
-    window: PositiveInt = Field(200, description="recent targets the reach rate is measured over")
+    levels: tuple[CurriculumLevel, ...] | None = Field(
+        None, max_length=MAX_LEVELS, description="resolved from the schedule when None"
+    )
+    start_level: int = Field(0, ge=0, lt=MAX_LEVELS)
+    window: PositiveInt = Field(200, le=MAX_STEPS, description="recent targets the reach rate is measured over")
 
 
 # --------------------------------------------------------------------------- observations, rewards, actions
@@ -248,7 +302,7 @@ class RewardSpec(Frozen):
 
 class BranchActions(Frozen):
     extra_unapplied: int = Field(
-        0, ge=0, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
+        0, ge=0, le=64, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
     )
 
 
@@ -261,7 +315,7 @@ class ActionSpec(Frozen):
 
 
 class NetworkSpec(Frozen):
-    hidden: tuple[PositiveInt, ...] = (256, 256)
+    hidden: tuple[Annotated[int, Field(gt=0, le=MAX_LAYER)], ...] = Field((256, 256), max_length=16)
     activation: Literal["elu", "tanh", "relu"] = "elu"
 
 
@@ -308,8 +362,8 @@ class PPOSpec(Frozen):
     clip_range: PositiveFloat = 0.2
     value_clip: PositiveFloat | None = Field(0.2, description="None: no value clipping")
     max_grad_norm: PositiveFloat | None = Field(0.5, description="None: no gradient clipping")
-    epochs: PositiveInt = 5
-    minibatch_size: PositiveInt = 4096
+    epochs: PositiveInt = Field(5, le=1000)
+    minibatch_size: PositiveInt = Field(4096, le=MAX_ENVS * 1024)
     vf_coef: NonNegFloat = 0.5
     ent_coef: float = 0.01
     ratio: Literal["joint", "per_branch"] = Field(
@@ -329,11 +383,13 @@ class PPOSpec(Frozen):
 
 
 class BudgetSpec(Frozen):
-    n_envs: PositiveInt = 2048
-    iterations: PositiveInt = 20000
-    rollout_steps: PositiveInt = 24
-    episode_length_s: PositiveFloat = 20.0
-    checkpoint_every: PositiveInt = Field(50, description="iterations between checkpoints")
+    n_envs: PositiveInt = Field(2048, le=MAX_ENVS)
+    iterations: PositiveInt = Field(20000, le=MAX_ITERATIONS)
+    rollout_steps: PositiveInt = Field(24, le=MAX_STEPS)
+    episode_length_s: PositiveFloat = Field(20.0, le=MAX_SECONDS)
+    checkpoint_every: PositiveInt = Field(
+        50, le=MAX_ITERATIONS, description="iterations between checkpoints"
+    )
 
 
 class BranchTransfer(Frozen):
@@ -356,11 +412,11 @@ class EvalProtocol(Frozen):
     min_target_distance: NonNegFloat = 0.12
     pos_threshold: PositiveFloat = 0.06
     displacement_threshold: NonNegFloat = 0.10
-    timeout_steps: PositiveInt = 150
-    n_envs: PositiveInt = 1
+    timeout_steps: PositiveInt = Field(150, le=MAX_STEPS)
+    n_envs: PositiveInt = Field(1, le=MAX_ENVS)
     deterministic: bool = True
-    seed: int = 42
-    steps_per_mode: PositiveInt = 3000
+    seed: int = Field(42, ge=0, le=MAX_SEED)
+    steps_per_mode: PositiveInt = Field(3000, le=MAX_ITERATIONS)
     modes: tuple[Literal["standing", "walking"], ...] = ("standing", "walking")
     walking_command: CommandRanges = CommandRanges(vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13))
     support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
@@ -487,7 +543,7 @@ class RunSpec(Frozen):
     budget: BudgetSpec = BudgetSpec()
     transfer: tuple[BranchTransfer, ...] = ()
     evaluation: EvalProtocol = EvalProtocol()
-    seed: int | None = Field(None, ge=0, description="None: unseeded (as the paper's runs); cannot launch")
+    seed: int | None = Field(None, ge=0, le=MAX_SEED, description="None: unseeded (as the paper's runs); cannot launch")
 
 
 # --------------------------------------------------------------------------- resolved-only fields

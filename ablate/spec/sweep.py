@@ -54,11 +54,17 @@ from ablate.spec.record import (
     write_record,
 )
 from ablate.spec.resolve import resolve
-from ablate.spec.schema import Frozen, RunSpec
+from ablate.spec.schema import MAX_SEED, Frozen, RunSpec
 
 # ``--budget none``: no budget overrides, even where the sweep names a default budget.
 NO_BUDGET = "none"
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+# A sweep name is a folder and the prefix of every run id (a folder too): both must fit
+# the file system's 255-byte names with room for the value, seed and hash.
+MAX_NAME = 100
+MAX_DESCRIPTION = 4000
+MAX_VALUES = 100  # varied values of one sweep
+MAX_SEEDS = 1000
 # Mappings whose keys are names (reward terms), where an override may add a key.
 NAME_KEYED: frozenset[str] = frozenset({"rewards.loco", "rewards.arm"})
 
@@ -67,9 +73,11 @@ class SweepFile(Frozen):
     """The sweep YAML as written."""
 
     name: str = Field(
-        pattern=NAME_PATTERN, description="names the records folder and prefixes run ids"
+        pattern=NAME_PATTERN,
+        max_length=MAX_NAME,
+        description="names the records folder and prefixes run ids",
     )
-    description: str | None = None
+    description: str | None = Field(None, max_length=MAX_DESCRIPTION)
     extends: str | None = Field(
         None, description="run-spec YAML the base starts from, relative to the sweep file"
     )
@@ -262,6 +270,12 @@ def load_sweep(path: Path) -> Sweep:
         )
     ((varied, values),) = sf.vary.items()
     _check_path_syntax(varied, file=file, field=f"vary.{varied}")
+    if len(values) > MAX_VALUES:
+        raise UserError(
+            f"has {len(values)} values; a sweep varies one field over at most {MAX_VALUES}",
+            file=file,
+            field=f"vary.{varied}",
+        )
     if len(values) < 2:
         raise UserError(
             f"needs two or more distinct values, got {len(values)}",
@@ -283,9 +297,9 @@ def load_sweep(path: Path) -> Sweep:
         seen[key] = i
 
     if isinstance(sf.seeds, int):
-        if sf.seeds < 1:
+        if not 1 <= sf.seeds <= MAX_SEEDS:
             raise UserError(
-                f"a seed count must be 1 or more, got {sf.seeds}", file=file, field="seeds"
+                f"a seed count must be 1 to {MAX_SEEDS}, got {sf.seeds}", file=file, field="seeds"
             )
         seeds = tuple(range(1, sf.seeds + 1))
     else:
@@ -363,10 +377,14 @@ def _check_seeds(seeds: Sequence[int], *, file: str, field: str) -> tuple[int, .
         raise UserError(
             "is empty; give one or more seeds, e.g. [1, 2, 3] or a count 3", file=file, field=field
         )
+    if len(seeds) > MAX_SEEDS:
+        raise UserError(f"has {len(seeds)} seeds; at most {MAX_SEEDS}", file=file, field=field)
     for i, s in enumerate(seeds):
-        if s < 0:
+        if not 0 <= s <= MAX_SEED:
             raise UserError(
-                f"seed {s} is negative; allowed: integers >= 0", file=file, field=f"{field}[{i}]"
+                f"seed {s} is out of range; allowed: integers 0 to {MAX_SEED}",
+                file=file,
+                field=f"{field}[{i}]",
             )
         if s in seeds[:i]:
             raise UserError(
@@ -424,8 +442,8 @@ def plan_sweep(
     """
     file = sweep.file
     if seeds is not None:
-        if seeds < 1:
-            raise UserError(f"must be 1 or more, got {seeds}", file="--seeds")
+        if not 1 <= seeds <= MAX_SEEDS:
+            raise UserError(f"must be 1 to {MAX_SEEDS}, got {seeds}", file="--seeds")
         seed_list = tuple(range(1, seeds + 1))
     else:
         seed_list = sweep.seeds

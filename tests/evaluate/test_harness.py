@@ -106,6 +106,7 @@ def test_eval_refuses_runs_without_a_policy(tmp_path):
     with pytest.raises(UserError, match="run is planned, not done; train it first"):
         evaluate_run(planned.path)
     done = make_run(tmp_path, "unified", 1, evaluated=False, telemetry=False)
+    done.final_checkpoint.unlink()  # marked done, its policy gone: not done
     with pytest.raises(UserError, match="final.safetensors: is missing"):
         evaluate_run(done.path)
     assert not done.eval_json.exists()

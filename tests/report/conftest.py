@@ -12,11 +12,13 @@ from typing import Any
 
 import pytest
 
+from ablate.evaluate.binding import seal
 from ablate.evaluate.protocol import protocol_hash
-from ablate.io import RunDir, atomic_write_json
+from ablate.io import RunDir, atomic_write_bytes, atomic_write_json, sha256_file
 from ablate.spec.record import RunInfo, Varied, make_record, write_record
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
+from ablate.spec.sweep import run_id_for
 
 SWEEP = "critic_only"
 ARMS = ("unified", "per_branch")
@@ -82,17 +84,18 @@ def make_run(
     for k, v in (spec_changes or {}).items():
         data.setdefault(k, {}).update(v) if isinstance(v, dict) else data.__setitem__(k, v)
     config = resolve(RunSpec.model_validate(data))
-    rid = run_id or f"{arm}-s{seed}"
-    rec = make_record(
-        config,
-        run=RunInfo(run_id=rid, sweep=SWEEP, varied=Varied(path="critic.topology", value=arm)),
+    rec = make_record(config)
+    rid = run_id or run_id_for(SWEEP, arm, seed, rec.config_hash)
+    rec = rec.model_copy(
+        update={
+            "run": RunInfo(
+                run_id=rid, sweep=SWEEP, varied=Varied(path="critic.topology", value=arm)
+            )
+        }
     )
     run = RunDir(root / SWEEP / rid)
     write_record(run.path, rec)
-    run.write_status(state, iteration=4, iterations=4)
-    if evaluated:
-        atomic_write_json(run.eval_json, eval_payload(config, standing or {}))
-    if telemetry:
+    if telemetry or state == "done":
         shift = 1.0 if arm == "per_branch" else 0.0
         write_telemetry(
             run.telemetry,
@@ -109,7 +112,28 @@ def make_run(
                 for i in range(6)
             ],
         )
+    if state == "done":  # a done run proves its files: a (fabricated) checkpoint, hashed
+        atomic_write_bytes(run.final_checkpoint, f"weights of {rid}".encode())
+        run.write_done(rec.config_hash, iteration=4, iterations=4)
+    else:
+        run.write_status(state, iteration=4, iterations=4)
+    if evaluated:
+        payload = eval_payload(config, standing or {})
+        payload |= {
+            "run_id": rid,
+            "config_hash": rec.config_hash,
+            "checkpoint_sha256": sha256_file(run.final_checkpoint)
+            if run.final_checkpoint.exists()
+            else None,
+        }
+        atomic_write_json(run.eval_json, seal(payload))
     return run
+
+
+def run_path(root: Path, arm: str, seed: int) -> Path:
+    """The run directory :func:`make_run` made for ``arm`` and ``seed`` (ids end in a hash)."""
+    (path,) = (root / SWEEP).glob(f"{SWEEP}-{arm}-s{seed}-*")
+    return path
 
 
 @pytest.fixture

@@ -7,10 +7,11 @@ import json
 import pytest
 
 from ablate.errors import UserError
+from ablate.evaluate.binding import seal
 from ablate.io import atomic_write_json
 from ablate.report.build import make_report
 from ablate.spec.schema import LOCO_REWARDS_DEFAULT
-from tests.report.conftest import SWEEP, make_run
+from tests.report.conftest import SWEEP, make_run, run_path
 
 
 def test_report_outputs_on_3v3(make_sweep):
@@ -65,7 +66,7 @@ def test_refuses_fewer_than_three_per_arm(make_sweep):
 def test_refuses_when_a_run_is_not_done_or_not_evaluated(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7]})
     make_run(tmp_path, "per_branch", 2, state="failed")
-    _refused(records, r"per_branch has 2 done .*not compared: .*s2 \(state failed\)")
+    _refused(records, r"per_branch has 2 done .*not compared: .*s2-\w{8} \(state failed\)")
 
 
 def test_refuses_unevaluated_run(make_sweep, tmp_path):
@@ -94,11 +95,11 @@ def test_refuses_different_budgets(make_sweep, tmp_path):
 
 def test_refuses_another_protocol(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    run = tmp_path / SWEEP / "per_branch-s2"
+    run = run_path(tmp_path, "per_branch", 2)
     data = json.loads((run / "eval.json").read_text())
     data["protocol_hash"] = "0" * 64
-    atomic_write_json(run / "eval.json", data)
-    _refused(records, r"eval\.json: was evaluated under protocol 000000000000, not the record's")
+    atomic_write_json(run / "eval.json", seal(data))
+    _refused(records, r"eval\.json: protocol_hash: is '0000000000000000', this run's is")
 
 
 def test_refuses_different_seed_sets(make_sweep, tmp_path):
@@ -120,7 +121,7 @@ def test_refuses_unknown_metric_and_missing_sweep(make_sweep):
 
 def test_refuses_tampered_record(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    rec = tmp_path / SWEEP / "unified-s0" / "record.json"
+    rec = run_path(tmp_path, "unified", 0) / "record.json"
     data = json.loads(rec.read_text())
     data["config"]["ppo"]["gamma"] = 0.9
     rec.write_text(json.dumps(data))
@@ -144,8 +145,8 @@ def test_holm_over_several_metrics_is_said(make_sweep):
 
 def test_refuses_different_target_sequences(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    run = tmp_path / SWEEP / "unified-s1"
+    run = run_path(tmp_path, "unified", 1)
     data = json.loads((run / "eval.json").read_text())
     data["target_sequence_sha256"] = "cd" * 32
-    atomic_write_json(run / "eval.json", data)
+    atomic_write_json(run / "eval.json", seal(data))  # a sealed eval of another sequence
     _refused(records, r"runs met 2 different target sequences under one protocol")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -14,13 +15,29 @@ from ablate.run.journal import clear_attempt, display_state, hold_run_lock, lock
 from ablate.run.progress import summary_line, sweep_progress
 
 
+@functools.cache
+def _record_json(iterations: int) -> str:
+    """A real (resolved, hashed) record of ``iterations`` x 4 envs x 25 steps."""
+    from ablate.spec.record import make_record, record_json
+    from ablate.spec.resolve import resolve
+    from ablate.spec.schema import RunSpec
+
+    budget = {"iterations": iterations, "n_envs": 4, "rollout_steps": 25}
+    spec = RunSpec.model_validate({"seed": 1, "budget": budget, "ppo": {"minibatch_size": 50}})
+    return record_json(make_record(resolve(spec)))
+
+
 def _run(tmp_path: Path, name: str, *, iterations: int = 10, **status: object) -> RunDir:
     run = RunDir(tmp_path / name)
     run.path.mkdir(parents=True)
-    config = {"budget": {"iterations": iterations, "n_envs": 4, "rollout_steps": 25}}
-    config["derived"] = {"total_env_steps": iterations * 100}
-    run.record.write_text(json.dumps({"config": config}))
-    if status:
+    run.record.write_text(_record_json(iterations))
+    if status.get("state") == "done":  # done proves its files: write some, hashed
+        run.checkpoints.mkdir()
+        run.final_checkpoint.write_bytes(b"weights")
+        run.telemetry.write_bytes(b"telemetry")
+        status.pop("state")
+        run.write_done(json.loads(_record_json(iterations))["config_hash"], **status)
+    elif status:
         run.write_status(**status)  # type: ignore[arg-type]
     return run
 
@@ -65,7 +82,12 @@ def test_clear_attempt_removes_partial_outputs_and_refuses_done_runs(tmp_path: P
     (run.path / ".status.json.abc.tmp").write_bytes(b"cut off")
     clear_attempt(run)
     assert sorted(p.name for p in run.path.iterdir()) == ["record.json", "status.json"]
-    run.write_status("done")
+    run.write_status("done")  # says done, proves nothing (no manifest, no files): not done
+    clear_attempt(run)
+    run.checkpoints.mkdir()
+    run.final_checkpoint.write_bytes(b"weights")
+    run.telemetry.write_bytes(b"telemetry")
+    run.write_done(json.loads(_record_json(10))["config_hash"])
     with pytest.raises(RuntimeError, match="refusing to clear a done run"):
         clear_attempt(run)
 

@@ -149,11 +149,6 @@ def test_paper_s6u_40_matches_the_paper_text() -> None:
             "robot.nominal_qpos.right_wrist",
             "not a controlled or held joint",
         ),
-        (
-            {"robot": {"nominal_qpos": {"right_knee": float("nan")}}},
-            "robot.nominal_qpos.right_knee",
-            "not finite",
-        ),
     ],
 )
 def test_resolution_refuses_names_that_do_not_exist(data: dict, field: str, needle: str) -> None:
@@ -161,6 +156,13 @@ def test_resolution_refuses_names_that_do_not_exist(data: dict, field: str, need
         resolve(RunSpec.model_validate(data))
     assert exc.value.field == field
     assert needle in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_the_schema_refuses_a_non_finite_number_before_resolution() -> None:
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="finite number"):
+        RunSpec.model_validate({"robot": {"nominal_qpos": {"right_knee": float("nan")}}})
 
 
 def test_g1_without_a_model_path_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -101,11 +101,11 @@ BAD = [
     ),
     (
         "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 0\n",
-        r"seeds: a seed count must be 1 or more",
+        r"seeds: a seed count must be 1 to 1000",
     ),
     (
         "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [-1]\n",
-        r"seeds: input should be|seeds\[0\]: seed -1 is negative",
+        r"seeds: input should be|seeds\[0\]: seed -1 is out of range",
     ),
     ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\n", r"seeds: field required"),
     (
@@ -179,7 +179,7 @@ def test_bad_overrides_at_plan_time(tmp_path: Path) -> None:
         plan_sweep(sweep, sets=["critic.topology=unified"])
     with pytest.raises(UserError, match=r"--budget: no budget named 'big'.*allowed: smoke"):
         plan_sweep(sweep, budget="big")
-    with pytest.raises(UserError, match=r"--seeds: must be 1 or more"):
+    with pytest.raises(UserError, match=r"--seeds: must be 1 to 1000"):
         plan_sweep(sweep, seeds=0)
     with pytest.raises(UserError, match=r"rewards\.loco\.speed: unknown loco reward term"):
         plan_sweep(sweep, sets=["rewards.loco.speed=1.0"])

@@ -1,0 +1,70 @@
+# Adversarial inputs, run as a user runs them (the CLI), each with the exit code it must
+# give, a fragment of the one line it must print (stderr for exit 2, stdout otherwise),
+# and nothing changed under the case's folder (a tree snapshot before and after).
+#
+# Placeholders: $SWEEP a small valid sweep (sweep: merges into it, generate: rewrites it),
+# $RECORDS a records dir holding a fabricated, verified sweep critic_only (3 + 3 done and
+# evaluated runs), $RUN one of its runs, $OTHER a run of the other arm, $TMP the case folder.
+# setup: names a tamper of tests/integrity/test_corpus.py applied before the snapshot.
+
+cases:
+  # ---------------------------------------------------------------- numbers via --set
+  - {name: nan via --set, args: [plan, $SWEEP, --set, ppo.clip_range=.nan, --records, $RECORDS], exit: 2, message: "ppo.clip_range: input should be a finite number"}
+  - {name: inf via --set, args: [plan, $SWEEP, --set, optimizer.learning_rate=.inf, --records, $RECORDS], exit: 2, message: "optimizer.learning_rate: input should be a finite number"}
+  - {name: 1e309 via --set, args: [plan, $SWEEP, --set, support.height_stiffness=1e309, --records, $RECORDS], exit: 2, message: "support.height_stiffness: input should be a finite number"}
+  - {name: gamma nan via --set, args: [plan, $SWEEP, --set, ppo.gamma=.nan, --records, $RECORDS], exit: 2, message: "ppo.gamma: input should be a finite number"}
+  - {name: 1e308 duration, args: [plan, $SWEEP, --set, budget.episode_length_s=1e308, --records, $RECORDS], exit: 2, message: "budget.episode_length_s: input should be less than or equal to 86400"}
+  - {name: iterations 1e29, args: [plan, $SWEEP, --set, budget.iterations=1e29, --records, $RECORDS], exit: 2, message: "budget.iterations: input should be a valid integer"}
+  - {name: iterations beyond bound, args: [plan, $SWEEP, --set, budget.iterations=100000000000, --records, $RECORDS], exit: 2, message: "budget.iterations: input should be less than or equal to 10000000"}
+  - {name: n_envs 99999999999999, args: [plan, $SWEEP, --set, budget.n_envs=99999999999999, --records, $RECORDS], exit: 2, message: "budget.n_envs: input should be less than or equal to 65536"}
+  - {name: n_envs true, args: [plan, $SWEEP, --set, budget.n_envs=true, --records, $RECORDS], exit: 2, message: "budget.n_envs: must be a number, not a boolean"}
+  - {name: rollout_steps beyond bound, args: [plan, $SWEEP, --set, budget.rollout_steps=10000000, --records, $RECORDS], exit: 2, message: "budget.rollout_steps: input should be less than or equal to 1000000"}
+  - {name: minibatch beyond bound, args: [plan, $SWEEP, --set, ppo.minibatch_size=1000000000000, --records, $RECORDS], exit: 2, message: "ppo.minibatch_size: input should be less than or equal to"}
+  - {name: epochs beyond bound, args: [plan, $SWEEP, --set, ppo.epochs=100000, --records, $RECORDS], exit: 2, message: "ppo.epochs: input should be less than or equal to 1000"}
+  - {name: hidden layer beyond bound, args: [plan, $SWEEP, --set, "actor.network.hidden=[256, 100000000]", --records, $RECORDS], exit: 2, message: "actor.network.hidden: input should be less than or equal to 65536"}
+  - {name: timeout steps beyond bound, args: [plan, $SWEEP, --set, evaluation.timeout_steps=1000000000, --records, $RECORDS], exit: 2, message: "evaluation.timeout_steps: input should be less than or equal to 1000000"}
+  - {name: eval steps 1e12, args: [plan, $SWEEP, --set, evaluation.steps_per_mode=1000000000000, --records, $RECORDS], exit: 2, message: "evaluation.steps_per_mode: input should be less than or equal to 10000000"}
+  - {name: negative eval seed, args: [plan, $SWEEP, --set, evaluation.seed=-1, --records, $RECORDS], exit: 2, message: "evaluation.seed: input should be greater than or equal to 0"}
+  - {name: bool reward weight via --set, args: [plan, $SWEEP, --set, rewards.loco.vx=true, --records, $RECORDS], exit: 2, message: "must be a number, not a boolean"}
+  - {name: --seeds huge, args: [plan, $SWEEP, --seeds, "100000000", --records, $RECORDS], exit: 2, message: "--seeds: must be 1 to 1000"}
+
+  # ---------------------------------------------------------------- numbers in YAML
+  - {name: yaml true as int, sweep: {base: {budget: {iterations: true}}}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "base.budget.iterations: must be a number, not a boolean"}
+  - {name: yaml nan, sweep: {base: {ppo: {clip_range: .nan}}}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "base.ppo.clip_range: input should be a finite number"}
+  - {name: yaml inf reward, sweep: {base: {rewards: {arm: {distance: .inf}}}}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "base.rewards.arm.distance: input should be a finite number"}
+  - {name: yaml 1e309 level threshold, sweep: {base: {curriculum: {schedule: custom, levels: [{pos_threshold: 1.0e+309}]}}}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "input should be a finite number"}
+  - {name: yaml 1e308 duration, sweep: {base: {budget: {episode_length_s: 1.0e+308}}}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "base.budget.episode_length_s: input should be less than or equal to 86400"}
+  - {name: yaml bool in seeds, sweep: {seeds: [true, 2]}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "seeds: must be a number, not a boolean"}
+  - {name: seed beyond 32 bits, sweep: {seeds: [1099511627776]}, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "seeds[0]: seed 1099511627776 is out of range"}
+  - {name: too many curriculum levels, generate: many_levels, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "base.curriculum.levels: tuple should have at most 256 items"}
+
+  # ---------------------------------------------------------------- sizes and names
+  - {name: 50 MB yaml refused by size, generate: big_yaml, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "a sweep YAML file is at most 262,144 bytes"}
+  - {name: anchors that expand, generate: anchor_bomb, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "expands (anchors and aliases followed) to more than 100,000 values"}
+  - {name: nesting too deep, generate: deep_nesting, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "nests more than 32 levels deep"}
+  - {name: 50 KB description, generate: long_description, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "description: string should have at most 4000 characters"}
+  - {name: sweep name too long for the file system, generate: long_name, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "name: string should have at most 100 characters"}
+  - {name: sweep name too long at launch, generate: long_name, args: [launch, $SWEEP, --records, $RECORDS, --allow-dirty], exit: 2, message: "name: string should have at most 100 characters"}
+  - {name: too many values, generate: many_values, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "has 101 values; a sweep varies one field over at most 100"}
+
+  # ---------------------------------------------------------------- broken status.json / eval.json
+  - {name: truncated status.json (report), setup: truncate_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a readable status.json"}
+  - {name: truncated status.json (status), setup: truncate_status, args: [status, critic_only, --records, $RECORDS], exit: 0, message: "corrupt"}
+  - {name: non-object status.json, setup: list_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a JSON object (got list)"}
+  - {name: string iteration in status.json, setup: string_iteration, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: iteration: is 'three'"}
+  - {name: NaN in status.json, setup: nan_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a readable status.json (NaN is not a number JSON allows)"}
+  - {name: NaN metric in eval.json, setup: nan_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: is not a readable eval.json (NaN is not a number JSON allows)"}
+  - {name: string metric in eval.json, setup: string_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: standing.validated_reach_rate: is 'high'; allowed: a number or null"}
+  - {name: non-object eval.json, setup: list_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: is not a JSON object (got list)"}
+  - {name: truncated eval.json, setup: truncate_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: is not a readable eval.json"}
+
+  # ---------------------------------------------------------------- paths
+  - {name: eval through .. out of the records dir, setup: outside_run, args: [eval, $RUN/../../../outside/x, --records, $RECORDS], exit: 2, message: "contains '..'"}
+  - {name: record.json symlinked from outside (check), setup: record_symlink, args: [check, --sweeps-dir, $TMP/empty, --records, $RECORDS], exit: 1, message: "record.json: is a symbolic link"}
+  - {name: record.json symlinked from outside (report), setup: record_symlink, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "record.json: is a symbolic link"}
+  - {name: dangling telemetry symlink (train), setup: dangling_telemetry, args: [train, $RUN], exit: 2, message: "telemetry.mcap: is a symbolic link (to"}
+  - {name: checkpoints symlink (train), setup: checkpoints_symlink, args: [train, $RUN], exit: 2, message: "checkpoints: is a symbolic link (to"}
+  - {name: eval.json symlink (eval), setup: eval_symlink, args: [eval, $RUN, --records, $RECORDS], exit: 2, message: "eval.json: is a symbolic link"}
+
+  # ---------------------------------------------------------------- train on a run someone holds or finished
+  - {name: train a done run, args: [train, $RUN], exit: 2, message: "is done and its files verify; nothing to train. `ablate train --force`"}
