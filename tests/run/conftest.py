@@ -19,8 +19,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import pytest
-
 REPO = Path(__file__).resolve().parents[2]
 SWEEP = REPO / "sweeps" / "critic_only.yaml"
 SMOKE = ["--budget", "smoke", "--seeds", "1"]
@@ -179,18 +177,3 @@ def started_training(run: Path) -> bool:
 
 def kill(pid: int) -> None:
     os.kill(pid, signal.SIGKILL)
-
-
-@pytest.fixture(scope="session")
-def reference(
-    tmp_path_factory: pytest.TempPathFactory,
-) -> tuple[Path, subprocess.CompletedProcess[str]]:
-    """One uninterrupted launch of the smoke sweep: what every interrupted one must equal.
-
-    One worker trains both runs, the second in a reused process; the tests compare them
-    with runs trained in fresh processes, on the local pool and on Ray.
-    """
-    records = tmp_path_factory.mktemp("reference")
-    result = launch_smoke(records, "--workers", "1")
-    assert result.returncode == 0, result.stdout + result.stderr
-    return records, result

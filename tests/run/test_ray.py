@@ -41,3 +41,55 @@ def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path:
         f"ablate: error: --address 127.0.0.1:{port}: no Ray cluster answers"
     )
     assert not records.exists()
+
+
+def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resumes(
+    reference, tmp_path: Path
+) -> None:
+    """A real local Ray instance, its driver SIGKILLed mid-run: the run is interrupted, not failed."""
+    from ablate.io import RunDir
+    from ablate.run.journal import lock_is_held
+    from tests.run.conftest import (
+        SMOKE,
+        SWEEP,
+        ablate,
+        by_value,
+        kill,
+        start_ablate,
+        started_training,
+        wait_for,
+    )
+
+    records = tmp_path / "records"
+    driver = start_ablate(
+        "launch",
+        SWEEP,
+        *SMOKE,
+        "--backend",
+        "ray",
+        "--workers",
+        "1",
+        "--records",
+        records,
+        "--allow-dirty",
+        "--json",
+        log=tmp_path / "launch.log",
+    )
+    wait_for(lambda: (records / "critic_only").is_dir() and len(run_dirs(records)) == 2, "records")
+    victim = by_value(records)["unified"]  # one worker: plan order, unified first
+    wait_for(lambda: started_training(victim), "the first run to start training in a Ray task")
+    kill(driver.pid)
+    driver.wait()
+    # Ray's processes share the driver's fate; the task's process goes, and its lock with it.
+    wait_for(lambda: not lock_is_held(RunDir(victim)), "the Ray worker to go", timeout=60)
+    shown = launch_json(ablate("status", SWEEP, "--records", records, "--json"))
+    states = {r["run_id"]: (r["state"], r["reason"]) for r in shown["runs"]}
+    assert states[victim.name] == ("interrupted", None), states
+    assert status(victim)["state"] == "running" and "SystemExit" not in str(status(victim))
+
+    resumed = launch_smoke(records, "--backend", "ray", "--workers", "2", "--json")
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    assert launch_json(resumed)["done"] == 2
+    local = run_dirs(reference[0])
+    for run_id, run in run_dirs(records).items():
+        assert_same_training(run, local[run_id])
