@@ -100,7 +100,7 @@ def test_spawned_targets_are_the_candidates(config):
 def test_eval_refuses_runs_without_a_policy(tmp_path):
     from ablate.errors import UserError
     from ablate.evaluate.harness import evaluate_run
-    from tests.report.conftest import make_run
+    from tests.report.helpers import make_run
 
     planned = make_run(tmp_path, "unified", 0, state="planned", evaluated=False, telemetry=False)
     with pytest.raises(UserError, match="run is planned, not done; train it first"):
@@ -111,15 +111,10 @@ def test_eval_refuses_runs_without_a_policy(tmp_path):
     assert not done.eval_json.exists()
 
 
-def test_g1_protocol_evaluation_accounts_like_the_env():
-    from pathlib import Path
-
-    g1 = Path(__file__).resolve().parents[2].parent / "shared/robots/unitree_g1_23dof/g1_23dof.xml"
-    if not g1.is_file():
-        pytest.skip(f"G1 model not at {g1}")
+def test_g1_protocol_evaluation_accounts_like_the_env(g1_mjcf):
     spec = {
         "seed": 0,
-        "robot": {"name": "unitree_g1_23dof", "mjcf": str(g1)},
+        "robot": {"name": "unitree_g1_23dof", "mjcf": str(g1_mjcf)},
         "budget": {"n_envs": 8},
         "ppo": {"minibatch_size": 64},
         "evaluation": {"steps_per_mode": 160, "support": 1.0},

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from .conftest import G1_MJCF, REPO
+from tests.helpers import REPO
 
 SMOKE = {
     "budget": {"n_envs": 8, "rollout_steps": 16, "iterations": 2, "checkpoint_every": 2},
@@ -27,9 +27,9 @@ def ablate(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_train_from_spec_on_g1(tmp_path: Path) -> None:
+def test_train_from_spec_on_g1(tmp_path: Path, g1_mjcf: Path) -> None:
     spec = tmp_path / "g1.yaml"
-    robot = {"name": "unitree_g1_23dof", "mjcf": str(G1_MJCF)}
+    robot = {"name": "unitree_g1_23dof", "mjcf": str(g1_mjcf)}
     spec.write_text(yaml.safe_dump({**SMOKE, "robot": robot, "seed": 3}))
     out = tmp_path / "run"
     result = ablate("train", str(spec), "--out", str(out))

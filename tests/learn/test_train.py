@@ -16,8 +16,7 @@ from ablate.learn.policy import load_policy
 from ablate.learn.telemetry import NONDETERMINISTIC_KEYS, read_telemetry
 from ablate.learn.train import TrainingFailed, build_learner, train_run
 from ablate.spec.record import make_record, read_record, write_record
-
-from .conftest import g1_sets, smoke_runs
+from tests.learn.helpers import g1_sets, smoke_runs
 
 
 def _values(run_dir: Path) -> list[dict[str, float]]:
@@ -68,7 +67,7 @@ def test_smoke_training_humanoid_both_topologies(tmp_path: Path) -> None:
         ) == sorted(critics)
 
 
-def test_smoke_training_g1(tmp_path: Path) -> None:
+def test_smoke_training_g1(tmp_path: Path, g1_mjcf: Path) -> None:
     runs = smoke_runs(tmp_path, *g1_sets())
     train_run(runs["per_branch"])
     _check_done(runs["per_branch"])

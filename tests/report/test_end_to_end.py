@@ -10,15 +10,14 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from ablate.evaluate.harness import evaluate_run
 from ablate.report.build import make_report
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+from tests.helpers import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 SWEEP_FILE = REPO / "sweeps" / "critic_only.yaml"
 
 

@@ -10,7 +10,7 @@ from ablate.errors import UserError
 from ablate.io import atomic_write_json
 from ablate.report.build import make_report
 from ablate.spec.schema import LOCO_REWARDS_DEFAULT
-from tests.report.conftest import SWEEP, make_run
+from tests.report.helpers import SWEEP, make_run
 
 
 def test_report_outputs_on_3v3(make_sweep):

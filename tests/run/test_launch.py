@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
-from tests.run.conftest import (
+from tests.run.helpers import (
     REPO,
     SMOKE,
     SWEEP,
@@ -269,7 +269,7 @@ def test_dirty_tree_refuses_unless_allowed_and_then_the_records_say_so(tmp_path:
 
     # --allow-dirty launches, and every record says it came from a dirty tree.
     allowed = ablate(*args, "--allow-dirty", "--set", "budget.iterations=1", cwd=checkout, env=env)
-    assert allowed.returncode in (0, 1), allowed.stderr
+    assert allowed.returncode == 0, allowed.stdout + allowed.stderr
     from ablate.spec.record import read_record
 
     runs = run_dirs(records)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.run.conftest import assert_same_training, launch_json, launch_smoke, run_dirs, status
+from tests.run.helpers import assert_same_training, launch_json, launch_smoke, run_dirs, status
 
 
 def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_path: Path) -> None:

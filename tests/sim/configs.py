@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from ablate.spec.schema import RunConfig, RunSpec
+from tests.helpers import require_g1
 
-REPO = Path(__file__).resolve().parents[2]
-G1_MJCF = REPO.parent / "shared" / "robots" / "unitree_g1_23dof" / "g1_23dof.xml"
 ROBOTS = ("humanoid", "unitree_g1_23dof")
 
 
@@ -23,7 +21,7 @@ def _spec_dict(robot: str, overrides: dict[str, Any]) -> dict[str, Any]:
         "task": {"stagger_episodes": False},
     }
     if robot == "unitree_g1_23dof":
-        data["robot"]["mjcf"] = str(G1_MJCF)
+        data["robot"]["mjcf"] = str(require_g1())  # skips the calling test where it is absent
     for dotted, value in overrides.items():
         node = data
         *path, last = dotted.split(".")

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from tests.sim.configs import G1_MJCF, ROBOTS
+from tests.helpers import require_g1
+from tests.sim.configs import ROBOTS
 
 
 @pytest.fixture(params=ROBOTS)
 def robot(request: pytest.FixtureRequest) -> str:
-    if request.param == "unitree_g1_23dof" and not G1_MJCF.is_file():
-        pytest.skip(f"G1 MJCF absent at {G1_MJCF}")
+    if request.param == "unitree_g1_23dof":
+        require_g1()
     return str(request.param)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 from ablate.sim.bench import bench_env
-from tests.sim.configs import G1_MJCF, REPO, make_config
+from tests.helpers import REPO
+from tests.sim.configs import make_config
 
 
 def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
@@ -20,7 +22,7 @@ def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
     assert (out["n_envs"], out["n_threads"], out["robot"]) == (4, 1, "humanoid")
 
 
-def test_bench_env_cli_prints_json_for_either_robot() -> None:
+def test_bench_env_cli_prints_json_for_either_robot(g1_mjcf: Path) -> None:
     proc = subprocess.run(
         [
             sys.executable,
@@ -31,7 +33,7 @@ def test_bench_env_cli_prints_json_for_either_robot() -> None:
             "--robot",
             "unitree_g1_23dof",
             "--mjcf",
-            str(G1_MJCF),
+            str(g1_mjcf),
             "--n-envs",
             "2",
             "--steps",

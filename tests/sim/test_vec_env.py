@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -49,7 +51,7 @@ def test_the_two_arms_of_a_seed_see_the_same_states_and_targets() -> None:
         assert a.tobytes() == b.tobytes()
 
 
-def test_is_an_sb3_vec_env_with_the_record_dims() -> None:
+def test_is_an_sb3_vec_env_with_the_record_dims(g1_mjcf: Path) -> None:
     config = make_config("unitree_g1_23dof", **{"actions.arm.extra_unapplied": 7})
     env = LocoManipVecEnv(config, seed=0)
     assert isinstance(env, VecEnv)

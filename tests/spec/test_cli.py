@@ -9,15 +9,14 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-from tests.spec.conftest import G1_MJCF, REPO, SMALL_SWEEP, write
+from tests.helpers import REPO, g1_mjcf_path
+from tests.spec.helpers import SMALL_SWEEP, write
 
 
 def ablate(
     *args: str, cwd: Path = REPO, importtime: bool = False
 ) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, ABLATE_G1_MJCF=str(G1_MJCF))
+    env = dict(os.environ, ABLATE_G1_MJCF=str(g1_mjcf_path()))
     flags = ["-X", "importtime"] if importtime else []
     return subprocess.run(
         [sys.executable, *flags, "-m", "ablate", *args],
@@ -37,20 +36,18 @@ def imported_modules(stderr: str) -> set[str]:
     return out
 
 
-def test_plan_diff_lock_check_show_never_import_torch_or_ray(tmp_path: Path) -> None:
-    if not G1_MJCF.exists():
-        pytest.skip(f"G1 model not found at {G1_MJCF}")
+def test_plan_diff_lock_check_show_never_import_torch_or_ray(tmp_path: Path, g1_mjcf: Path) -> None:
     sweep = write(tmp_path / "tiny.yaml", SMALL_SWEEP)
     records = tmp_path / "records"
-    runs = [
-        ("plan", str(sweep), "--records", str(records), "--json"),
-        ("lock", str(sweep)),
-        ("check", str(sweep), "--records", str(records)),
-        ("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml"),
+    runs = [  # (arguments, exit code): the paper's two sweeps differ in many fields, so refused
+        (("plan", str(sweep), "--records", str(records), "--json"), 0),
+        (("lock", str(sweep)), 0),
+        (("check", str(sweep), "--records", str(records)), 0),
+        (("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml"), 1),
     ]
-    for args in runs:
+    for args, code in runs:
         result = ablate(*args, importtime=True)
-        assert result.returncode in (0, 1), (args, result.stderr[-2000:])
+        assert result.returncode == code, (args, result.stderr[-2000:])
         mods = imported_modules(result.stderr)
         assert "ablate.spec.schema" in mods  # the probe works
         heavy = sorted(m for m in mods if m.split(".")[0] in ("torch", "ray"))
@@ -150,9 +147,7 @@ def test_unknown_nominal_joint_is_one_line_exit_2(tmp_path: Path) -> None:
     )
 
 
-def test_paper_diff_cli_names_the_confounds() -> None:
-    if not G1_MJCF.exists():
-        pytest.skip(f"G1 model not found at {G1_MJCF}")
+def test_paper_diff_cli_names_the_confounds(g1_mjcf: Path) -> None:
     result = ablate("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml")
     assert result.returncode == 1
     first = result.stdout.splitlines()[0]

@@ -16,7 +16,7 @@ from ablate.spec.record import make_record, provenance, write_record
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.spec.conftest import SMALL_SWEEP, SWEEPS, write
+from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
 
 PROV = provenance()
 

@@ -13,7 +13,7 @@ from ablate.spec import curricula
 from ablate.spec.lock import check_locks, default_locked_sweeps, lock_path_for, lock_sweep
 from ablate.spec.record import write_record
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.spec.conftest import SMALL_SWEEP, SWEEPS, write
+from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.spec.record import read_record
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep, run_id_for
-from tests.spec.conftest import SMALL_SWEEP, SWEEPS, write
+from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
 
 
 def sweep_file(tmp_path: Path, text: str = SMALL_SWEEP) -> Path:

@@ -1,0 +1,25 @@
+"""Smoke-budget records of the critic_only sweep, for training tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tests.helpers import REPO, require_g1
+
+SWEEP = REPO / "sweeps" / "critic_only.yaml"
+
+
+def smoke_runs(tmp: Path, *sets: str, seed: int = 1) -> dict[str, Path]:
+    """Materialise the smoke budget's runs for one seed; topology -> run dir."""
+    from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+
+    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke", sets=list(sets))
+    plan_seeded = [r for r in plan.runs if r.seed == 1]
+    assert plan_seeded
+    dirs = materialize(plan, tmp)
+    return {r.record.config.critic.topology: d for r, d in zip(plan.runs, dirs, strict=True)}
+
+
+def g1_sets() -> list[str]:
+    """``--set``s that put a sweep on the G1 (the calling test is skipped where it is absent)."""
+    return ["robot.name=unitree_g1_23dof", f"robot.mjcf={require_g1()}"]

@@ -1,0 +1,63 @@
+"""The record's parameter counts (``derived.*_params``) are what the built networks hold.
+
+Resolution computes the counts by formula (``spec.resolve.mlp_params``); here they are
+checked against ``numel()`` of the module the learner actually builds from the record, so a
+change of either side that the other does not follow fails.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ablate.learn.actor_critic import MultiBranchActorCritic
+from ablate.learn.config import learner_config_from_run
+from ablate.spec.resolve import resolve
+from ablate.spec.schema import RunSpec
+
+CASES: dict[str, dict[str, Any]] = {
+    "default": {},
+    "unified": {"critic": {"topology": "unified"}},
+    "learned_std": {"actor": {"std": {"mode": "learned"}}},
+    "other_widths": {
+        "actor": {"network": {"hidden": [64, 32, 16]}},
+        "critic": {"network": {"hidden": [48]}},
+    },
+    "other_widths_unified": {
+        "actor": {"network": {"hidden": [64, 32, 16]}},
+        "critic": {"network": {"hidden": [48]}, "topology": "unified"},
+    },
+    "unapplied_extras": {"actions": {"arm": {"extra_unapplied": 7}}},
+}
+
+
+def _trainable(params: Any) -> int:
+    return sum(p.numel() for p in params if p.requires_grad)
+
+
+def _check(spec: dict[str, Any]) -> None:
+    config = resolve(RunSpec.model_validate(spec))
+    policy = MultiBranchActorCritic(learner_config_from_run(config))
+    d = config.derived
+    unified = config.critic.topology == "unified"
+    for branch, dims in (("loco", d.loco), ("arm", d.arm)):
+        assert dims.actor_params == _trainable(policy.actor_parameters(branch)), branch
+        built_critic = 0 if unified else _trainable(policy.critic_parameters(branch))
+        assert dims.critic_params == built_critic, branch
+    built_unified = _trainable(policy.critic_parameters("unified")) if unified else 0
+    assert d.unified_critic_params == built_unified
+    # nothing trainable in the module is left out of the record's counts
+    counted = sum(b.actor_params + b.critic_params for b in (d.loco, d.arm))
+    assert _trainable(policy.parameters()) == counted + d.unified_critic_params
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_record_parameter_counts_match_the_built_network_humanoid(case: str) -> None:
+    _check(CASES[case])
+
+
+@pytest.mark.parametrize("case", ["default", "unified", "unapplied_extras"])
+def test_record_parameter_counts_match_the_built_network_g1(case: str, g1_mjcf: Path) -> None:
+    _check({**CASES[case], "robot": {"name": "unitree_g1_23dof", "mjcf": str(g1_mjcf)}})

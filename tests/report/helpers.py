@@ -1,0 +1,110 @@
+"""Runs on disk for report (and eval) tests: real resolved records, eval.json and telemetry.mcap files.
+
+The values are chosen by the tests (known answers); the records are the real thing
+(resolved, hashed, verified on read), so the refusal rules are tested on real records.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ablate.evaluate.protocol import protocol_hash
+from ablate.io import RunDir, atomic_write_json
+from ablate.spec.record import RunInfo, Varied, make_record, write_record
+from ablate.spec.resolve import resolve
+from ablate.spec.schema import RunSpec
+
+SWEEP = "critic_only"
+ARMS = ("unified", "per_branch")
+
+
+def write_telemetry(path: Path, rows: list[dict[str, Any]]) -> None:
+    from mcap.writer import Writer
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        schema = w.register_schema("ablate.train.iteration", "jsonschema", b'{"type": "object"}')
+        ch = w.register_channel("/train/iteration", "json", schema)
+        for i, row in enumerate(rows):
+            w.add_message(ch, log_time=i, publish_time=i, data=json.dumps(row).encode())
+        w.finish()
+
+
+def eval_payload(
+    config: Any, standing: dict[str, float], walking: dict[str, float] | None = None
+) -> dict[str, Any]:
+    def mode(values: dict[str, float]) -> dict[str, Any]:
+        base = {
+            "validated_reach_rate": 0.5,
+            "position_only_rate": 0.6,
+            "mean_time_to_reach_steps": 20.0,
+            "validated_per_1k_steps": 7.0,
+            "timeout_rate": 0.4,
+            "mean_displacement_m": 0.2,
+            "arm_action_magnitude": 1.0,
+            "falls": 0,
+        }
+        base.update(values)
+        return base
+
+    out = {
+        "protocol_hash": protocol_hash(config.evaluation),
+        "target_sequence_sha256": "ab" * 32,
+        "standing": mode(standing),
+    }
+    out["walking"] = mode(walking or {}) | {"velocity_tracking_error_xy_mps": 0.1}
+    return out
+
+
+def make_run(
+    root: Path,
+    arm: str,
+    seed: int,
+    *,
+    spec_changes: dict[str, Any] | None = None,
+    state: str = "done",
+    standing: dict[str, float] | None = None,
+    evaluated: bool = True,
+    telemetry: bool = True,
+    run_id: str | None = None,
+) -> RunDir:
+    data: dict[str, Any] = {
+        "seed": seed,
+        "critic": {"topology": arm},
+        "budget": {"n_envs": 8, "iterations": 4},
+        "ppo": {"minibatch_size": 64},
+    }
+    for k, v in (spec_changes or {}).items():
+        data.setdefault(k, {}).update(v) if isinstance(v, dict) else data.__setitem__(k, v)
+    config = resolve(RunSpec.model_validate(data))
+    rid = run_id or f"{arm}-s{seed}"
+    rec = make_record(
+        config,
+        run=RunInfo(run_id=rid, sweep=SWEEP, varied=Varied(path="critic.topology", value=arm)),
+    )
+    run = RunDir(root / SWEEP / rid)
+    write_record(run.path, rec)
+    run.write_status(state, iteration=4, iterations=4)
+    if evaluated:
+        atomic_write_json(run.eval_json, eval_payload(config, standing or {}))
+    if telemetry:
+        shift = 1.0 if arm == "per_branch" else 0.0
+        write_telemetry(
+            run.telemetry,
+            [
+                {
+                    "iteration": i,
+                    "reward/loco": 0.1 * i + seed * 0.05,
+                    "reward/arm": 0.2 * i + shift + seed * 0.03,
+                    "validated_reach_rate": min(1.0, 0.1 * i + 0.05 * seed),
+                    "curriculum_level": i // 2,
+                    "validated_reaches": 3 + i + seed,
+                    "falls": 1,
+                }
+                for i in range(6)
+            ],
+        )
+    return run
