@@ -1,12 +1,17 @@
-"""The typer app. Each command module registers its commands on ``app`` (or ``bench_app``).
+"""The ``ablate`` app, composed of one typer app per command module.
 
-Command modules import heavy packages (torch, mujoco, ray) inside the command
-bodies only, so that ``ablate plan`` and friends start without them.
+Each ``*_cmds`` module owns its commands on its own ``typer.Typer()`` (``app``, and
+``bench_app`` for its ``ablate bench`` command) and imports nothing from here; this
+module merges them, nameless, into the top level and into the ``bench`` group. The
+command modules import heavy packages (torch, mujoco, ray) inside the command bodies
+only, so that ``ablate plan`` and friends start without them.
 """
 
 from __future__ import annotations
 
 import typer
+
+from ablate.cli import launch_cmds, report_cmds, sim_cmds, spec_cmds, train_cmds
 
 app = typer.Typer(
     name="ablate",
@@ -15,15 +20,15 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-bench_app = typer.Typer(help="Benchmarks, measured as ratios against a baseline in the same run.", no_args_is_help=True)
+# The order here is the order of `ablate --help` and of `ablate bench --help`.
+for commands in (spec_cmds.app, train_cmds.app, launch_cmds.app, report_cmds.app):
+    app.add_typer(commands)  # no name: the commands join the top level
+bench_app = typer.Typer(
+    help="Benchmarks, measured as ratios against a baseline in the same run.", no_args_is_help=True
+)
+for commands in (train_cmds.bench_app, sim_cmds.bench_app, launch_cmds.bench_app):
+    bench_app.add_typer(commands)
 app.add_typer(bench_app, name="bench")
-
-# Registration order is the order of `ablate --help`.
-from ablate.cli import spec_cmds  # noqa: E402,F401,I001  plan, diff, lock, check, show
-from ablate.cli import train_cmds  # noqa: E402,F401  train, bench train
-from ablate.cli import sim_cmds  # noqa: E402,F401  bench env
-from ablate.cli import launch_cmds  # noqa: E402,F401  launch, status
-from ablate.cli import report_cmds  # noqa: E402,F401  eval, report
 
 
 def main() -> None:

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import typer
 
-from ablate.cli import app, bench_app
+# composed into the `ablate` app by ablate/cli/__init__.py
+app = typer.Typer()
+bench_app = typer.Typer()
 
 
 class BackendName(StrEnum):

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import typer
 
-from ablate.cli import app, bench_app  # noqa: F401
 from ablate.errors import UserError
+
+# composed into the `ablate` app by ablate/cli/__init__.py
+app = typer.Typer()
 
 
 class EvalMode(StrEnum):

@@ -7,7 +7,8 @@ from typing import Annotated, Literal
 
 import typer
 
-from ablate.cli import app, bench_app  # noqa: F401
+# composed into the `ablate` app by ablate/cli/__init__.py
+bench_app = typer.Typer()
 
 
 @bench_app.command("env")

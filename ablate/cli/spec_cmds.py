@@ -1,6 +1,6 @@
 """``ablate plan``, ``diff``, ``lock``, ``check`` and ``show`` (owner: spec layer).
 
-None of these imports torch or ray (tests/spec/test_importtime.py proves it); the spec
+None of these imports torch or ray (tests/cli/test_imports.py proves it); the spec
 modules are imported inside the command bodies so that ``ablate --help`` stays light.
 """
 
@@ -12,7 +12,8 @@ from typing import Any
 
 import typer
 
-from ablate.cli import app, bench_app  # noqa: F401
+# composed into the `ablate` app by ablate/cli/__init__.py
+app = typer.Typer()
 
 RECORDS_DEFAULT = Path("run_records")
 SWEEPS_DEFAULT = Path("sweeps")

@@ -9,8 +9,11 @@ from typing import Annotated
 
 import typer
 
-from ablate.cli import app, bench_app
 from ablate.errors import UserError
+
+# composed into the `ablate` app by ablate/cli/__init__.py
+app = typer.Typer()
+bench_app = typer.Typer()
 
 
 def _record_from_spec(spec_path: Path, out: Path | None) -> Path:

@@ -1,4 +1,4 @@
-"""The commands as a user runs them: exit codes, one-line errors, nothing written, no torch or ray."""
+"""The spec commands as a user runs them: exit codes, one-line errors, nothing written."""
 
 from __future__ import annotations
 
@@ -13,49 +13,16 @@ from tests.helpers import REPO, g1_mjcf_path
 from tests.spec.helpers import SMALL_SWEEP, write
 
 
-def ablate(
-    *args: str, cwd: Path = REPO, importtime: bool = False
-) -> subprocess.CompletedProcess[str]:
+def ablate(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, ABLATE_G1_MJCF=str(g1_mjcf_path()))
-    flags = ["-X", "importtime"] if importtime else []
     return subprocess.run(
-        [sys.executable, *flags, "-m", "ablate", *args],
+        [sys.executable, "-m", "ablate", *args],
         cwd=cwd,
         env=env,
         capture_output=True,
         text=True,
         timeout=120,
     )
-
-
-def imported_modules(stderr: str) -> set[str]:
-    out = set()
-    for line in stderr.splitlines():
-        if line.startswith("import time:") and "|" in line:
-            out.add(line.rsplit("|", 1)[1].strip())
-    return out
-
-
-def test_plan_diff_lock_check_show_never_import_torch_or_ray(tmp_path: Path, g1_mjcf: Path) -> None:
-    sweep = write(tmp_path / "tiny.yaml", SMALL_SWEEP)
-    records = tmp_path / "records"
-    runs = [  # (arguments, exit code): the paper's two sweeps differ in many fields, so refused
-        (("plan", str(sweep), "--records", str(records), "--json"), 0),
-        (("lock", str(sweep)), 0),
-        (("check", str(sweep), "--records", str(records)), 0),
-        (("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml"), 1),
-    ]
-    for args, code in runs:
-        result = ablate(*args, importtime=True)
-        assert result.returncode == code, (args, result.stderr[-2000:])
-        mods = imported_modules(result.stderr)
-        assert "ablate.spec.schema" in mods  # the probe works
-        heavy = sorted(m for m in mods if m.split(".")[0] in ("torch", "ray"))
-        assert not heavy, f"ablate {args[0]} imported {heavy[:5]}"
-    run_id = json.loads(ablate("plan", str(sweep), "--json").stdout)["runs"][0]["run_id"]
-    shown = ablate("show", run_id, "--records", str(records), importtime=True)
-    assert shown.returncode == 0 and run_id in shown.stdout
-    assert not [m for m in imported_modules(shown.stderr) if m.split(".")[0] in ("torch", "ray")]
 
 
 def test_plan_text_json_and_records(tmp_path: Path) -> None:
