@@ -211,7 +211,4 @@ def with_file(err: UserError, file: str) -> UserError:
     """The same error, naming ``file`` (resolution knows field paths, not files)."""
     if err.file is not None:
         return err
-    message = str(err)
-    if err.field and message.startswith(f"{err.field}: "):
-        message = message[len(err.field) + 2 :]
-    return UserError(message, file=file, field=err.field)
+    return UserError(err.message, file=file, field=err.field)

@@ -202,8 +202,7 @@ def _override(
     try:
         set_path(out, path, value, new_keys_under=NAME_KEYED, file=file)
     except UserError as err:
-        message = str(err).split(": ", 2)[-1]
-        raise UserError(message, file=file, field=label) from None
+        raise UserError(err.message, file=file, field=label) from None
     try:
         return _spec_dump(RunSpec.model_validate(out))
     except ValidationError as err:
