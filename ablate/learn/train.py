@@ -24,11 +24,11 @@ from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoin
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
 from ablate.learn.telemetry import TelemetryWriter
+from ablate.sim.vec_env import COUNTERS
 from ablate.spec.record import read_record
 from ablate.spec.schema import RunConfig
 
 STATUS_EVERY = 5  # iterations between status.json updates
-COUNTERS = ("targets", "validated", "position_only", "timeouts", "falls", "diverged", "env_steps")
 
 
 class TrainingFailed(RuntimeError):
