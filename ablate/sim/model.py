@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from ablate.errors import UserError
+from ablate.spec import contacts
 from ablate.spec.schema import RunConfig
 
 EE_SITE = "ablate_end_effector"
@@ -107,6 +108,26 @@ def _has_floor(spec: mujoco.MjSpec) -> bool:
     return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
 
 
+def apply_contacts(spec: mujoco.MjSpec, config: RunConfig) -> None:
+    """Set every geom's collision bits as ``robot.contacts`` says (``ablate.spec.contacts``)."""
+    robot = config.robot
+    if robot.contacts is None or robot.foot_bodies is None:
+        raise UserError(
+            "the contact model is not resolved (a record made before robot.contacts existed: "
+            "plan it again)",
+            field="robot.contacts",
+        )
+    pairs = [(b, g) for b in spec.bodies for g in b.geoms]
+    geoms = [
+        contacts.GeomBits(body=b.name, contype=int(g.contype), conaffinity=int(g.conaffinity))
+        for b, g in pairs
+    ]
+    parents = {b.name: b.parent.name for b in spec.bodies if b.name != contacts.WORLD}
+    lay = contacts.layout(robot.contacts, geoms, parents, robot.foot_bodies)
+    for (_, g), (contype, conaffinity) in zip(pairs, lay.bits, strict=True):
+        g.contype, g.conaffinity = contype, conaffinity
+
+
 def build_spec(config: RunConfig) -> mujoco.MjSpec:
     """The edited MjSpec of the task (not compiled)."""
     robot, control = config.robot, config.control
@@ -117,6 +138,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
     )
     assert control.kp is not None and control.kd is not None and control.timestep is not None
     spec = mujoco.MjSpec.from_file(str(_mjcf_path(config)))
+    apply_contacts(spec, config)
     limits = _motor_force_limits(spec)
     for act in list(spec.actuators):
         spec.delete(act)
@@ -170,33 +192,20 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
     return spec
 
 
-def _foot_bodies(model: mujoco.MjModel, loco_joints: tuple[str, ...]) -> np.ndarray:
-    """The lowest colliding body below each deepest loco-jointed body (one per leg)."""
-    jbodies = {int(model.joint(n).bodyid[0]) for n in loco_joints}
-
-    # leaf-most bodies carrying loco joints: no loco-jointed descendant
-    def descendants(b: int) -> list[int]:
-        return [c for c in range(model.nbody) if _is_descendant(model, c, b)]
-
-    ends = [b for b in jbodies if not any(c in jbodies for c in descendants(b) if c != b)]
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
+def _foot_bodies(model: mujoco.MjModel, names: tuple[str, str]) -> np.ndarray:
+    """The record's foot bodies (``robot.foot_bodies``) as (2,) ids; each must have a colliding geom."""
     feet = []
-    for b in sorted(ends):
-        cands = [
-            c
-            for c in descendants(b)
-            if any(
-                model.geom_bodyid[g] == c and (model.geom_contype[g] or model.geom_conaffinity[g])
-                for g in range(model.ngeom)
-            )
+    for name in names:
+        body = int(model.body(name).id)
+        colliding = [
+            g
+            for g in range(model.ngeom)
+            if _is_descendant(model, int(model.geom_bodyid[g]), body)
+            and (model.geom_contype[g] or model.geom_conaffinity[g])
         ]
-        if cands:
-            feet.append(min(cands, key=lambda c: data.xpos[c, 2]))
-    if len(feet) != 2:
-        raise UserError(
-            f"found {len(feet)} feet below the loco joints, expected 2", field="robot.loco_joints"
-        )
+        if not colliding:
+            raise UserError(f"foot body {name!r} has no colliding geom", field="robot.foot_bodies")
+        feet.append(body)
     return np.array(feet, dtype=np.int64)
 
 
@@ -247,7 +256,8 @@ def build_model(config: RunConfig) -> SimModel:
     qpos[free_qadr + 3 : free_qadr + 7] = [1.0, 0.0, 0.0, 0.0]
     data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
-    feet = _foot_bodies(model, robot.loco_joints)
+    assert robot.foot_bodies is not None
+    feet = _foot_bodies(model, robot.foot_bodies)
     # lowest point of the feet's collision geoms: shift the base so it touches z = 0
     lowest = np.inf
     for g in range(model.ngeom):

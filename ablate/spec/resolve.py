@@ -20,12 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ablate.errors import UserError
-from ablate.spec import curricula, robots, terms
+from ablate.spec import contacts, curricula, robots, terms
 from ablate.spec.schema import (
     BRANCHES,
     BranchDims,
     BranchGains,
     BranchTransfer,
+    ContactSummary,
     ControlSpec,
     CurriculumSpec,
     Derived,
@@ -37,13 +38,25 @@ from ablate.spec.schema import (
 
 @dataclass(frozen=True)
 class MjcfInfo:
-    """What resolution needs from an MJCF: hinge joints (model order), bodies, timestep."""
+    """What resolution needs from an MJCF: hinge joints (model order), bodies, timestep, geoms."""
 
     path: Path
     sha256: str
     hinge_joints: tuple[str, ...]
     bodies: tuple[str, ...]
     timestep: float
+    geoms: tuple[contacts.GeomBits, ...]  # every geom, body by body in model order
+    parents: dict[str, str]  # body -> parent body
+
+    def contact_summary(self, robot: RobotSpec) -> ContactSummary:
+        """What ``robot.contacts`` makes of these geoms (the sim applies the same rule)."""
+        assert robot.contacts is not None and robot.foot_bodies is not None
+        lay = contacts.layout(robot.contacts, self.geoms, self.parents, robot.foot_bodies)
+        return ContactSummary(
+            colliding_bodies=lay.colliding_bodies,
+            contact_geoms=lay.contact_geoms,
+            self_collision=lay.self_collision,
+        )
 
 
 def read_mjcf(path: Path, *, field: str = "robot.mjcf") -> MjcfInfo:
@@ -65,12 +78,20 @@ def read_mjcf(path: Path, *, field: str = "robot.mjcf") -> MjcfInfo:
         raise UserError(f"{path} is not a valid MJCF: {first}", field=field) from None
     hinges = tuple(j.name for j in mj.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE)
     bodies = tuple(b.name for b in mj.bodies)
+    geoms = tuple(
+        contacts.GeomBits(body=b.name, contype=int(g.contype), conaffinity=int(g.conaffinity))
+        for b in mj.bodies
+        for g in b.geoms
+    )
+    parents = {b.name: b.parent.name for b in mj.bodies if b.name != contacts.WORLD}
     return MjcfInfo(
         path=path,
         sha256=hashlib.sha256(data).hexdigest(),
         hinge_joints=hinges,
         bodies=bodies,
         timestep=float(mj.option.timestep),
+        geoms=geoms,
+        parents=parents,
     )
 
 
@@ -188,6 +209,17 @@ def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, M
                 field=f"robot.{field}",
             )
         resolved[field] = body
+    feet = spec.foot_bodies if spec.foot_bodies is not None else preset.foot_bodies
+    for i, body in enumerate(feet):
+        if body not in mjcf.bodies:
+            raise UserError(
+                f"'{body}' is not a body of {mjcf.path.name}; allowed: {_allowed(mjcf.bodies[1:])}",
+                field=f"robot.foot_bodies[{i}]",
+            )
+    if feet[0] == feet[1]:
+        raise UserError("the two feet are one body; give two", field="robot.foot_bodies")
+    resolved["foot_bodies"] = tuple(feet)
+    resolved["contacts"] = spec.contacts if spec.contacts is not None else preset.contacts
 
     robot = spec.model_copy(
         update={
@@ -376,6 +408,7 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
         policy_dt=policy_dt,
         episode_steps=max(1, round(spec.budget.episode_length_s / policy_dt)),
         total_env_steps=batch * spec.budget.iterations,
+        contacts=mjcf.contact_summary(robot),
     )
     data = spec.model_dump()
     data.update(

@@ -11,7 +11,13 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ablate.spec.contacts import ContactMode
+
 G1_MJCF_ENV = "ABLATE_G1_MJCF"
+# the mesh-free G1 derived from Unitree's MJCF by scripts/derive_g1.py, shipped with the package
+BUNDLED_G1 = (
+    Path(__file__).resolve().parents[1] / "robots" / "unitree_g1_23dof" / "g1_23dof_nomesh.xml"
+)
 
 
 @dataclass(frozen=True)
@@ -24,12 +30,15 @@ class RobotPreset:
     end_effector_body: str
     end_effector_offset: tuple[float, float, float]
     shoulder_body: str
+    foot_bodies: tuple[str, str]  # model order
     nominal_height: float
     nominal_qpos: dict[str, float] = field(default_factory=dict)  # joint -> rad; absent joints: 0
     decimation: int = 5
     kp: tuple[float, float, float] = (100.0, 40.0, 40.0)  # loco, arm, held
     kd: tuple[float, float, float] = (5.0, 2.0, 2.0)
     action_scale: float = 0.25
+    # the default contact model, chosen by measurement (docs/task.md, "Contact model")
+    contacts: ContactMode = "full"
 
 
 HUMANOID = RobotPreset(
@@ -53,6 +62,7 @@ HUMANOID = RobotPreset(
     end_effector_body="right_lower_arm",
     end_effector_offset=(0.18, 0.18, 0.18),
     shoulder_body="right_upper_arm",
+    foot_bodies=("right_foot", "left_foot"),
     # torso height with the feet on the floor at the nominal pose (the MJCF spawns it at 1.4, in the air)
     nominal_height=1.29,
     decimation=5,
@@ -96,6 +106,7 @@ G1_23DOF = RobotPreset(
     end_effector_body="right_wrist_roll_rubber_hand",
     end_effector_offset=(0.08, 0.0, 0.0),
     shoulder_body="right_shoulder_pitch_link",
+    foot_bodies=("left_ankle_roll_link", "right_ankle_roll_link"),
     nominal_height=0.78,
     nominal_qpos={
         "left_hip_pitch_joint": -0.1,
@@ -113,6 +124,7 @@ G1_23DOF = RobotPreset(
     kp=(100.0, 40.0, 40.0),
     kd=(2.5, 1.0, 1.0),
     action_scale=0.25,
+    contacts="feet_only",
 )
 
 PRESETS: dict[str, RobotPreset] = {p.name: p for p in (HUMANOID, G1_23DOF)}
@@ -126,5 +138,7 @@ def default_mjcf(name: str) -> Path | None:
         return Path(gymnasium.__file__).parent / "envs" / "mujoco" / "assets" / "humanoid.xml"
     if name == "unitree_g1_23dof":
         env = os.environ.get(G1_MJCF_ENV)
-        return Path(env) if env else None
+        if env:
+            return Path(env)
+        return BUNDLED_G1 if BUNDLED_G1.is_file() else None
     return None

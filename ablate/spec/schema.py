@@ -77,6 +77,15 @@ class RobotSpec(Frozen):
         "stay at it (resolved: every controlled and held joint; a joint not given takes the "
         "preset's angle, 0 where the preset has none)",
     )
+    foot_bodies: tuple[str, str] | None = Field(
+        None, description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding"
+    )
+    contacts: Literal["full", "floor_only", "feet_only"] | None = Field(
+        None,
+        description="contact model: full: the MJCF's collision bits; floor_only: every colliding "
+        "robot geom touches the floor only; feet_only: only the feet's geoms collide, with the "
+        "floor (resolved from the robot's default; what it implies is derived.contacts)",
+    )
 
 
 # --------------------------------------------------------------------------- control
@@ -503,6 +512,14 @@ class BranchDims(Frozen):
     critic_params: int = Field(description="this branch's critic; 0 under a unified critic")
 
 
+class ContactSummary(Frozen):
+    """What ``robot.contacts`` makes of the MJCF's geoms (``ablate.spec.contacts``)."""
+
+    colliding_bodies: tuple[str, ...] = Field(description="robot bodies with a geom that can touch something")
+    contact_geoms: int = Field(description="robot geoms that can touch something")
+    self_collision: bool = Field(description="whether two robot geoms can touch each other")
+
+
 class Derived(Frozen):
     """What resolution computes; never written by a user."""
 
@@ -514,6 +531,7 @@ class Derived(Frozen):
     policy_dt: float
     episode_steps: int
     total_env_steps: int
+    contacts: ContactSummary
 
 
 class RunConfig(RunSpec):

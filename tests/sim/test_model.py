@@ -43,15 +43,17 @@ def test_nominal_state_stands_on_the_floor(robot: str) -> None:
         assert data.xpos[f, 2] < 0.15
 
 
-def _hold_still(robot: str, support: float, seconds: float = 5.0) -> tuple[int, float]:
-    config = make_config(
-        robot,
-        **{
-            "curriculum.schedule": "custom",
-            "curriculum.levels": custom_levels(support=support),
-            "budget.episode_length_s": seconds + 1.0,
-        },
-    )
+def _hold_still(
+    robot: str, support: float, seconds: float = 5.0, contacts: str | None = None
+) -> tuple[int, float]:
+    overrides = {
+        "curriculum.schedule": "custom",
+        "curriculum.levels": custom_levels(support=support),
+        "budget.episode_length_s": seconds + 1.0,
+    }
+    if contacts is not None:
+        overrides["robot.contacts"] = contacts
+    config = make_config(robot, **overrides)
     env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
     env.reset()
     zero = np.zeros((2, env.n_actions))
