@@ -44,15 +44,21 @@ def test_nominal_state_stands_on_the_floor(robot: str) -> None:
 
 
 def _hold_still(
-    robot: str, support: float, seconds: float = 5.0, contacts: str | None = None
+    robot: str,
+    support: float,
+    seconds: float = 5.0,
+    contacts: str | None = None,
+    mjcf: str | None = None,
 ) -> tuple[int, float]:
-    overrides = {
+    overrides: dict[str, object] = {
         "curriculum.schedule": "custom",
         "curriculum.levels": custom_levels(support=support),
         "budget.episode_length_s": seconds + 1.0,
     }
     if contacts is not None:
         overrides["robot.contacts"] = contacts
+    if mjcf is not None:
+        overrides["robot.mjcf"] = mjcf
     config = make_config(robot, **overrides)
     env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
     env.reset()

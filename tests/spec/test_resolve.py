@@ -163,8 +163,24 @@ def test_resolution_refuses_names_that_do_not_exist(data: dict, field: str, need
     assert needle in str(exc.value) and "\n" not in str(exc.value)
 
 
-def test_g1_without_a_model_path_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_g1_without_a_model_path_uses_the_bundled_mesh_free_model(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import hashlib
+
+    from ablate.spec.robots import BUNDLED_G1
+
     monkeypatch.delenv("ABLATE_G1_MJCF", raising=False)
+    robot = resolve(spec(robot={"name": "unitree_g1_23dof"})).robot
+    assert robot.mjcf == str(BUNDLED_G1)
+    assert robot.mjcf_sha256 == hashlib.sha256(BUNDLED_G1.read_bytes()).hexdigest()
+
+
+def test_g1_without_any_model_is_refused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from ablate.spec import robots
+
+    monkeypatch.delenv("ABLATE_G1_MJCF", raising=False)
+    monkeypatch.setattr(robots, "BUNDLED_G1", tmp_path / "absent.xml")
     with pytest.raises(UserError, match=r"robot\.mjcf: .*ABLATE_G1_MJCF"):
         resolve(spec(robot={"name": "unitree_g1_23dof"}))
 
