@@ -20,8 +20,9 @@ def _spec_dict(robot: str, overrides: dict[str, Any]) -> dict[str, Any]:
         # tested on their own (test_task_fields.py)
         "task": {"stagger_episodes": False},
     }
-    if robot == "unitree_g1_23dof":
-        data["robot"]["mjcf"] = str(require_g1())  # skips the calling test where it is absent
+    if robot == "unitree_g1_23dof" and "robot.mjcf" not in overrides:
+        # Unitree's model; skips the calling test where it is absent
+        data["robot"]["mjcf"] = str(require_g1())
     for dotted, value in overrides.items():
         node = data
         *path, last = dotted.split(".")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -11,7 +12,8 @@ import pytest
 from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.contacts import CONTACT_MODES
 from ablate.spec.robots import BUNDLED_G1
-from tests.sim.configs import G1_MJCF, REPO, make_config
+from tests.helpers import REPO
+from tests.sim.configs import make_config
 from tests.sim.test_model import _hold_still
 
 # what must be the original's exactly: the tree, the joints, the inertials, the motors
@@ -44,18 +46,13 @@ SAME_FIELDS = (
     "geom_group",
 )
 
-needs_original = pytest.mark.skipif(
-    not G1_MJCF.is_file(), reason=f"the original G1 MJCF is absent at {G1_MJCF}"
-)
-
 
 def _names(m: mujoco.MjModel, kind: str, n: int) -> list[str]:
     return [getattr(m, kind)(i).name for i in range(n)]
 
 
-@needs_original
-def test_the_derived_g1_has_the_originals_bodies_joints_inertias_and_limits() -> None:
-    original = mujoco.MjModel.from_xml_path(str(G1_MJCF))
+def test_the_derived_g1_has_the_originals_bodies_joints_inertias_and_limits(g1_mjcf: Path) -> None:
+    original = mujoco.MjModel.from_xml_path(str(g1_mjcf))
     derived = mujoco.MjModel.from_xml_path(str(BUNDLED_G1))
     assert _names(derived, "body", derived.nbody) == _names(original, "body", original.nbody)
     assert _names(derived, "joint", derived.njnt) == _names(original, "joint", original.njnt)
@@ -69,8 +66,7 @@ def test_the_derived_g1_has_the_originals_bodies_joints_inertias_and_limits() ->
     np.testing.assert_array_equal(derived.geom_size[~meshes], original.geom_size[~meshes])
 
 
-@needs_original
-def test_the_script_regenerates_the_shipped_file() -> None:
+def test_the_script_regenerates_the_shipped_file(g1_mjcf: Path) -> None:
     path = REPO / "scripts" / "derive_g1.py"
     module_spec = importlib.util.spec_from_file_location("derive_g1", path)
     assert module_spec is not None and module_spec.loader is not None
@@ -79,7 +75,7 @@ def test_the_script_regenerates_the_shipped_file() -> None:
     shipped = BUNDLED_G1.read_text()
     if f"MuJoCo {mujoco.__version__}." not in shipped:
         pytest.skip(f"the shipped file was derived under another MuJoCo than {mujoco.__version__}")
-    text, _ = derive_g1.derive(G1_MJCF)
+    text, _ = derive_g1.derive(g1_mjcf)
     assert text == shipped
 
 
