@@ -24,7 +24,14 @@ def bench_env_cmd(
         int, typer.Option(min=1, help="interleaved rounds; rates are totals over all of them")
     ] = 25,
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
-    mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
+    mjcf: Annotated[
+        str | None,
+        typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF, else the bundled mesh-free G1)"),
+    ] = None,
+    contacts: Annotated[
+        Literal["full", "floor_only", "feet_only"] | None,
+        typer.Option(help="robot.contacts; default: the robot's"),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Env steps/s of the task, of its physics alone and of Humanoid-v5 under DummyVecEnv, in one run."""
@@ -34,7 +41,7 @@ def bench_env_cmd(
 
     spec = RunSpec.model_validate(
         {
-            "robot": {"name": robot, "mjcf": mjcf},
+            "robot": {"name": robot, "mjcf": mjcf, "contacts": contacts},
             "seed": 0,
             "budget": {"n_envs": n_envs},
             "ppo": {"minibatch_size": min(4096, n_envs * 24)},
@@ -49,6 +56,9 @@ def bench_env_cmd(
         return
     for key in (
         "robot",
+        "contacts",
+        "contact_geoms",
+        "mjcf_sha256",
         "n_envs",
         "n_threads",
         "steps",

@@ -25,6 +25,9 @@ from ablate.spec.schema import RunConfig
 @dataclass(frozen=True)
 class EnvBench:
     robot: str
+    contacts: str  # robot.contacts of the benchmarked record
+    contact_geoms: int  # derived.contacts.contact_geoms: robot geoms that can collide
+    mjcf_sha256: str  # which model: the bundled mesh-free G1 or a given MJCF
     n_envs: int
     n_threads: int
     steps: int
@@ -143,6 +146,9 @@ def bench_env(
     per_s = {k: n_envs * steps * rounds / v for k, v in total.items()}
     return EnvBench(
         robot=config.robot.name,
+        contacts=str(config.robot.contacts),
+        contact_geoms=config.derived.contacts.contact_geoms,
+        mjcf_sha256=str(config.robot.mjcf_sha256),
         n_envs=n_envs,
         n_threads=env.batch.nthread,
         steps=steps,

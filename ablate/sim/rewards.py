@@ -26,8 +26,10 @@ def _standing(t: TermInputs) -> np.ndarray:
 def _stance_wanted(t: TermInputs) -> np.ndarray:
     """(m, 2) whether each foot should be on the ground: both when standing, alternating when walking."""
     left_stance = np.sin(2.0 * np.pi * t.gait_phase) >= 0.0
-    walking = np.stack([left_stance, ~left_stance], axis=1)
-    return np.where(_standing(t)[:, None], True, walking)
+    wanted = np.empty((left_stance.size, 2), dtype=bool)
+    wanted[:, 0], wanted[:, 1] = left_stance, ~left_stance
+    wanted[_standing(t)] = True
+    return wanted
 
 
 def _rate(t: TermInputs, b: str) -> np.ndarray:
@@ -67,7 +69,11 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "orientation": lambda t: np.exp(
         -np.square(t.frame.gravity[:, :2]).sum(axis=1) / t.kernels.orientation_sigma
     ),
-    "gait": lambda t: (t.foot_contact == _stance_wanted(t)).mean(axis=1),
+    # the mean over the feet, as sum / count (what ndarray.mean computes, without its overhead)
+    "gait": lambda t: (
+        (t.foot_contact == _stance_wanted(t)).sum(axis=1, dtype=np.float64)
+        / t.foot_contact.shape[1]
+    ),
     "com_stability": _com_stability,
     "leg_posture": lambda t: np.exp(
         -np.square(t.frame.joint_pos["loco"]).sum(axis=1) / t.kernels.leg_posture_sigma

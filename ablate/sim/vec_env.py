@@ -225,7 +225,9 @@ class LocoManipVecEnv(VecEnv):
         if self.curriculum is not None and self.task.stagger_episodes:
             # without this every env times out on the same step, and each iteration that holds
             # it sees the whole batch respawn at once (a dip in reward and reaches)
-            self.episode_step[:] = self._rng_init.integers(0, self.episode_steps_limit, everyone.size)
+            self.episode_step[:] = self._rng_init.integers(
+                0, self.episode_steps_limit, everyone.size
+            )
         self.ee_pos_body[:] = frame.ee
         self._obs_rows(everyone, frame)
         self._place_target_markers()
@@ -306,13 +308,11 @@ class LocoManipVecEnv(VecEnv):
             self.actions[br] = blocks[br]
         applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
         applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
-        ctrl = self.b.ctrl
-        ctrl[:, self.sim.actuators["loco"]] = (
+        ctrl, acts = self.b.ctrl, self.sim.index["actuators"]
+        ctrl[:, acts["loco"]] = (
             self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
         )
-        ctrl[:, self.sim.actuators["arm"]] = (
-            self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
-        )
+        ctrl[:, acts["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
         self.last_applied_actions = np.concatenate([applied_loco, applied_arm], axis=1)
 
     def _apply_support(self, strength: float) -> None:

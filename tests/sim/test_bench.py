@@ -18,6 +18,7 @@ def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
     assert out["env_over_physics"] == out["env_steps_per_s"] / out["physics_only_steps_per_s"]
     assert out["env_over_peer"] == out["env_steps_per_s"] / out["peer_steps_per_s"]
     assert (out["n_envs"], out["n_threads"], out["robot"]) == (4, 1, "humanoid")
+    assert (out["contacts"], out["contact_geoms"]) == ("full", 17)
 
 
 def test_bench_env_cli_prints_json_for_either_robot() -> None:
@@ -50,6 +51,7 @@ def test_bench_env_cli_prints_json_for_either_robot() -> None:
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["robot"] == "unitree_g1_23dof" and out["n_envs"] == 2
+    assert out["contacts"] == "feet_only" and out["contact_geoms"] == 8
     assert {
         "env_steps_per_s",
         "physics_only_steps_per_s",
