@@ -7,9 +7,7 @@ escapes is a traceback, and fails the case. One case also runs as a real subproc
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -19,10 +17,8 @@ from typing import Any
 
 import pytest
 import yaml
-from typer.testing import CliRunner
 
-from ablate.cli import app
-from ablate.errors import UserError
+from tests.integrity.helpers import fabricated_records, run_cli, tree
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -149,49 +145,9 @@ def _tamper(kind: str, case_dir: Path, records: Path, run: Path) -> None:
 # --------------------------------------------------------------------------- running a case
 
 
-#: Lock files hold no content: taking a run's lock (to look at it safely) may create one.
-LOCK_FILES = (".run.lock", ".materialize.lock")
-
-
-def tree(root: Path) -> dict[str, Any]:
-    """Every entry under ``root``: file -> (sha256, mtime_ns), link -> its target (lock files aside)."""
-    out: dict[str, Any] = {}
-    for dirpath, dirnames, filenames in os.walk(root):
-        for name in dirnames + [f for f in filenames if f not in LOCK_FILES]:
-            p = Path(dirpath) / name
-            rel = str(p.relative_to(root))
-            if p.is_symlink():
-                out[rel] = ("link", os.readlink(p))
-            elif p.is_dir():
-                out[rel] = ("dir",)
-            else:
-                out[rel] = (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
-    return out
-
-
-def run_cli(args: list[str]) -> tuple[int, str, str]:
-    """(exit code, stdout, stderr) as ``python -m ablate ARGS`` would give them."""
-    result = CliRunner().invoke(app, args, catch_exceptions=True)
-    exc = result.exception
-    if isinstance(exc, UserError):
-        return exc.exit_code, result.stdout, f"ablate: error: {exc}\n"
-    if exc is not None and not isinstance(exc, SystemExit):
-        import traceback
-
-        raise AssertionError("".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
-    return result.exit_code, result.stdout, ""
-
-
 @pytest.fixture(scope="module")
 def fabricated(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A records dir with a verified sweep critic_only: 3 + 3 done, evaluated runs."""
-    from tests.report.conftest import make_run
-
-    records = tmp_path_factory.mktemp("fabricated") / "records"
-    for arm in ("unified", "per_branch"):
-        for seed in range(3):
-            make_run(records, arm, seed, standing={"validated_reach_rate": 0.5 + 0.1 * seed})
-    return records
+    return fabricated_records(tmp_path_factory.mktemp("fabricated") / "records")
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])

@@ -26,7 +26,7 @@ import pytest
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
 from ablate.run.verify import verify_done
-from tests.run.conftest import (
+from tests.run.helpers import (
     REPO,
     SMOKE,
     SWEEP,

@@ -21,8 +21,7 @@ from ablate.evaluate.binding import seal
 from ablate.io import RunDir
 from ablate.report.load import read_sweep
 from ablate.run.progress import run_progress
-from tests.integrity.test_corpus import run_cli, tree
-from tests.report.conftest import make_run
+from tests.integrity.helpers import fabricated_records, run_cli, tree
 
 
 def _json(path: Path) -> dict:
@@ -93,11 +92,7 @@ TAMPERS: list[tuple[str, Callable[[Path, Path], None], str, bool]] = [
 
 @pytest.fixture(scope="module")
 def fabricated(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    records = tmp_path_factory.mktemp("fabricated") / "records"
-    for arm in ("unified", "per_branch"):
-        for seed in range(3):
-            make_run(records, arm, seed, standing={"validated_reach_rate": 0.5 + 0.1 * seed})
-    return records
+    return fabricated_records(tmp_path_factory.mktemp("fabricated") / "records")
 
 
 @pytest.mark.parametrize("name,tamper,needle,shows_corrupt", TAMPERS, ids=[t[0] for t in TAMPERS])
@@ -127,7 +122,7 @@ def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
     reference, tmp_path: Path
 ) -> None:
     """The issue's data loss: a done run whose telemetry is 0 bytes is not done; launch reruns it."""
-    from tests.run.conftest import assert_same_training, launch_json, launch_smoke, run_dirs
+    from tests.run.helpers import assert_same_training, launch_json, launch_smoke, run_dirs
 
     records = tmp_path / "records"
     shutil.copytree(reference[0], records)
@@ -150,7 +145,7 @@ def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
 
 
 def test_one_corrupted_record_fails_its_own_run_not_the_sweep(reference, tmp_path: Path) -> None:
-    from tests.run.conftest import launch_json, launch_smoke, run_dirs
+    from tests.run.helpers import launch_json, launch_smoke, run_dirs
 
     records = tmp_path / "records"
     shutil.copytree(reference[0], records)

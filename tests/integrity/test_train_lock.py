@@ -7,8 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tests.integrity.test_corpus import run_cli, tree
-from tests.run.conftest import REPO, ablate, assert_same_training, run_dirs
+from tests.integrity.helpers import run_cli, tree
+from tests.run.helpers import REPO, ablate, assert_same_training, run_dirs
 
 
 def test_train_refuses_a_run_whose_lock_another_process_holds(reference, tmp_path: Path) -> None:

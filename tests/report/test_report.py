@@ -11,7 +11,7 @@ from ablate.evaluate.binding import seal
 from ablate.io import atomic_write_json
 from ablate.report.build import make_report
 from ablate.spec.schema import LOCO_REWARDS_DEFAULT
-from tests.report.conftest import SWEEP, make_run, run_path
+from tests.report.helpers import SWEEP, make_run, run_path
 
 
 def test_report_outputs_on_3v3(make_sweep):

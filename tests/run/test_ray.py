@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.run.conftest import assert_same_training, launch_json, launch_smoke, run_dirs, status
+from tests.run.helpers import assert_same_training, launch_json, launch_smoke, run_dirs, status
 
 
 def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_path: Path) -> None:
@@ -49,7 +49,7 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
     """A real local Ray instance, its driver SIGKILLed mid-run: the run is interrupted, not failed."""
     from ablate.io import RunDir
     from ablate.run.journal import lock_is_held
-    from tests.run.conftest import (
+    from tests.run.helpers import (
         SMOKE,
         SWEEP,
         ablate,

@@ -19,7 +19,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.helpers import REPO
+
 SWEEP = REPO / "sweeps" / "critic_only.yaml"
 SMOKE = ["--budget", "smoke", "--seeds", "1"]
 
