@@ -46,16 +46,11 @@ class TaskLevel:
     azimuth: tuple[float, float]  # rad, the absolute targets' sector (config.task.target_azimuth)
 
     @staticmethod
-    def from_level(level: CurriculumLevel, task: TaskSpec) -> TaskLevel:
-        # [learn dev fix] a target closer than threshold + displacement is reached "position
-        # only" before it can be validated (at L0-1 every relative target was exactly 0.12 m away
-        # against a 0.12 m threshold, so validated reaches were impossible and no level advanced)
-        reachable = level.pos_threshold + level.displacement_threshold
+    def from_level(level: CurriculumLevel, task: TaskSpec, min_distance: float) -> TaskLevel:
+        """``min_distance``: the level's entry of ``derived.target_min_distance``."""
         return TaskLevel(
             commands=level.commands,
-            target=level.target.model_copy(
-                update={"min_distance": max(level.target.min_distance, reachable)}
-            ),
+            target=level.target.model_copy(update={"min_distance": min_distance}),
             pos_threshold=level.pos_threshold,
             displacement_threshold=level.displacement_threshold,
             timeout_steps=level.timeout_steps,
@@ -116,11 +111,13 @@ def sample_targets(
     at least ``min_distance`` from the end-effector.
     """
     m = ee.shape[0]
+    min_distance = target.min_distance
+    assert min_distance is not None, "TaskLevel.from_level sets the level's derived distance"
     absolute = sample_absolute(rng, m, target, azimuth)
     direction = rng.normal(size=(m, 3))
     direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
-    span = max(target.radius[1] - target.radius[0], target.min_distance)
-    length = np.asarray(rng.uniform(target.min_distance, span, m))
+    span = max(target.radius[1] - target.radius[0], min_distance)
+    length = np.asarray(rng.uniform(min_distance, span, m))
     relative = ee + direction * length[:, None]
     share = {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
     use_relative = np.asarray(rng.uniform(size=m)) < share
@@ -132,7 +129,7 @@ def sample_targets(
     delta = out - ee
     d = np.linalg.norm(delta, axis=1, keepdims=True)
     away = np.where(d > 1e-9, delta / np.maximum(d, 1e-9), direction)
-    return np.where(d < target.min_distance, ee + away * target.min_distance, out)
+    return np.where(d < min_distance, ee + away * min_distance, out)
 
 
 def sample_palm_dirs(rng: np.random.Generator, m: int, level: TaskLevel) -> np.ndarray:

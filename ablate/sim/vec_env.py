@@ -188,7 +188,9 @@ class LocoManipVecEnv(VecEnv):
         index = self.curriculum.level
         if index not in self._levels:
             self._levels[index] = TaskLevel.from_level(
-                self.curriculum.levels[index], self.config.task
+                self.curriculum.levels[index],
+                self.config.task,
+                self.config.derived.target_min_distance[index],
             )
         return self._levels[index]
 

@@ -27,6 +27,7 @@ from ablate.spec.schema import (
     BranchGains,
     BranchTransfer,
     ControlSpec,
+    CurriculumLevel,
     CurriculumSpec,
     Derived,
     RobotSpec,
@@ -228,6 +229,16 @@ def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> Cont
     )
 
 
+def level_min_distance(level: CurriculumLevel) -> float:
+    """The minimum target distance a level uses, m: ``target.min_distance`` where given, else
+    ``pos_threshold + displacement_threshold``, the nearest distance from which a reach can
+    still be validated (a nearer target is within the threshold before the hand has moved
+    ``displacement_threshold``, so it can only be reached position-only)."""
+    if level.target.min_distance is not None:
+        return level.target.min_distance
+    return round(level.pos_threshold + level.displacement_threshold, 12)
+
+
 def _resolve_curriculum(spec: CurriculumSpec) -> CurriculumSpec:
     if spec.schedule == "custom":
         if not spec.levels:
@@ -376,6 +387,7 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
         policy_dt=policy_dt,
         episode_steps=max(1, round(spec.budget.episode_length_s / policy_dt)),
         total_env_steps=batch * spec.budget.iterations,
+        target_min_distance=tuple(level_min_distance(lv) for lv in curriculum.levels or ()),
     )
     data = spec.model_dump()
     data.update(

@@ -120,7 +120,12 @@ class TargetSampling(Frozen):
     height: Range = Field((-0.15, 0.15), description="height relative to the shoulder, m")
     mode: Literal["relative", "mixed", "absolute"] = "relative"
     workspace_radius: PositiveFloat = Field(0.40, description="targets are kept inside this ball around the shoulder, m")
-    min_distance: NonNegFloat = Field(0.12, description="a new target lies at least this far from the end-effector, m")
+    min_distance: NonNegFloat | None = Field(
+        None,
+        description="a new target lies at least this far from the end-effector, m; None: the "
+        "level's pos_threshold + displacement_threshold, the nearest distance from which a reach "
+        "can still be validated (derived.target_min_distance lists what each level uses)",
+    )
 
     # field validators (not a model validator) so that errors carry the field's own path
     @field_validator("radius", "height")
@@ -514,6 +519,10 @@ class Derived(Frozen):
     policy_dt: float
     episode_steps: int
     total_env_steps: int
+    target_min_distance: tuple[float, ...] = Field(
+        description="m, per curriculum level: the minimum target distance the level uses "
+        "(its target.min_distance, or pos_threshold + displacement_threshold where that is None)"
+    )
 
 
 class RunConfig(RunSpec):

@@ -158,3 +158,36 @@ def test_a_fall_terminates_and_a_timeout_truncates(robot: str) -> None:
             break
     assert dones[0] and infos[0]["TimeLimit.truncated"] and env.truncated[0]
     assert env.episode_step[0] == 0
+
+
+def _spawn_distances(min_distance: float | None) -> np.ndarray:
+    """(n,) |target - ee| of every env's first target, relative sampling at L0."""
+    target: dict[str, object] = {"radius": [0.18, 0.28], "mode": "relative"}
+    if min_distance is not None:
+        target["min_distance"] = min_distance
+    config = make_config(
+        **{
+            "budget.n_envs": 32,
+            "curriculum.schedule": "custom",
+            "curriculum.levels": custom_levels(pos_threshold=0.12, target=target),
+        }
+    )
+    env = LocoManipVecEnv(config, seed=5)
+    try:
+        env.reset()
+        return np.linalg.norm(env.target_body - env.ee_at_spawn, axis=1)
+    finally:
+        env.close()
+
+
+def test_min_distance_field_changes_the_sampled_target_distances() -> None:
+    # None: the record's derived distance, pos 0.12 + displacement 0.10; no other number applies
+    derived = make_config(
+        **{"curriculum.schedule": "custom", "curriculum.levels": custom_levels(pos_threshold=0.12)}
+    ).derived.target_min_distance
+    assert derived == (0.22,)
+    default, near, far = _spawn_distances(None), _spawn_distances(0.05), _spawn_distances(0.26)
+    assert default.min() >= 0.22 - 1e-9
+    assert near.min() < 0.22  # a given 0.05 is used as given, not raised to 0.22
+    assert far.min() >= 0.26 - 1e-9
+    assert not np.allclose(default, near) and not np.allclose(default, far)

@@ -77,7 +77,7 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         com_world=np.tile([0.0, 0.0, 0.9], (m, 1)),
         power=np.full(m, 10.0),
     )
-    level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), TaskSpec())
+    level = TaskLevel.from_level(CurriculumLevel(pos_threshold=0.06), TaskSpec(), 0.16)
     zeros = {"loco": np.zeros((m, 4)), "arm": np.zeros((m, 2))}
     fields: dict[str, object] = dict(
         frame=frame,
@@ -156,7 +156,7 @@ def test_palm_orient_only_with_orientation_and_gripper_is_zero() -> None:
     off = _inputs(palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
     assert (arm["palm_orient"](off) == 0.0).all()
     oriented = TaskLevel.from_level(
-        CurriculumLevel(use_orientation=True, orientation_threshold=1.0), TaskSpec()
+        CurriculumLevel(use_orientation=True, orientation_threshold=1.0), TaskSpec(), 0.22
     )
     on = _inputs(level=oriented, palm_cmd=np.tile([0.0, 0.0, -1.0], (2, 1)))
     np.testing.assert_allclose(arm["palm_orient"](on), 1.0)
