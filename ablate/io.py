@@ -75,6 +75,11 @@ class RunDir:
         return self.checkpoints / "final.safetensors"
 
     @property
+    def init_weights(self) -> Path:
+        """sha256 of each module's initial weights, written before the first update."""
+        return self.path / "init_weights.json"
+
+    @property
     def eval_json(self) -> Path:
         return self.path / "eval.json"
 

@@ -2,29 +2,32 @@
 
 One actor per branch sees only its branch's observations and emits its branch's
 actions through SB3's :class:`DiagGaussianDistribution`. Critics follow
-``topology``: ``unified`` is one critic on the concatenated observations,
-``per_branch`` one critic per branch on its own observations.
+``topology`` (``ablate.spec.structure`` names them): ``unified`` is one trunk on the
+concatenated observations with one value head; ``multi_head`` the same trunk with one
+value head per branch; ``per_branch`` one trunk and head per branch on its own
+observations.
 
-Layout mirrors SB3's ``ActorCriticPolicy`` on purpose: actor trunks, then critic
-trunks, then actor heads and critic heads are built, registered (log-stds as
-direct parameters, so first, like SB3's) and
-orthogonally initialised in that order, with SB3's gains (sqrt 2 / 0.01 / 1). With
-one branch and one critic the module is then, parameter for parameter and RNG
-draw for RNG draw, the peer's ``MlpPolicy``; that is what the parity test checks.
+Layout mirrors SB3's ``ActorCriticPolicy`` on purpose: log-stds as direct parameters
+(first in ``parameters()``, like SB3's), actor trunks, critic trunks, actor heads, value
+heads, with SB3's orthogonal gains (sqrt 2 / 0.01 / 1). The weights are drawn per named
+module (``actor.<branch>``, ``critic.trunk.<network>``, ``critic.head.<head>``), each
+from its own generator seeded by the run seed and the name (``ablate.learn.seeding``),
+so a module's start does not depend on which other modules are built. The parity test
+initialises SB3's peer by the same rule and then checks the rollout and update are
+bit-identical.
 """
 
 from __future__ import annotations
 
 import math
-from functools import partial
 
-import numpy as np
 import torch as th
 from stable_baselines3.common.distributions import DiagGaussianDistribution
-from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
+from ablate.learn import seeding
 from ablate.learn.config import LearnerConfig
+from ablate.spec import structure
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {"elu": nn.ELU, "tanh": nn.Tanh, "relu": nn.ReLU}
 
@@ -50,7 +53,7 @@ class MultiBranchActorCritic(nn.Module):
     log-probs and entropies (n, n_branches).
     """
 
-    def __init__(self, config: LearnerConfig) -> None:
+    def __init__(self, config: LearnerConfig, seed: int) -> None:
         super().__init__()
         self.config = config
         self.branches = config.branches
@@ -65,8 +68,8 @@ class MultiBranchActorCritic(nn.Module):
         )
         self.critic_trunks = nn.ModuleDict(
             {
-                c: mlp(self.critic_obs_dim(c), config.critic_hidden, config.critic_activation)
-                for c in self.critics
+                n: mlp(self.network_obs_dim(n), config.critic_hidden, config.critic_activation)
+                for n in config.critic_networks
             }
         )
         self.distributions = {
@@ -80,21 +83,32 @@ class MultiBranchActorCritic(nn.Module):
             )
             log_stds[b].requires_grad_(config.std_mode == "learned")
         self.actor_heads = nn.ModuleDict(heads)
-        for (
-            b
-        ) in self.branches:  # direct parameters come first in parameters(), as SB3's log_std does
+        for b in self.branches:  # direct parameters come first in parameters(), as SB3's log_std
             self.register_parameter(f"log_std_{b}", log_stds[b])
         self.critic_heads = nn.ModuleDict(
-            {c: nn.Linear(last_critic or self.critic_obs_dim(c), 1) for c in self.critics}
+            {
+                c: nn.Linear(last_critic or self.network_obs_dim(config.head_network(c)), 1)
+                for c in self.critics
+            }
         )
-        init = ActorCriticPolicy.init_weights
-        for module, gain in (
-            (self.actor_trunks, np.sqrt(2)),
-            (self.critic_trunks, np.sqrt(2)),
-            (self.actor_heads, 0.01),
-            (self.critic_heads, 1.0),
-        ):
-            module.apply(partial(init, gain=gain))
+        gains = structure.INIT_GAINS
+        for b in self.branches:
+            seeding.init_module(
+                structure.actor_module(b),
+                [
+                    (self.actor_trunks[b], gains["trunk"]),
+                    (self.actor_heads[b], gains["actor_head"]),
+                ],
+                seed,
+            )
+        for n in config.critic_networks:
+            seeding.init_module(
+                structure.trunk_module(n), [(self.critic_trunks[n], gains["trunk"])], seed
+            )
+        for c in self.critics:
+            seeding.init_module(
+                structure.head_module(c), [(self.critic_heads[c], gains["value_head"])], seed
+            )
         for b in config.frozen_branches:
             for p in self.actor_parameters(b):
                 p.requires_grad_(False)
@@ -105,10 +119,10 @@ class MultiBranchActorCritic(nn.Module):
         """(action_dims[branch],) log of the branch's action std."""
         return getattr(self, f"log_std_{branch}")
 
-    def critic_obs_dim(self, critic: str) -> int:
-        if critic == "unified":
+    def network_obs_dim(self, network: str) -> int:
+        if network == structure.UNIFIED:
             return sum(self.config.obs_dims[b] for b in self.branches)
-        return self.config.obs_dims[critic]
+        return self.config.obs_dims[network]
 
     def actor_parameters(self, branch: str) -> list[nn.Parameter]:
         """The branch's actor: trunk, head and log-std (in registration order)."""
@@ -118,8 +132,19 @@ class MultiBranchActorCritic(nn.Module):
             self.log_std(branch),
         ]
 
-    def critic_parameters(self, critic: str) -> list[nn.Parameter]:
-        return [*self.critic_trunks[critic].parameters(), *self.critic_heads[critic].parameters()]
+    def critic_parameters(self, head: str) -> list[nn.Parameter]:
+        """A value head and the trunk it sits on (a shared trunk is in every head's list)."""
+        network = self.config.head_network(head)
+        return [*self.critic_trunks[network].parameters(), *self.critic_heads[head].parameters()]
+
+    def named_modules_params(self) -> dict[str, list[nn.Parameter]]:
+        """Module name (``ablate.spec.structure``) -> its parameters, in registration order."""
+        out = {structure.actor_module(b): self.actor_parameters(b) for b in self.branches}
+        for n in self.config.critic_networks:
+            out[structure.trunk_module(n)] = list(self.critic_trunks[n].parameters())
+        for c in self.critics:
+            out[structure.head_module(c)] = list(self.critic_heads[c].parameters())
+        return out
 
     def action_slices(self) -> dict[str, slice]:
         out, start = {}, 0
@@ -141,18 +166,19 @@ class MultiBranchActorCritic(nn.Module):
 
     # ----------------------------------------------------------------- forward
 
-    def _critic_input(self, critic: str, obs: ObsDict) -> th.Tensor:
-        if critic == "unified":
+    def _network_input(self, network: str, obs: ObsDict) -> th.Tensor:
+        if network == structure.UNIFIED:
             return th.cat([obs[b].float() for b in self.branches], dim=1)
-        return obs[critic].float()
+        return obs[network].float()
 
     def predict_values(self, obs: ObsDict) -> th.Tensor:
-        """(n, n_critics)."""
+        """(n, n_critics): each value head on its trunk's features (a shared trunk runs once)."""
+        features = {
+            n: self.critic_trunks[n](self._network_input(n, obs))
+            for n in self.config.critic_networks
+        }
         return th.cat(
-            [
-                self.critic_heads[c](self.critic_trunks[c](self._critic_input(c, obs)))
-                for c in self.critics
-            ],
+            [self.critic_heads[c](features[self.config.head_network(c)]) for c in self.critics],
             dim=1,
         )
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
+from ablate.spec import structure
+
 if TYPE_CHECKING:
     from ablate.spec.schema import RunConfig
 
@@ -27,7 +29,7 @@ class LearnerConfig:
     critic_hidden: tuple[int, ...] = (256, 256)
     critic_activation: Literal["elu", "tanh", "relu"] = "elu"
     # --- critic
-    topology: Literal["unified", "per_branch"] = "per_branch"
+    topology: Literal["unified", "per_branch", "multi_head"] = "per_branch"
     reward_routing: Literal["by_branch", "summed"] = "by_branch"
     # --- action std
     std_mode: Literal["learned", "scheduled"] = "scheduled"
@@ -35,7 +37,7 @@ class LearnerConfig:
     std_final: float = 0.15
     # --- optimiser
     optimizer: Literal["adamw", "adam"] = "adamw"
-    optimizer_split: Literal["shared", "per_branch"] = "per_branch"
+    optimizer_split: Literal["shared", "per_branch", "per_network"] = "per_network"
     learning_rate: float = 3e-4
     weight_decay: float = 1e-5
     lr_schedule: Literal["cosine", "constant"] = "cosine"
@@ -46,6 +48,7 @@ class LearnerConfig:
     gae_lambda: float = 0.95
     clip_range: float = 0.2
     value_clip: float | None = 0.2
+    value_clip_scale: Literal["absolute", "return_std"] = "absolute"
     max_grad_norm: float | None = 0.5
     epochs: int = 5
     minibatch_size: int = 4096
@@ -62,10 +65,27 @@ class LearnerConfig:
     # --- transfer: branches whose actor is not trained
     frozen_branches: tuple[str, ...] = field(default_factory=tuple)
 
+    # the structure comes from ablate.spec.structure, the function that writes derived.learner
+
     @property
     def critics(self) -> tuple[str, ...]:
-        """Critic names: ``("unified",)`` or one per branch, in branch order."""
-        return ("unified",) if self.topology == "unified" else self.branches
+        """Value heads (the buffer's critic axis): ``("unified",)`` or one per branch."""
+        return structure.critic_heads(self.topology, self.branches)
+
+    @property
+    def critic_networks(self) -> tuple[str, ...]:
+        """Critic trunks: ``("unified",)`` on the concatenated observations, or one per branch."""
+        return structure.critic_networks(self.topology, self.branches)
+
+    def head_network(self, head: str) -> str:
+        return structure.head_network(self.topology, head)
+
+    def advantage_column(self, branch: str) -> int:
+        """The critic-axis column whose advantage the branch's actor uses (per-branch ratio)."""
+        for j, head in enumerate(self.critics):
+            if branch in structure.head_serves(self.topology, head, self.branches):
+                return j
+        raise KeyError(branch)
 
     @property
     def n_critics(self) -> int:
@@ -73,10 +93,11 @@ class LearnerConfig:
 
     def routing_matrix(self) -> list[list[float]]:
         """(n_critics, n_branches): critic reward = routing @ branch rewards."""
-        n = len(self.branches)
-        if self.reward_routing == "summed" or self.topology == "unified":
-            return [[1.0] * n for _ in self.critics]
-        return [[1.0 if j == i else 0.0 for j in range(n)] for i in range(n)]
+        return structure.routing_matrix(self.topology, self.reward_routing, self.branches)
+
+    def optimizer_group_modules(self) -> dict[str, tuple[str, ...]]:
+        """Optimiser/clip group -> module names (see ``ablate.spec.structure``)."""
+        return structure.optimizer_group_modules(self.topology, self.optimizer_split, self.branches)
 
 
 def learner_config_from_run(config: RunConfig) -> LearnerConfig:
@@ -107,6 +128,7 @@ def learner_config_from_run(config: RunConfig) -> LearnerConfig:
         gae_lambda=ppo.gae_lambda,
         clip_range=ppo.clip_range,
         value_clip=ppo.value_clip,
+        value_clip_scale=ppo.value_clip_scale,
         max_grad_norm=ppo.max_grad_norm,
         epochs=ppo.epochs,
         minibatch_size=ppo.minibatch_size,

@@ -33,6 +33,7 @@ def load_policy(run_dir: Path, checkpoint: str = "final.safetensors") -> Policy:
     """The policy of a trained run (its ``checkpoints/<checkpoint>``), built from its record."""
     run = RunDir(Path(run_dir))
     record = read_record(run.record)
-    module = MultiBranchActorCritic(learner_config_from_run(record.config))
+    # the seed only draws weights that the checkpoint then replaces
+    module = MultiBranchActorCritic(learner_config_from_run(record.config), seed=0)
     module.load_state_dict(load_checkpoint(run.checkpoints / checkpoint))
     return Policy(module)

@@ -30,6 +30,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import VecEnv
 
+from ablate.learn import seeding
 from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.buffer import MultiCriticRolloutBuffer, MultiCriticSamples
 from ablate.learn.config import LearnerConfig
@@ -56,23 +57,19 @@ class UpdateStats:
 def optimizer_groups(
     policy: MultiBranchActorCritic, config: LearnerConfig
 ) -> dict[str, list[th.nn.Parameter]]:
-    """Trainable parameters per optimiser, each list in registration order.
+    """Trainable parameters per optimiser (and clip group), each list in registration order.
 
-    shared: one group "all". per_branch: one per branch (its actor and, under
-    per-branch critics, its critic), plus "unified" for a unified critic.
-    Frozen parameters are in no group.
+    The groups are ``config.optimizer_group_modules()`` (what ``derived.learner`` lists):
+    shared: "all"; per_network: one per actor and one per critic network; per_branch: one
+    per branch with the critic modules only it uses, plus "critic" for shared ones.
+    Frozen parameters are in no group; a group left empty is dropped.
     """
     trainable = [p for p in policy.parameters() if p.requires_grad]
-    if config.optimizer_split == "shared":
-        return {"all": trainable}
-    owners: dict[str, set[int]] = {}
-    for b in config.branches:
-        owners[b] = {id(p) for p in policy.actor_parameters(b)}
-        if config.topology == "per_branch":
-            owners[b] |= {id(p) for p in policy.critic_parameters(b)}
-    if config.topology == "unified":
-        owners["unified"] = {id(p) for p in policy.critic_parameters("unified")}
-    groups = {name: [p for p in trainable if id(p) in ids] for name, ids in owners.items()}
+    by_module = policy.named_modules_params()
+    groups = {}
+    for name, modules in config.optimizer_group_modules().items():
+        ids = {id(p) for m in modules for p in by_module[m]}
+        groups[name] = [p for p in trainable if id(p) in ids]
     return {k: v for k, v in groups.items() if v}
 
 
@@ -109,9 +106,15 @@ def _surrogate(ratio: th.Tensor, advantages: th.Tensor, clip: float) -> th.Tenso
 
 
 def ppo_losses(
-    policy: MultiBranchActorCritic, c: LearnerConfig, data: MultiCriticSamples
+    policy: MultiBranchActorCritic,
+    c: LearnerConfig,
+    data: MultiCriticSamples,
+    value_clip_width: th.Tensor | None = None,
 ) -> tuple[th.Tensor, dict[str, Any]]:
     """Total loss of one minibatch and its parts.
+
+    ``value_clip_width`` (n_critics,): the value clip per head under
+    ``value_clip_scale: return_std``; None: ``c.value_clip`` for every head.
 
     parts: "policy" {surrogate name: loss} (branch names under per-branch ratios,
     critic names under a joint ratio), "value" {critic: loss}, "entropy" (mean summed
@@ -129,7 +132,7 @@ def ppo_losses(
         for i, b in enumerate(c.branches):
             ratio = th.exp(log_ratio[:, i])
             # a unified critic's one advantage serves every actor
-            adv = advantages[:, 0] if c.topology == "unified" else advantages[:, i]
+            adv = advantages[:, c.advantage_column(b)]
             policy_terms[b] = _surrogate(ratio, adv, c.clip_range)
             clip_fracs.append(th.mean((th.abs(ratio - 1) > c.clip_range).float()))
     else:
@@ -140,9 +143,14 @@ def ppo_losses(
 
     if c.value_clip is None:
         values_pred = values
-    else:  # SB3's rule: the prediction may move at most value_clip from the rollout's value
+    elif value_clip_width is None:  # SB3's rule: at most value_clip from the rollout's value
         values_pred = data.old_values + th.clamp(
             values - data.old_values, -c.value_clip, c.value_clip
+        )
+    else:
+        delta = values - data.old_values
+        values_pred = data.old_values + th.maximum(
+            th.minimum(delta, value_clip_width), -value_clip_width
         )
     value_terms = {
         critic: F.mse_loss(data.returns[:, j], values_pred[:, j])
@@ -220,7 +228,12 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             n_envs=self.n_envs,
             **self.rollout_buffer_kwargs,
         )
-        self.policy = MultiBranchActorCritic(self.config).to(self.device)
+        seed = self.seed if self.seed is not None else int(th.randint(0, 2**62, ()).item())
+        self.policy = MultiBranchActorCritic(self.config, seed).to(self.device)
+        # the sampling stream starts from the seed and its name, not from whatever the
+        # weight draws left behind: same seed, same actors -> same first actions
+        th.manual_seed(seeding.module_seed(seed, seeding.ROLLOUT_STREAM))
+        self.value_clip_width: th.Tensor | None = None
         self.routing = th.tensor(self.config.routing_matrix(), dtype=th.float32).numpy()  # (C, B)
         self.param_groups = optimizer_groups(self.policy, self.config)
         self.optimizers = build_optimizers(self.param_groups, self.config)
@@ -316,11 +329,20 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         with th.no_grad():
             values = self.policy.predict_values(self._obs_tensors(new_obs))
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        self.value_clip_width = self._value_clip_width(rollout_buffer)
         if self.config.advantage_normalization == "per_rollout":
             rollout_buffer.normalize_advantages()
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    def _value_clip_width(self, buffer: MultiCriticRolloutBuffer) -> th.Tensor | None:
+        """(n_critics,) value_clip x the std of each head's rollout returns (return_std scale)."""
+        c = self.config
+        if c.value_clip is None or c.value_clip_scale == "absolute":
+            return None
+        std = buffer.returns.reshape(-1, c.n_critics).std(axis=0)
+        return th.as_tensor(c.value_clip * std, dtype=th.float32, device=self.device)
 
     def _bootstrap_timeouts(
         self, critic_rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
@@ -371,7 +393,7 @@ class MultiCriticPPO(OnPolicyAlgorithm):
         continue_training = True
         for _epoch in range(c.epochs):
             for data in self.rollout_buffer.get(c.minibatch_size):
-                loss, parts = ppo_losses(self.policy, self.config, data)
+                loss, parts = ppo_losses(self.policy, self.config, data, self.value_clip_width)
                 for k, v in parts["policy"].items():
                     log(f"policy/{k}", v)
                 for k, v in parts["value"].items():

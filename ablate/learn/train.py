@@ -19,10 +19,11 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoint, sha256_file
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
+from ablate.learn.seeding import initial_weights
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.spec.record import read_record
 from ablate.spec.schema import RunConfig
@@ -191,6 +192,12 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     try:
         algo = build_learner(config, seed=seed, sim_threads=sim_threads)
         _apply_transfers(algo, config, run.record)
+        # what each module starts from (transfers applied), so diff can say which shared
+        # modules of two runs started identical
+        atomic_write_json(
+            run.init_weights,
+            initial_weights(algo.policy.named_modules_params(), seed),
+        )
         env = algo.env
         stats = RolloutStats()
         callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)

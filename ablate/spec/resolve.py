@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ablate.errors import UserError
-from ablate.spec import curricula, robots, terms
+from ablate.spec import curricula, robots, structure, terms
 from ablate.spec.schema import (
     BRANCHES,
     BranchDims,
@@ -346,7 +346,7 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
             field="ppo.minibatch_size",
         )
     joints = {"loco": robot.loco_joints or (), "arm": robot.arm_joints or ()}
-    unified = spec.critic.topology == "unified"
+    per_branch_critics = spec.critic.topology == "per_branch"
     dims: dict[str, BranchDims] = {}
     for branch in BRANCHES:
         n_joints = len(joints[branch])
@@ -371,22 +371,39 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
             action=n_action,
             action_applied=n_joints,
             actor_params=actor_params,
-            critic_params=0 if unified else mlp_params(n_obs, spec.critic.network.hidden, 1),
+            critic_params=mlp_params(n_obs, spec.critic.network.hidden, 1)
+            if per_branch_critics
+            else 0,
         )
     unified_obs = dims["loco"].obs + dims["arm"].obs
     assert control.timestep is not None and control.decimation is not None
     policy_dt = round(control.timestep * control.decimation, 12)
+    learner = structure.learner_structure(
+        branches=BRANCHES,
+        obs_dims={b: dims[b].obs for b in BRANCHES},
+        topology=spec.critic.topology,
+        reward_routing=spec.critic.reward_routing,
+        split=spec.optimizer.split,
+        advantage_normalization=spec.ppo.advantage_normalization,
+        reward_clamp=spec.ppo.reward_clamp,
+        value_clip=spec.ppo.value_clip,
+        value_clip_scale=spec.ppo.value_clip_scale,
+        max_grad_norm=spec.ppo.max_grad_norm,
+    )
+    n_heads = len(learner.critics)
     derived = Derived(
         loco=dims["loco"],
         arm=dims["arm"],
         unified_critic_obs=unified_obs,
-        unified_critic_params=mlp_params(unified_obs, spec.critic.network.hidden, 1)
-        if unified
-        else 0,
-        n_critics=1 if unified else 2,
+        # one trunk on the concatenation with a value head per output (multi_head: two)
+        unified_critic_params=0
+        if per_branch_critics
+        else mlp_params(unified_obs, spec.critic.network.hidden, n_heads),
+        n_critics=n_heads,
         policy_dt=policy_dt,
         episode_steps=max(1, round(spec.budget.episode_length_s / policy_dt)),
         total_env_steps=batch * spec.budget.iterations,
+        learner=learner,
         target_min_distance=tuple(level_min_distance(lv) for lv in curriculum.levels or ()),
     )
     data = spec.model_dump()

@@ -284,21 +284,35 @@ class ActorSpec(Frozen):
 
 
 class CriticSpec(Frozen):
-    topology: Literal["unified", "per_branch"] = Field(
-        "per_branch", description="unified: one critic on the concatenated observations; per_branch: one per branch"
+    topology: Literal["unified", "per_branch", "multi_head"] = Field(
+        "per_branch",
+        description="which value networks and which credit: unified: one network on the "
+        "concatenated observations with one value head, whose one advantage serves every actor "
+        "(shared network, summed credit; the paper's S6u); per_branch: one network per branch "
+        "on its own observations, each serving its own actor (per-branch networks and credit; "
+        "S6s); multi_head: one network on the concatenated observations with one value head per "
+        "branch, each serving its own actor (shared network, per-branch credit). "
+        "derived.learner shows the network, credit and critic table each value implies",
     )
     reward_routing: Literal["by_branch", "summed"] = Field(
         "by_branch",
-        description="by_branch: each critic learns the sum of the rewards of the branches it covers "
-        "(a unified critic: all; a branch critic: its own); summed: every critic learns the total",
+        description="by_branch: each value head learns the sum of the rewards of the branches it "
+        "covers (a unified head: all; a branch head: its own); summed: every head learns the total",
     )
     network: NetworkSpec = NetworkSpec()
 
 
 class OptimizerSpec(Frozen):
     name: Literal["adamw", "adam"] = "adamw"
-    split: Literal["shared", "per_branch"] = Field(
-        "per_branch", description="shared: one optimiser over all parameters; per_branch: one per branch"
+    split: Literal["shared", "per_branch", "per_network"] = Field(
+        "per_network",
+        description="optimisers, each with its own gradient clipping (ppo.max_grad_norm on its "
+        "own norm): shared: one over all parameters; per_branch: one per branch with the critic "
+        "modules only that branch uses (so the actor's clip norm includes its critic's gradient "
+        "under per_branch critics but not under a unified one; the paper's S6s grouping), plus "
+        "one for critic modules that serve several branches; per_network: one per actor and one "
+        "per critic network with its heads (an actor's clipping never depends on the critic "
+        "topology). derived.learner.optimizer_groups lists the groups",
     )
     learning_rate: PositiveFloat = 3e-4
     weight_decay: NonNegFloat = 1e-5
@@ -312,6 +326,13 @@ class PPOSpec(Frozen):
     gae_lambda: float = Field(0.95, ge=0.0, le=1.0)
     clip_range: PositiveFloat = 0.2
     value_clip: PositiveFloat | None = Field(0.2, description="None: no value clipping")
+    value_clip_scale: Literal["absolute", "return_std"] = Field(
+        "absolute",
+        description="absolute: a value may move at most value_clip (reward units, SB3's rule) "
+        "from the rollout's value, the same number on a summed target as on a branch's; "
+        "return_std: at most value_clip x the std of that value head's returns over the rollout, "
+        "so the clip binds alike whatever scale the head's target has",
+    )
     max_grad_norm: PositiveFloat | None = Field(0.5, description="None: no gradient clipping")
     epochs: PositiveInt = 5
     minibatch_size: PositiveInt = 4096
@@ -505,7 +526,60 @@ class BranchDims(Frozen):
     action: int = Field(description="actor outputs, unapplied extras included")
     action_applied: int
     actor_params: int
-    critic_params: int = Field(description="this branch's critic; 0 under a unified critic")
+    critic_params: int = Field(description="this branch's own critic network; 0 unless topology per_branch")
+
+
+class CriticHead(Frozen):
+    """One value head of the learner: what it sees, learns and serves."""
+
+    name: str = Field(description="the head: unified (one head, summed credit) or a branch name")
+    network: str = Field(description="the trunk it sits on: unified (all branches' observations) or a branch")
+    inputs: tuple[BranchName, ...] = Field(description="branches whose observations the trunk reads")
+    obs: int = Field(description="the trunk's input size")
+    reward: dict[str, float] = Field(
+        description="branch -> weight: the head learns sum(weight x branch reward) (ppo.reward_clamp applies to that sum)"
+    )
+    serves: tuple[BranchName, ...] = Field(
+        description="actors whose surrogate uses this head's advantage (under ppo.ratio joint, "
+        "the joint ratio multiplies every head's advantage)"
+    )
+    advantage_normalization: str = Field(
+        description="over which samples this head's advantage is normalised (one scope per head)"
+    )
+    reward_clamp: Range | None = Field(description="[low, high] on this head's reward, or None")
+    value_clip: str = Field(description="the value clip on this head: none, or its width and scale")
+
+
+class OptimizerGroup(Frozen):
+    """One optimiser; its parameters' gradients are clipped by their own total norm."""
+
+    name: str
+    modules: tuple[str, ...] = Field(
+        description="actor.<branch> (trunk, head, log-std), critic.trunk.<network>, critic.head.<head>"
+    )
+
+
+class LearnerStructure(Frozen):
+    """The learner's effective structure, as the code builds it from the fields above."""
+
+    network: Literal["shared", "per_branch"] = Field(
+        description="shared: one critic network on the concatenated observations; per_branch: one per branch"
+    )
+    credit: Literal["summed", "per_branch"] = Field(
+        description="summed: one advantage (of the summed reward) serves every actor; "
+        "per_branch: each actor gets its own head's advantage"
+    )
+    critics: tuple[CriticHead, ...]
+    optimizer_groups: tuple[OptimizerGroup, ...]
+    max_grad_norm: float | None = Field(description="applied to each group's own norm")
+    init_gains: dict[str, float] = Field(
+        description="orthogonal-init gain per layer kind (SB3's): trunks sqrt 2, actor heads 0.01, value heads 1"
+    )
+    init_seeding: str = Field(
+        description="how initial weights are drawn: each module from its own generator, seeded "
+        "by the run seed and the module's name, so a module's start never depends on what else is built"
+    )
+    advantage_eps: float = Field(description="added to the std when advantages are normalised (SB3's)")
 
 
 class Derived(Frozen):
@@ -514,11 +588,14 @@ class Derived(Frozen):
     loco: BranchDims
     arm: BranchDims
     unified_critic_obs: int
-    unified_critic_params: int = Field(description="0 under per-branch critics")
+    unified_critic_params: int = Field(
+        description="the network on the concatenated observations with its value heads; 0 under per-branch critics"
+    )
     n_critics: int
     policy_dt: float
     episode_steps: int
     total_env_steps: int
+    learner: LearnerStructure
     target_min_distance: tuple[float, ...] = Field(
         description="m, per curriculum level: the minimum target distance the level uses "
         "(its target.min_distance, or pos_threshold + displacement_threshold where that is None)"

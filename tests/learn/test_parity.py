@@ -1,4 +1,12 @@
-"""One branch, one critic: the first rollout and update equal stable-baselines3's PPO."""
+"""One branch, one critic: the first rollout and update equal stable-baselines3's PPO.
+
+Both start under ablate's seeding rule: SB3 draws its policy's weights from the global
+RNG in construction order, ablate draws each module from a stream of the seed and the
+module's name (so that a module's start never depends on the others built beside it).
+``_seed_peer_by_name`` re-initialises SB3's own modules by that rule (same names, same
+gains, same action-sampling stream), so the test compares SB3's rollout and update
+arithmetic, bit for bit, from one and the same start.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +20,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from ablate.learn.config import LearnerConfig
 from ablate.learn.peer import SingleBranchVecEnv
 from ablate.learn.ppo import MultiCriticPPO
+from ablate.learn.seeding import ROLLOUT_STREAM, init_module, module_seed
+from ablate.spec.structure import INIT_GAINS
 
 N_ENVS, N_STEPS, BATCH, EPOCHS, HIDDEN, SEED = 2, 32, 16, 2, (32, 32), 3
 
@@ -47,6 +57,19 @@ def _peer(name: str) -> PPO:
         seed=SEED,
         device="cpu",
     )
+
+
+def _seed_peer_by_name(peer: PPO) -> None:
+    p = peer.policy
+    gains = INIT_GAINS
+    init_module(
+        "actor.loco",
+        [(p.mlp_extractor.policy_net, gains["trunk"]), (p.action_net, gains["actor_head"])],
+        SEED,
+    )
+    init_module("critic.trunk.loco", [(p.mlp_extractor.value_net, gains["trunk"])], SEED)
+    init_module("critic.head.loco", [(p.value_net, gains["value_head"])], SEED)
+    th.manual_seed(module_seed(SEED, ROLLOUT_STREAM))
 
 
 def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> MultiCriticPPO:
@@ -88,6 +111,7 @@ def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> MultiCriticPPO:
 def test_first_rollout_and_update_match_sb3(env_name: str, ratio: str) -> None:
     th.set_num_threads(1)
     peer = _peer(env_name)
+    _seed_peer_by_name(peer)
     peer_init = [p.detach().clone() for p in peer.policy.parameters()]
     peer.learn(total_timesteps=N_STEPS * N_ENVS)
 

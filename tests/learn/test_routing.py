@@ -27,7 +27,7 @@ B = 32
 def _setup(**fields: object) -> tuple[LearnerConfig, MultiBranchActorCritic, MultiCriticSamples]:
     th.manual_seed(0)
     config = dataclasses.replace(BASE, **fields)  # type: ignore[arg-type]
-    policy = MultiBranchActorCritic(config)
+    policy = MultiBranchActorCritic(config, seed=0)
     obs = {b: th.randn(B, config.obs_dims[b]) for b in config.branches}
     with th.no_grad():
         actions, values, log_probs = policy(obs)
@@ -140,16 +140,28 @@ def test_split_optimizer_groups_partition_the_trainable_parameters() -> None:
         id(p) for p in policy.actor_parameters("arm") + policy.critic_parameters("arm")
     }
     unified = dataclasses.replace(config, topology="unified")
-    assert set(optimizer_groups(MultiBranchActorCritic(unified), unified)) == {
+    # the paper's S6s grouping: a unified critic serves both branches, so it is its own group
+    assert set(optimizer_groups(MultiBranchActorCritic(unified, seed=0), unified)) == {
         "loco",
         "arm",
-        "unified",
+        "critic",
     }
     shared = dataclasses.replace(config, optimizer_split="shared")
     assert set(optimizer_groups(policy, shared)) == {"all"}
 
 
-@pytest.mark.parametrize("split", ["shared", "per_branch"])
+@pytest.mark.parametrize("topology", ["unified", "per_branch", "multi_head"])
+def test_per_network_groups_hold_each_actor_alone_whatever_the_critic(topology: str) -> None:
+    config, policy, _ = _setup(optimizer_split="per_network", topology=topology)
+    ids = {k: {id(p) for p in v} for k, v in optimizer_groups(policy, config).items()}
+    for b in config.branches:
+        assert ids[f"actor.{b}"] == {id(p) for p in policy.actor_parameters(b)}
+    critic_ids = set().union(*(ids[f"critic.{n}"] for n in config.critic_networks))
+    assert critic_ids == {id(p) for c in config.critics for p in policy.critic_parameters(c)}
+    assert len(ids) == len(config.branches) + len(config.critic_networks)
+
+
+@pytest.mark.parametrize("split", ["shared", "per_branch", "per_network"])
 def test_split_optimizer_scopes_gradient_clipping(split: str) -> None:
     """A huge arm loss shrinks the loco gradients only when one optimiser clips them together."""
     config, policy, data = _setup(
@@ -172,7 +184,7 @@ def test_split_optimizer_scopes_gradient_clipping(split: str) -> None:
                 [p.grad.flatten() for p in policy.actor_parameters("loco") if p.grad is not None]
             )
         )
-    if split == "per_branch":
+    if split in ("per_branch", "per_network"):
         assert th.equal(clipped_loco[0], clipped_loco[1])
     else:
         assert clipped_loco[1].norm() < 0.01 * clipped_loco[0].norm()
@@ -180,7 +192,7 @@ def test_split_optimizer_scopes_gradient_clipping(split: str) -> None:
 
 def test_scheduled_std_is_not_trained_and_frozen_actor_is_in_no_group() -> None:
     config = dataclasses.replace(BASE, std_mode="scheduled", frozen_branches=("loco",))
-    policy = MultiBranchActorCritic(config)
+    policy = MultiBranchActorCritic(config, seed=0)
     trainable = {id(p) for ps in optimizer_groups(policy, config).values() for p in ps}
     assert not any(id(p) in trainable for p in policy.actor_parameters("loco"))
     assert id(policy.log_std("arm")) not in trainable

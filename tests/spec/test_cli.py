@@ -102,7 +102,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path: Path) -> None
     assert result.returncode == 2
     assert (
         result.stderr
-        == f"ablate: error: {bad}: vary.critic.topology[1]: input should be 'unified' or 'per_branch', got 'dual'\n"
+        == f"ablate: error: {bad}: vary.critic.topology[1]: input should be 'unified', 'per_branch' or 'multi_head', got 'dual'\n"
     )
     usage = ablate("plan", str(sweep), "--no-such-option")
     assert usage.returncode == 2

@@ -17,7 +17,7 @@ from ablate.spec.loading import load_spec
         ("ppo:\n  gamma: [0.9\n", r"YAML syntax error at line 3, column 1"),
         (
             "critic:\n  topology: dual\n",
-            r"critic\.topology: input should be 'unified' or 'per_branch', got 'dual'",
+            r"critic\.topology: input should be 'unified', 'per_branch' or 'multi_head', got 'dual'",
         ),
         ("ppo: {gama: 0.9}\n", r"ppo\.gama: unknown field 'gama'; allowed: gamma, gae_lambda"),
         ("budget: {n_envs: many}\n", r"budget\.n_envs: input should be a valid integer"),

@@ -37,13 +37,18 @@ def test_plan_is_values_times_seeds(tmp_path: Path) -> None:
     assert plan.total_env_steps == 4 * (4 * 8 * 2)
     assert plan.held_constant > 300
     # same seed: only the varied field and what resolution derives from it
-    assert plan.differing["1"] == [
-        "critic.topology",
+    differing = plan.differing["1"]
+    assert differing[0] == "critic.topology"
+    assert all(p.startswith("derived.") for p in differing[1:])
+    for implied in (
         "derived.arm.critic_params",
         "derived.loco.critic_params",
         "derived.n_critics",
         "derived.unified_critic_params",
-    ]
+        "derived.learner.network",
+        "derived.learner.credit",
+    ):
+        assert implied in differing
 
 
 def test_overrides_seeds_budget_and_set(tmp_path: Path) -> None:
