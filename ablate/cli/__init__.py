@@ -24,6 +24,7 @@ from ablate.cli import train_cmds  # noqa: E402,F401  train, bench train
 from ablate.cli import sim_cmds  # noqa: E402,F401  bench env
 from ablate.cli import launch_cmds  # noqa: E402,F401  launch, status
 from ablate.cli import report_cmds  # noqa: E402,F401  eval, report
+from ablate.cli import audit_cmds  # noqa: E402,F401  audit
 
 
 def main() -> None:

@@ -28,6 +28,13 @@ def _value(v: Any) -> str:
     return format_value(v)
 
 
+def _field_value(config: Any, dotted: str) -> Any:
+    node = config
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
@@ -97,6 +104,12 @@ def diff(
     rec_a = load_comparable(a, records_dir=records)
     rec_b = load_comparable(b, records_dir=records)
     result = diff_records(rec_a, rec_b, ignore=ignore)
+    if Path(a).is_dir() and Path(b).is_dir():
+        import dataclasses
+
+        from ablate.spec.diff import compare_init_weights
+
+        result = dataclasses.replace(result, init_weights=compare_init_weights(Path(a), Path(b)))
     if as_json:
         _echo_json(result.to_json())
     else:
@@ -123,6 +136,22 @@ def diff(
                     typer.echo(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
+        if result.implied:
+            causes = sorted({c for d in result.implied for c in d.cause})
+            typer.echo(
+                f"implied by {', '.join(causes)} (what it means for the learner, not counted):"
+            )
+            for d in result.implied:
+                typer.echo(f"  {d.what}: {d.a}  vs  {d.b}")
+        if result.init_weights is not None:
+            w = result.init_weights
+            typer.echo(
+                "initial weights: started identical: "
+                + (", ".join(w.identical) or "none")
+                + (f"; differ: {', '.join(w.different)}" if w.different else "")
+                + (f"; only in a: {', '.join(w.only_a)}" if w.only_a else "")
+                + (f"; only in b: {', '.join(w.only_b)}" if w.only_b else "")
+            )
         if result.derived:
             typer.echo(
                 f"derived (follows from the config, not counted): {len(result.derived)} fields"
@@ -242,6 +271,21 @@ def show(
     if d.unified_critic_params:
         typer.echo(
             f"unified critic: {d.unified_critic_obs} obs, {d.unified_critic_params:,} params"
+        )
+    from ablate.spec.diff import STRUCTURE_FIELDS, structure_aspects
+
+    set_by = ", ".join(
+        f"{f}={_value(_field_value(c, f))}"
+        for f in STRUCTURE_FIELDS
+        if f in ("critic.topology", "critic.reward_routing", "optimizer.split")
+        or (rec.run is not None and rec.run.varied is not None and rec.run.varied.path == f)
+    )
+    typer.echo(f"learner structure (derived.learner, from {set_by}):")
+    for what, text in structure_aspects(d.learner).items():
+        typer.echo(f"  {what}: {text}")
+    if rec.run is not None and rec.run.varied is not None:
+        typer.echo(
+            f"  (the sweep varies {rec.run.varied.path}; `ablate diff` lists what of this it changes)"
         )
     typer.echo(
         f"budget {c.budget.n_envs} envs x {c.budget.rollout_steps} steps x {c.budget.iterations} iterations "

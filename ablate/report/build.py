@@ -193,6 +193,7 @@ def make_report(
         "training": training,
         "runs": per_run,
         "skipped": [{"run_id": rid, "arm": a, "why": why} for rid, a, why in sweep.skipped],
+        "implied": _implied(sweep, base),
         "figures": [],
     }
     files: dict[str, bytes] = {}
@@ -261,6 +262,38 @@ def _cell(s: dict[str, Any] | None, percent: bool) -> str:
     return f"{_num(s['mean'], percent)}{ci}{undefined}"
 
 
+def _implied(sweep: SweepData, base: str) -> list[dict[str, Any]]:
+    """What the varied field implies for the learner (derived.learner), baseline vs each arm."""
+    from ablate.spec.diff import implied_differences
+
+    ref = sweep.arm_runs(base)[0].record.config
+    out = []
+    for arm in sweep.arms:
+        if arm != base:
+            other = sweep.arm_runs(arm)[0].record.config
+            for d in implied_differences(ref, other, [sweep.varied]):
+                out.append({"arm": arm, **d.to_json()})
+    return out
+
+
+def _pairing(r: dict[str, Any]) -> list[str]:
+    """The pairing sentence: the one varied field, the seed, and what the field implies."""
+    seeds = f"Seeds per arm: {len(r['seeds'])} ({', '.join(map(str, r['seeds']))}); "
+    implied = r.get("implied") or []
+    if not implied:
+        return [
+            seeds + f"every pair of runs differs only in `{r['varied']}` and the seed "
+            "(checked field by field)."
+        ]
+    lines = [
+        seeds + f"every pair of runs differs in one field, `{r['varied']}`, and the seed "
+        f"(checked field by field); `{r['varied']}` implies these differences in the learner "
+        "(`derived.learner`, baseline vs arm):"
+    ]
+    lines += [f"- {d['what']} (`{d['arm']}`): {d['a']} vs {d['b']}" for d in implied]
+    return [*lines, ""]
+
+
 def render_markdown(r: dict[str, Any]) -> str:
     arms = r["arms"]
     base = r["baseline"]
@@ -269,8 +302,7 @@ def render_markdown(r: dict[str, Any]) -> str:
         f"# Ablation report: {r['sweep']}",
         "",
         f"Varied field: `{r['varied']}`; arms: {', '.join(f'`{a}`' for a in arms)} (baseline `{base}`).",
-        f"Seeds per arm: {len(r['seeds'])} ({', '.join(map(str, r['seeds']))}); every pair of runs differs only in "
-        f"`{r['varied']}` and the seed (checked field by field).",
+        *_pairing(r),
         f"Budget: {r['budget']['n_envs']} envs x {r['budget']['iterations']} iterations x "
         f"{r['budget']['rollout_steps']} steps.",
         f"Evaluation protocol `{str(r['protocol_hash'])[:16]}`: {r['protocol']['steps_per_mode']} steps per mode, "

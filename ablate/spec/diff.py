@@ -6,20 +6,29 @@ version. Not compared: timestamps, host, platform, ``run`` (a run's identity dif
 construction) and location fields (``robot.mjcf``; its sha256 is compared).
 ``derived.*`` differences are listed but not counted: derived values are a function of
 the rest of the config, so they never differ alone.
+
+Implied differences: what a counted field changes in the learner's effective structure
+(``derived.learner``: critic network, credit, each value head's inputs, reward, served
+actors, normalisation, clamp and value clip, the optimiser/clip groups), each with the
+field(s) that imply it. A pair stays comparable with implied differences: they are what the
+one varied field means, listed so that nobody reads "only the critic" as "nothing else".
+Of two trained runs, ``init_weights.json`` says which shared modules started identical.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.spec.loading import load_spec, load_yaml, with_file
+from ablate.io import RunDir
+from ablate.spec.loading import load_spec, load_yaml, read_json_file, with_file
 from ablate.spec.paths import ABSENT, flatten_aligned, parse_path
 from ablate.spec.record import LOCATION_FIELDS, RunRecord, canonical_json, make_record, read_record
 from ablate.spec.resolve import resolve
+from ablate.spec.schema import BRANCHES, CriticHead, LearnerStructure, RunConfig
 
 # provenance fields that say what ran; created_utc, host and platform say when and where.
 PROVENANCE_COMPARED = ("git", "versions")
@@ -47,11 +56,44 @@ def _jsonable(value: Any) -> Any:
 
 
 @dataclass(frozen=True)
+class ImpliedDifference:
+    """One aspect of the learner that differs, and the counted fields that imply it."""
+
+    what: str
+    a: str
+    b: str
+    cause: tuple[str, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        return {"what": self.what, "a": self.a, "b": self.b, "cause": list(self.cause)}
+
+
+@dataclass(frozen=True)
+class InitWeightsComparison:
+    """Of two trained runs: which modules both have, and whether each started identical."""
+
+    identical: list[str]
+    different: list[str]
+    only_a: list[str]
+    only_b: list[str]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "identical": self.identical,
+            "different": self.different,
+            "only_a": self.only_a,
+            "only_b": self.only_b,
+        }
+
+
+@dataclass(frozen=True)
 class DiffResult:
     differences: list[Difference]  # counted
     derived: list[Difference] = field(default_factory=list)  # listed, not counted
     ignored: list[str] = field(default_factory=list)  # --ignore paths given
     ignored_differences: list[Difference] = field(default_factory=list)
+    implied: list[ImpliedDifference] = field(default_factory=list)  # listed, not counted
+    init_weights: InitWeightsComparison | None = None  # both trained runs have init_weights.json
 
     @property
     def comparable(self) -> bool:
@@ -64,6 +106,8 @@ class DiffResult:
             "derived": [d.to_json() for d in self.derived],
             "ignored": list(self.ignored),
             "ignored_differences": [d.to_json() for d in self.ignored_differences],
+            "implied": [d.to_json() for d in self.implied],
+            "init_weights": None if self.init_weights is None else self.init_weights.to_json(),
         }
 
 
@@ -113,7 +157,102 @@ def diff_records(a: RunRecord, b: RunRecord, *, ignore: Sequence[str] = ()) -> D
         else:
             counted.append(d)
     return DiffResult(
-        differences=counted, derived=derived, ignored=list(ignore), ignored_differences=dropped
+        differences=counted,
+        derived=derived,
+        ignored=list(ignore),
+        ignored_differences=dropped,
+        implied=implied_differences(a.config, b.config, [d.path for d in counted]),
+    )
+
+
+# Fields that ablate.spec.structure reads to build derived.learner.
+STRUCTURE_FIELDS = (
+    "critic.topology",
+    "critic.reward_routing",
+    "optimizer.split",
+    "ppo.advantage_normalization",
+    "ppo.reward_clamp",
+    "ppo.value_clip",
+    "ppo.value_clip_scale",
+    "ppo.max_grad_norm",
+)
+
+
+def _reward_text(reward: dict[str, float]) -> str:
+    order = sorted(reward, key=lambda b: BRANCHES.index(b) if b in BRANCHES else len(BRANCHES))
+    terms = [b if reward[b] == 1.0 else f"{reward[b]!r} {b}" for b in order if reward[b] != 0.0]
+    return " + ".join(terms) if terms else "0"
+
+
+def structure_aspects(learner: LearnerStructure) -> dict[str, str]:
+    """The learner's structure as readable aspects (what diff, show and the report name)."""
+    heads = learner.critics
+
+    def per_head(text: Callable[[CriticHead], str]) -> str:
+        return "; ".join(f"{h.name}: {text(h)}" for h in heads)
+
+    groups = "; ".join(f"{g.name} = {' + '.join(g.modules)}" for g in learner.optimizer_groups)
+    return {
+        "critic network": learner.network,
+        "credit": learner.credit,
+        "value heads": per_head(
+            lambda h: (
+                f"sees {'+'.join(h.inputs)} ({h.obs}), learns {_reward_text(h.reward)}, "
+                f"serves {'+'.join(h.serves)}"
+            )
+        ),
+        "advantage normalisation": per_head(lambda h: h.advantage_normalization),
+        "reward clamp": per_head(
+            lambda h: (
+                "none"
+                if h.reward_clamp is None
+                else f"{list(h.reward_clamp)} on {_reward_text(h.reward)}"
+            )
+        ),
+        "value clip": per_head(lambda h: f"{h.value_clip} on {_reward_text(h.reward)}"),
+        "optimiser and clip groups": groups,
+    }
+
+
+def implied_differences(
+    a: RunConfig, b: RunConfig, counted: Sequence[str]
+) -> list[ImpliedDifference]:
+    """Aspects of ``derived.learner`` that differ, each with the counted fields that cause it."""
+    aspects_a = structure_aspects(a.derived.learner)
+    aspects_b = structure_aspects(b.derived.learner)
+    cause = tuple(
+        f for f in STRUCTURE_FIELDS if any(p == f or _under(p, f) for p in counted)
+    ) or tuple(counted)
+    return [
+        ImpliedDifference(what, aspects_a[what], aspects_b[what], cause)
+        for what in aspects_a
+        if aspects_a[what] != aspects_b[what]
+    ]
+
+
+def read_init_weights(run_dir: Path) -> dict[str, str] | None:
+    """A trained run's ``init_weights.json`` modules (name -> sha256), or None where absent."""
+    path = RunDir(run_dir).init_weights
+    if not path.is_file():
+        return None
+    data = read_json_file(path, what="init weights file")
+    modules = data.get("modules") if isinstance(data, dict) else None
+    if not isinstance(modules, dict):
+        raise UserError("has no 'modules' object of sha256 digests", file=str(path))
+    return {str(k): str(v) for k, v in modules.items()}
+
+
+def compare_init_weights(dir_a: Path, dir_b: Path) -> InitWeightsComparison | None:
+    """Which modules two trained runs share and whether each started identical; None if a run has no file."""
+    a, b = read_init_weights(dir_a), read_init_weights(dir_b)
+    if a is None or b is None:
+        return None
+    both = [m for m in a if m in b]
+    return InitWeightsComparison(
+        identical=[m for m in both if a[m] == b[m]],
+        different=[m for m in both if a[m] != b[m]],
+        only_a=[m for m in a if m not in b],
+        only_b=[m for m in b if m not in a],
     )
 
 

@@ -100,15 +100,15 @@ def optimizer_group_modules(
 def _normalisation(scope: str) -> str:
     if scope == "none":
         return "none"
-    return f"{scope.replace('_', ' ')}, over this head's advantages alone"
+    return f"{scope.replace('_', ' ')}, over this head's advantages"
 
 
 def _value_clip(value_clip: float | None, scale: str) -> str:
     if value_clip is None:
         return "none"
     if scale == "absolute":
-        return f"{value_clip!r} absolute (reward units of this head's target)"
-    return f"{value_clip!r} x std of this head's returns in the rollout"
+        return f"{value_clip!r} absolute"
+    return f"{value_clip!r} x return std"
 
 
 def learner_structure(

@@ -66,6 +66,21 @@ def test_smoke_training_humanoid_both_topologies(tmp_path: Path) -> None:
         assert sorted(
             k[len("value_loss/") :] for k in keys if k.startswith("value_loss/")
         ) == sorted(critics)
+    # init_weights.json at start; diff of the trained pair says which shared modules started identical
+    init = {t: json.loads(RunDir(d).init_weights.read_text()) for t, d in runs.items()}
+    assert set(init["unified"]["modules"]) == {
+        "actor.loco",
+        "actor.arm",
+        "critic.trunk.unified",
+        "critic.head.unified",
+    }
+    from ablate.spec.diff import compare_init_weights, diff_records
+
+    w = compare_init_weights(runs["unified"], runs["per_branch"])
+    assert w is not None and w.identical == ["actor.loco", "actor.arm"] and not w.different
+    assert w.only_a == ["critic.trunk.unified", "critic.head.unified"]
+    result = diff_records(read_record(runs["unified"]), read_record(runs["per_branch"]))
+    assert result.comparable
 
 
 def test_smoke_training_g1(tmp_path: Path) -> None:

@@ -37,6 +37,13 @@ def test_report_outputs_on_3v3(make_sweep):
     assert "no difference" not in md.lower()
     assert "Holm over" in md and "Training-time metrics" in md
     assert "| Validated reach rate | 55.0% [" in md  # mean with its interval
+    # the pairing sentence names what the one varied field implies, not "differs only in"
+    assert "every pair of runs differs in one field, `critic.topology`, and the seed" in md
+    assert "- critic network (`per_branch`): shared vs per_branch" in md
+    assert "- credit (`per_branch`): summed vs per_branch" in md
+    assert "differs only in" not in md
+    assert {d["what"] for d in data["implied"]} >= {"critic network", "credit", "value heads"}
+    assert all(d["cause"] == ["critic.topology"] for d in data["implied"])
     # training-time metrics of the same runs sit beside the benchmark
     assert any(row["metric"] == "reward_arm" for row in r["training"])
 

@@ -161,3 +161,53 @@ def test_paper_diff_refuses_and_names_every_confound(g1_env: Path) -> None:
     assert s6u.config.seed is None and s6s.config.seed is None
     # the 27 levels S6s does not have are reported whole
     assert values["curriculum.levels[39]"][1] is ABSENT
+
+
+def test_critic_only_pair_lists_implied_differences_with_cause_and_stays_comparable() -> None:
+    unified = rec(seed=1, critic={"topology": "unified"})
+    result = diff_records(unified, BASE)
+    assert result.comparable and [d.path for d in result.differences] == ["critic.topology"]
+    implied = {d.what: d for d in result.implied}
+    assert set(implied) == {
+        "critic network",
+        "credit",
+        "value heads",
+        "advantage normalisation",
+        "reward clamp",
+        "value clip",
+        "optimiser and clip groups",
+    }
+    assert all(d.cause == ("critic.topology",) for d in result.implied)
+    assert (implied["critic network"].a, implied["critic network"].b) == ("shared", "per_branch")
+    assert (implied["credit"].a, implied["credit"].b) == ("summed", "per_branch")
+    assert "learns loco + arm, serves loco+arm" in implied["value heads"].a
+    assert "on loco + arm" in implied["value clip"].a and "on loco;" in implied["value clip"].b
+    # the actors' groups are the same in both arms (optimizer.split per_network)
+    for side in (implied["optimiser and clip groups"].a, implied["optimiser and clip groups"].b):
+        assert side.startswith("actor.loco = actor.loco; actor.arm = actor.arm; critic.")
+    as_json = result.to_json()["implied"]
+    assert as_json[0]["cause"] == ["critic.topology"]
+
+
+def test_no_implied_differences_where_the_structure_is_equal() -> None:
+    assert diff_records(rec(seed=2), BASE).implied == []
+    gamma = diff_records(rec(seed=1, ppo={"gamma": 0.98}), BASE)
+    assert gamma.comparable and gamma.implied == []
+    clip = diff_records(rec(seed=1, ppo={"value_clip_scale": "return_std"}), BASE)
+    assert [d.what for d in clip.implied] == ["value clip"]
+    assert clip.implied[0].cause == ("ppo.value_clip_scale",)
+
+
+def test_shipped_sweeps_share_arms_as_one_record() -> None:
+    """critic_only, network_only and credit_only: an arm two sweeps have is one config hash."""
+    hashes: dict[tuple[str, str, int], dict[str, str]] = {}
+    for name in ("critic_only", "network_only", "credit_only"):
+        sweep = load_sweep(SWEEPS / f"{name}.yaml")
+        for budget in ("smoke", "quick"):
+            for r in plan_sweep(sweep, budget=budget).runs:
+                hashes.setdefault((r.value, budget, r.seed), {})[name] = r.config_hash
+    shared = {k: v for k, v in hashes.items() if len(v) > 1}
+    assert {k[0] for k in shared} == {"unified", "per_branch", "multi_head"}
+    assert len(shared) == 3 * 2 * 3  # each arm value, both budgets, seeds 1-3
+    for by_sweep in shared.values():
+        assert len(set(by_sweep.values())) == 1, by_sweep

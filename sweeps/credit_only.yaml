@@ -1,0 +1,46 @@
+# The paper's critic swap, split in two (docs/training.md, "Critic topologies"): this sweep
+# varies credit alone. Both arms have one critic network over the concatenated observations;
+# unified has one value head learning the summed reward whose advantage serves every actor,
+# multi_head one value head per branch, each learning its branch's reward and serving its
+# own actor. Budgets and seeds are critic_only's, so the unified arm is the same record as
+# critic_only's unified arm, and the multi_head arm the same as network_only's.
+name: credit_only
+description: only the credit summed or per branch (unified vs multi_head), one shared critic network in both, 3 seeds
+base:
+  robot:
+    name: humanoid
+vary:
+  critic.topology: [unified, multi_head]
+seeds: 3
+budgets:
+  # a whole run in well under a minute on one core: for tests and CI
+  smoke:
+    budget.n_envs: 8
+    budget.rollout_steps: 16
+    budget.iterations: 3
+    budget.checkpoint_every: 3
+    ppo.minibatch_size: 64
+    ppo.epochs: 2
+  # measured (see docs/training.md): ~5.5 min a run with two side by side on 2 cores,
+  # 11 min with four; by iteration ~75 both topologies pass level 2, and both end at L4.
+  # Same for both arms. Three choices beyond the sizes, each for a reason:
+  # - rewards.scale_by_dt: per-step rewards x policy dt (as Isaac Lab does); unscaled returns
+  #   (~2,500) cannot be fitted by a value-clipped critic in a few hundred iterations
+  #   (explained variance stayed ~0 and the unified arm never left L0)
+  # - curriculum: Table I's stand+reach levels L0-4 as given, L4 made terminal; the walking
+  #   levels drop the pelvis support, which needs far more than 10 min to learn to carry
+  quick:
+    budget.n_envs: 64
+    budget.rollout_steps: 24
+    budget.iterations: 250
+    budget.checkpoint_every: 50
+    ppo.minibatch_size: 512
+    ppo.epochs: 5
+    rewards.scale_by_dt: true
+    curriculum.schedule: custom
+    curriculum.levels:
+      - {min_steps: 20000}
+      - {target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
+      - {target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
+      - {target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
+      - {target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
