@@ -46,6 +46,7 @@ class UpdateStats:
     policy_loss: dict[str, float] = field(default_factory=dict)
     value_loss: dict[str, float] = field(default_factory=dict)
     explained_variance: dict[str, float] = field(default_factory=dict)
+    value_clip_fraction: dict[str, float] = field(default_factory=dict)
     entropy: float = 0.0
     approx_kl: float = 0.0
     clip_fraction: float = 0.0
@@ -117,7 +118,8 @@ def ppo_losses(
     ``value_clip_scale: return_std``; None: ``c.value_clip`` for every head.
 
     parts: "policy" {surrogate name: loss} (branch names under per-branch ratios,
-    critic names under a joint ratio), "value" {critic: loss}, "entropy" (mean summed
+    critic names under a joint ratio), "value" {critic: loss}, "value_clip_fraction"
+    {critic: share of samples whose prediction the value clip holds}, "entropy" (mean summed
     branch entropy), "approx_kl" (of the joint ratio), "clip_fraction".
     """
     values, log_prob, entropy = policy.evaluate_actions(data.observations, data.actions)
@@ -156,6 +158,9 @@ def ppo_losses(
         critic: F.mse_loss(data.returns[:, j], values_pred[:, j])
         for j, critic in enumerate(c.critics)
     }
+    with th.no_grad():  # where the clip binds, the prediction gets no gradient
+        clipped = (values_pred != values).float().mean(dim=0)
+    value_clip_fraction = {critic: clipped[j] for j, critic in enumerate(c.critics)}
     entropy_loss = -th.mean(entropy.sum(dim=1))
     policy_loss = sum(policy_terms.values())
     value_loss = sum(value_terms.values())
@@ -169,6 +174,7 @@ def ppo_losses(
         "entropy": -entropy_loss,
         "approx_kl": approx_kl,
         "clip_fraction": th.stack(clip_fracs).mean(),
+        "value_clip_fraction": value_clip_fraction,
     }
     return loss, parts  # type: ignore[return-value]
 
@@ -398,6 +404,8 @@ class MultiCriticPPO(OnPolicyAlgorithm):
                     log(f"policy/{k}", v)
                 for k, v in parts["value"].items():
                     log(f"value/{k}", v)
+                for k, v in parts["value_clip_fraction"].items():
+                    log(f"value_clip/{k}", v)
                 for k in ("entropy", "approx_kl", "clip_fraction"):
                     log(k, parts[k])
                 if not bool(th.isfinite(loss)):
@@ -428,6 +436,9 @@ class MultiCriticPPO(OnPolicyAlgorithm):
             },
             value_loss={
                 k[6:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("value/")
+            },
+            value_clip_fraction={
+                k[11:]: float(np.mean(v)) for k, v in sums.items() if k.startswith("value_clip/")
             },
             explained_variance={
                 critic: float(explained_variance(values[:, j], returns[:, j]))

@@ -9,6 +9,8 @@ directly. Messages are flat; keys:
 - ``reward_terms/<branch>/<term>``: mean per-step weighted term over the rollout
 - ``value_loss/<critic>``, ``explained_variance/<critic>``: critic ``unified`` or
   ``loco``/``arm``
+- ``value_clip_fraction/<critic>``: share of the update's samples whose value prediction
+  the value clip holds (no gradient there), mean over minibatches
 - ``policy_loss/<surrogate>``: per-branch ratios name a surrogate by its branch
   (``loco``, ``arm``); a joint ratio names it by the critic whose advantage it uses
 - ``approx_kl`` (of the joint ratio), ``clip_fraction``, ``entropy`` (summed over

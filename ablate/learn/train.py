@@ -149,6 +149,8 @@ def _message(
         msg[f"policy_loss/{name}"] = v
     for name, v in update.explained_variance.items():
         msg[f"explained_variance/{name}"] = v
+    for name, v in update.value_clip_fraction.items():
+        msg[f"value_clip_fraction/{name}"] = v
     return msg
 
 

@@ -199,3 +199,38 @@ def test_scheduled_std_is_not_trained_and_frozen_actor_is_in_no_group() -> None:
     assert all(
         id(p) in trainable for p in policy.actor_parameters("arm") if p is not policy.log_std("arm")
     )
+
+
+def test_value_clip_width_per_head_scales_the_clip() -> None:
+    config, policy, data = _setup(topology="per_branch", value_clip=0.2)
+    _, absolute = ppo_losses(policy, config, data)
+    wide = th.full((config.n_critics,), 1e6)
+    _, unclipped = ppo_losses(policy, config, data, value_clip_width=wide)
+    _, off = ppo_losses(policy, dataclasses.replace(config, value_clip=None), data)
+    for c in config.critics:
+        assert float(unclipped["value_clip_fraction"][c]) == 0.0
+        assert th.equal(unclipped["value"][c], off["value"][c])
+    # old values sit 0.05 * N(0, 1) from the predictions: 0.2 binds on few, 1e-4 on all
+    narrow = th.tensor([1e-4, 1e6])
+    _, per_head = ppo_losses(policy, config, data, value_clip_width=narrow)
+    assert float(per_head["value_clip_fraction"]["loco"]) == 1.0
+    assert float(per_head["value_clip_fraction"]["arm"]) == 0.0
+    assert float(absolute["value_clip_fraction"]["loco"]) < 0.1
+
+
+def test_return_std_width_is_value_clip_times_each_heads_return_std() -> None:
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from ablate.learn.ppo import MultiCriticPPO
+
+    config = dataclasses.replace(BASE, value_clip=0.2, value_clip_scale="return_std")
+    returns = np.stack([np.arange(8.0), 100.0 * np.arange(8.0)], axis=1).reshape(4, 2, 2)
+    fake = SimpleNamespace(config=config, device="cpu")
+    width = MultiCriticPPO._value_clip_width(fake, SimpleNamespace(returns=returns))  # type: ignore[arg-type]
+    assert width is not None
+    std = np.arange(8.0).std()
+    np.testing.assert_allclose(width.numpy(), [0.2 * std, 20.0 * std], rtol=1e-6)
+    absolute = SimpleNamespace(config=dataclasses.replace(config, value_clip_scale="absolute"))
+    assert MultiCriticPPO._value_clip_width(absolute, SimpleNamespace(returns=returns)) is None  # type: ignore[arg-type]
