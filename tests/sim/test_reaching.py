@@ -188,6 +188,7 @@ def test_min_distance_field_changes_the_sampled_target_distances() -> None:
     assert derived == (0.22,)
     default, near, far = _spawn_distances(None), _spawn_distances(0.05), _spawn_distances(0.26)
     assert default.min() >= 0.22 - 1e-9
-    assert near.min() < 0.22  # a given 0.05 is used as given, not raised to 0.22
+    # a given 0.05 is used as given: no floor raises it (to 0.22, or to any other number)
+    assert 0.05 - 1e-9 <= near.min() < 0.055
     assert far.min() >= 0.26 - 1e-9
     assert not np.allclose(default, near) and not np.allclose(default, far)
