@@ -9,8 +9,10 @@ from pathlib import Path
 
 import typer
 
-from ablate.cli import app
 from ablate.errors import UserError
+
+# composed into the `ablate` app by ablate/cli/__init__.py
+app = typer.Typer()
 
 RECORDS_DEFAULT = Path("run_records")
 

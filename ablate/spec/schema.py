@@ -77,6 +77,15 @@ class RobotSpec(Frozen):
         "stay at it (resolved: every controlled and held joint; a joint not given takes the "
         "preset's angle, 0 where the preset has none)",
     )
+    foot_bodies: tuple[str, str] | None = Field(
+        None, description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding"
+    )
+    contacts: Literal["full", "floor_only", "feet_only"] | None = Field(
+        None,
+        description="contact model: full: the MJCF's collision bits; floor_only: every colliding "
+        "robot geom touches the floor only; feet_only: only the feet's geoms collide, with the "
+        "floor (resolved from the robot's default; what it implies is derived.contacts)",
+    )
 
 
 # --------------------------------------------------------------------------- control
@@ -582,6 +591,14 @@ class LearnerStructure(Frozen):
     advantage_eps: float = Field(description="added to the std when advantages are normalised (SB3's)")
 
 
+class ContactSummary(Frozen):
+    """What ``robot.contacts`` makes of the MJCF's geoms (``ablate.spec.contacts``)."""
+
+    colliding_bodies: tuple[str, ...] = Field(description="robot bodies with a geom that can touch something")
+    contact_geoms: int = Field(description="robot geoms that can touch something")
+    self_collision: bool = Field(description="whether two robot geoms can touch each other")
+
+
 class Derived(Frozen):
     """What resolution computes; never written by a user."""
 
@@ -600,6 +617,7 @@ class Derived(Frozen):
         description="m, per curriculum level: the minimum target distance the level uses "
         "(its target.min_distance, or pos_threshold + displacement_threshold where that is None)"
     )
+    contacts: ContactSummary
 
 
 class RunConfig(RunSpec):
