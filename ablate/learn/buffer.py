@@ -16,6 +16,8 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictRolloutBuffer
 
+from ablate.spec.structure import ADVANTAGE_EPS
+
 
 class MultiCriticSamples(NamedTuple):
     observations: dict[str, th.Tensor]  # each (B, d)
@@ -107,7 +109,7 @@ class MultiCriticRolloutBuffer(DictRolloutBuffer):
         flat = self.advantages.reshape(-1, self.n_critics)
         mean = flat.mean(axis=0)
         std = flat.std(axis=0, ddof=1) if flat.shape[0] > 1 else np.ones_like(mean)
-        self.advantages = ((self.advantages - mean) / (std + 1e-8)).astype(np.float32)
+        self.advantages = ((self.advantages - mean) / (std + ADVANTAGE_EPS)).astype(np.float32)
 
     def get(self, batch_size: int | None = None) -> Generator[MultiCriticSamples, None, None]:  # type: ignore[override]
         yield from super().get(batch_size)  # type: ignore[misc]

@@ -35,6 +35,7 @@ from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.buffer import MultiCriticRolloutBuffer, MultiCriticSamples
 from ablate.learn.config import LearnerConfig
 from ablate.learn.schedules import learning_rate_at, std_at
+from ablate.spec import structure
 
 ObsDict = dict[str, np.ndarray]
 
@@ -125,7 +126,9 @@ def ppo_losses(
     values, log_prob, entropy = policy.evaluate_actions(data.observations, data.actions)
     advantages = data.advantages
     if c.advantage_normalization == "per_minibatch" and len(advantages) > 1:
-        advantages = (advantages - advantages.mean(dim=0)) / (advantages.std(dim=0) + 1e-8)
+        advantages = (advantages - advantages.mean(dim=0)) / (
+            advantages.std(dim=0) + structure.ADVANTAGE_EPS
+        )
 
     log_ratio = log_prob - data.old_log_prob  # (B, n_branches)
     policy_terms: dict[str, th.Tensor] = {}
@@ -412,7 +415,10 @@ class MultiCriticPPO(OnPolicyAlgorithm):
                     finite = False
                     continue_training = False
                     break
-                if c.target_kl is not None and float(parts["approx_kl"]) > 1.5 * c.target_kl:
+                if (
+                    c.target_kl is not None
+                    and float(parts["approx_kl"]) > structure.TARGET_KL_FACTOR * c.target_kl
+                ):
                     continue_training = False
                     break
                 for opt in self.optimizers.values():

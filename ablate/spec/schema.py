@@ -589,6 +589,10 @@ class LearnerStructure(Frozen):
         "by the run seed and the module's name, so a module's start never depends on what else is built"
     )
     advantage_eps: float = Field(description="added to the std when advantages are normalised (SB3's)")
+    target_kl_factor: float = Field(
+        description="an update's epochs stop once approx_kl > this x ppo.target_kl (SB3's rule; "
+        "only with a target_kl)"
+    )
 
 
 class ContactSummary(Frozen):

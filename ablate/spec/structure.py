@@ -19,6 +19,7 @@ UNIFIED = "unified"
 # SB3's orthogonal-init gains (ActorCriticPolicy): trunks sqrt 2, action heads 0.01, value heads 1
 INIT_GAINS = {"trunk": math.sqrt(2), "actor_head": 0.01, "value_head": 1.0}
 ADVANTAGE_EPS = 1e-8  # SB3's, in the advantage normalisation's denominator
+TARGET_KL_FACTOR = 1.5  # SB3's: an update stops once approx_kl > 1.5 x ppo.target_kl
 INIT_SEEDING = "per_module: sha256(run seed, module name) seeds each module's own generator"
 
 
@@ -152,4 +153,5 @@ def learner_structure(
         init_gains=dict(INIT_GAINS),
         init_seeding=INIT_SEEDING,
         advantage_eps=ADVANTAGE_EPS,
+        target_kl_factor=TARGET_KL_FACTOR,
     )

@@ -52,3 +52,41 @@ def test_the_seed_changes_every_module() -> None:
     a, b = _digests(BASE, seed=1), _digests(BASE, seed=2)
     assert a.keys() == b.keys()
     assert all(a[m] != b[m] for m in a)
+
+
+@pytest.mark.parametrize("topology", ["unified", "per_branch", "multi_head"])
+@pytest.mark.parametrize("split", ["shared", "per_branch", "per_network"])
+def test_the_learner_builds_what_derived_learner_says(topology: str, split: str) -> None:
+    from ablate.learn.config import learner_config_from_run
+    from ablate.learn.ppo import optimizer_groups
+    from ablate.spec.resolve import resolve
+    from ablate.spec.schema import RunSpec
+
+    config = resolve(
+        RunSpec.model_validate(
+            {
+                "seed": 1,
+                "critic": {"topology": topology, "network": {"hidden": [8]}},
+                "actor": {"network": {"hidden": [8]}},
+                "optimizer": {"split": split},
+                "budget": {"n_envs": 2},
+                "ppo": {"minibatch_size": 8},
+            }
+        )
+    )
+    learner = config.derived.learner
+    policy = MultiBranchActorCritic(learner_config_from_run(config), seed=1)
+    assert policy.critics == tuple(h.name for h in learner.critics)
+    for h in learner.critics:
+        assert policy.config.head_network(h.name) == h.network
+        assert policy.network_obs_dim(h.network) == h.obs
+    groups = optimizer_groups(policy, learner_config_from_run(config))
+    modules = policy.named_modules_params()
+    for g in learner.optimizer_groups:
+        ids = {id(p) for m in g.modules for p in modules[m] if p.requires_grad}
+        assert {id(p) for p in groups[g.name]} == ids
+    assert list(groups) == [g.name for g in learner.optimizer_groups]
+    n_params = sum(p.numel() for c in policy.critics for p in policy.critic_heads[c].parameters())
+    n_params += sum(p.numel() for p in policy.critic_trunks.parameters())
+    d = config.derived
+    assert n_params == d.unified_critic_params + d.loco.critic_params + d.arm.critic_params
