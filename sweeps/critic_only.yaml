@@ -1,15 +1,42 @@
 # The paper's prescribed single-variable ablation (Sec. IV-D): one curriculum, one action
-# space, one reward set; only the critic swapped; three seeds. Everything not written
-# here is the schema's default (the paper's values where it gives them); `ablate plan`
-# shows how many fields are held constant, `ablate check` guards the lock beside this file.
+# space, one reward set; only the critic swapped. Everything not written here is the
+# schema's default (the paper's values where it gives them); `ablate plan` shows how many
+# fields are held constant and what the design can show, `ablate check` guards the lock
+# (configs and analysis) beside this file.
 name: critic_only
-description: only critic.topology swapped (unified vs per_branch), all else held, 3 seeds
+description: only critic.topology swapped (unified vs per_branch), all else held, 7 seeds
 base:
   robot:
     name: humanoid
 vary:
   critic.topology: [unified, per_branch]
-seeds: 3
+# 7 seeds per arm, because the design check (`ablate plan`) approves no fewer: with the
+# analysis below, 3 seeds can never reach alpha (the smallest exact p is 0.10), 5 reach it
+# with power 0.61, 7 with 0.81 (>= 80%; 8 would give 0.86). `ablate launch --seeds 3` still
+# runs, and its report says it is exploratory.
+seeds: 7
+# Pre-registered before any run (part of the lock; `ablate launch` journals its hash):
+analysis:
+  # the paper's headline, the only confirmatory test (Holm over this family only)
+  primary: [standing.validated_reach_rate]
+  alternative: two-sided        # per_branch - unified, either sign
+  alpha: 0.05
+  # 10 points of validated reach rate: the smallest gap that would change which critic a
+  # practitioner picks (the paper's own gap was 3.5x in efficiency)
+  smallest_effect: 0.10
+  # Per-seed sd of that rate. The last quick-budget study measured 0.02 (per_branch) and
+  # 0.058 (unified) from 3 seeds each; 3-seed sds are rough and issue 11 moves the study onto
+  # a trained locomotion parent, so the larger one, rounded up, is taken for both arms.
+  noise_sd: 0.06
+  # reported with their statistics, labelled exploratory, never given a verdict
+  secondary:
+    - standing.mean_time_to_reach_steps
+    - standing.validated_per_1k_steps
+    - standing.timeout_rate
+    - walking.validated_reach_rate
+    - walking.mean_time_to_reach_steps
+    - walking.validated_per_1k_steps
+    - walking.timeout_rate
 budgets:
   # a whole run in well under a minute on one core: for tests and CI
   smoke:

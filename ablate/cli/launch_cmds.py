@@ -48,6 +48,13 @@ def launch(
     from ablate.run.launch import LaunchOptions
     from ablate.run.launch import launch as run_launch
 
+    feas, left_out = _design(sweep, seeds, budget, sets)
+    if not as_json:
+        from ablate.cli.spec_cmds import echo_design
+
+        echo_design(feas, left_out)
+        if feas.exploratory:
+            typer.echo("launching anyway: the sweep's journal marks it exploratory")
     try:
         summary = run_launch(
             LaunchOptions(
@@ -68,8 +75,20 @@ def launch(
         # The pool has stopped its workers; their runs are interrupted, not failed.
         typer.echo("ablate: interrupted; launch the same sweep again to resume", err=True)
         raise typer.Exit(130) from None
-    typer.echo(json.dumps(summary.to_json(), indent=2) if as_json else summary.text())
+    if as_json:
+        out = summary.to_json() | {"design": feas.to_json() | {"left_out": left_out}}
+        typer.echo(json.dumps(out, indent=2))
+    else:
+        typer.echo(summary.text())
     raise typer.Exit(summary.exit_code)
+
+
+def _design(sweep: Path, seeds: int | None, budget: str | None, sets: list[str]) -> tuple:
+    """What the design can show, said before anything is started (refusals come from the plan)."""
+    from ablate.report.preregistration import plan_design
+    from ablate.spec.sweep import load_sweep, plan_sweep
+
+    return plan_design(plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=tuple(sets)))
 
 
 @app.command()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from enum import StrEnum
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -30,6 +31,18 @@ def _sweep_name_and_baseline(target: str) -> tuple[str, str | None]:
         first = sweep.values[0]
         return sweep.name, first if isinstance(first, str) else json.dumps(first, sort_keys=True)
     return target, None
+
+
+def _sweep_analysis(target: str) -> Any:
+    """The pre-registered analysis of the sweep file ``target`` names, if it names one."""
+    path = Path(target)
+    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{target}.yaml").is_file():
+        path = Path("sweeps") / f"{target}.yaml"
+    if path.suffix in (".yaml", ".yml") and path.is_file():
+        from ablate.spec.sweep import load_sweep
+
+        return load_sweep(path).analysis
+    return None
 
 
 def _run_dirs(target: str, records: Path) -> list[Path]:
@@ -131,10 +144,19 @@ def report_cmd(
     from ablate.report.build import make_report
 
     name, first_value = _sweep_name_and_baseline(sweep)
-    report = make_report(records, name, list(metric) or None, baseline=baseline or first_value)
+    analysis = _sweep_analysis(sweep)
+    report = make_report(
+        records,
+        name,
+        list(metric) or None,
+        baseline=baseline or (None if analysis else first_value),
+        analysis=analysis,
+    )
     if as_json:
         typer.echo(json.dumps(report, indent=2, sort_keys=True))
         return
     typer.echo(f"report: {report['out_dir']}/report.md")
+    for why in report["exploratory_why"]:
+        typer.echo(f"exploratory: {why}")
     for v in report["verdicts"]:
         typer.echo(f"- {v}")

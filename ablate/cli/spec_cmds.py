@@ -43,12 +43,19 @@ def plan(
         "--records",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
     ),
+    pilot: Path | None = typer.Option(
+        None,
+        "--pilot",
+        help="a finished sweep's records folder (<records>/<sweep>): its per-seed spread is the noise estimate",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """Resolve a sweep into its run matrix; nothing is run."""
+    """Resolve a sweep into its run matrix and say what the design can show; nothing is run."""
+    from ablate.report.preregistration import plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    feas, left_out = plan_design(p, pilot=pilot)
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:
@@ -58,6 +65,7 @@ def plan(
         out = p.summary()
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
+        out["design"] = feas.to_json() | {"left_out": left_out}
         _echo_json(out)
         return
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
@@ -73,12 +81,21 @@ def plan(
             f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
         )
     typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    echo_design(feas, left_out)
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(
             f"materialised {len(dirs)} runs under {records / p.sweep.name} "
             f"({len(new)} new, {len(dirs) - len(new)} already there)"
         )
+
+
+def echo_design(feas: Any, left_out: dict[str, str]) -> None:
+    """The design's feasibility lines (shared by plan and launch)."""
+    for line in feas.lines():
+        typer.echo(line)
+    for metric, why in left_out.items():
+        typer.echo(f"left out of the confirmatory family: {metric}: {why}")
 
 
 @app.command()
@@ -183,7 +200,7 @@ def check(
     else:
         if not paths:
             typer.echo(f"no locked sweeps under {sweeps_dir}")
-        drifted = [r for r in report.runs if r.differences]
+        drifted = [r for r in report.runs + report.analysis if r.differences]
         for r in drifted:
             typer.echo(f"drift: {r.run_id} (budget {r.budget or 'none'})")
             for d in r.differences[:20]:
@@ -194,7 +211,10 @@ def check(
             if not rec.ok:
                 typer.echo(f"bad record: {rec.error}")
         n_ok = sum(r.ok for r in report.records)
-        summary = f"{len(report.runs) - len(drifted)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        run_drift = [r for r in report.runs if r.differences]
+        summary = f"{len(report.runs) - len(run_drift)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        if len(run_drift) < len(drifted):
+            summary += f"; the analysis of {len(drifted) - len(run_drift)} sweep(s) drifted"
         if records is not None:
             summary += f"; {n_ok}/{len(report.records)} records verify under {records}"
         typer.echo(("drift: " if report.drift else "ok: ") + summary)

@@ -1,16 +1,20 @@
 """The ablation report: ``report.md``, ``report.json`` and figures under ``<records>/<sweep>/report/``.
 
-``make_report(records, sweep, metrics)`` reads the sweep (refusing unclean comparisons,
-see :mod:`ablate.report.load`), compares every non-baseline arm to the baseline on the
-benchmark metrics of ``eval.json`` (Holm-corrected over all tests), puts the
-training-time metrics of the same runs beside them, draws the figures and writes the
-three outputs atomically. Nothing is written when the comparison is refused.
+``make_report(records, sweep, metrics, analysis=...)`` reads the sweep (refusing unclean
+comparisons, see :mod:`ablate.report.load`), applies the sweep's pre-registered analysis
+(:mod:`ablate.spec.analysis`): the confirmatory family gets verdicts, Holm-corrected over
+that family only; secondary metrics get the same statistics, labelled exploratory, and
+no verdict; metrics the study cannot measure (a mode no run trained for, a value every
+run shares) are left out with the reason. It states the design's feasibility
+(:mod:`ablate.report.design`), whether the analysis equals the one journalled before the
+first run, the training's final conditions against the protocol's, puts the
+training-time metrics beside the benchmark, draws the figures and writes the three
+outputs atomically. Nothing is written when the comparison is refused.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,48 +22,15 @@ from ablate.errors import UserError
 from ablate.io import atomic_write_json, atomic_write_text
 from ablate.report import stats
 from ablate.report.load import SweepData, read_sweep
-
-MODES = ("standing", "walking")
-
-
-@dataclass(frozen=True)
-class MetricDef:
-    key: str  # field of one mode in eval.json
-    label: str  # Table II's row name
-    higher_is_better: bool
-    percent: bool = False
-    modes: tuple[str, ...] = MODES
-
-
-BENCHMARK_METRICS: tuple[MetricDef, ...] = (
-    MetricDef("validated_reach_rate", "Validated reach rate", True, percent=True),
-    MetricDef("position_only_rate", "Position-only rate", True, percent=True),
-    MetricDef("mean_time_to_reach_steps", "Avg. time-to-reach (steps)", False),
-    MetricDef("validated_per_1k_steps", "Validated / 1K steps", True),
-    MetricDef("timeout_rate", "Timeout rate", False, percent=True),
-    MetricDef("mean_displacement_m", "Avg. displacement (m)", True),
-    MetricDef("arm_action_magnitude", "Arm action magnitude", True),
-    MetricDef("falls", "Falls", False),
-    MetricDef(
-        "velocity_tracking_error_xy_mps", "Velocity tracking error (m/s)", False, modes=("walking",)
-    ),
+from ablate.report.metrics import (
+    METRIC_BY_KEY,
+    MODES,
+    MetricDef,
+    all_metric_names,
 )
-METRIC_BY_KEY = {m.key: m for m in BENCHMARK_METRICS}
-# Tested by default: the rates and speeds the paper's finding rests on.
-DEFAULT_TESTED = tuple(
-    f"{mode}.{key}"
-    for mode in MODES
-    for key in (
-        "validated_reach_rate",
-        "mean_time_to_reach_steps",
-        "validated_per_1k_steps",
-        "timeout_rate",
-    )
-)
+from ablate.spec.analysis import Analysis, analysis_hash
 
-
-def all_metric_names() -> list[str]:
-    return [f"{mode}.{m.key}" for mode in MODES for m in BENCHMARK_METRICS if mode in m.modes]
+__all__ = ["make_report", "render_markdown", "METRIC_BY_KEY", "MetricDef", "all_metric_names"]
 
 
 def _metric_def(name: str) -> tuple[str, MetricDef]:
@@ -81,25 +52,73 @@ def _per_arm_values(sweep: SweepData, name: str) -> dict[str, list[float | None]
     return {arm: [_value(r.eval or {}, name) for r in sweep.arm_runs(arm)] for arm in sweep.arms}
 
 
+def _journal_analysis(records: Path, sweep_name: str) -> Analysis | None:
+    from ablate.report.preregistration import read_journal
+
+    entries = read_journal(Path(records) / sweep_name)
+    return Analysis.model_validate(entries[0]["analysis"]) if entries else None
+
+
+def _constant_reason(sweep: SweepData, name: str, values: list[float]) -> str | None:
+    """Why a metric cannot differ between the arms here: every run of every arm gave one value."""
+    if len(set(values)) != 1:
+        return None
+    mode, _, key = name.partition(".")
+    v = values[0]
+    if key == "timeout_rate" and v == 0:
+        timeout = sweep.runs[0].config["evaluation"]["timeout_steps"]
+        falls = sum(int((r.eval or {}).get(mode, {}).get("falls") or 0) for r in sweep.runs)
+        return (
+            f"0 in every run: no target reached the {timeout}-step timeout, every target ended "
+            f"by a reach or a fall first ({falls} falls in all); the protocol produced no timeout to compare"
+        )
+    return f"every run of every arm gave {v:g}: no spread the arms could differ in"
+
+
 def make_report(
     records: Path,
     sweep_name: str,
     metrics: list[str] | None = None,
     *,
     baseline: str | None = None,
-    alpha: float = 0.05,
+    analysis: Analysis | None = None,
     figures: bool = True,
 ) -> dict[str, Any]:
-    """Build and write the report; returns what ``report.json`` holds."""
-    tested = list(dict.fromkeys(metrics)) if metrics else list(DEFAULT_TESTED)
-    for name in tested:
+    """Build and write the report; returns what ``report.json`` holds.
+
+    ``analysis``: the sweep's pre-registered analysis (default: the first one its journal
+    recorded, else the default analysis). ``metrics`` replaces its confirmatory family and
+    ``baseline`` its baseline; either makes the report exploratory when it changes them.
+    """
+    from ablate.report.conditions import RunLevels, compare_conditions
+    from ablate.report.curves import read_curves
+    from ablate.report.preregistration import preregistered_entry, sweep_design
+
+    deviations: list[str] = []
+    source = "the sweep file"
+    if analysis is None:
+        analysis = _journal_analysis(records, sweep_name)
+        source = "the analysis journal"
+    if analysis is None:
+        analysis, source = Analysis(), "the default analysis (none given)"
+    if baseline is not None and analysis.baseline is not None and baseline != analysis.baseline:
+        deviations.append(
+            f"baseline {baseline} given on the command line, not the pre-registered {analysis.baseline}"
+        )
+    base_name = baseline if baseline is not None else analysis.baseline
+    family = tuple(dict.fromkeys(metrics)) if metrics else analysis.primary
+    for name in family:
         _metric_def(name)
-    sweep = read_sweep(Path(records), sweep_name, baseline=baseline)
+    if metrics and tuple(family) != tuple(analysis.primary):
+        deviations.append("the confirmatory family was chosen with --metric, not pre-registered")
+    secondary = tuple(m for m in analysis.secondary if m not in family)
+    sweep = read_sweep(Path(records), sweep_name, baseline=base_name)
     first = sweep.runs[0]
     base = sweep.arms[0]
+    analysis = analysis.model_copy(update={"baseline": base, "primary": family})
     seeds = [r.seed for r in sweep.arm_runs(base)]
     modes_evaluated = [m for m in MODES if all(m in (r.eval or {}) for r in sweep.runs)]
-    for name in tested:
+    for name in family:
         if name.partition(".")[0] not in modes_evaluated:
             raise UserError(
                 f"metric {name} needs the {name.partition('.')[0]} evaluation, which not every run has; "
@@ -107,54 +126,107 @@ def make_report(
                 field="--metric",
             )
 
-    # ---- the tests: every non-baseline arm against the baseline, Holm over all of them
+    # ---- what the study can measure: the training's conditions against the protocol's
+    curves = {r.run_id: read_curves(r.dir.telemetry) for r in sweep.runs}
+    levels = []
+    for r in sweep.runs:
+        final = curves[r.run_id].final("curriculum_level")
+        levels.append(RunLevels(r.arm, r.config, None if final is None else int(final)))
+    conditions = compare_conditions(levels, tuple(modes_evaluated))
+    untrained = {c.mode: c.why_untrained for c in conditions if not c.trained}
+    excluded: dict[str, str] = {}
     undefined: dict[str, str] = {}
-    jobs: list[tuple[str, str, list[float], list[float]]] = []
-    for name in tested:
+    values: dict[str, dict[str, list[float]]] = {}
+    for name in (*family, *secondary):
+        mode = name.partition(".")[0]
+        if mode not in modes_evaluated:
+            undefined[name] = f"not evaluated (no {mode} section in every eval.json)"
+            continue
         vals = _per_arm_values(sweep, name)
-        if any(v is None for vs in vals.values() for v in vs):
-            missing = sum(v is None for vs in vals.values() for v in vs)
+        missing = sum(v is None for vs in vals.values() for v in vs)
+        if missing:
             undefined[name] = (
                 f"undefined in {missing} run(s) (e.g. no validated reach to time); not tested"
             )
             continue
-        for arm in sweep.arms[1:]:
-            jobs.append((name, arm, [float(v) for v in vals[base]], [float(v) for v in vals[arm]]))  # type: ignore[arg-type]
-    raw = [stats.permutation_test(x, y) for _, _, x, y in jobs]
-    adjusted = stats.holm(raw) if len(jobs) > 1 else raw
-    comparisons = []
-    for (name, arm, x, y), p_adj in zip(jobs, adjusted, strict=True):
-        _, mdef = _metric_def(name)
-        comparisons.append(
-            stats.compare(
-                name,
-                x,
-                y,
-                arm_x=base,
-                arm_y=arm,
-                higher_is_better=mdef.higher_is_better,
-                paired=True,  # one seed set is enforced, and arm_runs sorts by seed
-                alpha=alpha,
-                adjusted_p=p_adj,
-                n_metrics=len(jobs),
-            )
-        )
+        if mode in untrained:
+            excluded[name] = str(untrained[mode])
+            continue
+        flat = [float(v) for vs in vals.values() for v in vs]  # type: ignore[arg-type]
+        reason = _constant_reason(sweep, name, flat)
+        if reason is not None:
+            excluded[name] = reason
+            continue
+        values[name] = {a: [float(v) for v in vs] for a, vs in vals.items()}  # type: ignore[arg-type]
+    tested_family = tuple(m for m in family if m in values)
 
-    # ---- descriptive rows: every benchmark metric, every arm
+    # ---- the confirmatory family: every other arm against the baseline, Holm over it only
+    jobs = [(name, arm) for name in tested_family for arm in sweep.arms[1:]]
+    raw = [
+        stats.permutation_test(values[n][base], values[n][a], analysis.alternative) for n, a in jobs
+    ]
+    adjusted = stats.holm(raw) if len(jobs) > 1 else raw
+    comparisons = [
+        _compare(name, arm, base, values, analysis, adjusted_p=p_adj, n_tests=len(jobs))
+        for (name, arm), p_adj in zip(jobs, adjusted, strict=True)
+    ]
+    # ---- secondary metrics: the same statistics, unadjusted, labelled exploratory, no verdict
+    exploratory_rows = [
+        _compare(name, arm, base, values, analysis, adjusted_p=None, n_tests=1)
+        for name in secondary
+        if name in values
+        for arm in sweep.arms[1:]
+    ]
+
+    # ---- the design these seeds give, and whether the analysis was fixed before the first run
+    feas = sweep_design(analysis, list(sweep.arms), len(seeds), family=tested_family)
+    entry = preregistered_entry(sweep.path, [r.run_id for r in sweep.runs])
+    a_hash = analysis_hash(analysis)
+    if entry is None:
+        prereg = {
+            "status": "not recorded",
+            "text": "no analysis was recorded before the first run (the runs were not started by "
+            "`ablate launch`, or before it journalled analyses)",
+        }
+    elif entry["analysis_hash"] == a_hash:
+        prereg = {
+            "status": "equal",
+            "text": f"equal to the one recorded before the first run ({entry['recorded_utc']})",
+        }
+    else:
+        prereg = {
+            "status": "differs",
+            "text": f"differs from the one recorded before the first run "
+            f"({entry['recorded_utc']}, `{entry['analysis_hash'][:16]}`)",
+        }
+        deviations.append("the analysis differs from the one recorded before the first run")
+    if entry is not None:
+        prereg["recorded_hash"] = entry["analysis_hash"]
+    exploratory_why = []
+    if not feas.can_reach_alpha:
+        exploratory_why.append(feas.unreachable_line())
+    if not tested_family:
+        exploratory_why.append("no metric of the confirmatory family can be tested")
+    exploratory_why += deviations
+
+    # ---- descriptive rows: every benchmark metric, every arm, intervals in the metric's range
     table = []
     for name in [n for n in all_metric_names() if n.partition(".")[0] in modes_evaluated]:
         vals = _per_arm_values(sweep, name)
+        _, mdef = _metric_def(name)
         row: dict[str, Any] = {"metric": name, "arms": {}}
         for arm, vs in vals.items():
             defined = [v for v in vs if v is not None]
-            row["arms"][arm] = stats.summarize(defined, alpha).to_dict() if defined else None
+            row["arms"][arm] = (
+                stats.summarize(defined, analysis.alpha, mdef.bounds).to_dict() if defined else None
+            )
             row["arms"][arm] = row["arms"][arm] and {
                 **row["arms"][arm],
                 "undefined_runs": len(vs) - len(defined),
             }
         table.append(row)
 
-    training = _training_table(sweep, alpha)
+    training = _training_table(sweep, analysis.alpha)
     per_run = [
         {
             "run_id": r.run_id,
@@ -179,16 +251,28 @@ def make_report(
         "protocol_hash": first.eval["protocol_hash"] if first.eval else None,
         "protocol": first.config["evaluation"],
         "target_sequence_sha256": target_hashes[0] if len(target_hashes) == 1 else target_hashes,
-        "alpha": alpha,
-        "tested_metrics": tested,
+        "alpha": analysis.alpha,
+        "analysis": analysis.model_dump(mode="json"),
+        "analysis_hash": a_hash,
+        "analysis_source": source,
+        "preregistration": prereg,
+        "design": feas.to_json(),
+        "design_lines": feas.lines(),
+        "confirmatory": not exploratory_why,
+        "exploratory_why": exploratory_why,
+        "tested_metrics": list(tested_family),
+        "secondary_metrics": list(secondary),
         "multiple_testing": (
-            f"Holm over {len(jobs)} tests (metrics x arm pairs)"
+            f"Holm over {len(jobs)} tests (the confirmatory family: metrics x arm pairs)"
             if len(jobs) > 1
-            else "one test, no correction"
+            else "one confirmatory test, no correction"
         ),
+        "excluded": excluded,
         "untested": undefined,
+        "conditions": [c.to_json() for c in conditions],
         "comparisons": [c.to_dict() for c in comparisons],
         "verdicts": [c.verdict for c in comparisons],
+        "exploratory": [c.to_dict() for c in exploratory_rows],
         "table": table,
         "training": training,
         "runs": per_run,
@@ -212,8 +296,35 @@ def make_report(
     return report
 
 
+def _compare(
+    name: str,
+    arm: str,
+    base: str,
+    values: dict[str, dict[str, list[float]]],
+    analysis: Analysis,
+    *,
+    adjusted_p: float | None,
+    n_tests: int,
+) -> stats.Comparison:
+    _, mdef = _metric_def(name)
+    return stats.compare(
+        name,
+        values[name][base],
+        values[name][arm],
+        arm_x=base,
+        arm_y=arm,
+        higher_is_better=mdef.higher_is_better,
+        paired=True,  # one seed set is enforced, and arm_runs sorts by seed
+        alpha=analysis.alpha,
+        adjusted_p=adjusted_p,
+        n_metrics=n_tests,
+        alternative=analysis.alternative,
+        bounds=mdef.bounds,
+    )
+
+
 def _training_table(sweep: SweepData, alpha: float) -> list[dict[str, Any]]:
-    from ablate.report.curves import COUNTERS, CURVES, read_curves
+    from ablate.report.curves import COUNTERS, CURVE_RANGE, CURVES, read_curves
 
     curves = {r.run_id: read_curves(r.dir.telemetry) for r in sweep.runs}
     rows = []
@@ -226,7 +337,8 @@ def _training_table(sweep: SweepData, alpha: float) -> list[dict[str, Any]]:
                 v = c.total(name) if name in COUNTERS else c.final(name)
                 if v is not None and math.isfinite(v):
                     vals.append(v)
-            per_arm[arm] = stats.summarize(vals, alpha).to_dict() if vals else None
+            bounds = (0.0, None) if name in COUNTERS else CURVE_RANGE.get(name)
+            per_arm[arm] = stats.summarize(vals, alpha, bounds).to_dict() if vals else None
         if all(v is None for v in per_arm.values()):
             continue
         row: dict[str, Any] = {"metric": name, "label": label, "arms": per_arm, "difference": {}}
@@ -234,7 +346,10 @@ def _training_table(sweep: SweepData, alpha: float) -> list[dict[str, Any]]:
         for arm in sweep.arms[1:]:
             bx, by = per_arm.get(base), per_arm.get(arm)
             if bx and by and bx["n"] >= 2 and by["n"] >= 2:
-                row["difference"][arm] = stats.welch(bx["values"], by["values"], alpha).to_dict()
+                dbounds = stats.difference_bounds(CURVE_RANGE.get(name))
+                row["difference"][arm] = stats.welch(
+                    bx["values"], by["values"], alpha, dbounds
+                ).to_dict()
         rows.append(row)
     return rows
 
@@ -261,14 +376,58 @@ def _cell(s: dict[str, Any] | None, percent: bool) -> str:
     return f"{_num(s['mean'], percent)}{ci}{undefined}"
 
 
+def _sided(alternative: str, base: str, other: str) -> str:
+    if alternative == "two-sided":
+        return f"two-sided ({other} - {base})"
+    return f"one-sided ({other} - {base} {'>' if alternative == 'greater' else '<'} 0)"
+
+
+def _conditions_lines(r: dict[str, Any]) -> list[str]:
+    lines = [
+        "## Training conditions against the protocol",
+        "",
+        "Per evaluation mode, the protocol's conditions (`config.evaluation`) against those of the "
+        "last curriculum level reached (the final `curriculum_level` of each run's telemetry) and "
+        "the last one configured.",
+        "",
+        "| mode | condition | protocol | last level reached | last level configured |",
+        "|---|---|---|---|---|",
+    ]
+    from ablate.report.conditions import _show
+
+    for c in r["conditions"]:
+        reached = c["last_reached"]
+        idx = c["last_reached_index"]
+        for key, value in c["protocol"].items():
+            lines.append(
+                f"| {c['mode']} | {key} | {_show(value)} | "
+                + (f"L{idx}: {_show(reached[key])}" if reached else "n/a (no telemetry)")
+                + f" | L{c['last_configured_index']}: {_show(c['last_configured'][key])} |"
+            )
+    lines.append("")
+    for c in r["conditions"]:
+        levels = "; ".join(
+            f"{arm} {', '.join('?' if lv is None else f'L{lv}' for lv in lvs)}"
+            for arm, lvs in c["reached"].items()
+        )
+        if c["mode"] == r["conditions"][0]["mode"]:
+            lines.append(f"- Final levels per run: {levels}.")
+        state = "trained" if c["trained"] else f"not trained: {c['why_untrained']}"
+        diffs = "; ".join(c["differences"]) if c["differences"] else "none"
+        lines.append(f"- {c['mode']}: {state}. Differences from the protocol: {diffs}.")
+    return lines
+
+
 def render_markdown(r: dict[str, Any]) -> str:
     arms = r["arms"]
     base = r["baseline"]
+    a = r["analysis"]
     cmp_by = {(c["metric"], c["arm_y"]): c for c in r["comparisons"]}
+    exp_by = {(c["metric"], c["arm_y"]): c for c in r["exploratory"]}
     lines = [
         f"# Ablation report: {r['sweep']}",
         "",
-        f"Varied field: `{r['varied']}`; arms: {', '.join(f'`{a}`' for a in arms)} (baseline `{base}`).",
+        f"Varied field: `{r['varied']}`; arms: {', '.join(f'`{x}`' for x in arms)} (baseline `{base}`).",
         f"Seeds per arm: {len(r['seeds'])} ({', '.join(map(str, r['seeds']))}); every pair of runs differs only in "
         f"`{r['varied']}` and the seed (checked field by field).",
         f"Budget: {r['budget']['n_envs']} envs x {r['budget']['iterations']} iterations x "
@@ -278,33 +437,50 @@ def render_markdown(r: dict[str, Any]) -> str:
         f"{r['protocol']['displacement_threshold']} m, timeout {r['protocol']['timeout_steps']} steps, "
         f"support {r['protocol']['support']}.",
         f"Target sequence sha256: `{r['target_sequence_sha256']}`.",
+        f"Analysis `{r['analysis_hash'][:16]}` (from {r['analysis_source']}): "
+        f"{r['preregistration']['text']}.",
+        f"Confirmatory family: {', '.join(f'`{m}`' for m in a['primary'])}; alpha {a['alpha']:g}, "
+        f"{_sided(a['alternative'], base, arms[1] if len(arms) == 2 else 'each arm')}; secondary "
+        f"(exploratory, no verdict): {', '.join(f'`{m}`' for m in r['secondary_metrics']) or 'none'}.",
         "",
         "## Verdict",
         "",
     ]
+    if r["exploratory_why"]:
+        lines += [f"**Exploratory:** {why}." for why in r["exploratory_why"]] + [""]
     n_est = sum(c["established"] for c in r["comparisons"])
     if r["comparisons"]:
-        seeds = len(r["seeds"])
         lines += [
-            f"{n_est} of {len(r['comparisons'])} tested differences established at n={seeds} seeds per arm.",
+            f"{n_est} of {len(r['comparisons'])} confirmatory differences established at "
+            f"n={len(r['seeds'])} seeds per arm.",
             "",
         ]
     if r["verdicts"]:
         lines += [f"- {v}" for v in r["verdicts"]]
     else:
-        lines.append("- No metric could be tested.")
+        lines.append("- No metric of the confirmatory family could be tested.")
+    lines += [
+        f"- {m}: left out, the study cannot measure it: {why}." for m, why in r["excluded"].items()
+    ]
     lines += [f"- {m}: {why}." for m, why in r["untested"].items()]
     lines += [
         "",
-        f'Tests: {r["multiple_testing"]}. "Established" needs Welch\'s 95% interval to exclude 0 and the exact '
-        f"permutation p (Holm-adjusted where several tests) to be at most alpha = {r['alpha']}.",
+        f"Tests: {r['multiple_testing']}; secondary metrics are not corrected and get no verdict. "
+        f'"Established" needs the exact permutation p (Holm-adjusted over the family) to be at most '
+        f"alpha = {r['alpha']} and Welch's interval to exclude 0 on the pre-registered side.",
         "",
-        "## Benchmark (Table II, with 95% t-intervals over seeds)",
+        "## Design",
         "",
     ]
-    head = ["Metric"] + [f"{a}" for a in arms]
-    for a in arms[1:]:
-        head += [f"{a} - {base} [Welch 95% CI]", "exact p (adj.)", "Hedges' g", f"P({a} better)"]
+    lines += [f"- {line}" for line in r["design_lines"]]
+    lines += [
+        "",
+        "## Benchmark (Table II, with 95% t-intervals over seeds, clipped to the metric's range)",
+        "",
+    ]
+    head = ["Metric"] + [f"{x}" for x in arms]
+    for x in arms[1:]:
+        head += [f"{x} - {base} [Welch 95% CI]", "exact p (adj.)", "Hedges' g", f"P({x} better)"]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     current_mode = None
     for row in r["table"]:
@@ -313,28 +489,36 @@ def render_markdown(r: dict[str, Any]) -> str:
         if mode != current_mode:
             lines.append(f"| *{mode.capitalize()} evaluation:* " + "| " * (len(head) - 1) + "|")
             current_mode = mode
-        cells = [mdef.label] + [_cell(row["arms"].get(a), mdef.percent) for a in arms]
-        for a in arms[1:]:
-            c = cmp_by.get((row["metric"], a))
-            if c is None:
-                cells += ["(not tested)", "", "", ""]
+        cells = [mdef.label] + [_cell(row["arms"].get(x), mdef.percent) for x in arms]
+        for x in arms[1:]:
+            c = cmp_by.get((row["metric"], x))
+            e = exp_by.get((row["metric"], x))
+            if c is None and e is None:
+                note = "(left out)" if row["metric"] in r["excluded"] else "(not tested)"
+                cells += [note, "", "", ""]
                 continue
-            w = c["welch"]
+            w = (c or e)["welch"]  # type: ignore[index]
+            p = (
+                f"{_num(c['decision_p'])} ({_num(c['permutation_p_adjusted'])})"
+                if c
+                else f"{_num(e['decision_p'])} (exploratory)"  # type: ignore[index]
+            )
             cells += [
                 f"{_num(w['difference'], mdef.percent)} [{_num(w['ci_low'], mdef.percent)}, {_num(w['ci_high'], mdef.percent)}]",
-                f"{_num(c['permutation_p'])} ({_num(c['permutation_p_adjusted'])})",
-                _num(c["hedges_g"]),
-                _num(c["probability_of_improvement"]),
+                p,
+                _num((c or e)["hedges_g"]),  # type: ignore[index]
+                _num((c or e)["probability_of_improvement"]),  # type: ignore[index]
             ]
         lines.append("| " + " | ".join(cells) + " |")
+    lines += [""] + _conditions_lines(r)
     lines += ["", "## Training-time metrics of the same runs", ""]
     if r["training"]:
-        head = ["Metric"] + list(arms) + [f"{a} - {base} [Welch 95% CI]" for a in arms[1:]]
+        head = ["Metric"] + list(arms) + [f"{x} - {base} [Welch 95% CI]" for x in arms[1:]]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for row in r["training"]:
-            cells = [row["label"]] + [_cell(row["arms"].get(a), False) for a in arms]
-            for a in arms[1:]:
-                d = row["difference"].get(a)
+            cells = [row["label"]] + [_cell(row["arms"].get(x), False) for x in arms]
+            for x in arms[1:]:
+                d = row["difference"].get(x)
                 cells.append(
                     f"{_num(d['difference'])} [{_num(d['ci_low'])}, {_num(d['ci_high'])}]"
                     if d
@@ -348,18 +532,21 @@ def render_markdown(r: dict[str, Any]) -> str:
         ]
     else:
         lines.append("No training telemetry found.")
-    lines += ["", "## Power (Colas et al. 2018, one-sided Welch, alpha 0.05, 80% power)", ""]
-    if r["comparisons"]:
+    every = r["comparisons"] + r["exploratory"]
+    if every:
         lines += [
-            "| Metric | arms | observed difference | smallest detectable with these seeds | seeds per arm needed "
-            "| exact sign-flip p (paired by seed) | bootstrap 95% CI (approximate) |",
-            "|---|---|---|---|---|---|---|",
+            "",
+            "## Paired and resampling checks",
+            "",
+            "| Metric | arms | role | observed difference | exact sign-flip p (paired by seed) "
+            "| bootstrap 95% CI (approximate) |",
+            "|---|---|---|---|---|---|",
         ]
-        for c in r["comparisons"]:
+        for c in every:
             boot = c["bootstrap_ci"]
+            role = "confirmatory" if c in r["comparisons"] else "exploratory"
             lines.append(
-                f"| {c['metric']} | {c['arm_y']} vs {c['arm_x']} | {_num(c['welch']['difference'])} "
-                f"| {_num(c['smallest_detectable_effect'])} | {c['seeds_needed'] if c['seeds_needed'] else 'n/a'} "
+                f"| {c['metric']} | {c['arm_y']} vs {c['arm_x']} | {role} | {_num(c['welch']['difference'])} "
                 f"| {_num(c['sign_flip_p'])} (min {_num(c['min_sign_flip_p'])}) "
                 f"| {'n < 10: not given' if boot is None else f'[{_num(boot[0])}, {_num(boot[1])}]'} |"
             )

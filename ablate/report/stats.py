@@ -11,9 +11,14 @@ The conventions, stated once:
 * Exact tests enumerate every split (permutation) or every sign pattern (sign-flip),
   so their p-values are exact, and so is the floor they cannot go under with few
   seeds (3 vs 3: 2/20 = 0.10 two-sided).
-* Power follows Colas, Sigaud and Oudeyer (2018), "How many random seeds?": a
-  one-sided Welch test at level ``alpha``, with the sample standard deviations
-  standing in for the true ones.
+* Intervals respect the metric's range: given ``bounds`` (rates ``(0, 1)``, counts
+  ``(0, None)``), a t-interval is clipped to it. Clipping keeps the coverage exactly
+  (the true mean lies in the range, so it is in the clipped interval whenever it is in
+  the unclipped one) and only removes values the metric cannot take; a difference of
+  two such means is clipped to ``(low - high, high - low)``.
+* The power of the report's decision rule is :mod:`ablate.report.design`'s. The
+  Colas, Sigaud and Oudeyer (2018) one-sided Welch formulas below are kept as
+  references (the tests compare against them); the verdict does not use them.
 """
 
 from __future__ import annotations
@@ -71,22 +76,49 @@ class ArmSummary(Result):
     mean: float
     sd: float  # sample SD (ddof=1); nan at n = 1
     median: float
-    ci_low: float  # t-interval for the mean; nan at n = 1
+    ci_low: float  # t-interval for the mean, clipped to the metric's bounds; nan at n = 1
     ci_high: float
+    clipped: bool = False  # an end of the t-interval lay outside the bounds and was clipped
 
 
-def summarize(values: Sequence[float] | np.ndarray, alpha: float = 0.05) -> ArmSummary:
-    """Mean, sample SD, median and the ``1 - alpha`` t-interval of the mean of ``values`` (n,)."""
+Bounds = tuple[float | None, float | None]
+
+
+def clip_interval(lo: float, hi: float, bounds: Bounds | None) -> tuple[float, float, bool]:
+    """``(lo, hi)`` clipped to ``bounds``; the third value says whether anything was clipped."""
+    if bounds is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        return lo, hi, False
+    low, high = bounds
+    new_lo = lo if low is None else max(lo, low)
+    new_hi = hi if high is None else min(hi, high)
+    return new_lo, new_hi, (new_lo, new_hi) != (lo, hi)
+
+
+def difference_bounds(bounds: Bounds | None) -> Bounds | None:
+    """The range of a difference of two means that each lie in ``bounds``."""
+    if bounds is None or bounds[0] is None or bounds[1] is None:
+        return None
+    return (bounds[0] - bounds[1], bounds[1] - bounds[0])
+
+
+def summarize(
+    values: Sequence[float] | np.ndarray, alpha: float = 0.05, bounds: Bounds | None = None
+) -> ArmSummary:
+    """Mean, sample SD, median and the ``1 - alpha`` t-interval of the mean of ``values`` (n,).
+
+    ``bounds``: the range of the metric (``None`` ends: unbounded); the interval is clipped to it.
+    """
     a = _as_1d(values, "values")
     n = a.size
     mean = float(a.mean())
+    clipped = False
     if n > 1:
         sd = float(a.std(ddof=1))
         half = float(sps.t.ppf(1 - alpha / 2, n - 1)) * sd / math.sqrt(n)
-        lo, hi = mean - half, mean + half
+        lo, hi, clipped = clip_interval(mean - half, mean + half, bounds)
     else:
         sd, lo, hi = math.nan, math.nan, math.nan
-    return ArmSummary(tuple(float(v) for v in a), n, mean, sd, float(np.median(a)), lo, hi)
+    return ArmSummary(tuple(float(v) for v in a), n, mean, sd, float(np.median(a)), lo, hi, clipped)
 
 
 # --------------------------------------------------------------------------- Welch
@@ -100,6 +132,7 @@ class WelchResult(Result):
     t: float
     df: float
     p: float  # two-sided
+    clipped: bool = False  # the interval was clipped to the range a difference can take
 
 
 def welch_df(sd_x: float, n_x: int, sd_y: float, n_y: int) -> float:
@@ -130,13 +163,19 @@ def welch_from_stats(
 
 
 def welch(
-    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, alpha: float = 0.05
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    alpha: float = 0.05,
+    bounds: Bounds | None = None,
 ) -> WelchResult:
-    """Welch's test for per-seed values ``x`` (n_x,) and ``y`` (n_y,)."""
+    """Welch's test for per-seed values ``x`` (n_x,) and ``y`` (n_y,).
+
+    ``bounds``: the range of the difference (see :func:`difference_bounds`); the interval is clipped to it.
+    """
     a, b = _as_1d(x, "x"), _as_1d(y, "y")
     if a.size < 2 or b.size < 2:
         raise ValueError(f"Welch's test needs at least 2 values per arm, got {a.size} and {b.size}")
-    return welch_from_stats(
+    w = welch_from_stats(
         float(a.mean()),
         float(a.std(ddof=1)),
         a.size,
@@ -145,6 +184,8 @@ def welch(
         b.size,
         alpha,
     )
+    lo, hi, clipped = clip_interval(w.ci_low, w.ci_high, bounds)
+    return WelchResult(w.difference, lo, hi, w.t, w.df, w.p, clipped) if clipped else w
 
 
 # --------------------------------------------------------------------------- exact tests
@@ -369,18 +410,16 @@ class Comparison(Result):
     x: ArmSummary
     y: ArmSummary
     welch: WelchResult | None
-    permutation_p: float
+    alternative: Alternative  # the pre-registered sign of mean(y) - mean(x)
+    permutation_p: float  # two-sided
     permutation_p_one_sided: float  # alternative: the difference has the observed sign
-    min_permutation_p: float
-    permutation_p_adjusted: (
-        float  # Holm over the metrics compared; equal to permutation_p for one metric
-    )
+    decision_p: float  # the permutation p under ``alternative``: what the verdict tests
+    min_permutation_p: float  # under ``alternative``
+    permutation_p_adjusted: float  # decision_p, Holm over the family; equal to it for one test
     hedges_g: float
     probability_of_improvement: float  # P(y better than x), direction-aware
     sign_flip_p: float | None  # None when seeds do not match one-to-one
     min_sign_flip_p: float | None
-    smallest_detectable_effect: float  # at 80% power, these seeds
-    seeds_needed: int | None  # per arm, to detect the observed effect at 80% power
     bootstrap_ci: tuple[float, float] | None  # approximate; only at n >= 10
     established: bool
     verdict: str
@@ -396,30 +435,39 @@ def compare(
     higher_is_better: bool = True,
     paired: bool = False,
     alpha: float = 0.05,
-    power: float = 0.8,
     adjusted_p: float | None = None,
     n_metrics: int = 1,
+    alternative: Alternative = "two-sided",
+    bounds: Bounds | None = None,
 ) -> Comparison:
     """Compare one metric between two arms; ``paired`` when ``x[i]`` and ``y[i]`` share a seed.
 
-    ``adjusted_p`` is the Holm-adjusted permutation p when several metrics are tested
-    (``n_metrics`` of them); see :func:`compare_many`.
+    The decision rule: established when the exact permutation p under ``alternative``
+    (Holm-adjusted: ``adjusted_p``, over ``n_metrics`` tests; see :func:`compare_many`) is
+    at most ``alpha`` and Welch's interval excludes 0 on the alternative's side (two-sided:
+    the ``1 - alpha`` interval; one-sided: its ``1 - alpha`` bound). ``bounds``: the
+    metric's range, which the intervals are clipped to.
     """
     a, b = _as_1d(x, "x"), _as_1d(y, "y")
-    sx, sy = summarize(a, alpha), summarize(b, alpha)
-    w = welch(a, b, alpha) if min(a.size, b.size) >= 2 else None
+    sx, sy = summarize(a, alpha, bounds), summarize(b, alpha, bounds)
+    dbounds = difference_bounds(bounds)
+    w = welch(a, b, alpha, dbounds) if min(a.size, b.size) >= 2 else None
     p2 = permutation_test(a, b, "two-sided")
     diff = float(b.mean() - a.mean())
     p1 = permutation_test(a, b, "greater" if diff >= 0 else "less")
-    p_adj = p2 if adjusted_p is None else adjusted_p
+    p_decision = p2 if alternative == "two-sided" else permutation_test(a, b, alternative)
+    p_adj = p_decision if adjusted_p is None else adjusted_p
     poi = probability_of_improvement(b, a) if higher_is_better else probability_of_improvement(a, b)
     flip = sign_flip_test(a, b) if paired and a.size == b.size else None
-    sdx = sx.sd if a.size > 1 else 0.0
-    sdy = sy.sd if b.size > 1 else 0.0
-    n_power = min(a.size, b.size)
-    sde = smallest_detectable_effect(sdx, sdy, n_power, power, alpha)
-    need = seeds_needed(diff, sdx, sdy, power, alpha)
-    established = bool(w is not None and (w.ci_low > 0 or w.ci_high < 0) and p_adj <= alpha)
+    if w is None:
+        excludes = False
+    elif alternative == "two-sided":
+        excludes = w.ci_low > 0 or w.ci_high < 0
+    else:
+        # the one-sided 1 - alpha bound is the two-sided 1 - 2 alpha interval's end
+        one = welch(a, b, 2 * alpha)
+        excludes = one.ci_low > 0 if alternative == "greater" else one.ci_high < 0
+    established = bool(excludes and p_adj <= alpha)
     cmp = Comparison(
         metric=metric,
         arm_x=arm_x,
@@ -427,21 +475,21 @@ def compare(
         x=sx,
         y=sy,
         welch=w,
+        alternative=alternative,
         permutation_p=p2,
         permutation_p_one_sided=p1,
-        min_permutation_p=min_permutation_p(a.size, b.size),
+        decision_p=p_decision,
+        min_permutation_p=min_permutation_p(a.size, b.size, alternative),
         permutation_p_adjusted=p_adj,
         hedges_g=hedges_g(a, b),
         probability_of_improvement=poi,
         sign_flip_p=flip,
         min_sign_flip_p=min_sign_flip_p(a.size) if flip is not None else None,
-        smallest_detectable_effect=sde,
-        seeds_needed=need,
         bootstrap_ci=bootstrap_ci(a, b, alpha),
         established=established,
         verdict="",
     )
-    return _with_verdict(cmp, alpha, power, n_metrics)
+    return _with_verdict(cmp, alpha, n_metrics)
 
 
 def compare_many(
@@ -452,11 +500,11 @@ def compare_many(
     arm_y: str = "y",
     paired: bool = False,
     alpha: float = 0.05,
-    power: float = 0.8,
+    alternative: Alternative = "two-sided",
 ) -> list[Comparison]:
-    """Compare several metrics; the permutation p-values are Holm-corrected across them."""
+    """Compare several metrics (one family); the decision p-values are Holm-corrected across them."""
     names = list(values)
-    raw = [permutation_test(values[m][0], values[m][1]) for m in names]
+    raw = [permutation_test(values[m][0], values[m][1], alternative) for m in names]
     adjusted = holm(raw) if len(names) > 1 else raw
     hib = higher_is_better or {}
     return [
@@ -469,9 +517,9 @@ def compare_many(
             higher_is_better=hib.get(m, True),
             paired=paired,
             alpha=alpha,
-            power=power,
             adjusted_p=adj,
             n_metrics=len(names),
+            alternative=alternative,
         )
         for m, adj in zip(names, adjusted, strict=True)
     ]
@@ -483,14 +531,15 @@ def _fmt(v: float) -> str:
     return f"{v:.3g}"
 
 
-def _with_verdict(c: Comparison, alpha: float, power: float, n_metrics: int) -> Comparison:
-    """The one sentence the data support. Never "no difference": say what could have been detected."""
+def _with_verdict(c: Comparison, alpha: float, n_metrics: int) -> Comparison:
+    """The one sentence the data support. Never "no difference"; the design's power is the report's."""
     from dataclasses import replace
 
     nx, ny = c.x.n, c.y.n
     diff = c.y.mean - c.x.mean
-    holm_note = f", Holm-corrected over {n_metrics} metrics" if n_metrics > 1 else ""
-    p_name = "adjusted exact p" if n_metrics > 1 else "exact p"
+    holm_note = f", Holm-corrected over {n_metrics} tests" if n_metrics > 1 else ""
+    sided = "" if c.alternative == "two-sided" else f" one-sided ({c.alternative})"
+    p_name = f"adjusted exact{sided} p" if n_metrics > 1 else f"exact{sided} p"
     if c.welch is None:
         return replace(
             c,
@@ -512,23 +561,17 @@ def _with_verdict(c: Comparison, alpha: float, power: float, n_metrics: int) -> 
             f"the smallest possible exact p is {_fmt(c.min_permutation_p)}."
         )
         return replace(c, verdict=text)
-    detect = (
-        f"with these seeds only a difference of at least {_fmt(c.smallest_detectable_effect)} "
-        f"would be detected with {power:.0%} power"
-    )
-    if c.seeds_needed is not None:
-        need = f"; about {c.seeds_needed} seeds per arm would be needed to detect the observed {_fmt(diff)}"
-    else:
-        need = f"; the observed difference {_fmt(diff)} is too small to detect with any practical number of seeds"
-    if c.min_permutation_p > alpha:
+    floor = c.min_permutation_p * max(1, n_metrics)
+    if floor > alpha:
+        holm_floor = f" (x {n_metrics} tests under Holm: {_fmt(floor)})" if n_metrics > 1 else ""
         text = (
             f"{c.metric}: not established at n={nx} vs {ny}; the smallest possible exact p is "
-            f"{_fmt(c.min_permutation_p)} (> alpha = {alpha:g}), observed difference {_fmt(diff)} "
-            f"({ci}, {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}); {detect}{need}."
+            f"{_fmt(c.min_permutation_p)}{holm_floor} (> alpha = {alpha:g}), observed difference {_fmt(diff)} "
+            f"({ci}, {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note})."
         )
     else:
         text = (
             f"{c.metric}: not established at n={nx} vs {ny} (observed difference {_fmt(diff)}, {ci}, "
-            f"{p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note}); {detect}{need}."
+            f"{p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note})."
         )
     return replace(c, verdict=text)

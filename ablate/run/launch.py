@@ -6,7 +6,8 @@ Order of events, each a guarantee:
    field diff), a dirty git tree (exit 2, unless ``allow_dirty``; the records' provenance
    then says dirty);
 2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
-   run is frozen before any starts;
+   run is frozen before any starts, and journal the sweep's analysis and its design's
+   feasibility (``analysis_journal.json``, :mod:`ablate.report.preregistration`);
 3. run each run that is not done, at most ``workers`` at once; a run another launch
    holds is waited for, never run twice; a failed run is left failed unless
    ``retry_failed``;
@@ -141,7 +142,7 @@ def refuse_drift(sweep_path: Path) -> None:
     report = check_locks([sweep_path])
     lines = [
         f"{r.run_id}: {d.path}: locked {_show(d.a)}, current {_show(d.b)}"
-        for r in report.runs
+        for r in report.runs + report.analysis
         for d in r.differences
     ]
     if not lines:
@@ -263,6 +264,12 @@ def prepare(
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with FileLock(sweep_dir / ".materialize.lock"):
         paths = sweep_mod.materialize(plan, options.records)
+        # The analysis is journalled before any run of this launch starts (issue 10).
+        from ablate.report.preregistration import plan_design, record_analysis
+
+        record_analysis(
+            sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+        )
     return sweep.name, [RunDir(Path(p)) for p in paths]
 
 

@@ -2,7 +2,8 @@
 
 ``<sweep>.lock.json`` holds, for the unbudgeted plan and each named budget, every run's
 id, seed, varied value, config hash and full resolved config (provenance is left out: a
-lock pins what runs, not when or where it was planned). ``check_locks`` re-plans with the
+lock pins what runs, not when or where it was planned), and the sweep's pre-registered
+``analysis`` with its hash. ``check_locks`` re-plans with the
 current code and reports every field that no longer matches; a changed default in the
 code is drift as much as an edited sweep is.
 """
@@ -17,11 +18,12 @@ from typing import Any
 
 from ablate.errors import UserError
 from ablate.io import atomic_write_text
+from ablate.spec.analysis import analysis_hash
 from ablate.spec.diff import Difference, compare_data
 from ablate.spec.loading import read_json_file
 from ablate.spec.paths import ABSENT
 from ablate.spec.record import LOCATION_FIELDS, canonical_json, config_hash, read_record
-from ablate.spec.sweep import NO_BUDGET, Plan, load_sweep, plan_sweep
+from ablate.spec.sweep import NO_BUDGET, Plan, Sweep, load_sweep, plan_sweep
 
 LOCK_VERSION = 1
 LOCK_SUFFIX = ".lock.json"
@@ -48,18 +50,21 @@ def _plan_entry(plan: Plan) -> dict[str, Any]:
     }
 
 
-def _current_plans(sweep_path: Path) -> tuple[str, list[Plan]]:
+def _current_plans(sweep_path: Path) -> tuple[Sweep, list[Plan]]:
     sweep = load_sweep(sweep_path)
     names: list[str] = [NO_BUDGET, *sweep.budgets]
-    return sweep.name, [plan_sweep(sweep, budget=name) for name in names]
+    return sweep, [plan_sweep(sweep, budget=name) for name in names]
 
 
 def lock_document(sweep_path: Path) -> dict[str, Any]:
-    name, plans = _current_plans(sweep_path)
+    sweep, plans = _current_plans(sweep_path)
     return {
         "lock_version": LOCK_VERSION,
-        "sweep": name,
+        "sweep": sweep.name,
         "sweep_file": sweep_path.name,
+        # The pre-registered analysis: editing it after the lock is drift like a config change.
+        "analysis": sweep.analysis.model_dump(mode="json"),
+        "analysis_hash": analysis_hash(sweep.analysis),
         "plans": [_plan_entry(p) for p in plans],
     }
 
@@ -101,16 +106,22 @@ class DriftReport:
     runs: list[RunDrift]
     records: list[RecordCheck] = field(default_factory=list)
     locks: list[str] = field(default_factory=list)
+    analysis: list[RunDrift] = field(default_factory=list)  # one ``(analysis)`` entry per sweep
 
     @property
     def drift(self) -> bool:
-        return any(r.differences for r in self.runs) or any(not r.ok for r in self.records)
+        return (
+            any(r.differences for r in self.runs)
+            or any(r.differences for r in self.analysis)
+            or any(not r.ok for r in self.records)
+        )
 
     def to_json(self) -> dict[str, Any]:
         return {
             "drift": self.drift,
             "locks": list(self.locks),
             "runs": [r.to_json() for r in self.runs],
+            "analysis": [r.to_json() for r in self.analysis],
             "records": [{"path": r.path, "ok": r.ok, "error": r.error} for r in self.records],
         }
 
@@ -165,12 +176,15 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
     ``RunDrift`` per locked or current run (empty ``differences`` when it matches).
     """
     runs: list[RunDrift] = []
+    analysis: list[RunDrift] = []
     locks: list[str] = []
     for p in paths:
         sweep_path, lock = _sweep_and_lock(Path(p))
         locks.append(str(lock))
         doc = _read_lock(lock)
-        name, plans = _current_plans(sweep_path)
+        sweep, plans = _current_plans(sweep_path)
+        name = sweep.name
+        analysis.append(_analysis_drift(doc, sweep))
         current: dict[str, tuple[str, dict[str, Any], str | None]] = {}
         for plan in plans:
             for r in plan.runs:
@@ -209,7 +223,21 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
                 records.append(RecordCheck(str(rec), True))
             except UserError as err:
                 records.append(RecordCheck(str(rec), False, str(err)))
-    return DriftReport(runs=runs, records=records, locks=locks)
+    return DriftReport(runs=runs, records=records, locks=locks, analysis=analysis)
+
+
+ANALYSIS_ENTRY = "(analysis)"
+
+
+def _analysis_drift(doc: dict[str, Any], sweep: Sweep) -> RunDrift:
+    """The lock's analysis against the sweep's, as one entry named ``(analysis)``."""
+    current = sweep.analysis.model_dump(mode="json")
+    locked = doc.get("analysis", ABSENT)
+    if locked is ABSENT:
+        diffs = [Difference("analysis", ABSENT, current)]
+    else:
+        diffs = [Difference(f"analysis.{d.path}", d.a, d.b) for d in compare_data(locked, current)]
+    return RunDrift(run_id=ANALYSIS_ENTRY, sweep=sweep.name, budget=None, differences=diffs)
 
 
 def default_locked_sweeps(sweeps_dir: Path) -> list[Path]:

@@ -33,6 +33,7 @@ from pydantic import Field, ValidationError
 
 from ablate.errors import UserError
 from ablate.io import RunDir
+from ablate.spec.analysis import Analysis, arm_label
 from ablate.spec.loading import (
     dotted,
     load_spec,
@@ -84,6 +85,10 @@ class SweepFile(Frozen):
         default_factory=dict, description="name -> {dotted.path: value}"
     )
     default_budget: str | None = None
+    analysis: Analysis = Field(
+        default_factory=Analysis,
+        description="the pre-registered analysis its report applies (ablate.spec.analysis)",
+    )
 
 
 @dataclass(frozen=True)
@@ -99,6 +104,7 @@ class Sweep:
     budgets: dict[str, dict[str, Any]]
     default_budget: str | None
     description: str | None = None
+    analysis: Analysis = field(default_factory=Analysis)  # baseline resolved
 
     @property
     def file(self) -> str:
@@ -331,7 +337,23 @@ def load_sweep(path: Path) -> Sweep:
         budgets={k: dict(v) for k, v in sf.budgets.items()},
         default_budget=sf.default_budget,
         description=sf.description,
+        analysis=_resolved_analysis(sf.analysis, values, file=file),
     )
+
+
+def _resolved_analysis(analysis: Analysis, values: Sequence[Any], *, file: str) -> Analysis:
+    """The analysis with its baseline named: one of the varied values (default the first)."""
+    labels = [arm_label(v) for v in values]
+    if analysis.baseline is None:
+        return analysis.model_copy(update={"baseline": labels[0]})
+    label = arm_label(analysis.baseline)
+    if label not in labels:
+        raise UserError(
+            f"{analysis.baseline!r} is not a varied value; allowed: {', '.join(labels)}",
+            file=file,
+            field="analysis.baseline",
+        )
+    return analysis.model_copy(update={"baseline": label})
 
 
 def _relocate(spec: dict[str, Any], spec_dir: Path) -> dict[str, Any]:

@@ -39,7 +39,7 @@ def smoke_sweep(tmp_path_factory):
 
     records = tmp_path_factory.mktemp("records")
     plan = plan_sweep(
-        load_sweep(SWEEP_FILE), budget="smoke", sets=["evaluation.steps_per_mode=100"]
+        load_sweep(SWEEP_FILE), seeds=3, budget="smoke", sets=["evaluation.steps_per_mode=100"]
     )
     dirs = materialize(plan, records)
     for d in dirs:
@@ -115,7 +115,14 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
         "report.md",
     ]
     assert r["arms"] == ["unified", "per_branch"] and r["seeds"] == [1, 2, 3]
-    assert r["verdicts"] and all("not established at n=3 vs 3" in v for v in r["verdicts"])
+    assert all("not established at n=3 vs 3" in v for v in r["verdicts"])
+    assert len(r["verdicts"]) + len(r["excluded"]) + len(r["untested"]) >= 1
+    # three seeds per arm can never reach alpha: the verdict opens with it
+    verdict = (out / "report.md").read_text().split("## Verdict\n\n", 1)[1]
+    assert verdict.startswith("**Exploratory:** this design cannot reach alpha = 0.05")
+    assert not r["confirmatory"] and r["preregistration"]["status"] == "not recorded"
+    # the smoke curriculum never trains a velocity command: walking is not confirmatory
+    assert [c["mode"] for c in r["conditions"]] == ["standing", "walking"]
     assert {row["metric"] for row in r["training"]} >= {
         "reward_loco",
         "reward_arm",

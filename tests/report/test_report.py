@@ -35,7 +35,12 @@ def test_report_outputs_on_3v3(make_sweep):
     md = (out / "report.md").read_text()
     assert "not established at n=3 vs 3; the smallest possible exact p is 0.1" in md
     assert "no difference" not in md.lower()
-    assert "Holm over" in md and "Training-time metrics" in md
+    assert "Training-time metrics" in md
+    # a 3-seed design can never reach alpha: the verdict opens with it, the report is exploratory
+    verdict = md.split("## Verdict\n\n", 1)[1]
+    assert verdict.startswith("**Exploratory:** this design cannot reach alpha = 0.05")
+    assert not data["confirmatory"] and data["design"]["min_p"] == pytest.approx(0.1)
+    assert "would be detected with" not in md
     assert "| Validated reach rate | 55.0% [" in md  # mean with its interval
     # training-time metrics of the same runs sit beside the benchmark
     assert any(row["metric"] == "reward_arm" for row in r["training"])
@@ -127,19 +132,107 @@ def test_refuses_tampered_record(make_sweep, tmp_path):
     _refused(records, r"config_hash: does not match")
 
 
-def test_holm_over_several_metrics_is_said(make_sweep):
-    records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.9]})
-    one = make_report(records, SWEEP, ["standing.validated_reach_rate"], baseline="unified")
-    assert one["multiple_testing"] == "one test, no correction"
+def _two_metric_sweep(root, n=3):
+    vals = {"unified": [0.5, 0.6, 0.7, 0.55, 0.65], "per_branch": [0.8, 0.9, 0.95, 0.85, 0.88]}
+    for arm, vs in vals.items():
+        for seed, v in enumerate(vs[:n]):
+            make_run(
+                root,
+                arm,
+                seed,
+                standing={"validated_reach_rate": v, "validated_per_1k_steps": 10 * v},
+            )
+    return root
+
+
+def test_holm_covers_only_the_confirmatory_family(tmp_path):
+    records = _two_metric_sweep(tmp_path)
+    one = make_report(
+        records, SWEEP, ["standing.validated_reach_rate"], baseline="unified", figures=False
+    )
+    assert one["multiple_testing"] == "one confirmatory test, no correction"
+    # the secondary metrics are compared too, but neither corrected nor counted in Holm
+    secondary = {c["metric"] for c in one["exploratory"]}
+    assert "standing.validated_per_1k_steps" in secondary
+    c = one["comparisons"][0]
+    assert c["permutation_p_adjusted"] == c["permutation_p"]
     two = make_report(
         records,
         SWEEP,
-        ["standing.validated_reach_rate", "walking.timeout_rate"],
+        ["standing.validated_reach_rate", "standing.validated_per_1k_steps"],
         baseline="unified",
+        figures=False,
     )
     assert two["multiple_testing"].startswith("Holm over 2 tests")
     c = two["comparisons"][0]
     assert c["permutation_p_adjusted"] >= c["permutation_p"]
+    assert two["design"]["n_tests"] == 2
+    assert "--metric" in " ".join(two["exploratory_why"])  # a family chosen after the fact
+
+
+def test_unmeasurable_metrics_are_left_out_with_the_reason(tmp_path):
+    records = _two_metric_sweep(tmp_path)
+    r = make_report(
+        records,
+        SWEEP,
+        ["standing.validated_reach_rate", "standing.timeout_rate", "walking.validated_reach_rate"],
+        baseline="unified",
+        figures=False,
+    )
+    # the runs never left level 2 of paper_table1: no velocity command was ever trained
+    assert "no run trained with a velocity command" in r["excluded"]["walking.validated_reach_rate"]
+    assert "every run of every arm gave 0.4" in r["excluded"]["standing.timeout_rate"]
+    assert r["tested_metrics"] == ["standing.validated_reach_rate"]
+    assert r["design"]["n_tests"] == 1
+    walking = next(c for c in r["conditions"] if c["mode"] == "walking")
+    assert not walking["trained"] and walking["last_reached_index"] == 2
+    standing = next(c for c in r["conditions"] if c["mode"] == "standing")
+    assert any("support" in d for d in standing["differences"])
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    assert "## Training conditions against the protocol" in md and "left out" in md
+
+
+def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
+    import re
+
+    records = make_sweep({"unified": [0.0, 0.02, 0.12], "per_branch": [0.9, 1.0, 0.98]})
+    r = make_report(records, SWEEP, baseline="unified")
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    intervals = re.findall(r"\[(-?[\d.]+)%, (-?[\d.]+)%\]", md)
+    assert intervals
+    row = next(t for t in r["table"] if t["metric"] == "standing.validated_reach_rate")
+    assert row["arms"]["unified"]["clipped"] and row["arms"]["unified"]["ci_low"] == 0.0
+    for lo, hi in intervals:
+        # an arm's rate in [0, 100]%, a difference of rates in [-100, 100]%
+        assert -100.0 <= float(lo) <= float(hi) <= 100.0
+    arm_cells = re.findall(r"\| ([\d.]+)% \[(-?[\d.]+)%, (-?[\d.]+)%\]", md)
+    for _, lo, hi in arm_cells:
+        assert 0.0 <= float(lo) <= float(hi) <= 100.0
+
+
+def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
+    from ablate.report.preregistration import record_analysis, sweep_design
+    from ablate.spec.analysis import Analysis
+
+    records = _two_metric_sweep(tmp_path, n=5)
+    dirs = sorted(p for p in (records / SWEEP).iterdir() if (p / "record.json").exists())
+    for d in dirs:  # the journal is written before any run started
+        (d / "status.json").write_text('{"state": "planned"}')
+    pre = Analysis(baseline="unified", smallest_effect=0.1, noise_sd=0.1)
+    record_analysis(
+        records / SWEEP, pre, dirs, sweep_design(pre, ["unified", "per_branch"], 5), budget=None
+    )
+    for d in dirs:
+        (d / "status.json").write_text('{"state": "done"}')
+    same = make_report(records, SWEEP, analysis=pre, figures=False)
+    assert same["preregistration"]["status"] == "equal" and same["confirmatory"]
+    assert same["design"]["can_reach_alpha"] and same["comparisons"][0]["established"]
+    changed = make_report(
+        records, SWEEP, analysis=pre.model_copy(update={"alpha": 0.1}), figures=False
+    )
+    assert changed["preregistration"]["status"] == "differs" and not changed["confirmatory"]
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    assert "differs from the one recorded before the first run" in md
 
 
 def test_refuses_different_target_sequences(make_sweep, tmp_path):

@@ -120,7 +120,8 @@ def test_verdict_3v3_cannot_be_established():
     assert c.permutation_p == pytest.approx(0.10)
     assert "not established at n=3 vs 3; the smallest possible exact p is 0.1" in c.verdict
     assert "no difference" not in c.verdict.lower()
-    assert "would be detected" in c.verdict
+    # the old one-sided-Welch power sentence modelled another test than the rule applied
+    assert "would be detected" not in c.verdict and "seeds per arm" not in c.verdict
 
 
 def test_verdict_established_at_5v5():
@@ -136,11 +137,30 @@ def test_verdict_established_at_5v5():
     assert c.probability_of_improvement == 1.0
 
 
-def test_verdict_not_established_says_what_could_be_detected():
+def test_verdict_not_established_gives_the_difference_and_interval():
     c = stats.compare("m", [1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0])
     assert not c.established
     assert "no difference" not in c.verdict.lower()
-    assert "at least" in c.verdict and "seeds per arm" in c.verdict
+    assert "observed difference 0.3" in c.verdict and "Welch 95% CI" in c.verdict
+
+
+def test_one_sided_rule_establishes_only_its_direction():
+    x, y = [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95]
+    greater = stats.compare("m", x, y, alternative="greater")
+    assert greater.established and greater.decision_p == pytest.approx(1 / 252)
+    less = stats.compare("m", x, y, alternative="less")
+    assert not less.established and less.decision_p == pytest.approx(1.0)
+
+
+def test_rate_intervals_stay_in_the_unit_interval():
+    s = stats.summarize([0.0, 0.02, 0.12], bounds=(0.0, 1.0))
+    assert s.clipped and s.ci_low == 0.0 and s.ci_high < 1.0
+    raw = stats.summarize([0.0, 0.02, 0.12])
+    assert raw.ci_low < 0 and not raw.clipped
+    c = stats.compare("rate", [0.0, 0.01, 0.9], [0.98, 1.0, 0.99], bounds=(0.0, 1.0))
+    for lo, hi in ((c.x.ci_low, c.x.ci_high), (c.y.ci_low, c.y.ci_high)):
+        assert 0.0 <= lo <= hi <= 1.0
+    assert -1.0 <= c.welch.ci_low <= c.welch.ci_high <= 1.0
 
 
 def test_lower_is_better_flips_probability_of_improvement():
@@ -155,7 +175,7 @@ def test_compare_many_holm_corrects_and_says_so():
     }
     a, b = stats.compare_many(values)
     assert a.permutation_p_adjusted == pytest.approx(2 * a.permutation_p)
-    assert "Holm-corrected over 2 metrics" in a.verdict
+    assert "Holm-corrected over 2 tests" in a.verdict
     assert a.to_dict()["x"]["n"] == 5
 
 

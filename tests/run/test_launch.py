@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -38,13 +39,22 @@ def test_relaunch_runs_nothing_and_touches_no_file(reference, tmp_path: Path) ->
     for run_id in runs:
         assert f"ablate: {run_id} done" in first.stdout
     assert "2/2 done (2 ran here" in first.stdout
+    # one seed per arm can never reach alpha: said before the start, journalled before any run
+    assert "this design cannot reach alpha = 0.05" in first.stdout.split("ablate: ")[0]
+    journal = records / "critic_only" / "analysis_journal.json"
+    (entry,) = json.loads(journal.read_text())["entries"]
+    assert entry["before_first_run"] and entry["exploratory"]
+    assert sorted(entry["run_ids"]) == sorted(runs)
+    journal_bytes = journal.read_bytes()
     before = {k: snapshot(v) for k, v in runs.items()}
     again = launch_smoke(records, "--json")
     assert again.returncode == 0, again.stderr
     summary = launch_json(again)
     assert (summary["total"], summary["done"], summary["ran"]) == (2, 2, 0)
     assert {r["result"] for r in summary["runs"]} == {"already_done"}
+    assert summary["design"]["exploratory"] and summary["design"]["min_p"] == 1.0
     assert {k: snapshot(v) for k, v in runs.items()} == before
+    assert journal.read_bytes() == journal_bytes  # the same analysis is journalled once
 
 
 def test_status_prints_the_table_from_disk(reference) -> None:

@@ -176,7 +176,7 @@ def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
     ok = ablate("check", "--sweeps-dir", str(tmp_path))
-    assert ok.returncode == 0 and ok.stdout.startswith("ok: 18/18 locked runs match")
+    assert ok.returncode == 0 and ok.stdout.startswith("ok: 42/42 locked runs match")
     text = (
         (tmp_path / "critic_only.yaml")
         .read_text()
@@ -193,3 +193,51 @@ def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
         d for r in data["runs"] for d in r["differences"] if d["path"] == "budget.iterations"
     )
     assert (one["locked"], one["current"]) == (3, 4)
+
+
+def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
+    shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
+    shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
+    text = (tmp_path / "critic_only.yaml").read_text().replace("alpha: 0.05", "alpha: 0.1")
+    (tmp_path / "critic_only.yaml").write_text(text)
+    drift = ablate("check", "--sweeps-dir", str(tmp_path))
+    assert drift.returncode == 1
+    assert "analysis.alpha: locked 0.05, current 0.1" in drift.stdout
+    assert (
+        "42/42 locked runs match" in drift.stdout
+        and "analysis of 1 sweep(s) drifted" in drift.stdout
+    )
+
+
+def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
+    sweep = str(REPO / "sweeps" / "critic_only.yaml")
+    three = ablate("plan", sweep, "--budget", "smoke", "--seeds", "3")
+    assert three.returncode == 0, three.stderr
+    assert (
+        "this design cannot reach alpha = 0.05: with 3 seeds per arm the smallest exact p is 0.1"
+        in three.stdout
+    )
+    shipped = json.loads(ablate("plan", sweep, "--budget", "smoke", "--json").stdout)["design"]
+    assert shipped["can_reach_alpha"] and not shipped["exploratory"]
+    (power,) = shipped["tests"]
+    assert power["power"] >= shipped["target_power"] and power["seeds_needed"] <= 7
+
+
+def test_plan_pilot_measures_the_noise(tmp_path: Path) -> None:
+    from tests.report.conftest import make_run
+
+    for arm, vals in {"unified": [0.1, 0.2, 0.3], "per_branch": [0.5, 0.5, 0.6]}.items():
+        for seed, v in enumerate(vals):
+            make_run(tmp_path, arm, seed, standing={"validated_reach_rate": v})
+    sweep = str(REPO / "sweeps" / "critic_only.yaml")
+    out = ablate(
+        "plan", sweep, "--budget", "smoke", "--pilot", str(tmp_path / "critic_only"), "--json"
+    )
+    assert out.returncode == 0, out.stderr
+    (power,) = json.loads(out.stdout)["design"]["tests"]
+    assert power["sd_baseline"] == pytest.approx(0.1) and power["sd_other"] == pytest.approx(
+        0.057735, abs=1e-5
+    )
+    assert power["noise_source"].startswith("pilot ")
+    missing = ablate("plan", sweep, "--pilot", str(tmp_path / "nowhere"))
+    assert missing.returncode == 2 and "is not a folder of run records" in missing.stderr

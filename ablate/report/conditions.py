@@ -1,0 +1,155 @@
+"""How the training's final conditions compare with the evaluation protocol's, per mode.
+
+From the records alone: each run's resolved curriculum levels, its start level and the
+last level it reached (the final ``curriculum_level`` of its telemetry; without
+telemetry, the last configured level), against ``config.evaluation``. A mode whose
+condition no run trained on, the walking mode of runs that never saw a velocity
+command, measures something the arms were not built for; its metrics are reported with
+that reason and left out of the confirmatory family. Other differences (a support the
+training never went down to, a looser reach threshold) are stated beside the verdict:
+they change what a number means, not whether it can differ between the arms.
+
+Plain dicts in, plain dicts out (JSON of the record's config), no numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+MODES = ("standing", "walking")
+_ZERO = {"vx": [0.0, 0.0], "vy": [0.0, 0.0], "vyaw": [0.0, 0.0]}
+
+
+@dataclass(frozen=True)
+class RunLevels:
+    arm: str
+    config: dict[str, Any]  # the record's config, as JSON
+    final_level: int | None  # None: no telemetry
+
+
+@dataclass(frozen=True)
+class ModeConditions:
+    mode: str
+    protocol: dict[str, Any]
+    last_configured: dict[str, Any]
+    last_configured_index: int
+    reached: dict[str, list[int | None]]  # arm -> the final level of each run
+    last_reached: dict[str, Any] | None  # conditions of the highest level any run reached
+    last_reached_index: int | None
+    trained: bool  # whether some run trained on this mode's condition
+    why_untrained: str | None
+    differences: tuple[str, ...]  # protocol vs the last level reached (or configured)
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _conditions(level: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "support": level["support"],
+        "commands": {k: list(level["commands"][k]) for k in ("vx", "vy", "vyaw")},
+        "pos_threshold": level["pos_threshold"],
+        "displacement_threshold": level["displacement_threshold"],
+        "timeout_steps": level["timeout_steps"],
+        "target_radius": list(level["target"]["radius"]),
+    }
+
+
+def _protocol(protocol: dict[str, Any], mode: str) -> dict[str, Any]:
+    commands = protocol["walking_command"] if mode == "walking" else _ZERO
+    return {
+        "support": protocol["support"],
+        "commands": {k: list(commands[k]) for k in ("vx", "vy", "vyaw")},
+        "pos_threshold": protocol["pos_threshold"],
+        "displacement_threshold": protocol["displacement_threshold"],
+        "timeout_steps": protocol["timeout_steps"],
+        "target_radius": list(protocol["target_radius"]),
+    }
+
+
+def _moves(commands: dict[str, list[float]]) -> bool:
+    return any(abs(v) > 0 for r in commands.values() for v in r)
+
+
+def _trained_levels(run: RunLevels) -> list[dict[str, Any]]:
+    levels = run.config["curriculum"]["levels"]
+    start = run.config["curriculum"]["start_level"]
+    end = len(levels) - 1 if run.final_level is None else run.final_level
+    return levels[min(start, end) : end + 1]
+
+
+def _differences(protocol: dict[str, Any], trained: dict[str, Any]) -> list[str]:
+    out = []
+    for key, value in protocol.items():
+        if trained[key] != value:
+            out.append(f"{key}: trained {_show(trained[key])}, protocol {_show(value)}")
+    return out
+
+
+def _show(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_show(x)}" for k, x in v.items())
+    if isinstance(v, list):
+        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def compare_conditions(
+    runs: list[RunLevels], modes: tuple[str, ...] = MODES
+) -> list[ModeConditions]:
+    """Per evaluated mode: the protocol's conditions against the last level configured and reached."""
+    first = runs[0].config
+    protocol = first["evaluation"]
+    levels = first["curriculum"]["levels"]
+    reached: dict[str, list[int | None]] = {}
+    for r in runs:
+        reached.setdefault(r.arm, []).append(r.final_level)
+    known = [lv for lv in (r.final_level for r in runs) if lv is not None]
+    top = max(known) if known else None
+    transfers = [t["branch"] for t in first.get("transfer") or []]
+    out = []
+    for mode in modes:
+        proto = _protocol(protocol, mode)
+        last = _conditions(levels[-1])
+        at_top = _conditions(levels[top]) if top is not None else None
+        trained_levels = [lv for r in runs for lv in _trained_levels(r)]
+        why = None
+        trained = True
+        if mode == "walking" and _moves(proto["commands"]):
+            trained = any(_moves(_conditions(lv)["commands"]) for lv in trained_levels)
+            if not trained and "loco" in transfers:
+                trained = True  # the parent may have: its conditions are in its own record
+            if not trained:
+                span = "the configured levels" if top is None else f"levels up to L{top} reached"
+                why = (
+                    "no run trained with a velocity command (commands 0 in all "
+                    f"{span}); the walking mode measures a condition the arms never trained on"
+                )
+        diffs = _differences(proto, at_top if at_top is not None else last)
+        supports = [_conditions(lv)["support"] for lv in trained_levels]
+        if supports and proto["support"] < min(supports) and "loco" not in transfers:
+            diffs.append(
+                f"no run trained at the protocol's support {proto['support']:g} "
+                f"(lowest trained: {min(supports):g})"
+            )
+        if transfers:
+            diffs.append(
+                f"branch(es) {', '.join(transfers)} start from a parent checkpoint; the parent's "
+                "training conditions are in its own record"
+            )
+        out.append(
+            ModeConditions(
+                mode=mode,
+                protocol=proto,
+                last_configured=last,
+                last_configured_index=len(levels) - 1,
+                reached=reached,
+                last_reached=at_top,
+                last_reached_index=top,
+                trained=trained,
+                why_untrained=why,
+                differences=tuple(diffs),
+            )
+        )
+    return out
