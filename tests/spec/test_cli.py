@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.helpers import REPO, g1_mjcf_path
 from tests.spec.helpers import SMALL_SWEEP, write
 
@@ -186,7 +188,7 @@ def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
 
 
 def test_plan_pilot_measures_the_noise(tmp_path: Path) -> None:
-    from tests.report.conftest import make_run
+    from tests.report.helpers import make_run
 
     for arm, vals in {"unified": [0.1, 0.2, 0.3], "per_branch": [0.5, 0.5, 0.6]}.items():
         for seed, v in enumerate(vals):
