@@ -393,16 +393,16 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
         "| mode | condition | protocol | last level reached | last level configured |",
         "|---|---|---|---|---|",
     ]
-    from ablate.report.conditions import _show
+    from ablate.report.conditions import show_condition
 
     for c in r["conditions"]:
         reached = c["last_reached"]
         idx = c["last_reached_index"]
         for key, value in c["protocol"].items():
             lines.append(
-                f"| {c['mode']} | {key} | {_show(value)} | "
-                + (f"L{idx}: {_show(reached[key])}" if reached else "n/a (no telemetry)")
-                + f" | L{c['last_configured_index']}: {_show(c['last_configured'][key])} |"
+                f"| {c['mode']} | {key} | {show_condition(value)} | "
+                + (f"L{idx}: {show_condition(reached[key])}" if reached else "n/a (no telemetry)")
+                + f" | L{c['last_configured_index']}: {show_condition(c['last_configured'][key])} |"
             )
     lines.append("")
     for c in r["conditions"]:

@@ -83,13 +83,15 @@ def _differences(protocol: dict[str, Any], trained: dict[str, Any]) -> list[str]
     out = []
     for key, value in protocol.items():
         if trained[key] != value:
-            out.append(f"{key}: trained {_show(trained[key])}, protocol {_show(value)}")
+            out.append(
+                f"{key}: trained {show_condition(trained[key])}, protocol {show_condition(value)}"
+            )
     return out
 
 
-def _show(v: Any) -> str:
+def show_condition(v: Any) -> str:
     if isinstance(v, dict):
-        return ", ".join(f"{k} {_show(x)}" for k, x in v.items())
+        return ", ".join(f"{k} {show_condition(x)}" for k, x in v.items())
     if isinstance(v, list):
         return "[" + ", ".join(f"{x:g}" for x in v) + "]"
     return f"{v:g}" if isinstance(v, float) else str(v)
