@@ -6,9 +6,11 @@ Order of events, each a guarantee:
    field diff), a dirty git tree (exit 2, unless ``allow_dirty``; the records' provenance
    then says dirty);
 2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
-   run is frozen before any starts; a run whose record on disk does not verify (tampered,
-   another config, a link) fails alone, with one line, and nothing of it is written,
-   unless ``all_or_nothing`` refuses the whole launch for it;
+   run is frozen before any starts, and journal the sweep's analysis and its design's
+   feasibility (``analysis_journal.json``, :mod:`ablate.report.preregistration`); a run
+   whose record on disk does not verify (tampered, another config, a link) fails alone,
+   with one line, and nothing of it is written, unless ``all_or_nothing`` refuses the
+   whole launch for it;
 3. run each run that is not verified done (:func:`ablate.run.verify.verify_done`: a
    ``done`` whose files fail their hashes is corrupt and rerun), at most ``workers`` at
    once; a run another launch holds is waited for, never run twice; a failed run is left
@@ -146,7 +148,7 @@ def refuse_drift(sweep_path: Path) -> None:
     report = check_locks([sweep_path])
     lines = [
         f"{r.run_id}: {d.path}: locked {_show(d.a)}, current {_show(d.b)}"
-        for r in report.runs
+        for r in report.runs + report.analysis
         for d in r.differences
     ]
     if not lines:
@@ -303,7 +305,13 @@ def prepare(
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with FileLock(sweep_dir / ".materialize.lock"):
         kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
-        sweep_mod.materialize(kept, options.records)
+        paths = sweep_mod.materialize(kept, options.records)
+        # The analysis is journalled before any run of this launch starts (issue 10).
+        from ablate.report.preregistration import plan_design, record_analysis
+
+        record_analysis(
+            sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+        )
     return sweep.name, [RunDir(sweep_dir / r.run_id) for r in plan.runs], refused
 
 
