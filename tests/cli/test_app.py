@@ -87,6 +87,7 @@ BAD_INPUT = [
     (("status", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
     (("eval", "nope", "--records", "{tmp}"), "'nope' is neither"),
     (("report", "nope", "--records", "{tmp}"), "no sweep 'nope'"),
+    (("audit", "{tmp}/a", "{tmp}/b", "--records", "{tmp}"), "a: is neither"),
     (("bench", "env", "--mjcf", "{tmp}/no.xml"), "robot.mjcf: MJCF file"),
 ]
 

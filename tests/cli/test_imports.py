@@ -28,6 +28,7 @@ COMMANDS = (
     ("status",),
     ("eval",),
     ("report",),
+    ("audit",),
     ("bench", "train"),
     ("bench", "env"),
     ("bench", "launch"),
