@@ -20,6 +20,7 @@ from ablate.spec.schema import RunSpec
 CASES: dict[str, dict[str, Any]] = {
     "default": {},
     "unified": {"critic": {"topology": "unified"}},
+    "multi_head": {"critic": {"topology": "multi_head"}},
     "learned_std": {"actor": {"std": {"mode": "learned"}}},
     "other_widths": {
         "actor": {"network": {"hidden": [64, 32, 16]}},
@@ -39,15 +40,20 @@ def _trainable(params: Any) -> int:
 
 def _check(spec: dict[str, Any]) -> None:
     config = resolve(RunSpec.model_validate(spec))
-    policy = MultiBranchActorCritic(learner_config_from_run(config))
+    policy = MultiBranchActorCritic(learner_config_from_run(config), seed=0)
     d = config.derived
-    unified = config.critic.topology == "unified"
+    per_branch = config.critic.topology == "per_branch"
     for branch, dims in (("loco", d.loco), ("arm", d.arm)):
         assert dims.actor_params == _trainable(policy.actor_parameters(branch)), branch
-        built_critic = 0 if unified else _trainable(policy.critic_parameters(branch))
+        # a branch's own critic: its trunk and its value head
+        built_critic = _trainable(policy.critic_parameters(branch)) if per_branch else 0
         assert dims.critic_params == built_critic, branch
-    built_unified = _trainable(policy.critic_parameters("unified")) if unified else 0
-    assert d.unified_critic_params == built_unified
+    # one trunk on the concatenated observations and every value head on it
+    built_shared = 0
+    if not per_branch:
+        built_shared = _trainable(policy.critic_trunks.parameters())
+        built_shared += _trainable(policy.critic_heads.parameters())
+    assert d.unified_critic_params == built_shared
     # nothing trainable in the module is left out of the record's counts
     counted = sum(b.actor_params + b.critic_params for b in (d.loco, d.arm))
     assert _trainable(policy.parameters()) == counted + d.unified_critic_params
@@ -58,6 +64,6 @@ def test_record_parameter_counts_match_the_built_network_humanoid(case: str) -> 
     _check(CASES[case])
 
 
-@pytest.mark.parametrize("case", ["default", "unified", "unapplied_extras"])
+@pytest.mark.parametrize("case", ["default", "unified", "multi_head", "unapplied_extras"])
 def test_record_parameter_counts_match_the_built_network_g1(case: str, g1_mjcf: Path) -> None:
     _check({**CASES[case], "robot": {"name": "unitree_g1_23dof", "mjcf": str(g1_mjcf)}})
