@@ -1,17 +1,40 @@
-# The paper's critic swap, split in two (docs/training.md, "Critic topologies"): this sweep
+# The paper's critic swap, split in two (docs/training.md, "Each factor"): this sweep
 # varies network sharing alone. Both arms give each actor its own branch's credit (a value
 # head per branch, learning that branch's reward); multi_head puts both heads on one network
 # over the concatenated observations, per_branch gives each head its own network on its
 # branch's observations. Budgets and seeds are critic_only's, so the per_branch arm is the
 # same record (same config hash) as critic_only's per_branch arm.
 name: network_only
-description: only the critic network shared or per branch (multi_head vs per_branch), per-branch credit in both, 3 seeds
+description: only the critic network shared or per branch (multi_head vs per_branch), per-branch credit in both, 7 seeds (critic_only's)
 base:
   robot:
     name: humanoid
 vary:
   critic.topology: [multi_head, per_branch]
-seeds: 3
+seeds: 7
+# Pre-registered before any run (part of the lock; `ablate launch` journals its hash):
+analysis:
+  # the paper's headline, the only confirmatory test (Holm over this family only)
+  primary: [standing.validated_reach_rate]
+  alternative: two-sided        # per_branch - multi_head, either sign
+  alpha: 0.05
+  # 10 points of validated reach rate: the smallest gap that would change which critic a
+  # practitioner picks (the paper's own gap was 3.5x in efficiency)
+  smallest_effect: 0.10
+  # Per-seed sd of that rate, taken over from critic_only (no study of this pair yet): the
+  # last quick-budget study of critic_only measured 0.02 (per_branch) and 0.058 (unified)
+  # from 3 seeds each; 3-seed sds are rough and issue 11 moves the study onto
+  # a trained locomotion parent, so the larger one, rounded up, is taken for both arms.
+  noise_sd: 0.06
+  # reported with their statistics, labelled exploratory, never given a verdict
+  secondary:
+    - standing.mean_time_to_reach_steps
+    - standing.validated_per_1k_steps
+    - standing.timeout_rate
+    - walking.validated_reach_rate
+    - walking.mean_time_to_reach_steps
+    - walking.validated_per_1k_steps
+    - walking.timeout_rate
 budgets:
   # a whole run in well under a minute on one core: for tests and CI
   smoke:

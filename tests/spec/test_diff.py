@@ -208,6 +208,7 @@ def test_shipped_sweeps_share_arms_as_one_record() -> None:
                 hashes.setdefault((r.value, budget, r.seed), {})[name] = r.config_hash
     shared = {k: v for k, v in hashes.items() if len(v) > 1}
     assert {k[0] for k in shared} == {"unified", "per_branch", "multi_head"}
-    assert len(shared) == 3 * 2 * 3  # each arm value, both budgets, seeds 1-3
+    seeds = len(plan_sweep(load_sweep(SWEEPS / "critic_only.yaml")).runs) // 2
+    assert len(shared) == 3 * 2 * seeds  # each arm value, both budgets, every seed
     for by_sweep in shared.values():
         assert len(set(by_sweep.values())) == 1, by_sweep
