@@ -92,3 +92,12 @@ def test_a_supported_robot_stands_five_seconds_in_every_contact_mode(robot: str,
     assert falls == 0
     nominal = make_config(robot).robot.nominal_height
     assert nominal is not None and min_height > 0.8 * nominal
+
+
+def test_a_record_without_a_contact_model_is_refused_not_guessed() -> None:
+    from ablate.errors import UserError
+
+    config = make_config("humanoid")
+    old = config.model_copy(update={"robot": config.robot.model_copy(update={"contacts": None})})
+    with pytest.raises(UserError, match=r"robot\.contacts: .*plan it again"):
+        build_model(old)
