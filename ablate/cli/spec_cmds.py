@@ -29,6 +29,13 @@ def _value(v: Any) -> str:
     return format_value(v)
 
 
+def _field_value(config: Any, dotted: str) -> Any:
+    node = config
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
@@ -44,12 +51,19 @@ def plan(
         "--records",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
     ),
+    pilot: Path | None = typer.Option(
+        None,
+        "--pilot",
+        help="a finished sweep's records folder (<records>/<sweep>): its per-seed spread is the noise estimate",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """Resolve a sweep into its run matrix; nothing is run."""
+    """Resolve a sweep into its run matrix and say what the design can show; nothing is run."""
+    from ablate.report.preregistration import plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    feas, left_out = plan_design(p, pilot=pilot)
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:
@@ -59,6 +73,7 @@ def plan(
         out = p.summary()
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
+        out["design"] = feas.to_json() | {"left_out": left_out}
         _echo_json(out)
         return
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
@@ -74,12 +89,21 @@ def plan(
             f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
         )
     typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    echo_design(feas, left_out)
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(
             f"materialised {len(dirs)} runs under {records / p.sweep.name} "
             f"({len(new)} new, {len(dirs) - len(new)} already there)"
         )
+
+
+def echo_design(feas: Any, left_out: dict[str, str]) -> None:
+    """The design's feasibility lines (shared by plan and launch)."""
+    for line in feas.lines():
+        typer.echo(line)
+    for metric, why in left_out.items():
+        typer.echo(f"left out of the confirmatory family: {metric}: {why}")
 
 
 @app.command()
@@ -98,6 +122,12 @@ def diff(
     rec_a = load_comparable(a, records_dir=records)
     rec_b = load_comparable(b, records_dir=records)
     result = diff_records(rec_a, rec_b, ignore=ignore)
+    if Path(a).is_dir() and Path(b).is_dir():
+        import dataclasses
+
+        from ablate.spec.diff import compare_init_weights
+
+        result = dataclasses.replace(result, init_weights=compare_init_weights(Path(a), Path(b)))
     if as_json:
         _echo_json(result.to_json())
     else:
@@ -124,6 +154,22 @@ def diff(
                     typer.echo(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
+        if result.implied:
+            causes = sorted({c for d in result.implied for c in d.cause})
+            typer.echo(
+                f"implied by {', '.join(causes)} (what it means for the learner, not counted):"
+            )
+            for d in result.implied:
+                typer.echo(f"  {d.what}: {d.a}  vs  {d.b}")
+        if result.init_weights is not None:
+            w = result.init_weights
+            typer.echo(
+                "initial weights: started identical: "
+                + (", ".join(w.identical) or "none")
+                + (f"; differ: {', '.join(w.different)}" if w.different else "")
+                + (f"; only in a: {', '.join(w.only_a)}" if w.only_a else "")
+                + (f"; only in b: {', '.join(w.only_b)}" if w.only_b else "")
+            )
         if result.derived:
             typer.echo(
                 f"derived (follows from the config, not counted): {len(result.derived)} fields"
@@ -159,7 +205,10 @@ def check(
         None, help="sweep YAMLs (default: every sweep under sweeps/ with a lock)"
     ),
     records: Path | None = typer.Option(
-        None, "--records", help="also verify the hash of every record under DIR"
+        None,
+        "--records",
+        help="also verify every run under DIR: record hash and labels, a done run's artifact "
+        "hashes, eval.json's binding",
     ),
     sweeps_dir: Path = typer.Option(
         SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
@@ -178,13 +227,17 @@ def check(
             file="--sweeps-dir",
         )
     paths = list(sweeps) if sweeps else default_locked_sweeps(sweeps_dir)
-    report = check_locks(paths, records_dir=records)
+    report = check_locks(paths)
+    if records is not None:
+        import dataclasses
+
+        report = dataclasses.replace(report, records=verify_records(records))
     if as_json:
         _echo_json(report.to_json())
     else:
         if not paths:
             typer.echo(f"no locked sweeps under {sweeps_dir}")
-        drifted = [r for r in report.runs if r.differences]
+        drifted = [r for r in report.runs + report.analysis if r.differences]
         for r in drifted:
             typer.echo(f"drift: {r.run_id} (budget {r.budget or 'none'})")
             for d in r.differences[:20]:
@@ -193,14 +246,42 @@ def check(
                 typer.echo(f"  ... and {len(r.differences) - 20} more (--json lists all)")
         for rec in report.records:
             if not rec.ok:
-                typer.echo(f"bad record: {rec.error}")
+                typer.echo(f"bad run: {rec.error}")
         n_ok = sum(r.ok for r in report.records)
-        summary = f"{len(report.runs) - len(drifted)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        run_drift = [r for r in report.runs if r.differences]
+        summary = f"{len(report.runs) - len(run_drift)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        if len(run_drift) < len(drifted):
+            summary += f"; the analysis of {len(drifted) - len(run_drift)} sweep(s) drifted"
         if records is not None:
-            summary += f"; {n_ok}/{len(report.records)} records verify under {records}"
+            summary += f"; {n_ok}/{len(report.records)} run directories verify under {records}"
         typer.echo(("drift: " if report.drift else "ok: ") + summary)
     if report.drift:
         raise typer.Exit(code=1)
+
+
+def verify_records(records: Path) -> list[Any]:
+    """One RecordCheck per run directory under ``records``: the whole integrity chain.
+
+    Hashes files (records, artifacts, eval.json); loads no model, imports no torch.
+    """
+    from ablate.errors import UserError
+    from ablate.evaluate.binding import verified_eval
+    from ablate.io import RunDir
+    from ablate.run.verify import state_of
+    from ablate.spec.lock import RecordCheck
+
+    checks = []
+    for record in sorted(Path(records).glob("*/*/record.json")):
+        run = RunDir(record.parent)
+        verdict = state_of(run)
+        error = verdict.problem if verdict.state == "corrupt" else None
+        if error is None and verdict.ok:
+            try:
+                verified_eval(run, verdict)
+            except UserError as err:
+                error = str(err)
+        checks.append(RecordCheck(str(record), error is None, error))
+    return checks
 
 
 @app.command()
@@ -243,6 +324,21 @@ def show(
     if d.unified_critic_params:
         typer.echo(
             f"unified critic: {d.unified_critic_obs} obs, {d.unified_critic_params:,} params"
+        )
+    from ablate.spec.diff import STRUCTURE_FIELDS, structure_aspects
+
+    set_by = ", ".join(
+        f"{f}={_value(_field_value(c, f))}"
+        for f in STRUCTURE_FIELDS
+        if f in ("critic.topology", "critic.reward_routing", "optimizer.split")
+        or (rec.run is not None and rec.run.varied is not None and rec.run.varied.path == f)
+    )
+    typer.echo(f"learner structure (derived.learner, from {set_by}):")
+    for what, text in structure_aspects(d.learner).items():
+        typer.echo(f"  {what}: {text}")
+    if rec.run is not None and rec.run.varied is not None:
+        typer.echo(
+            f"  (the sweep varies {rec.run.varied.path}; `ablate diff` lists what of this it changes)"
         )
     typer.echo(
         f"budget {c.budget.n_envs} envs x {c.budget.rollout_steps} steps x {c.budget.iterations} iterations "

@@ -15,10 +15,12 @@ No torch here: this module is imported by plan, diff, lock, check and show.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Annotated, Literal
+import typing
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 BranchName = Literal["loco", "arm"]
 BRANCHES: tuple[BranchName, ...] = ("loco", "arm")
@@ -28,11 +30,60 @@ NonNegFloat = Annotated[float, Field(ge=0.0)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 UnitFloat = Annotated[float, Field(ge=0.0, le=1.0)]
 
+# Upper bounds of counts, sizes and durations: far above any real run, low enough that
+# nothing downstream overflows (a C int, a float to int) or allocates without end.
+MAX_ENVS = 65_536
+MAX_ITERATIONS = 10_000_000
+MAX_STEPS = 1_000_000
+MAX_SECONDS = 86_400.0  # one day of simulated time per episode
+MAX_LAYER = 65_536
+MAX_LEVELS = 256
+MAX_SEED = 2**32 - 1  # numpy's seeding takes 32 bits
+
+
+@functools.cache
+def _numeric_not_bool(annotation: Any) -> bool:
+    """Whether ``annotation`` holds int or float somewhere, and bool nowhere."""
+    seen: set[Any] = set()
+    stack = [annotation]
+    while stack:
+        t = stack.pop()
+        if t is bool:
+            return False
+        seen.add(t)
+        stack.extend(a for a in typing.get_args(t) if not isinstance(a, str | int | float | bool))
+    return int in seen or float in seen
+
+
+def _holds_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_holds_bool(v) for v in value)
+    if isinstance(value, dict):
+        return any(_holds_bool(v) for v in value.values())
+    return False
+
 
 class Frozen(BaseModel):
-    """Immutable, strict base: unknown fields are errors, instances are hashable values."""
+    """Immutable, strict base: unknown fields are errors, instances are hashable values.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    Every number is finite (NaN, inf and 1e309 are refused, in any field) and a boolean is
+    never taken for a number (YAML ``true`` is not the integer 1).
+    """
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_a_number(cls, value: Any, info: ValidationInfo) -> Any:
+        if _holds_bool(value) and info.field_name is not None:
+            field = cls.model_fields.get(info.field_name)
+            if field is not None and _numeric_not_bool(field.annotation):
+                raise ValueError(f"must be a number, not a boolean (got {value!r})")
+        return value
 
 
 Range = tuple[float, float]
@@ -100,8 +151,8 @@ class BranchGains(Frozen):
 class ControlSpec(Frozen):
     """PD position control around the nominal pose; MuJoCo position actuators do the PD."""
 
-    timestep: PositiveFloat | None = Field(None, description="physics timestep, s (resolved from the MJCF)")
-    decimation: PositiveInt | None = Field(None, description="physics substeps per policy step (resolved)")
+    timestep: PositiveFloat | None = Field(None, le=1.0, description="physics timestep, s (resolved from the MJCF)")
+    decimation: PositiveInt | None = Field(None, le=1000, description="physics substeps per policy step (resolved)")
     kp: BranchGains | None = Field(None, description="position gains per joint group, N m/rad (resolved)")
     kd: BranchGains | None = Field(None, description="damping per joint group, N m s/rad (resolved)")
     action_scale: float | None = Field(None, gt=0.0, description="rad per unit action, residual on nominal (resolved)")
@@ -129,7 +180,12 @@ class TargetSampling(Frozen):
     height: Range = Field((-0.15, 0.15), description="height relative to the shoulder, m")
     mode: Literal["relative", "mixed", "absolute"] = "relative"
     workspace_radius: PositiveFloat = Field(0.40, description="targets are kept inside this ball around the shoulder, m")
-    min_distance: NonNegFloat = Field(0.12, description="a new target lies at least this far from the end-effector, m")
+    min_distance: NonNegFloat | None = Field(
+        None,
+        description="a new target lies at least this far from the end-effector, m; None: the "
+        "level's pos_threshold + displacement_threshold, the nearest distance from which a reach "
+        "can still be validated (derived.target_min_distance lists what each level uses)",
+    )
 
     # field validators (not a model validator) so that errors carry the field's own path
     @field_validator("radius", "height")
@@ -164,8 +220,8 @@ class CurriculumLevel(Frozen):
     payload_kg: NonNegFloat = 0.0
     support: UnitFloat = Field(1.0, description="strength of the pelvis support, 0 (none) to 1")
     success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
-    min_reaches: int = Field(50, ge=0, description="reaches at this level before it may advance")
-    min_steps: int = Field(2000, ge=0, description="env steps (summed over envs) at this level before it may advance")
+    min_reaches: int = Field(50, ge=0, le=10**9, description="reaches at this level before it may advance")
+    min_steps: int = Field(2000, ge=0, le=10**12, description="env steps (summed over envs) at this level before it may advance")
     # eq. (1)'s other two conditions; the defaults are the evaluation protocol's
     displacement_threshold: NonNegFloat = Field(
         0.10,
@@ -173,6 +229,7 @@ class CurriculumLevel(Frozen):
     )
     timeout_steps: PositiveInt = Field(
         150,
+        le=MAX_STEPS,
         description="policy steps a target stays before it times out; a later reach is position-only",
     )
 
@@ -181,9 +238,11 @@ class CurriculumSpec(Frozen):
     schedule: Literal["paper_table1", "paper_s6u_40", "custom"] = Field(
         "paper_table1", description="named preset; custom: levels given in full"
     )
-    levels: tuple[CurriculumLevel, ...] | None = Field(None, description="resolved from the schedule when None")
-    start_level: int = Field(0, ge=0)
-    window: PositiveInt = Field(200, description="recent targets the reach rate is measured over")
+    levels: tuple[CurriculumLevel, ...] | None = Field(
+        None, max_length=MAX_LEVELS, description="resolved from the schedule when None"
+    )
+    start_level: int = Field(0, ge=0, lt=MAX_LEVELS)
+    window: PositiveInt = Field(200, le=MAX_STEPS, description="recent targets the reach rate is measured over")
 
 
 # --------------------------------------------------------------------------- observations, rewards, actions
@@ -257,7 +316,7 @@ class RewardSpec(Frozen):
 
 class BranchActions(Frozen):
     extra_unapplied: int = Field(
-        0, ge=0, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
+        0, ge=0, le=64, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
     )
 
 
@@ -270,7 +329,7 @@ class ActionSpec(Frozen):
 
 
 class NetworkSpec(Frozen):
-    hidden: tuple[PositiveInt, ...] = (256, 256)
+    hidden: tuple[Annotated[int, Field(gt=0, le=MAX_LAYER)], ...] = Field((256, 256), max_length=16)
     activation: Literal["elu", "tanh", "relu"] = "elu"
 
 
@@ -288,21 +347,35 @@ class ActorSpec(Frozen):
 
 
 class CriticSpec(Frozen):
-    topology: Literal["unified", "per_branch"] = Field(
-        "per_branch", description="unified: one critic on the concatenated observations; per_branch: one per branch"
+    topology: Literal["unified", "per_branch", "multi_head"] = Field(
+        "per_branch",
+        description="which value networks and which credit: unified: one network on the "
+        "concatenated observations with one value head, whose one advantage serves every actor "
+        "(shared network, summed credit; the paper's S6u); per_branch: one network per branch "
+        "on its own observations, each serving its own actor (per-branch networks and credit; "
+        "S6s); multi_head: one network on the concatenated observations with one value head per "
+        "branch, each serving its own actor (shared network, per-branch credit). "
+        "derived.learner shows the network, credit and critic table each value implies",
     )
     reward_routing: Literal["by_branch", "summed"] = Field(
         "by_branch",
-        description="by_branch: each critic learns the sum of the rewards of the branches it covers "
-        "(a unified critic: all; a branch critic: its own); summed: every critic learns the total",
+        description="by_branch: each value head learns the sum of the rewards of the branches it "
+        "covers (a unified head: all; a branch head: its own); summed: every head learns the total",
     )
     network: NetworkSpec = NetworkSpec()
 
 
 class OptimizerSpec(Frozen):
     name: Literal["adamw", "adam"] = "adamw"
-    split: Literal["shared", "per_branch"] = Field(
-        "per_branch", description="shared: one optimiser over all parameters; per_branch: one per branch"
+    split: Literal["shared", "per_branch", "per_network"] = Field(
+        "per_network",
+        description="optimisers, each with its own gradient clipping (ppo.max_grad_norm on its "
+        "own norm): shared: one over all parameters; per_branch: one per branch with the critic "
+        "modules only that branch uses (so the actor's clip norm includes its critic's gradient "
+        "under per_branch critics but not under a unified one; the paper's S6s grouping), plus "
+        "one for critic modules that serve several branches; per_network: one per actor and one "
+        "per critic network with its heads (an actor's clipping never depends on the critic "
+        "topology). derived.learner.optimizer_groups lists the groups",
     )
     learning_rate: PositiveFloat = 3e-4
     weight_decay: NonNegFloat = 1e-5
@@ -316,9 +389,16 @@ class PPOSpec(Frozen):
     gae_lambda: float = Field(0.95, ge=0.0, le=1.0)
     clip_range: PositiveFloat = 0.2
     value_clip: PositiveFloat | None = Field(0.2, description="None: no value clipping")
+    value_clip_scale: Literal["absolute", "return_std"] = Field(
+        "absolute",
+        description="absolute: a value may move at most value_clip (reward units, SB3's rule) "
+        "from the rollout's value, the same number on a summed target as on a branch's; "
+        "return_std: at most value_clip x the std of that value head's returns over the rollout, "
+        "so the clip binds alike whatever scale the head's target has",
+    )
     max_grad_norm: PositiveFloat | None = Field(0.5, description="None: no gradient clipping")
-    epochs: PositiveInt = 5
-    minibatch_size: PositiveInt = 4096
+    epochs: PositiveInt = Field(5, le=1000)
+    minibatch_size: PositiveInt = Field(4096, le=MAX_ENVS * 1024)
     vf_coef: NonNegFloat = 0.5
     ent_coef: float = 0.01
     ratio: Literal["joint", "per_branch"] = Field(
@@ -338,11 +418,13 @@ class PPOSpec(Frozen):
 
 
 class BudgetSpec(Frozen):
-    n_envs: PositiveInt = 2048
-    iterations: PositiveInt = 20000
-    rollout_steps: PositiveInt = 24
-    episode_length_s: PositiveFloat = 20.0
-    checkpoint_every: PositiveInt = Field(50, description="iterations between checkpoints")
+    n_envs: PositiveInt = Field(2048, le=MAX_ENVS)
+    iterations: PositiveInt = Field(20000, le=MAX_ITERATIONS)
+    rollout_steps: PositiveInt = Field(24, le=MAX_STEPS)
+    episode_length_s: PositiveFloat = Field(20.0, le=MAX_SECONDS)
+    checkpoint_every: PositiveInt = Field(
+        50, le=MAX_ITERATIONS, description="iterations between checkpoints"
+    )
 
 
 class BranchTransfer(Frozen):
@@ -365,11 +447,11 @@ class EvalProtocol(Frozen):
     min_target_distance: NonNegFloat = 0.12
     pos_threshold: PositiveFloat = 0.06
     displacement_threshold: NonNegFloat = 0.10
-    timeout_steps: PositiveInt = 150
-    n_envs: PositiveInt = 1
+    timeout_steps: PositiveInt = Field(150, le=MAX_STEPS)
+    n_envs: PositiveInt = Field(1, le=MAX_ENVS)
     deterministic: bool = True
-    seed: int = 42
-    steps_per_mode: PositiveInt = 3000
+    seed: int = Field(42, ge=0, le=MAX_SEED)
+    steps_per_mode: PositiveInt = Field(3000, le=MAX_ITERATIONS)
     modes: tuple[Literal["standing", "walking"], ...] = ("standing", "walking")
     walking_command: CommandRanges = CommandRanges(vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13))
     support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
@@ -496,7 +578,7 @@ class RunSpec(Frozen):
     budget: BudgetSpec = BudgetSpec()
     transfer: tuple[BranchTransfer, ...] = ()
     evaluation: EvalProtocol = EvalProtocol()
-    seed: int | None = Field(None, ge=0, description="None: unseeded (as the paper's runs); cannot launch")
+    seed: int | None = Field(None, ge=0, le=MAX_SEED, description="None: unseeded (as the paper's runs); cannot launch")
 
 
 # --------------------------------------------------------------------------- resolved-only fields
@@ -509,7 +591,64 @@ class BranchDims(Frozen):
     action: int = Field(description="actor outputs, unapplied extras included")
     action_applied: int
     actor_params: int
-    critic_params: int = Field(description="this branch's critic; 0 under a unified critic")
+    critic_params: int = Field(description="this branch's own critic network; 0 unless topology per_branch")
+
+
+class CriticHead(Frozen):
+    """One value head of the learner: what it sees, learns and serves."""
+
+    name: str = Field(description="the head: unified (one head, summed credit) or a branch name")
+    network: str = Field(description="the trunk it sits on: unified (all branches' observations) or a branch")
+    inputs: tuple[BranchName, ...] = Field(description="branches whose observations the trunk reads")
+    obs: int = Field(description="the trunk's input size")
+    reward: dict[str, float] = Field(
+        description="branch -> weight: the head learns sum(weight x branch reward) (ppo.reward_clamp applies to that sum)"
+    )
+    serves: tuple[BranchName, ...] = Field(
+        description="actors whose surrogate uses this head's advantage (under ppo.ratio joint, "
+        "the joint ratio multiplies every head's advantage)"
+    )
+    advantage_normalization: str = Field(
+        description="over which samples this head's advantage is normalised (one scope per head)"
+    )
+    reward_clamp: Range | None = Field(description="[low, high] on this head's reward, or None")
+    value_clip: str = Field(description="the value clip on this head: none, or its width and scale")
+
+
+class OptimizerGroup(Frozen):
+    """One optimiser; its parameters' gradients are clipped by their own total norm."""
+
+    name: str
+    modules: tuple[str, ...] = Field(
+        description="actor.<branch> (trunk, head, log-std), critic.trunk.<network>, critic.head.<head>"
+    )
+
+
+class LearnerStructure(Frozen):
+    """The learner's effective structure, as the code builds it from the fields above."""
+
+    network: Literal["shared", "per_branch"] = Field(
+        description="shared: one critic network on the concatenated observations; per_branch: one per branch"
+    )
+    credit: Literal["summed", "per_branch"] = Field(
+        description="summed: one advantage (of the summed reward) serves every actor; "
+        "per_branch: each actor gets its own head's advantage"
+    )
+    critics: tuple[CriticHead, ...]
+    optimizer_groups: tuple[OptimizerGroup, ...]
+    max_grad_norm: float | None = Field(description="applied to each group's own norm")
+    init_gains: dict[str, float] = Field(
+        description="orthogonal-init gain per layer kind (SB3's): trunks sqrt 2, actor heads 0.01, value heads 1"
+    )
+    init_seeding: str = Field(
+        description="how initial weights are drawn: each module from its own generator, seeded "
+        "by the run seed and the module's name, so a module's start never depends on what else is built"
+    )
+    advantage_eps: float = Field(description="added to the std when advantages are normalised (SB3's)")
+    target_kl_factor: float = Field(
+        description="an update's epochs stop once approx_kl > this x ppo.target_kl (SB3's rule; "
+        "only with a target_kl)"
+    )
 
 
 class ContactSummary(Frozen):
@@ -526,11 +665,18 @@ class Derived(Frozen):
     loco: BranchDims
     arm: BranchDims
     unified_critic_obs: int
-    unified_critic_params: int = Field(description="0 under per-branch critics")
+    unified_critic_params: int = Field(
+        description="the network on the concatenated observations with its value heads; 0 under per-branch critics"
+    )
     n_critics: int
     policy_dt: float
     episode_steps: int
     total_env_steps: int
+    learner: LearnerStructure
+    target_min_distance: tuple[float, ...] = Field(
+        description="m, per curriculum level: the minimum target distance the level uses "
+        "(its target.min_distance, or pos_threshold + displacement_threshold where that is None)"
+    )
     contacts: ContactSummary
 
 

@@ -37,13 +37,18 @@ def test_plan_is_values_times_seeds(tmp_path: Path) -> None:
     assert plan.total_env_steps == 4 * (4 * 8 * 2)
     assert plan.held_constant > 300
     # same seed: only the varied field and what resolution derives from it
-    assert plan.differing["1"] == [
-        "critic.topology",
+    differing = plan.differing["1"]
+    assert differing[0] == "critic.topology"
+    assert all(p.startswith("derived.") for p in differing[1:])
+    for implied in (
         "derived.arm.critic_params",
         "derived.loco.critic_params",
         "derived.n_critics",
         "derived.unified_critic_params",
-    ]
+        "derived.learner.network",
+        "derived.learner.credit",
+    ):
+        assert implied in differing
 
 
 def test_overrides_seeds_budget_and_set(tmp_path: Path) -> None:
@@ -101,11 +106,11 @@ BAD = [
     ),
     (
         "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: 0\n",
-        r"seeds: a seed count must be 1 or more",
+        r"seeds: a seed count must be 1 to 1000",
     ),
     (
         "name: t\nvary: {ppo.gamma: [0.9, 0.99]}\nseeds: [-1]\n",
-        r"seeds: input should be|seeds\[0\]: seed -1 is negative",
+        r"seeds: input should be|seeds\[0\]: seed -1 is out of range",
     ),
     ("name: t\nvary: {ppo.gamma: [0.9, 0.99]}\n", r"seeds: field required"),
     (
@@ -179,7 +184,7 @@ def test_bad_overrides_at_plan_time(tmp_path: Path) -> None:
         plan_sweep(sweep, sets=["critic.topology=unified"])
     with pytest.raises(UserError, match=r"--budget: no budget named 'big'.*allowed: smoke"):
         plan_sweep(sweep, budget="big")
-    with pytest.raises(UserError, match=r"--seeds: must be 1 or more"):
+    with pytest.raises(UserError, match=r"--seeds: must be 1 to 1000"):
         plan_sweep(sweep, seeds=0)
     with pytest.raises(UserError, match=r"rewards\.loco\.speed: unknown loco reward term"):
         plan_sweep(sweep, sets=["rewards.loco.speed=1.0"])
@@ -226,10 +231,12 @@ def test_run_id_values_are_filename_safe() -> None:
 
 def test_shipped_critic_only_sweep() -> None:
     sweep = load_sweep(SWEEPS / "critic_only.yaml")
-    assert sweep.varied == "critic.topology" and sweep.seeds == (1, 2, 3)
+    assert sweep.varied == "critic.topology" and sweep.seeds == tuple(range(1, 8))
     assert sweep.base["robot"]["name"] == "humanoid"
+    assert sweep.analysis.primary == ("standing.validated_reach_rate",)
+    assert sweep.analysis.baseline == "unified"
     smoke = plan_sweep(sweep, budget="smoke")
-    assert len(smoke.runs) == 6
+    assert len(smoke.runs) == 14
     c = smoke.runs[0].record.config
     assert c.budget.n_envs * c.budget.rollout_steps * c.budget.iterations <= 512
     assert set(sweep.budgets) >= {"smoke", "quick"}
