@@ -10,6 +10,9 @@ base:
 vary:
   critic.topology: [unified, per_branch]
 seeds: 3
+# what `ablate plan` / `ablate launch` use without --budget: the one the README runs
+# (`--budget none` plans the schema's, i.e. the paper's, budget: weeks on 2 cores)
+default_budget: quick
 budgets:
   # a whole run in well under a minute on one core: for tests and CI
   smoke:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from enum import StrEnum
 from pathlib import Path
 
@@ -42,11 +43,42 @@ def launch(
     allow_dirty: bool = typer.Option(
         False, "--allow-dirty", help="launch from a dirty git tree (recorded)"
     ),
+    yes: bool = typer.Option(
+        False, "--yes", "-y", help="launch without asking, however long the estimate"
+    ),
     as_json: bool = typer.Option(False, "--json", help="no live view; print a JSON summary"),
 ) -> None:
-    """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent."""
-    from ablate.run.launch import LaunchOptions
+    """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent.
+
+    The estimated wall time is printed first; beyond a few hours a terminal is asked to
+    confirm (--yes skips the question; off a terminal the launch goes on and says so).
+    """
+    from ablate.run.launch import LaunchOptions, default_workers
     from ablate.run.launch import launch as run_launch
+
+    def before_start(plan: object) -> None:
+        from ablate.run.estimate import plan_estimate
+
+        estimate = plan_estimate(
+            plan,
+            records,
+            workers=workers or default_workers(),
+            backend=backend.value,
+            retry_failed=retry_failed,
+        )
+        typer.echo(estimate.text(), err=as_json)
+        if not estimate.needs_confirmation or yes:
+            return
+        if sys.stdin.isatty():
+            if not typer.confirm("launch it?", default=False, err=as_json):
+                typer.echo("ablate: not launched; nothing was written", err=True)
+                raise typer.Exit(1)
+        else:
+            typer.echo(
+                "ablate: not a terminal, so not asking: launching (--yes says so explicitly; "
+                "Ctrl-C or a kill leaves the runs resumable)",
+                err=True,
+            )
 
     try:
         summary = run_launch(
@@ -62,6 +94,7 @@ def launch(
                 retry_failed=retry_failed,
                 allow_dirty=allow_dirty,
                 quiet=as_json,
+                before_start=before_start,
             )
         )
     except KeyboardInterrupt:

@@ -43,12 +43,23 @@ def plan(
         "--records",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
     ),
+    no_estimate: bool = typer.Option(
+        False,
+        "--no-estimate",
+        help="skip the wall-time estimate (it may calibrate for a few seconds where no "
+        "earlier run of the same shape is on disk)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """Resolve a sweep into its run matrix; nothing is run."""
+    """Resolve a sweep into its run matrix and estimate its wall time here; nothing is run."""
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    estimate = None
+    if not no_estimate:
+        from ablate.run.estimate import cores, plan_estimate
+
+        estimate = plan_estimate(p, records or RECORDS_DEFAULT, workers=cores())
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:
@@ -58,6 +69,7 @@ def plan(
         out = p.summary()
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
+        out["estimate"] = estimate.to_json() if estimate is not None else None
         _echo_json(out)
         return
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
@@ -73,6 +85,8 @@ def plan(
             f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
         )
     typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    if estimate is not None:
+        typer.echo(estimate.text())
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(

@@ -183,6 +183,7 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     validate_before = th.distributions.Distribution._validate_args
     th.distributions.Distribution.set_default_validate_args(False)
     iterations = config.budget.iterations
+    began = time.perf_counter()
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
     run.checkpoints.mkdir(parents=True, exist_ok=True)
     telemetry = TelemetryWriter(run.telemetry)
@@ -196,6 +197,7 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
         callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)
         before = _counters(env)
         start = time.perf_counter()
+        setup_s = start - began
         for iteration in range(iterations):
             t0 = time.perf_counter()
             stats.reset()
@@ -238,7 +240,15 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             env_steps=algo.num_timesteps,
             config_hash=record.config_hash,
         )
-        run.write_status("done", iteration=iterations, iterations=iterations, reason=None)
+        # setup_s and train_s let `ablate plan` estimate the next sweep of this shape
+        run.write_status(
+            "done",
+            iteration=iterations,
+            iterations=iterations,
+            reason=None,
+            setup_s=round(setup_s, 3),
+            train_s=round(time.perf_counter() - began, 3),
+        )
     except BaseException as exc:
         if isinstance(exc, TrainingFailed | UserError):
             reason = str(exc)

@@ -57,6 +57,9 @@ class LaunchOptions:
     retry_failed: bool = False
     allow_dirty: bool = False
     quiet: bool = False
+    # Told the plan once the refusals have passed, before anything is written or started
+    # (the CLI prints the estimated wall time there and may ask to go on).
+    before_start: Callable[[Any], None] | None = None
 
 
 @dataclass
@@ -252,6 +255,8 @@ def prepare(
     )
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
+    if options.before_start is not None:
+        options.before_start(plan)
     if planned is not None:
         root = options.records / sweep.name
         settled = {"done"} if options.retry_failed else {"done", "failed"}

@@ -1,0 +1,173 @@
+"""The cost before paying it: ``plan`` and ``launch`` print the estimated wall time, measured here."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ablate.run.estimate import (
+    CONFIRM_ABOVE_S,
+    _cache_key,
+    cache_file,
+    schedule_wall,
+    shape_key,
+)
+from ablate.run.launch import LaunchOptions, prepare
+from ablate.spec.sweep import load_sweep, plan_sweep
+from tests.run.conftest import REPO, SWEEP, ablate, launch_json
+
+ESTIMATE = "estimated wall time:"
+
+
+def _seconds(line: str) -> float:
+    """'estimated wall time: 9 s to ...' / '8.8 min' / '2.0 h' / '31.3 days' -> seconds."""
+    value, unit = line.split(ESTIMATE, 1)[1].split()[:2]
+    return float(value) * {"s": 1, "min": 60, "h": 3600, "days": 86400}[unit]
+
+
+def test_schedule_is_a_list_schedule_over_the_workers() -> None:
+    assert schedule_wall([], 2, 3.0) == 0.0
+    # two slots: 10 | 10, then 5 goes to the first free -> 15, plus imports and overhead
+    wall = schedule_wall([10.0, 10.0, 5.0], 2, 3.0)
+    assert wall == pytest.approx(3.0 + 15.0 + 1.0)
+    assert schedule_wall([10.0, 10.0, 5.0], 1, 3.0) == pytest.approx(3.0 + 25.0 + 1.0)
+
+
+def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
+    tmp_path: Path,
+) -> None:
+    env = {**os.environ, "ABLATE_CACHE_DIR": str(tmp_path / "cache")}  # a fresh calibration
+    records = tmp_path / "records"
+    smoke = ("--budget", "smoke", "--seeds", "3")
+    plan = ablate("plan", SWEEP, *smoke, env=env)
+    assert plan.returncode == 0, plan.stderr
+    line = next(x for x in plan.stdout.splitlines() if x.startswith(ESTIMATE))
+    assert "to train 6 runs" in line and "calibration" in line, line
+    planned = _seconds(line)
+    as_json = json.loads(ablate("plan", SWEEP, *smoke, "--json", env=env).stdout)
+    assert as_json["estimate"]["todo"] == 6 and "cache" in as_json["estimate"]["sources"]
+
+    started = time.monotonic()
+    launched = ablate(
+        "launch", SWEEP, *smoke, "--records", records, "--allow-dirty", "--json", env=env
+    )
+    measured = time.monotonic() - started
+    assert launched.returncode == 0, launched.stderr
+    assert launch_json(launched)["done"] == 6
+    line = next(x for x in launched.stderr.splitlines() if x.startswith(ESTIMATE))
+    estimated = _seconds(line)
+    assert measured / 2 <= estimated <= 2 * measured, (planned, estimated, measured)
+    assert measured / 2 <= planned <= 2 * measured, (planned, estimated, measured)
+
+    # the done runs are history now: a relaunch has nothing to do, a plan of another seed
+    # count estimates the new runs from them (no calibration)
+    again = ablate("plan", SWEEP, "--budget", "smoke", "--seeds", "4", "--records", records)
+    line = next(x for x in again.stdout.splitlines() if x.startswith(ESTIMATE))
+    assert "to train 2 runs, 6 already done" in line and "earlier runs" in line, line
+
+
+def test_launch_without_budget_uses_the_sweeps_default_budget(tmp_path: Path) -> None:
+    seen = []
+
+    class Seen(Exception):
+        pass
+
+    def stop(plan: object) -> None:
+        seen.append(plan)
+        raise Seen
+
+    with pytest.raises(Seen):
+        prepare(
+            LaunchOptions(
+                sweep=SWEEP, seeds=3, records=tmp_path, allow_dirty=True, before_start=stop
+            )
+        )
+    (plan,) = seen
+    assert load_sweep(SWEEP).default_budget == "quick"
+    assert plan.budget == "quick" and len(plan.runs) == 6  # type: ignore[attr-defined]
+    assert plan.runs[0].record.config.budget.iterations == 250  # type: ignore[attr-defined]
+    assert not any(tmp_path.iterdir()), "nothing is written before the estimate is accepted"
+
+
+def _slow_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
+    """A cached throughput for the smoke shapes that makes a smoke sweep take hours."""
+    monkeypatch.setenv("ABLATE_CACHE_DIR", str(tmp_path / "cache"))
+    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke")
+    entries = {
+        _cache_key(shape_key(r.record.config.model_dump(mode="json"))): {
+            "import_s": 1.0,
+            "setup_s": 1.0,
+            "s_per_env_step": 2 * CONFIRM_ABOVE_S / 384,  # 384 env steps a smoke run
+            "measured_unix": time.time(),
+        }
+        for r in plan.runs
+    }
+    cache_file().parent.mkdir(parents=True, exist_ok=True)
+    cache_file().write_text(json.dumps(entries))
+    return dict(os.environ)
+
+
+def test_a_long_launch_asks_on_a_terminal_and_writes_nothing_when_declined(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import pty
+    import select
+
+    env = _slow_cache(tmp_path, monkeypatch)
+    records = tmp_path / "records"
+    master, slave = pty.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "ablate", "launch", str(SWEEP), "--budget", "smoke"]
+        + ["--seeds", "1", "--records", str(records), "--allow-dirty"],
+        cwd=REPO,
+        stdin=slave,
+        stdout=slave,
+        stderr=slave,
+        env={**env, "COLUMNS": "120", "TERM": "xterm"},
+    )
+    os.close(slave)
+    seen = b""
+    deadline = time.monotonic() + 120
+    answered = False
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([master], [], [], 0.1)
+        if ready:
+            try:
+                data = os.read(master, 65536)
+            except OSError:
+                break
+            if not data:
+                break
+            seen += data
+            if not answered and b"launch it?" in seen:
+                os.write(master, b"n\n")
+                answered = True
+        elif process.poll() is not None:
+            break
+    os.close(master)
+    code = process.wait(timeout=10)
+    text = seen.decode("utf-8", "replace")
+    assert answered, text
+    assert ESTIMATE in text and "6.0 h to train 2 runs" in text, text
+    assert code == 1 and "not launched; nothing was written" in text, text
+    assert not (records / "critic_only").exists() or not any((records / "critic_only").iterdir())
+
+
+def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    env = _slow_cache(tmp_path, monkeypatch)
+    records = tmp_path / "records"
+    args = ("launch", SWEEP, "--budget", "smoke", "--seeds", "1", "--records", records)
+    result = ablate(*args, "--allow-dirty", "--json", env=env)
+    assert result.returncode == 0, result.stderr
+    assert "not a terminal, so not asking: launching" in result.stderr
+    assert launch_json(result)["done"] == 2
+    quiet = ablate(*args, "--allow-dirty", "--yes", env=env)
+    assert "not asking" not in quiet.stderr and "0 s (all 2 runs done)" in quiet.stdout
