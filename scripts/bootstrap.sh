@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up everything ablate needs on a fresh machine, idempotently:
 # a virtual environment in .venv with torch 2.13.0 (CPU) installed FIRST, so that no
-# later step can pull another torch build, then ablate with its dev and ray extras.
+# later step can pull another torch build, then ablate with its dev and ray extras;
+# as root, Debian's libosmesa6 (offscreen MuJoCo) and chromium (the HTML report test).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,5 +22,15 @@ if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then
     (apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null) || echo "bootstrap: libosmesa6 not installed; render tests will skip" >&2
   else
     echo "bootstrap: libosmesa6 missing and not root; render tests will skip" >&2
+  fi
+fi
+
+# Debian's chromium opens report.html headless in the report test (never a browser build
+# that downloads itself: these machines cannot fetch one). Without it that test skips.
+if ! command -v chromium >/dev/null && ! command -v chromium-browser >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    (apt-get update -qq && apt-get install -y -qq chromium >/dev/null) || echo "bootstrap: chromium not installed; the browser test will skip" >&2
+  else
+    echo "bootstrap: chromium missing and not root; the browser test will skip" >&2
   fi
 fi

@@ -21,22 +21,36 @@ class BackendName(StrEnum):
 def launch(
     sweep: Path = typer.Argument(Path("sweeps/critic_only.yaml"), help="sweep file"),
     seeds: int | None = typer.Option(
-        None, "--seeds", help="number of seeds (overrides the sweep's)"
+        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
     ),
     budget: str | None = typer.Option(
-        None, "--budget", help="a named budget of the sweep (smoke, quick, ...)"
+        None,
+        "--budget",
+        metavar="NAME",
+        help="a budget named in the sweep file's budgets: (the shipped critic_only: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
-    sets: list[str] = typer.Option([], "--set", help="PATH=VALUE override, repeatable"),
+    sets: list[str] = typer.Option(
+        [],
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
+        "not the varied field",
+    ),
     backend: BackendName = typer.Option(
         BackendName.local, "--backend", help="local process pool or a Ray cluster"
     ),
     workers: int | None = typer.Option(
-        None, "--workers", help="runs at once (default: the number of cores)"
+        None, "--workers", min=1, metavar="N", help="runs at once (default: the number of cores)"
     ),
     address: str | None = typer.Option(
-        None, "--address", help="Ray: join this cluster (default: start a local one)"
+        None,
+        "--address",
+        metavar="HOST:PORT|auto",
+        help="Ray: join this cluster (default: start a local one)",
     ),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
     retry_failed: bool = typer.Option(
         False, "--retry-failed", help="run failed runs again, from scratch"
     ),
@@ -50,8 +64,7 @@ def launch(
 ) -> None:
     """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent.
 
-    The estimated wall time is printed first; beyond a few hours a terminal is asked to
-    confirm (--yes skips the question; off a terminal the launch goes on and says so).
+    The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
     from ablate.run.launch import LaunchOptions, default_workers
     from ablate.run.launch import launch as run_launch
@@ -108,7 +121,9 @@ def launch(
 @app.command()
 def status(
     sweep: str = typer.Argument("sweeps/critic_only.yaml", help="sweep file or sweep name"),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
     """Print the progress table of a sweep from its run directories."""
@@ -128,11 +143,15 @@ def status(
 @bench_app.command("launch")
 def bench_launch(
     sweep: Path = typer.Argument(Path("sweeps/critic_only.yaml"), help="sweep file"),
-    budget: str = typer.Option("smoke", "--budget"),
-    seeds: int = typer.Option(3, "--seeds", help="runs = values x seeds"),
-    workers: int = typer.Option(2, "--workers"),
-    sets: list[str] = typer.Option([], "--set", help="PATH=VALUE override, repeatable"),
-    as_json: bool = typer.Option(False, "--json"),
+    budget: str = typer.Option(
+        "smoke", "--budget", metavar="NAME", help="a budget named in the sweep's budgets:"
+    ),
+    seeds: int = typer.Option(3, "--seeds", min=1, metavar="N", help="runs = values x seeds"),
+    workers: int = typer.Option(2, "--workers", min=1, metavar="N", help="runs at once"),
+    sets: list[str] = typer.Option(
+        [], "--set", metavar="PATH=VALUE", help="override a dotted field, repeatable"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Launch overhead: wall time of a fresh sweep against the ideal, sum of run times / workers."""
     from ablate.run.bench import bench_launch as run_bench

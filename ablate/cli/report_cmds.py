@@ -63,7 +63,9 @@ def eval_cmd(
         ..., metavar="RUN|SWEEP", help="run dir or id, or sweep name / YAML"
     ),
     mode: EvalMode = typer.Option(EvalMode.both, "--mode", help="protocol modes to run"),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print the eval.json of each run as JSON"),
     render: bool = typer.Option(
         False, "--render", help="also write eval_render.png (offscreen MuJoCo)"
@@ -121,10 +123,18 @@ def report_cmd(
     metric: list[str] = typer.Option(
         [],
         "--metric",
+        metavar="MODE.METRIC",
         help="MODE.METRIC to test (repeatable; default: the rates and speeds of Table II)",
     ),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
-    baseline: str | None = typer.Option(None, "--baseline", help="the arm others are compared to"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
+    baseline: str | None = typer.Option(
+        None,
+        "--baseline",
+        metavar="VALUE",
+        help="the varied value (arm) others are compared to (default: the sweep file's first)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print report.json"),
 ) -> None:
     """Compare the arms of an evaluated sweep: report.md, report.json and figures in <records>/<sweep>/report/."""

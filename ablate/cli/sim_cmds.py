@@ -24,7 +24,9 @@ def bench_env_cmd(
         int, typer.Option(min=1, help="interleaved rounds; rates are totals over all of them")
     ] = 25,
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
-    mjcf: Annotated[str | None, typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF)")] = None,
+    mjcf: Annotated[
+        str | None, typer.Option(metavar="PATH", help="MJCF file (G1: else $ABLATE_G1_MJCF)")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Env steps/s of the task, of its physics alone and of Humanoid-v5 under DummyVecEnv, in one run."""

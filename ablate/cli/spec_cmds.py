@@ -31,16 +31,26 @@ def _value(v: Any) -> str:
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
-    seeds: int | None = typer.Option(None, "--seeds", help="seeds 1..N (overrides the sweep's)"),
+    seeds: int | None = typer.Option(
+        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
+    ),
     budget: str | None = typer.Option(
-        None, "--budget", help="a named budget of the sweep (smoke, quick, ...); 'none': no budget"
+        None,
+        "--budget",
+        metavar="NAME",
+        help="a budget named in the sweep file's budgets: (the shipped critic_only: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
     sets: list[str] = typer.Option(
-        [], "--set", help="PATH=VALUE override (value read as YAML), repeatable"
+        [],
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
+        "not the varied field",
     ),
     records: Path | None = typer.Option(
         None,
         "--records",
+        metavar="DIR",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
     ),
     no_estimate: bool = typer.Option(
@@ -100,9 +110,14 @@ def diff(
     a: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     b: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     ignore: list[str] = typer.Option(
-        [], "--ignore", help="field path not to count (and all under it), repeatable"
+        [],
+        "--ignore",
+        metavar="PATH",
+        help="dotted field path not to count (and all under it), repeatable",
     ),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Compare two runs field by field: exit 0 'comparable' (<= 1 field differs), 1 'refused'."""
@@ -172,10 +187,10 @@ def check(
         None, help="sweep YAMLs (default: every sweep under sweeps/ with a lock)"
     ),
     records: Path | None = typer.Option(
-        None, "--records", help="also verify the hash of every record under DIR"
+        None, "--records", metavar="DIR", help="also verify the hash of every record under DIR"
     ),
     sweeps_dir: Path = typer.Option(
-        SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
+        SWEEPS_DEFAULT, "--sweeps-dir", metavar="DIR", help="where default sweeps are found"
     ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
@@ -219,7 +234,9 @@ def check(
 @app.command()
 def show(
     run: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
 ) -> None:
     """Print a run record, readable: identity, provenance, dims, then the full config."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -82,11 +82,13 @@ def train(
 
 @bench_app.command("train")
 def bench_train(
-    robot: Annotated[str, typer.Option(help="humanoid or unitree_g1_23dof")] = "humanoid",
+    robot: Annotated[
+        Literal["humanoid", "unitree_g1_23dof"], typer.Option(help="robot preset to train on")
+    ] = "humanoid",
     n_envs: Annotated[
-        int | None, typer.Option("--n-envs", help="default: the quick budget's")
+        int | None, typer.Option("--n-envs", min=1, help="default: the quick budget's")
     ] = None,
-    iterations: Annotated[int, typer.Option(help="measured iterations per topology")] = 5,
+    iterations: Annotated[int, typer.Option(min=1, help="measured iterations per topology")] = 5,
     sim_threads: Annotated[
         int | None,
         typer.Option(

@@ -50,8 +50,46 @@ def candidate_targets(env: Any, count: int) -> np.ndarray:
     return np.concatenate([sample_targets(rng, far, target, azimuth) for _ in range(count)], axis=0)
 
 
+EVAL_SCHEMA = {
+    "title": "ablate.eval.step",
+    "type": "object",
+    "properties": {
+        "mode": {"enum": ["standing", "walking"]},
+        "env": {"type": "integer", "minimum": 0},
+        "step": {"type": "integer", "minimum": 0},
+        "ee_body": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "target_body": {
+            "type": "array",
+            "items": {"type": "number"},
+            "minItems": 3,
+            "maxItems": 3,
+        },
+        "base_pos": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "joint_pos": {"type": "array", "items": {"type": "number"}},
+        "outcome": {"enum": list(metrics.OUTCOME_NAMES.values())},
+    },
+    "required": [
+        "mode",
+        "env",
+        "step",
+        "ee_body",
+        "target_body",
+        "base_pos",
+        "joint_pos",
+        "outcome",
+    ],
+    "additionalProperties": False,
+}
+
+
 class _McapLog:
-    """One JSON message per step on ``/eval/step``: mode, step, ee, target, base, joints, outcome."""
+    """One JSON message per env and step on ``/eval/step`` (fields: ``EVAL_SCHEMA``).
+
+    Log times are the simulation clock (``ablate.learn.telemetry.sim_time_ns``): the
+    modes follow one another, so step ``k`` of a mode that starts ``start_s`` simulated
+    seconds in is logged at ``start_s + (k + 1) * policy_dt``; equal evaluations give equal
+    bytes. NaN and infinity are refused, naming the mode, step and env.
+    """
 
     def __init__(self) -> None:
         import io
@@ -61,30 +99,24 @@ class _McapLog:
         self.buf = io.BytesIO()
         self.writer = Writer(self.buf)
         self.writer.start(profile="", library="ablate")
-        schema = {
-            "type": "object",
-            "properties": {
-                "mode": {"type": "string"},
-                "step": {"type": "integer"},
-                "ee_body": {"type": "array", "items": {"type": "number"}},
-                "target_body": {"type": "array", "items": {"type": "number"}},
-                "base_pos": {"type": "array", "items": {"type": "number"}},
-                "joint_pos": {"type": "array", "items": {"type": "number"}},
-                "outcome": {"type": "string"},
-            },
-        }
         sid = self.writer.register_schema(
-            "ablate.eval.step", "jsonschema", json.dumps(schema).encode()
+            "ablate.eval.step", "jsonschema", json.dumps(EVAL_SCHEMA, sort_keys=True).encode()
         )
         self.channel = self.writer.register_channel(EVAL_TOPIC, "json", sid)
-        self.t = 0
+        self.start_s = 0.0  # where the mode being logged starts on the simulation clock
 
-    def add(self, row: dict[str, Any]) -> None:
-        # log time: a step counter in ns, not the wall clock, so equal evaluations give equal bytes
-        self.writer.add_message(
-            self.channel, log_time=self.t, publish_time=self.t, data=json.dumps(row).encode()
-        )
-        self.t += 1
+    def add(self, row: dict[str, Any], sim_seconds: float) -> None:
+        from ablate.learn.telemetry import sim_time_ns
+
+        try:
+            data = json.dumps(row, allow_nan=False).encode()
+        except ValueError:
+            raise ValueError(
+                f"eval.mcap: {row['mode']} step {row['step']} env {row['env']} holds NaN or "
+                "infinity; refusing to write invalid JSON"
+            ) from None
+        stamp = sim_time_ns(sim_seconds)
+        self.writer.add_message(self.channel, log_time=stamp, publish_time=stamp, data=data)
 
     def finish(self) -> bytes:
         self.writer.finish()
@@ -149,6 +181,7 @@ def evaluate_mode(
         acc.spawn(np.flatnonzero((outcome != metrics.NONE) | dones))
         if log is not None:
             joints = env.b.qpos[:, env.joint_qadr]
+            sim_seconds = log.start_s + (k + 1) * config.derived.policy_dt
             for i in range(n):
                 log.add(
                     {
@@ -160,10 +193,13 @@ def evaluate_mode(
                         "base_pos": frame.base_pos[i].tolist(),
                         "joint_pos": joints[i].tolist(),
                         "outcome": metrics.OUTCOME_NAMES[int(outcome[i])],
-                    }
+                    },
+                    sim_seconds,
                 )
         if renderer is not None and frames is not None and k % render_every == 0:
             frames.append((f"{mode} step {k}", renderer.render(mode)))
+    if log is not None:
+        log.start_s += steps * config.derived.policy_dt
     result = acc.result()
     result["targets_cut_by_episode_end"] = truncated_targets
     result["env_counters"] = {k: int(v) for k, v in env.counters.items()}

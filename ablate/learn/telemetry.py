@@ -20,14 +20,22 @@ directly. Messages are flat; keys:
 - ``validated_reach_rate`` = validated_reaches / targets of this iteration (0 when
   no target ended), ``falls_per_1k_steps`` = falls / env steps of this iteration * 1000
 
-``log_time`` is wall-clock ns; every value except ``fps`` and ``wall_time_s`` is
-deterministic given the record.
+``explained_variance/<critic>`` is ``null`` where it is undefined (the rollout's returns
+for that critic are constant); every other value is a finite number: the writer refuses
+NaN and infinity, naming the iteration and the key, so the file is valid JSON throughout.
+
+Time: ``log_time`` and ``publish_time`` are the **simulation clock**, not the wall clock:
+``SIM_EPOCH_NS`` (2000-01-01T00:00:00Z, fixed) plus the simulated seconds each env has
+run at the end of the iteration, ``(iteration + 1) * rollout_steps * policy_dt``. A
+viewer (Foxglove) so shows a run as ``iterations * rollout_steps * policy_dt`` seconds
+long, starting at that epoch; equal records give equal times. Every value except
+``fps`` and ``wall_time_s`` is deterministic given the record.
 """
 
 from __future__ import annotations
 
 import json
-import time
+import math
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
@@ -37,6 +45,47 @@ from mcap.writer import CompressionType, Writer
 TOPIC = "/train/iteration"
 SCHEMA_NAME = "ablate.TrainIteration"
 NONDETERMINISTIC_KEYS = ("fps", "wall_time_s")
+# Keys that may be null (undefined), by prefix.
+NULLABLE_PREFIXES = ("explained_variance/",)
+# The fixed epoch of simulation-clock log times: 2000-01-01T00:00:00Z, in ns since 1970.
+SIM_EPOCH_NS = 946_684_800 * 1_000_000_000
+
+
+def sim_time_ns(sim_seconds: float) -> int:
+    """A simulation-clock log time: ``SIM_EPOCH_NS`` plus ``sim_seconds`` (rounded to ns)."""
+    return SIM_EPOCH_NS + round(sim_seconds * 1e9)
+
+
+def nullable(key: str) -> bool:
+    return key.startswith(NULLABLE_PREFIXES)
+
+
+def telemetry_schema(keys: tuple[str, ...]) -> dict[str, Any]:
+    """The JSON schema of a ``/train/iteration`` message with exactly ``keys``."""
+    return {
+        "title": SCHEMA_NAME,
+        "type": "object",
+        "properties": {
+            k: {"type": ["number", "null"]} if nullable(k) else {"type": "number"} for k in keys
+        },
+        "required": list(keys),
+        "additionalProperties": False,
+    }
+
+
+def refuse_non_finite(message: dict[str, Any], where: str) -> None:
+    """ValueError naming ``where`` and the key for a NaN or infinity (or a null not allowed)."""
+    for key, value in message.items():
+        if value is None and nullable(key):
+            continue
+        if (
+            not isinstance(value, int | float)
+            or isinstance(value, bool)
+            or not math.isfinite(value)
+        ):
+            raise ValueError(
+                f"telemetry of {where}: {key} is {value!r}; every value must be a finite number"
+            )
 
 
 class TelemetryWriter:
@@ -52,27 +101,25 @@ class TelemetryWriter:
         self._keys: tuple[str, ...] = ()
 
     def _open_channel(self, keys: tuple[str, ...]) -> int:
-        schema = {
-            "title": SCHEMA_NAME,
-            "type": "object",
-            "properties": {k: {"type": "number"} for k in keys},
-            "required": list(keys),
-        }
+        schema = telemetry_schema(keys)
         schema_id = self._writer.register_schema(
             SCHEMA_NAME, "jsonschema", json.dumps(schema, sort_keys=True).encode()
         )
         return self._writer.register_channel(TOPIC, "json", schema_id)
 
-    def write(self, message: dict[str, float | int]) -> None:
+    def write(self, message: dict[str, float | int | None], sim_seconds: float) -> None:
+        """Append one iteration's message, logged at ``sim_seconds`` on the simulation clock."""
+        where = f"iteration {message.get('iteration')}"
+        refuse_non_finite(message, where)
         keys = tuple(sorted(message))
         if self._channel is None:
             self._keys = keys
             self._channel = self._open_channel(keys)
         elif keys != self._keys:
-            raise ValueError(f"telemetry keys changed: {set(keys) ^ set(self._keys)}")
-        now = time.time_ns()
-        data = json.dumps(message, sort_keys=True, allow_nan=True).encode()
-        self._writer.add_message(self._channel, log_time=now, data=data, publish_time=now)
+            raise ValueError(f"telemetry of {where}: keys changed: {set(keys) ^ set(self._keys)}")
+        stamp = sim_time_ns(sim_seconds)
+        data = json.dumps(message, sort_keys=True, allow_nan=False).encode()
+        self._writer.add_message(self._channel, log_time=stamp, data=data, publish_time=stamp)
 
     def close(self) -> None:
         if self._file.closed:

@@ -24,6 +24,7 @@ from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoin
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
 from ablate.learn.telemetry import TelemetryWriter
+from ablate.learn.tensorboard import ScalarWriter
 from ablate.spec.record import read_record
 from ablate.spec.schema import RunConfig
 
@@ -115,9 +116,9 @@ def _message(
     env: Any,
     fps: float,
     wall: float,
-) -> dict[str, float | int]:
+) -> dict[str, float | int | None]:
     steps = max(rollout.steps, 1)
-    msg: dict[str, float | int] = {
+    msg: dict[str, float | int | None] = {
         "iteration": iteration,
         "env_steps": int(algo.num_timesteps),
         "fps": fps,
@@ -147,7 +148,8 @@ def _message(
     for name, v in update.policy_loss.items():
         msg[f"policy_loss/{name}"] = v
     for name, v in update.explained_variance.items():
-        msg[f"explained_variance/{name}"] = v
+        # undefined (NaN) where the rollout's returns are constant: null, not a number
+        msg[f"explained_variance/{name}"] = v if np.isfinite(v) else None
     return msg
 
 
@@ -187,6 +189,7 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
     run.checkpoints.mkdir(parents=True, exist_ok=True)
     telemetry = TelemetryWriter(run.telemetry)
+    scalars = ScalarWriter(run.path)  # the same messages for TensorBoard
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
@@ -215,7 +218,9 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             msg = _message(
                 iteration, algo, update, stats, delta, env, fps, time.perf_counter() - start
             )
-            telemetry.write(msg)
+            sim_seconds = (iteration + 1) * algo.n_steps * config.derived.policy_dt
+            telemetry.write(msg, sim_seconds)
+            scalars.write(iteration, msg)
             done_iters = iteration + 1
             if done_iters % config.budget.checkpoint_every == 0 and done_iters < iterations:
                 save_checkpoint(
@@ -265,5 +270,6 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     finally:
         th.distributions.Distribution.set_default_validate_args(validate_before)
         telemetry.close()
+        scalars.close()
         if algo is not None and algo.env is not None:
             algo.env.close()

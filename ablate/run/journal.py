@@ -88,6 +88,8 @@ def clear_attempt(run: RunDir) -> None:
             shutil.rmtree(target)
         elif target.exists():
             target.unlink()
+    for events in run.path.glob("events.out.tfevents.*"):  # TensorBoard scalars
+        events.unlink(missing_ok=True)
     for tmp in run.path.glob(".*.tmp"):  # atomic writes cut off mid-way
         tmp.unlink(missing_ok=True)
 

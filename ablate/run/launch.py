@@ -250,9 +250,18 @@ def prepare(
     from ablate.spec import sweep as sweep_mod
 
     sweep = sweep_mod.load_sweep(options.sweep)
-    plan = sweep_mod.plan_sweep(
-        sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
-    )
+    try:
+        plan = sweep_mod.plan_sweep(
+            sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
+        )
+    except UserError as err:
+        if err.field not in MODEL_FIELDS:
+            raise
+        # Resolving needs the robot model; a sweep with nothing left to do does not.
+        done = done_without_model(sweep, options)
+        if done is None:
+            raise
+        return sweep.name, done
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     if options.before_start is not None:
@@ -269,6 +278,70 @@ def prepare(
     with FileLock(sweep_dir / ".materialize.lock"):
         paths = sweep_mod.materialize(plan, options.records)
     return sweep.name, [RunDir(Path(p)) for p in paths]
+
+
+# Resolution errors that only say the robot model is not at hand.
+MODEL_FIELDS = frozenset({"robot.mjcf", "robot.mjcf_sha256"})
+
+
+def _agrees(written: Any, resolved: Any) -> bool:
+    """A spec value (None: left to resolution) agrees with a resolved config value."""
+    if written is None:
+        return True
+    if isinstance(written, dict):
+        return isinstance(resolved, dict) and all(
+            k in resolved and _agrees(v, resolved[k]) for k, v in written.items()
+        )
+    if isinstance(written, list | tuple):
+        return (
+            isinstance(resolved, list | tuple)
+            and len(written) == len(resolved)
+            and all(_agrees(a, b) for a, b in zip(written, resolved, strict=True))
+        )
+    return bool(written == resolved)
+
+
+def done_without_model(sweep: Any, options: LaunchOptions) -> list[RunDir] | None:
+    """The run directories of the plan when every one is done on disk, else None.
+
+    Matched without resolving (no robot model): per varied value and seed, a done
+    record of this sweep whose config agrees with every field the spec writes (budget and
+    ``--set`` overrides included; what the spec leaves to resolution is not compared).
+    """
+    import json
+
+    from ablate.spec import sweep as sweep_mod
+
+    _, matrix = sweep_mod.unresolved_specs(
+        sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
+    )
+    done: list[tuple[Any, int, dict[str, Any], RunDir]] = []
+    root = options.records / sweep.name
+    for path in sorted(root.glob("*/record.json")) if root.is_dir() else []:
+        run = RunDir(path.parent)
+        if (run.read_status() or {}).get("state") != "done":
+            continue
+        try:
+            record = json.loads(path.read_text())
+            value = record["run"]["varied"]["value"]
+            config = record["config"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        done.append((value, config.get("seed"), config, run))
+    found: list[RunDir] = []
+    for value, seed, spec in matrix:
+        match = next(
+            (
+                run
+                for v, s, config, run in done
+                if v == value and s == seed and _agrees(spec, config)
+            ),
+            None,
+        )
+        if match is None:
+            return None
+        found.append(match)
+    return found
 
 
 def launch(options: LaunchOptions) -> LaunchSummary:
@@ -390,19 +463,30 @@ def schedule(
     return outcomes
 
 
-def status_of(sweep: Path | str, records: Path) -> SweepProgress:
-    """The progress of a sweep from disk; ``sweep`` is a sweep file or a sweep name."""
+def sweep_runs(sweep: Path | str, records: Path) -> tuple[str, list[RunDir]]:
+    """(sweep name, its run directories on disk in plan order); ``sweep`` is a file or a name."""
     from ablate.run.progress import runs_in
 
     name = str(sweep)
     path = Path(sweep)
+    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{name}.yaml").is_file():
+        path = Path("sweeps") / f"{name}.yaml"  # a sweep name: its shipped file gives the order
+    values = None
     if path.suffix in (".yaml", ".yml") or path.exists():
         from ablate.spec import sweep as sweep_mod
 
-        name = sweep_mod.load_sweep(path).name
-    runs = runs_in(records, name)
+        loaded = sweep_mod.load_sweep(path)
+        if loaded.name == name or path == Path(sweep):
+            name, values = loaded.name, loaded.values
+    runs = runs_in(records, name, values)
     if not runs:
         raise UserError(
             f"no runs of sweep {name!r} under {records}; launch it (or plan it with --records) first"
         )
+    return name, runs
+
+
+def status_of(sweep: Path | str, records: Path) -> SweepProgress:
+    """The progress of a sweep from disk, in plan order; ``sweep`` is a sweep file or a name."""
+    name, runs = sweep_runs(sweep, records)
     return sweep_progress(name, runs)

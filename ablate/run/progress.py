@@ -134,12 +134,47 @@ def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
     return remaining / (per_run * max(slots, 1))
 
 
-def runs_in(records: Path, sweep: str) -> list[RunDir]:
-    """Every run directory of ``sweep`` on disk, in run-id order."""
+def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) -> list[RunDir]:
+    """Every run directory of ``sweep`` on disk, in plan order.
+
+    Plan order is the order ``plan_sweep`` makes (value-major, then seed), per
+    materialisation: runs are grouped by when their records were written (one plan's
+    records share a provenance time), then by the varied value's place in ``values``
+    (the sweep file's order; without it, sorted), then seed.
+    """
     root = records / sweep
     if not root.is_dir():
         return []
-    return [RunDir(p) for p in sorted(root.iterdir()) if (p / "record.json").exists()]
+    dirs = [p for p in sorted(root.iterdir()) if (p / "record.json").exists()]
+    keys = {p: _plan_key(p) for p in dirs}
+    order = [_canonical(v) for v in values] if values is not None else []
+    for _, value, _ in sorted(keys.values()):
+        if value not in order:
+            order.append(value)
+    return [
+        RunDir(p)
+        for p in sorted(
+            dirs, key=lambda p: (keys[p][0], order.index(keys[p][1]), keys[p][2], p.name)
+        )
+    ]
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True)
+
+
+def _plan_key(run_dir: Path) -> tuple[str, str, int]:
+    """(when the record was written, the varied value as JSON, seed) from record.json."""
+    try:
+        record = json.loads((run_dir / "record.json").read_text())
+        varied = (record.get("run") or {}).get("varied") or {}
+        return (
+            str(record["provenance"]["created_utc"]),
+            _canonical(varied.get("value")),
+            int(record["config"].get("seed") or 0),
+        )
+    except (OSError, ValueError, KeyError, TypeError):
+        return ("", _canonical(None), 0)
 
 
 # --------------------------------------------------------------------------- rendering
@@ -203,36 +238,56 @@ def summary_line(progress: SweepProgress) -> str:
 
 
 class PlainLog:
-    """Log lines for a non-terminal: one per state change, and a progress line every ``every_s``."""
+    """Log lines for a non-terminal: each state change once, and a progress line every ``every_s``.
+
+    The first update prints one summary line, not a line per run (a sweep of a hundred
+    planned runs is one line). A run seen ``planned`` (or ``interrupted``) and next seen
+    ``done`` or ``failed`` ran in between, however short: its ``running`` line is printed
+    first, so every run that ran has one.
+    """
 
     def __init__(self, stream: TextIO | None = None, every_s: float = 30.0) -> None:
         self.stream = stream or sys.stdout
         self.every_s = every_s
-        self._last: dict[str, str] = {}
+        self._last: dict[str, str] | None = None
         self._last_progress = time.monotonic()
 
     def update(self, progress: SweepProgress) -> None:
         now = time.monotonic()
         periodic = now - self._last_progress >= self.every_s
+        if self._last is None:
+            self._last = {r.run_id: r.state for r in progress.runs}
+            self._print(f"ablate: sweep {progress.sweep}: {summary_line(progress)}")
+            for r in progress.runs:
+                if r.state == "running":
+                    self._line(r)
+            return
         for r in progress.runs:
-            changed = self._last.get(r.run_id) != r.state
-            if changed or (periodic and r.state == "running"):
+            before = self._last.get(r.run_id)
+            if before != r.state:
+                if r.state in ("done", "failed") and before in ("planned", "interrupted"):
+                    self._line(r, state="running", iteration=False)
+                self._line(r)
+            elif periodic and r.state == "running":
                 self._line(r)
             self._last[r.run_id] = r.state
         if periodic:
             self._last_progress = now
-            print(f"ablate: {summary_line(progress)}", file=self.stream, flush=True)
+            self._print(f"ablate: {summary_line(progress)}")
 
-    def _line(self, r: RunProgress) -> None:
+    def _print(self, line: str) -> None:
+        print(line, file=self.stream, flush=True)
+
+    def _line(self, r: RunProgress, *, state: str | None = None, iteration: bool = True) -> None:
         total = "?" if r.iterations is None else r.iterations
-        extra = f" iteration {r.iteration}/{total}"
-        if r.fps is not None:
+        extra = f" iteration {r.iteration}/{total}" if iteration else ""
+        if r.fps and iteration:
             extra += f" fps {r.fps:.0f}"
-        if r.level is not None:
+        if r.level is not None and iteration:
             extra += f" level {r.level}"
-        if r.reason:
+        if r.reason and state is None:
             extra += f": {r.reason}"
-        print(f"ablate: {r.run_id} {r.state}{extra}", file=self.stream, flush=True)
+        self._print(f"ablate: {r.run_id} {state or r.state}{extra}")
 
 
 class LiveView:

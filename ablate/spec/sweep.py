@@ -409,19 +409,10 @@ def _under(path: str, root: str) -> bool:
     return path == root or path.startswith(root + ".") or path.startswith(root + "[")
 
 
-def plan_sweep(
-    sweep: Sweep,
-    *,
-    seeds: int | None = None,
-    budget: str | None = None,
-    sets: Sequence[str] = (),
-    prov: Provenance | None = None,
-) -> Plan:
-    """Resolve every run of ``sweep``: values x seeds, in that order (value-major).
-
-    ``seeds``: override with 1..N. ``budget``: a named budget (default: the sweep's
-    ``default_budget``). ``sets``: ``PATH=VALUE`` overrides, applied after the budget.
-    """
+def _unresolved_base(
+    sweep: Sweep, *, seeds: int | None, budget: str | None, sets: Sequence[str]
+) -> tuple[tuple[int, ...], str | None, dict[str, Any]]:
+    """(seeds, budget name, base spec mapping with the budget and ``--set`` applied)."""
     file = sweep.file
     if seeds is not None:
         if seeds < 1:
@@ -451,6 +442,45 @@ def plan_sweep(
                 field=p,
             )
         data = _override(data, p, v, file="--set", field_prefix="")
+
+    return seed_list, budget_name, data
+
+
+def unresolved_specs(
+    sweep: Sweep, *, seeds: int | None = None, budget: str | None = None, sets: Sequence[str] = ()
+) -> tuple[str | None, list[tuple[Any, int, dict[str, Any]]]]:
+    """The plan's matrix before resolution: (budget, [(varied value as JSON, seed, spec)]).
+
+    No robot model is read: this is what a launch can check against done records when
+    the model is not at hand (a finished sweep needs none).
+    """
+    seed_list, budget_name, data = _unresolved_base(sweep, seeds=seeds, budget=budget, sets=sets)
+    out = []
+    for value in sweep.values:
+        with_value = _override(
+            data, sweep.varied, value, file=sweep.file, field_prefix=f"vary.{sweep.varied}"
+        )
+        for seed in seed_list:
+            spec = _spec_dump(RunSpec.model_validate(dict(with_value, seed=seed)))
+            out.append((_leaf(spec, sweep.varied), seed, spec))
+    return budget_name, out
+
+
+def plan_sweep(
+    sweep: Sweep,
+    *,
+    seeds: int | None = None,
+    budget: str | None = None,
+    sets: Sequence[str] = (),
+    prov: Provenance | None = None,
+) -> Plan:
+    """Resolve every run of ``sweep``: values x seeds, in that order (value-major).
+
+    ``seeds``: override with 1..N. ``budget``: a named budget (default: the sweep's
+    ``default_budget``). ``sets``: ``PATH=VALUE`` overrides, applied after the budget.
+    """
+    file = sweep.file
+    seed_list, budget_name, data = _unresolved_base(sweep, seeds=seeds, budget=budget, sets=sets)
 
     prov = prov or provenance()
     runs: list[PlannedRun] = []
@@ -596,6 +626,7 @@ __all__ = [
     "load_sweep",
     "plan_sweep",
     "materialize",
+    "unresolved_specs",
     "parse_set",
     "run_id_for",
     "dotted",

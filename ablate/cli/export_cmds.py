@@ -1,0 +1,29 @@
+"""``ablate export csv``: a sweep's telemetry for tools outside ablate (owner: report layer)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ablate.cli import export_app
+
+
+@export_app.command("csv")
+def export_csv_cmd(
+    sweep: str = typer.Argument(..., help="sweep file or sweep name"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
+    out: Path | None = typer.Option(
+        None, "--out", metavar="FILE", help="default: <records>/<sweep>/telemetry.csv"
+    ),
+) -> None:
+    """Every run's per-iteration telemetry as one CSV: run_id, value, seed, state, then every key."""
+    from ablate.report.export import export_csv
+    from ablate.run.launch import sweep_runs
+
+    name, runs = sweep_runs(sweep, records)
+    target = out or records / name / "telemetry.csv"
+    rows = export_csv(runs, target)
+    typer.echo(f"wrote {target} ({rows} rows, {len(runs)} runs)")

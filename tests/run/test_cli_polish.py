@@ -1,0 +1,129 @@
+"""The CLI as a new user meets it: flags, allowed values in help, plan order, plain output."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pytest
+import typer
+
+from ablate.cli import app
+from ablate.io import RunDir
+from ablate.run.progress import PlainLog, runs_in, sweep_progress
+from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+from tests.run.conftest import SMOKE, SWEEP, ablate, launch_json, run_dirs
+
+G1_MJCF = Path(
+    os.environ.get("ABLATE_G1_MJCF")
+    or Path(__file__).resolve().parents[3] / "shared/robots/unitree_g1_23dof/g1_23dof.xml"
+)
+
+
+def _commands() -> dict[str, Any]:
+    """Every leaf command (typer's own click objects): 'plan', 'bench env', ..."""
+    root: Any = typer.main.get_command(app)
+    out: dict[str, Any] = {}
+    for name, cmd in root.commands.items():
+        if hasattr(cmd, "commands"):
+            out.update({f"{name} {sub}": c for sub, c in cmd.commands.items()})
+        else:
+            out[name] = cmd
+    return out
+
+
+def test_flags_are_flags_and_every_option_says_what_it_takes() -> None:
+    commands = _commands()
+    assert {"plan", "launch", "status", "eval", "report", "bench train"} <= set(commands)
+    for name in commands:
+        text = ablate(*name.split(), "--help").stdout
+        assert "<bool>" not in text, f"ablate {name} --help shows a flag as taking a value"
+        assert "<list[" not in text.replace("<list[Path]>", ""), f"ablate {name}: bare list type"
+        assert "--help" in text, name
+        for line in text.splitlines():
+            # an option row: a bare <str> says nothing about what is allowed
+            if line.lstrip("│ ").startswith("--"):
+                assert "<str>" not in line, f"ablate {name}: {line.strip()}"
+    for name in ("plan", "launch"):
+        text = ablate(name, "--help").stdout
+        assert "smoke, quick" in text and "default_budget" in text
+    # a flag takes no value: `--json` alone works, `--json true` is an extra argument
+    plan = ablate("plan", SWEEP, *SMOKE, "--json", "--no-estimate")
+    assert plan.returncode == 0 and json.loads(plan.stdout)["budget"] == "smoke"
+    wrong = ablate("plan", SWEEP, *SMOKE, "--json", "true", "--no-estimate")
+    assert wrong.returncode == 2 and "true" in wrong.stderr
+
+
+def test_status_lists_runs_in_plan_order(tmp_path: Path) -> None:
+    plan = plan_sweep(load_sweep(SWEEP), seeds=2, budget="smoke")
+    materialize(plan, tmp_path)
+    expected = [r.run_id for r in plan.runs]
+    assert expected != sorted(expected), "the check needs an order other than the names'"
+    for target in (str(SWEEP), "critic_only"):
+        shown = launch_json(ablate("status", target, "--records", tmp_path, "--json"))
+        assert [r["run_id"] for r in shown["runs"]] == expected, target
+    table = ablate("status", SWEEP, "--records", tmp_path).stdout
+    assert [table.index(run_id) for run_id in expected] == sorted(
+        table.index(run_id) for run_id in expected
+    )
+    values = load_sweep(SWEEP).values
+    assert [r.path.name for r in runs_in(tmp_path, "critic_only", values)] == expected
+
+
+def test_plain_output_prints_each_state_change_once_and_running_for_short_runs(
+    tmp_path: Path,
+) -> None:
+    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke")
+    runs = [RunDir(p) for p in materialize(plan, tmp_path)]
+    out = io.StringIO()
+    log = PlainLog(out)
+    log.update(sweep_progress("critic_only", runs))
+    log.update(sweep_progress("critic_only", runs))
+    lines = out.getvalue().splitlines()
+    assert lines == ["ablate: sweep critic_only: 0/2 done, ETA ?"], lines
+    # the first run went planned -> done between two looks; the second failed likewise
+    runs[0].write_status("done", iteration=3, iterations=3, fps=900.0, level=0)
+    runs[1].write_status("failed", reason="boom")
+    log.update(sweep_progress("critic_only", runs))
+    log.update(sweep_progress("critic_only", runs))
+    lines = out.getvalue().splitlines()[1:]
+    first, second = (r.path.name for r in runs)
+    assert lines == [
+        f"ablate: {first} running",
+        f"ablate: {first} done iteration 3/3 fps 900 level 0",
+        f"ablate: {second} running",
+        f"ablate: {second} failed iteration 0/3: boom",
+    ], lines
+
+
+def test_a_real_launch_logs_running_and_done_per_run_and_no_planned_lines(reference) -> None:
+    records, first = reference
+    for run_id in run_dirs(records):
+        assert first.stdout.count(f"ablate: {run_id} running") >= 1, first.stdout
+        assert first.stdout.count(f"ablate: {run_id} done") == 1, first.stdout
+    assert " planned" not in first.stdout, first.stdout
+
+
+def test_a_finished_g1_sweep_relaunches_without_the_model(tmp_path: Path) -> None:
+    if not G1_MJCF.is_file():
+        pytest.skip(f"G1 model not found at {G1_MJCF}")
+    records = tmp_path / "records"
+    g1 = ("--set", "robot.name=unitree_g1_23dof", "--set", "budget.iterations=1")
+    args = ("launch", SWEEP, *SMOKE, *g1, "--records", records, "--allow-dirty", "--json")
+    with_model = {**os.environ, "ABLATE_G1_MJCF": str(G1_MJCF)}
+    first = ablate(*args, env=with_model)
+    assert first.returncode == 0, first.stderr
+    without = {k: v for k, v in os.environ.items() if k != "ABLATE_G1_MJCF"}
+    again = ablate(*args, env=without)
+    assert again.returncode == 0, again.stderr
+    summary = launch_json(again)
+    assert (summary["total"], summary["done"], summary["ran"]) == (2, 2, 0)
+    # something left to do needs the model, and says so
+    more = ablate(*args, "--seeds", "2", env=without)  # the last --seeds counts
+    assert more.returncode == 2 and "ABLATE_G1_MJCF" in more.stderr, more.stderr
+    # a different budget is not "done" either
+    other = ablate(*args, "--set", "ppo.epochs=3", env=without)
+    assert other.returncode == 2 and "robot.mjcf" in other.stderr, other.stderr
