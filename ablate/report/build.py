@@ -90,7 +90,7 @@ def make_report(
     alpha: float = 0.05,
     figures: bool = True,
 ) -> dict[str, Any]:
-    """Build and write the report; returns what ``report.json`` holds."""
+    """Build and write the report (report.md, report.html, report.json, figures); returns report.json."""
     tested = list(dict.fromkeys(metrics)) if metrics else list(DEFAULT_TESTED)
     for name in tested:
         _metric_def(name)
@@ -207,7 +207,11 @@ def make_report(
 
         atomic_write_bytes(out_dir / fname, data)
     atomic_write_json(out_dir / "report.json", report)
-    atomic_write_text(out_dir / "report.md", render_markdown(report))
+    markdown_text = render_markdown(report)
+    from ablate.report.html import render_html
+
+    atomic_write_text(out_dir / "report.html", render_html(report, markdown_text, files))
+    atomic_write_text(out_dir / "report.md", markdown_text)
     report["out_dir"] = str(out_dir)
     return report
 

@@ -111,6 +111,7 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
     assert sorted(p.name for p in out.iterdir()) == [
         "benchmark.png",
         "learning_curves.png",
+        "report.html",
         "report.json",
         "report.md",
     ]

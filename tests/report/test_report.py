@@ -19,6 +19,7 @@ def test_report_outputs_on_3v3(make_sweep):
     out = records / SWEEP / "report"
     assert {p.name for p in out.iterdir()} == {
         "report.md",
+        "report.html",
         "report.json",
         "learning_curves.png",
         "benchmark.png",
