@@ -1,15 +1,31 @@
-"""Suite-wide: the throughput cache of ``ablate plan``/``launch`` estimates lives in a temp dir.
+"""Fixtures every layer's tests share: the repository root, the G1 model, a throughput cache.
 
-A test run then neither reads a developer's cached calibrations nor leaves its own behind;
-the subprocesses the tests start inherit the variable.
+The throughput cache of ``ablate plan``/``launch`` estimates lives in a temp dir for the
+session: a test run neither reads a developer's cached calibrations nor leaves its own
+behind; the subprocesses the tests start inherit the variable.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
+
+from tests.helpers import REPO, require_g1
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    """The repository root (where ``sweeps/`` and ``pyproject.toml`` are)."""
+    return REPO
+
+
+@pytest.fixture
+def g1_mjcf() -> Path:
+    """The G1 MJCF: ``$ABLATE_G1_MJCF``, else ../shared; the test is skipped when it is absent."""
+    return require_g1()
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -1,13 +1,18 @@
-"""The typer app. Each command module registers its commands on ``app`` (or ``bench_app``).
+"""The ``ablate`` app, composed of one typer app per command module.
 
-Command modules import heavy packages (torch, mujoco, ray) inside the command
-bodies only, so that ``ablate plan`` and friends start without them.
+Each ``*_cmds`` module owns its commands on its own ``typer.Typer()`` (``app``, and
+``bench_app`` for its ``ablate bench`` command) and imports nothing from here; this
+module merges them, nameless, into the top level and into the ``bench`` group. The
+command modules import heavy packages (torch, mujoco, ray) inside the command bodies
+only, so that ``ablate plan`` and friends start without them.
 """
 
 from __future__ import annotations
 
 import typer
 from typer.core import TyperOption
+
+from ablate.cli import export_cmds, launch_cmds, report_cmds, sim_cmds, spec_cmds, train_cmds
 
 _display_type_rich = TyperOption.display_type_rich
 
@@ -29,22 +34,16 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
+# The order here is the order of `ablate --help` and of `ablate bench --help`.
+for commands in (spec_cmds.app, train_cmds.app, launch_cmds.app, report_cmds.app):
+    app.add_typer(commands)  # no name: the commands join the top level
 bench_app = typer.Typer(
     help="Benchmarks, measured as ratios against a baseline in the same run.", no_args_is_help=True
 )
+for commands in (train_cmds.bench_app, sim_cmds.bench_app, launch_cmds.bench_app):
+    bench_app.add_typer(commands)
 app.add_typer(bench_app, name="bench")
-export_app = typer.Typer(
-    help="A sweep's data for other tools (spreadsheets).", no_args_is_help=True
-)
-app.add_typer(export_app, name="export")
-
-# Registration order is the order of `ablate --help`.
-from ablate.cli import spec_cmds  # noqa: E402,F401,I001  plan, diff, lock, check, show
-from ablate.cli import train_cmds  # noqa: E402,F401  train, bench train
-from ablate.cli import sim_cmds  # noqa: E402,F401  bench env
-from ablate.cli import launch_cmds  # noqa: E402,F401  launch, status
-from ablate.cli import report_cmds  # noqa: E402,F401  eval, report
-from ablate.cli import export_cmds  # noqa: E402,F401  export csv
+app.add_typer(export_cmds.export_app, name="export")
 
 
 def main() -> None:

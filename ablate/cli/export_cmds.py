@@ -6,7 +6,10 @@ from pathlib import Path
 
 import typer
 
-from ablate.cli import export_app
+# composed into the `ablate` app, as `ablate export`, by ablate/cli/__init__.py
+export_app = typer.Typer(
+    help="A sweep's data for other tools (spreadsheets).", no_args_is_help=True
+)
 
 
 @export_app.command("csv")

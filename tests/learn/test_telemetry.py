@@ -14,8 +14,7 @@ from ablate.learn.telemetry import SIM_EPOCH_NS, read_telemetry
 from ablate.learn.tensorboard import read_scalars
 from ablate.learn.train import train_run
 from ablate.spec.record import read_record
-
-from .conftest import smoke_runs
+from tests.learn.helpers import smoke_runs
 
 
 @pytest.fixture(scope="module")

@@ -4,23 +4,17 @@ from __future__ import annotations
 
 import io
 import json
-import os
+import shutil
 from pathlib import Path
 from typing import Any
 
-import pytest
 import typer
 
 from ablate.cli import app
 from ablate.io import RunDir
 from ablate.run.progress import PlainLog, runs_in, sweep_progress
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.run.conftest import SMOKE, SWEEP, ablate, launch_json, run_dirs
-
-G1_MJCF = Path(
-    os.environ.get("ABLATE_G1_MJCF")
-    or Path(__file__).resolve().parents[3] / "shared/robots/unitree_g1_23dof/g1_23dof.xml"
-)
+from tests.run.helpers import SMOKE, SWEEP, ablate, launch_json, run_dirs
 
 
 def _commands() -> dict[str, Any]:
@@ -107,23 +101,28 @@ def test_a_real_launch_logs_running_and_done_per_run_and_no_planned_lines(refere
     assert " planned" not in first.stdout, first.stdout
 
 
-def test_a_finished_g1_sweep_relaunches_without_the_model(tmp_path: Path) -> None:
-    if not G1_MJCF.is_file():
-        pytest.skip(f"G1 model not found at {G1_MJCF}")
+def test_a_finished_sweep_relaunches_without_its_robot_model(tmp_path: Path) -> None:
+    """Nothing to do needs no model: the MJCF the runs were trained on is gone, yet a
+    relaunch of the finished sweep says all done, without resolving a single run."""
+    import gymnasium
+
+    model = tmp_path / "model" / "humanoid.xml"
+    model.parent.mkdir()
+    shutil.copy(Path(gymnasium.__file__).parent / "envs/mujoco/assets/humanoid.xml", model)
     records = tmp_path / "records"
-    g1 = ("--set", "robot.name=unitree_g1_23dof", "--set", "budget.iterations=1")
-    args = ("launch", SWEEP, *SMOKE, *g1, "--records", records, "--allow-dirty", "--json")
-    with_model = {**os.environ, "ABLATE_G1_MJCF": str(G1_MJCF)}
-    first = ablate(*args, env=with_model)
+    sets = ("--set", f"robot.mjcf={model}", "--set", "budget.iterations=1")
+    args = ("launch", SWEEP, *SMOKE, *sets, "--records", records, "--allow-dirty", "--json")
+    first = ablate(*args)
     assert first.returncode == 0, first.stderr
-    without = {k: v for k, v in os.environ.items() if k != "ABLATE_G1_MJCF"}
-    again = ablate(*args, env=without)
+    assert launch_json(first)["done"] == 2
+    model.unlink()
+    again = ablate(*args)
     assert again.returncode == 0, again.stderr
     summary = launch_json(again)
     assert (summary["total"], summary["done"], summary["ran"]) == (2, 2, 0)
     # something left to do needs the model, and says so
-    more = ablate(*args, "--seeds", "2", env=without)  # the last --seeds counts
-    assert more.returncode == 2 and "ABLATE_G1_MJCF" in more.stderr, more.stderr
-    # a different budget is not "done" either
-    other = ablate(*args, "--set", "ppo.epochs=3", env=without)
+    more = ablate(*args, "--seeds", "2")  # the last --seeds counts
+    assert more.returncode == 2 and "does not exist" in more.stderr, more.stderr
+    # another budget is not "done" either
+    other = ablate(*args, "--set", "ppo.epochs=3")
     assert other.returncode == 2 and "robot.mjcf" in other.stderr, other.stderr

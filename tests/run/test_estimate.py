@@ -20,7 +20,7 @@ from ablate.run.estimate import (
 )
 from ablate.run.launch import LaunchOptions, prepare
 from ablate.spec.sweep import load_sweep, plan_sweep
-from tests.run.conftest import REPO, SWEEP, ablate, launch_json
+from tests.run.helpers import REPO, SWEEP, ablate, launch_json
 
 ESTIMATE = "estimated wall time:"
 
