@@ -32,7 +32,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from ablate.errors import UserError
 from ablate.io import atomic_write_json
 
 # A launch whose estimate exceeds this asks for confirmation on a terminal.
@@ -61,17 +60,18 @@ class Throughput:
 class Estimate:
     """The estimated wall time of the runs still to do (``todo`` of ``total``)."""
 
-    wall_s: float
+    wall_s: float | None  # None: not known (the calibration failed; ``unknown`` says why)
     total: int
     todo: int
     workers: int
     cores: int
     backend: str
     sources: tuple[str, ...]
+    unknown: str | None = None
 
     @property
     def needs_confirmation(self) -> bool:
-        return self.wall_s > CONFIRM_ABOVE_S
+        return self.wall_s is not None and self.wall_s > CONFIRM_ABOVE_S
 
     def to_json(self) -> dict[str, Any]:
         return {**asdict(self), "sources": list(self.sources)}
@@ -79,6 +79,8 @@ class Estimate:
     def text(self) -> str:
         if self.todo == 0:
             return f"estimated wall time: 0 s (all {self.total} runs done)"
+        if self.wall_s is None:
+            return f"estimated wall time: unknown ({self.unknown})"
         done = f", {self.total - self.todo} already done" if self.todo < self.total else ""
         where = (
             f"{self.workers} at a time on this machine's {self.cores} cores"
@@ -215,6 +217,10 @@ def _store(measured: dict[str, Throughput]) -> None:
         pass  # a cache that cannot be written costs a calibration next time, nothing else
 
 
+class CalibrationFailed(RuntimeError):
+    """The calibration process did not measure; the estimate is then unknown, not fatal."""
+
+
 def calibrate(configs: dict[str, dict[str, Any]], seconds: float) -> dict[str, Throughput]:
     """Measure each shape in one subprocess (``python -m ablate.learn.calibrate``)."""
     if not configs:
@@ -232,8 +238,10 @@ def calibrate(configs: dict[str, dict[str, Any]], seconds: float) -> dict[str, T
             timeout=600,
         )
     if done.returncode != 0:
-        tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
-        raise UserError(f"calibration failed: {tail}", file="--estimate")
+        # the exception line: the last one a traceback does not indent
+        lines = [x for x in done.stderr.splitlines() if x.strip() and not x[0].isspace()]
+        tail = (lines or ["(no output)"])[-1]
+        raise CalibrationFailed(f"calibration failed: {tail}")
     results = json.loads(done.stdout.strip().splitlines()[-1])
     out = {
         key: Throughput(
@@ -286,7 +294,12 @@ def estimate(
     found = from_history(records, keys)
     found.update({k: t for k, t in from_cache(keys - set(found)).items()})
     missing = {k: by_key[k] for k in keys - set(found)}
-    found.update(calibrate(missing, seconds))
+    shape = {"total": total, "todo": len(todo), "workers": workers, "cores": n_cores}
+    try:
+        found.update(calibrate(missing, seconds))
+    except (CalibrationFailed, subprocess.TimeoutExpired, ValueError) as exc:
+        # the run itself will say what is wrong with its config; a plan is not refused for it
+        return Estimate(None, **shape, backend=backend, sources=(), unknown=str(exc))
     slots = max(1, min(workers, len(todo)))
     contention = max(1.0, slots / n_cores) if backend == "local" else 1.0
     run_seconds = [
@@ -302,10 +315,7 @@ def estimate(
             sources.append(label)
     return Estimate(
         wall_s=schedule_wall(run_seconds, workers, import_s),
-        total=total,
-        todo=len(todo),
-        workers=workers,
-        cores=n_cores,
+        **shape,
         backend=backend,
         sources=tuple(sorted(sources)),
     )

@@ -171,3 +171,17 @@ def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
     assert launch_json(result)["done"] == 2
     quiet = ablate(*args, "--allow-dirty", "--yes", env=env)
     assert "not asking" not in quiet.stderr and "0 s (all 2 runs done)" in quiet.stdout
+
+
+def test_a_failed_calibration_leaves_the_estimate_unknown_not_the_plan_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ablate.run.estimate import estimate
+
+    monkeypatch.setenv("ABLATE_CACHE_DIR", str(tmp_path / "cache"))
+    config = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke").runs[0].record.config
+    broken = config.model_dump(mode="json")
+    broken["budget"]["n_envs"] = "many"  # the calibration process cannot build this
+    result = estimate([broken], total=1, records=tmp_path, workers=2)
+    assert result.wall_s is None and not result.needs_confirmation
+    assert result.text().startswith("estimated wall time: unknown (calibration failed: ")
