@@ -19,14 +19,16 @@ from tests.helpers import REPO
 
 TOP_LEVEL = ("plan", "diff", "lock", "check", "show", "train", "launch", "status", "eval", "report")
 BENCH = ("train", "env", "launch")
+EXPORT = ("csv",)
 
 
 def test_every_command_is_composed_in_order() -> None:
     top = typer.main.get_group(app)
-    assert list(top.commands) == [*TOP_LEVEL, "bench"]
+    assert list(top.commands) == [*TOP_LEVEL, "bench", "export"]
     bench = top.commands["bench"]
     assert isinstance(bench, type(top))
     assert list(bench.commands) == list(BENCH)
+    assert list(top.commands["export"].commands) == list(EXPORT)
 
 
 def _listed(help_text: str) -> list[str]:
@@ -36,7 +38,10 @@ def _listed(help_text: str) -> list[str]:
     return [line[2:].split(" ", 1)[0] for line in panel.splitlines() if line[2:3].isalpha()]
 
 
-@pytest.mark.parametrize(("args", "names"), [((), (*TOP_LEVEL, "bench")), (("bench",), BENCH)])
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [((), (*TOP_LEVEL, "bench", "export")), (("bench",), BENCH), (("export",), EXPORT)],
+)
 def test_help_lists_the_commands_in_order(args: tuple[str, ...], names: tuple[str, ...]) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "ablate", *args, "--help"],
@@ -54,7 +59,7 @@ def test_command_modules_import_nothing_from_the_cli_package() -> None:
     """No import loop: the composition imports the modules, never the other way round."""
     cli_dir = Path(ablate.cli.__file__).parent
     modules = sorted(cli_dir.glob("*_cmds.py"))
-    assert len(modules) == 5
+    assert len(modules) == 6
     for path in modules:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module == "ablate.cli":
@@ -76,6 +81,7 @@ BAD_INPUT = [
     (("eval", "nope", "--records", "{tmp}"), "'nope' is neither"),
     (("report", "nope", "--records", "{tmp}"), "no sweep 'nope'"),
     (("bench", "env", "--mjcf", "{tmp}/no.xml"), "robot.mjcf: MJCF file"),
+    (("export", "csv", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
 ]
 
 

@@ -31,6 +31,7 @@ COMMANDS = (
     ("bench", "train"),
     ("bench", "env"),
     ("bench", "launch"),
+    ("export", "csv"),
 )
 
 
