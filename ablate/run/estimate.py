@@ -37,7 +37,9 @@ from ablate.io import atomic_write_json
 # A launch whose estimate exceeds this asks for confirmation on a terminal.
 CONFIRM_ABOVE_S = 3 * 3600.0
 CACHE_MAX_AGE_S = 7 * 86400.0
-CALIBRATION_SECONDS = 2.0
+CALIBRATION_SECONDS = 1.0  # timed seconds per run shape
+# A calibration slower than this (a machine far busier than its cores) leaves the estimate unknown.
+CALIBRATION_TIMEOUT_S = 120.0
 # Worker start beyond the imports (spawn, first request) and the launcher's own work.
 LAUNCH_OVERHEAD_S = 1.0
 # Older done runs hold only the last iteration's fps; their setup is assumed this long.
@@ -235,7 +237,7 @@ def calibrate(configs: dict[str, dict[str, Any]], seconds: float) -> dict[str, T
             capture_output=True,
             text=True,
             env=env,
-            timeout=600,
+            timeout=CALIBRATION_TIMEOUT_S,
         )
     if done.returncode != 0:
         # the exception line: the last one a traceback does not indent
