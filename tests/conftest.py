@@ -8,6 +8,7 @@ behind; the subprocesses the tests start inherit the variable.
 from __future__ import annotations
 
 import os
+import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -37,3 +38,21 @@ def _throughput_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None
         os.environ.pop("ABLATE_CACHE_DIR", None)
     else:
         os.environ["ABLATE_CACHE_DIR"] = before
+
+
+@pytest.fixture(scope="session")
+def reference(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """One uninterrupted launch of the smoke sweep: what every interrupted one must equal.
+
+    One worker trains both runs, the second in a reused process; the tests compare them
+    with runs trained in fresh processes (the launch, Ray, fault-injection and tamper
+    tests), on the local pool and on Ray.
+    """
+    from tests.run.helpers import launch_smoke
+
+    records = tmp_path_factory.mktemp("reference")
+    result = launch_smoke(records, "--workers", "1")
+    assert result.returncode == 0, result.stdout + result.stderr
+    return records, result

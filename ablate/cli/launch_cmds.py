@@ -29,7 +29,7 @@ def launch(
         None,
         "--budget",
         metavar="NAME",
-        help="a budget named in the sweep file's budgets: (the shipped critic_only: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
+        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
     sets: list[str] = typer.Option(
         [],
@@ -59,6 +59,12 @@ def launch(
     allow_dirty: bool = typer.Option(
         False, "--allow-dirty", help="launch from a dirty git tree (recorded)"
     ),
+    all_or_nothing: bool = typer.Option(
+        False,
+        "--all-or-nothing",
+        help="refuse the whole launch when any run's record on disk does not verify "
+        "(default: that run fails alone)",
+    ),
     yes: bool = typer.Option(
         False, "--yes", "-y", help="launch without asking, however long the estimate"
     ),
@@ -68,8 +74,24 @@ def launch(
 
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
-    from ablate.run.launch import LaunchOptions, default_workers
+    from ablate.errors import UserError
+    from ablate.run.launch import MODEL_FIELDS, LaunchOptions, default_workers
     from ablate.run.launch import launch as run_launch
+
+    try:
+        feas, left_out = _design(sweep, seeds, budget, sets)
+    except UserError as err:
+        if err.field not in MODEL_FIELDS:
+            raise
+        # The plan needs the robot model, which is not at hand; a finished sweep needs
+        # none, and the launch says which it is (done, or this same error).
+        feas, left_out = None, []
+    if feas is not None and not as_json:
+        from ablate.cli.spec_cmds import echo_design
+
+        echo_design(feas, left_out)
+        if feas.exploratory:
+            typer.echo("launching anyway: the sweep's journal marks it exploratory")
 
     def before_start(plan: object) -> None:
         from ablate.run.estimate import plan_estimate
@@ -109,6 +131,7 @@ def launch(
                 retry_failed=retry_failed,
                 allow_dirty=allow_dirty,
                 quiet=as_json,
+                all_or_nothing=all_or_nothing,
                 before_start=before_start,
             )
         )
@@ -116,8 +139,21 @@ def launch(
         # The pool has stopped its workers; their runs are interrupted, not failed.
         typer.echo("ablate: interrupted; launch the same sweep again to resume", err=True)
         raise typer.Exit(130) from None
-    typer.echo(json.dumps(summary.to_json(), indent=2) if as_json else summary.text())
+    if as_json:
+        design = None if feas is None else feas.to_json() | {"left_out": left_out}
+        out = summary.to_json() | {"design": design}
+        typer.echo(json.dumps(out, indent=2))
+    else:
+        typer.echo(summary.text())
     raise typer.Exit(summary.exit_code)
+
+
+def _design(sweep: Path, seeds: int | None, budget: str | None, sets: list[str]) -> tuple:
+    """What the design can show, said before anything is started (refusals come from the plan)."""
+    from ablate.report.preregistration import plan_design
+    from ablate.spec.sweep import load_sweep, plan_sweep
+
+    return plan_design(plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=tuple(sets)))
 
 
 @app.command()

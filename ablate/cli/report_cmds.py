@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from enum import StrEnum
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -34,9 +35,26 @@ def _sweep_name_and_baseline(target: str) -> tuple[str, str | None]:
     return target, None
 
 
+def _sweep_analysis(target: str) -> Any:
+    """The pre-registered analysis of the sweep file ``target`` names, if it names one."""
+    path = Path(target)
+    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{target}.yaml").is_file():
+        path = Path("sweeps") / f"{target}.yaml"
+    if path.suffix in (".yaml", ".yml") and path.is_file():
+        from ablate.spec.sweep import load_sweep
+
+        return load_sweep(path).analysis
+    return None
+
+
 def _run_dirs(target: str, records: Path) -> list[Path]:
     """RUN (a run directory or a run id) or SWEEP (a name, a sweep YAML or a sweep folder) -> run dirs."""
     path = Path(target)
+    if ".." in path.parts:
+        raise UserError(
+            "contains '..'; ablate writes only inside its records dir, give the run directory itself",
+            file=target,
+        )
     if path.is_dir() and (path / "record.json").is_file():
         return [path]
     if path.is_dir():
@@ -91,13 +109,14 @@ def eval_cmd(
     modes = ("standing", "walking") if mode == EvalMode.both else (mode.value,)
     if len(dirs) > 1:
         from ablate.io import RunDir
+        from ablate.run.verify import verify_done
 
-        done = [d for d in dirs if (RunDir(d).read_status() or {}).get("state") == "done"]
+        done = [d for d in dirs if verify_done(RunDir(d)).ok]
         if not done:
             raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
         for d in dirs:
             if d not in done:
-                typer.echo(f"{d.name}: not done, skipped", err=True)
+                typer.echo(f"{d.name}: not verified done, skipped", err=True)
         dirs = done
     results = {}
     for d in dirs:
@@ -143,10 +162,19 @@ def report_cmd(
     from ablate.report.build import make_report
 
     name, first_value = _sweep_name_and_baseline(sweep)
-    report = make_report(records, name, list(metric) or None, baseline=baseline or first_value)
+    analysis = _sweep_analysis(sweep)
+    report = make_report(
+        records,
+        name,
+        list(metric) or None,
+        baseline=baseline or (None if analysis else first_value),
+        analysis=analysis,
+    )
     if as_json:
         typer.echo(json.dumps(report, indent=2, sort_keys=True))
         return
     typer.echo(f"report: {report['out_dir']}/report.md")
+    for why in report["exploratory_why"]:
+        typer.echo(f"exploratory: {why}")
     for v in report["verdicts"]:
         typer.echo(f"- {v}")

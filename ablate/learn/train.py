@@ -2,9 +2,12 @@
 
 Order of effects, so that nothing already written is lost: the record exists
 before this starts; ``status.json`` says ``running``; per iteration one telemetry
-message; periodic checkpoints; ``final.safetensors``; ``status.json`` ``done``.
+message; periodic checkpoints; ``final.safetensors``; the telemetry closed and fsynced;
+``status.json`` ``done`` with the manifest (record hash, sha256 of every artifact), last.
 Any exception (non-finite losses or parameters included) leaves ``failed`` with
-the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file.
+the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file;
+SystemExit and KeyboardInterrupt (the process stopped, not the run) leave ``running``,
+which reads as interrupted once the process is gone.
 """
 
 from __future__ import annotations
@@ -19,10 +22,11 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoint, sha256_file
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
+from ablate.learn.seeding import initial_weights
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.learn.tensorboard import ScalarWriter
 from ablate.sim.vec_env import COUNTERS
@@ -150,6 +154,8 @@ def _message(
     for name, v in update.explained_variance.items():
         # undefined (NaN) where the rollout's returns are constant: null, not a number
         msg[f"explained_variance/{name}"] = v if np.isfinite(v) else None
+    for name, v in update.value_clip_fraction.items():
+        msg[f"value_clip_fraction/{name}"] = v
     return msg
 
 
@@ -187,14 +193,20 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     iterations = config.budget.iterations
     began = time.perf_counter()
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
-    run.checkpoints.mkdir(parents=True, exist_ok=True)
-    telemetry = TelemetryWriter(run.telemetry)
+    run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
+    telemetry = TelemetryWriter(run.output(run.telemetry))
     scalars = ScalarWriter(run.path)  # the same messages for TensorBoard
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
         algo = build_learner(config, seed=seed, sim_threads=sim_threads)
         _apply_transfers(algo, config, run.record)
+        # what each module starts from (transfers applied), so diff can say which shared
+        # modules of two runs started identical
+        atomic_write_json(
+            run.init_weights,
+            initial_weights(algo.policy.named_modules_params(), seed),
+        )
         env = algo.env
         stats = RolloutStats()
         callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)
@@ -245,15 +257,24 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             env_steps=algo.num_timesteps,
             config_hash=record.config_hash,
         )
+        # done is written last: after the telemetry is closed and fsynced, with the sha256
+        # of every artifact, so a done run's files are complete whenever it says done.
+        telemetry.close()
+        scalars.close()
         # setup_s and train_s let `ablate plan` estimate the next sweep of this shape
-        run.write_status(
-            "done",
+        run.write_done(
+            record.config_hash,
             iteration=iterations,
             iterations=iterations,
             reason=None,
             setup_s=round(setup_s, 3),
             train_s=round(time.perf_counter() - began, 3),
         )
+    except (SystemExit, KeyboardInterrupt):
+        # The process is being stopped (Ctrl-C, a Ray driver gone), not the run failing:
+        # status stays running, the lock goes with the process, so the run reads as
+        # interrupted and the next launch resumes it.
+        raise
     except BaseException as exc:
         if isinstance(exc, TrainingFailed | UserError):
             reason = str(exc)
@@ -262,9 +283,9 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             reason = f"{type(exc).__name__}: {first}"
             if iteration >= 0:
                 reason = f"at iteration {iteration}: {reason}"
-        atomic_write_text(run.traceback, traceback.format_exc())
+        atomic_write_text(run.output(run.traceback), traceback.format_exc())
         run.write_status("failed", reason=reason)
-        if isinstance(exc, UserError | KeyboardInterrupt):
+        if isinstance(exc, UserError):
             raise
         raise TrainingFailed(reason) from exc
     finally:

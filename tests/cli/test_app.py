@@ -17,7 +17,19 @@ import ablate.cli
 from ablate.cli import app, main
 from tests.helpers import REPO
 
-TOP_LEVEL = ("plan", "diff", "lock", "check", "show", "train", "launch", "status", "eval", "report")
+TOP_LEVEL = (
+    "plan",
+    "diff",
+    "lock",
+    "check",
+    "show",
+    "train",
+    "launch",
+    "status",
+    "eval",
+    "report",
+    "audit",
+)
 BENCH = ("train", "env", "launch")
 EXPORT = ("csv",)
 
@@ -80,6 +92,7 @@ BAD_INPUT = [
     (("status", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
     (("eval", "nope", "--records", "{tmp}"), "'nope' is neither"),
     (("report", "nope", "--records", "{tmp}"), "no sweep 'nope'"),
+    (("audit", "{tmp}/a", "{tmp}/b", "--records", "{tmp}"), "a: is neither"),
     (("bench", "env", "--mjcf", "{tmp}/no.xml"), "robot.mjcf: MJCF file"),
     (("export", "csv", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
 ]
