@@ -35,6 +35,8 @@ analysis:
     - walking.mean_time_to_reach_steps
     - walking.validated_per_1k_steps
     - walking.timeout_rate
+# without --budget: quick, as critic_only (`--budget none`: the schema's, the paper's, budget)
+default_budget: quick
 budgets:
   # a whole run in well under a minute on one core: for tests and CI
   smoke:

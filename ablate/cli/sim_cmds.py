@@ -27,7 +27,10 @@ def bench_env_cmd(
     threads: Annotated[int, typer.Option(min=0, help="batch threads; 0: all CPUs")] = 0,
     mjcf: Annotated[
         str | None,
-        typer.Option(help="MJCF path (G1: else $ABLATE_G1_MJCF, else the bundled mesh-free G1)"),
+        typer.Option(
+            metavar="PATH",
+            help="MJCF file (G1: else $ABLATE_G1_MJCF, else the bundled mesh-free G1)",
+        ),
     ] = None,
     contacts: Annotated[
         Literal["full", "floor_only", "feet_only"] | None,
