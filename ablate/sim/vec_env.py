@@ -109,7 +109,10 @@ class LocoManipVecEnv(VecEnv):
         if protocol_mode is None:
             assert config.curriculum.levels is not None
             self.curriculum = Curriculum(
-                config.curriculum.levels, config.curriculum.start_level, config.curriculum.window
+                config.curriculum.levels,
+                config.curriculum.start_level,
+                config.curriculum.window,
+                fall_window=config.curriculum.fall_window,
             )
             self._protocol_level: TaskLevel | None = None
             self.seed_value = seed
@@ -306,6 +309,11 @@ class LocoManipVecEnv(VecEnv):
             self.actions[br] = blocks[br]
         applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
         applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
+        # a zeroed branch's joints stay at nominal whatever its actor says
+        if self.config.actions.loco.zeroed:
+            applied_loco = np.zeros_like(applied_loco)
+        if self.config.actions.arm.zeroed:
+            applied_arm = np.zeros_like(applied_arm)
         ctrl = self.b.ctrl
         ctrl[:, self.sim.actuators["loco"]] = (
             self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
@@ -433,7 +441,7 @@ class LocoManipVecEnv(VecEnv):
         c["falls"] += int(fell.sum())
         c["diverged"] += int(diverged.sum())
         if self.curriculum is not None:
-            self.curriculum.record(outcomes.validated[ended], n)
+            self.curriculum.record(outcomes.validated[ended], n, int(fell.sum()))
 
         self.ee_pos_body = frame.ee.copy()
         self.prev_dist = dist

@@ -157,6 +157,17 @@ class CurriculumLevel(Frozen):
     success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
     min_reaches: int = Field(50, ge=0, description="reaches at this level before it may advance")
     min_steps: int = Field(2000, ge=0, description="env steps (summed over envs) at this level before it may advance")
+    advance_by: Literal["reach_rate", "fall_rate"] = Field(
+        "reach_rate",
+        description="what advances the level: reach_rate (success_rate and min_reaches), or "
+        "fall_rate (max_fall_rate over curriculum.fall_window; a locomotion parent's support "
+        "fade, whose arm does not reach); success_rate None keeps a level terminal either way",
+    )
+    max_fall_rate: NonNegFloat = Field(
+        1.0,
+        description="falls per 1k env steps over the last curriculum.fall_window env steps at "
+        "this level: a fall_rate level advances at or below it",
+    )
     # eq. (1)'s other two conditions; the defaults are the evaluation protocol's
     displacement_threshold: NonNegFloat = Field(
         0.10,
@@ -175,6 +186,10 @@ class CurriculumSpec(Frozen):
     levels: tuple[CurriculumLevel, ...] | None = Field(None, description="resolved from the schedule when None")
     start_level: int = Field(0, ge=0)
     window: PositiveInt = Field(200, description="recent targets the reach rate is measured over")
+    fall_window: PositiveInt = Field(
+        20_000,
+        description="recent env steps (summed over envs) the fall rate of fall_rate levels is measured over",
+    )
 
 
 # --------------------------------------------------------------------------- observations, rewards, actions
@@ -249,6 +264,11 @@ class RewardSpec(Frozen):
 class BranchActions(Frozen):
     extra_unapplied: int = Field(
         0, ge=0, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
+    )
+    zeroed: bool = Field(
+        False,
+        description="the branch's outputs are replaced by zeros before they reach the robot, so "
+        "its joints stay PD-held at nominal (a locomotion parent trained and evaluated with the arm still)",
     )
 
 

@@ -81,3 +81,65 @@ def test_env_advances_when_its_targets_are_validated() -> None:
         env.ee_at_spawn[:] = env.ee_pos_body + 0.2
     env.step(zero)
     assert env.level == 1
+
+
+def _fall_levels(max_fall_rate: float) -> tuple[CurriculumLevel, ...]:
+    fade = dict(advance_by="fall_rate", max_fall_rate=max_fall_rate, min_steps=100)
+    return (CurriculumLevel(**fade), CurriculumLevel(success_rate=None))
+
+
+def test_fall_rate_levels_advance_on_few_falls_whatever_the_reach_rate() -> None:
+    c = Curriculum(_fall_levels(1.0), start_level=0, window=20, fall_window=1000)
+    none = np.zeros(0, dtype=bool)
+    # 2 falls in 1000 steps: 2 per 1k, above 1.0
+    assert not c.record(none, env_steps=500, falls=2)
+    assert not c.record(none, env_steps=500, falls=0)
+    assert c.fall_rate == 2.0 and c.level == 0
+    # the first 500 steps (and their falls) leave the window: 0 falls per 1k, no reach at all
+    assert c.record(none, env_steps=500, falls=0)
+    assert c.level == 1 and c.fall_rate == 0.0
+
+
+def test_fall_rate_levels_need_a_full_fall_window() -> None:
+    c = Curriculum(_fall_levels(1.0), start_level=0, window=20, fall_window=1000)
+    assert not c.record(np.zeros(0, dtype=bool), env_steps=999, falls=0)
+    assert c.record(np.zeros(0, dtype=bool), env_steps=1, falls=0)
+
+
+def test_the_fall_threshold_is_the_level_field() -> None:
+    # the same falls advance a lenient level and hold a strict one
+    for threshold, advanced in ((3.0, True), (1.0, False)):
+        c = Curriculum(_fall_levels(threshold), start_level=0, window=20, fall_window=1000)
+        assert c.record(np.zeros(0, dtype=bool), env_steps=1000, falls=2) is advanced
+
+
+def test_reach_rate_levels_ignore_falls() -> None:
+    c = Curriculum(_levels(), start_level=0, window=20)
+    assert c.record(np.ones(20, dtype=bool), env_steps=1000, falls=1000)
+
+
+def test_env_advances_a_fall_rate_level_by_its_falls() -> None:
+    # unsupported and unpowered, the humanoid falls within ~2 s: a lenient fall threshold
+    # lets the level go, a strict one keeps it
+    levels = {}
+    for threshold in (1000.0, 0.0):
+        fade = dict(support=0.0, advance_by="fall_rate", max_fall_rate=threshold, min_steps=8)
+        config = make_config(
+            "humanoid",
+            **{
+                "curriculum.schedule": "custom",
+                "curriculum.levels": [fade, dict(success_rate=None)],
+                "curriculum.fall_window": 800,
+            },
+        )
+        env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+        env.reset()
+        zero = np.zeros((4, env.n_actions))
+        falls = 0
+        # the window (200 steps of 4 envs) is first full at step 200, its falls at ~110
+        for _ in range(210):
+            env.step(zero)
+            falls = env.counters["falls"]
+        levels[threshold] = env.level
+    assert falls > 0
+    assert levels == {1000.0: 1, 0.0: 0}

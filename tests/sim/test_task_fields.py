@@ -184,3 +184,20 @@ def test_protocol_mode_never_staggers() -> None:
     env = LocoManipVecEnv(config, seed=0, protocol_mode="standing", n_threads=1)
     env.reset()
     assert (env.episode_step == 0).all()
+
+
+def test_a_zeroed_arm_holds_its_joints_whatever_its_actor_says() -> None:
+    def arm_joints_after(zeroed: bool, arm_action: float) -> np.ndarray:
+        config = make_config("humanoid", **{"actions.arm.zeroed": zeroed})
+        env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+        env.reset()
+        actions = np.zeros((2, env.n_actions))
+        actions[:, env.action_dims["loco"] :] = arm_action
+        for _ in range(20):
+            env.step(actions)
+        assert not env.last_applied_actions[:, env.applied_dims["loco"] :].any() or not zeroed
+        return env.b.qpos[:, env.sim.qpos_adr["arm"]].copy()
+
+    held = arm_joints_after(True, 0.0)
+    np.testing.assert_array_equal(arm_joints_after(True, 1.0), held)
+    assert not np.allclose(arm_joints_after(False, 1.0), held)
