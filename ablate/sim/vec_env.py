@@ -311,18 +311,13 @@ class LocoManipVecEnv(VecEnv):
             self.actions[br] = blocks[br]
         applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
         applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
-<<<<<<< HEAD
         # a zeroed branch's joints stay at nominal whatever its actor says
         if self.config.actions.loco.zeroed:
             applied_loco = np.zeros_like(applied_loco)
         if self.config.actions.arm.zeroed:
             applied_arm = np.zeros_like(applied_arm)
-        ctrl = self.b.ctrl
-        ctrl[:, self.sim.actuators["loco"]] = (
-=======
         ctrl, acts = self.b.ctrl, self.sim.index["actuators"]
         ctrl[:, acts["loco"]] = (
->>>>>>> main
             self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
         )
         ctrl[:, acts["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
