@@ -17,7 +17,19 @@ import ablate.cli
 from ablate.cli import app, main
 from tests.helpers import REPO
 
-TOP_LEVEL = ("plan", "diff", "lock", "check", "show", "train", "launch", "status", "eval", "report")
+TOP_LEVEL = (
+    "plan",
+    "diff",
+    "lock",
+    "check",
+    "show",
+    "train",
+    "launch",
+    "status",
+    "eval",
+    "report",
+    "audit",
+)
 BENCH = ("train", "env", "launch")
 
 
@@ -54,7 +66,7 @@ def test_command_modules_import_nothing_from_the_cli_package() -> None:
     """No import loop: the composition imports the modules, never the other way round."""
     cli_dir = Path(ablate.cli.__file__).parent
     modules = sorted(cli_dir.glob("*_cmds.py"))
-    assert len(modules) == 5
+    assert len(modules) == 6
     for path in modules:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module == "ablate.cli":
@@ -75,6 +87,7 @@ BAD_INPUT = [
     (("status", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
     (("eval", "nope", "--records", "{tmp}"), "'nope' is neither"),
     (("report", "nope", "--records", "{tmp}"), "no sweep 'nope'"),
+    (("audit", "{tmp}/a", "{tmp}/b", "--records", "{tmp}"), "a: is neither"),
     (("bench", "env", "--mjcf", "{tmp}/no.xml"), "robot.mjcf: MJCF file"),
 ]
 
