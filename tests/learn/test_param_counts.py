@@ -39,7 +39,7 @@ def _trainable(params: Any) -> int:
 
 def _check(spec: dict[str, Any]) -> None:
     config = resolve(RunSpec.model_validate(spec))
-    policy = MultiBranchActorCritic(learner_config_from_run(config))
+    policy = MultiBranchActorCritic(learner_config_from_run(config), seed=0)
     d = config.derived
     unified = config.critic.topology == "unified"
     for branch, dims in (("loco", d.loco), ("arm", d.arm)):
