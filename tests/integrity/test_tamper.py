@@ -165,5 +165,5 @@ def test_one_corrupted_record_fails_its_own_run_not_the_sweep(reference, tmp_pat
     runs = {r["run_id"]: r for r in launch_json(result)["runs"]}
     assert runs[good.name]["state"] == "done"
     assert runs[bad.name]["state"] == "corrupt" and runs[bad.name]["result"] == "refused"
-    assert "record.json: config_hash: does not match" in runs[bad.name]["reason"]
+    assert runs[bad.name]["reason"].startswith(f"{bad / 'record.json'}: config_hash")
     assert tree(bad) == bad_before  # nothing of the refused run was written

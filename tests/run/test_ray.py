@@ -44,7 +44,7 @@ def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path:
 
 
 def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resumes(
-    reference, tmp_path: Path
+    tmp_path: Path,
 ) -> None:
     """A real local Ray instance, its driver SIGKILLed mid-run: the run is interrupted, not failed."""
     from ablate.io import RunDir
@@ -61,10 +61,13 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
     )
 
     records = tmp_path / "records"
+    # 40 iterations, not the smoke 3: the kill must land while the run trains, under load too
+    longer = ("--set", "budget.iterations=40")
     driver = start_ablate(
         "launch",
         SWEEP,
         *SMOKE,
+        *longer,
         "--backend",
         "ray",
         "--workers",
@@ -87,9 +90,11 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
     assert states[victim.name] == ("interrupted", None), states
     assert status(victim)["state"] == "running" and "SystemExit" not in str(status(victim))
 
-    resumed = launch_smoke(records, "--backend", "ray", "--workers", "2", "--json")
+    resumed = launch_smoke(records, *longer, "--backend", "ray", "--workers", "2", "--json")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-    assert launch_json(resumed)["done"] == 2
-    local = run_dirs(reference[0])
-    for run_id, run in run_dirs(records).items():
-        assert_same_training(run, local[run_id])
+    summary = launch_json(resumed)
+    assert summary["done"] == 2
+    assert {r["run_id"]: r["result"] for r in summary["runs"]}[victim.name] == "done"
+    assert status(victim)["attempt"] == 2  # resumed from scratch, by the plain relaunch
+    check = ablate("check", "--sweeps-dir", tmp_path, "--records", records)
+    assert check.returncode == 0 and "2/2 run directories verify" in check.stdout, check.stdout
