@@ -10,8 +10,30 @@ only, so that ``ablate plan`` and friends start without them.
 from __future__ import annotations
 
 import typer
+from typer.core import TyperOption
 
-from ablate.cli import launch_cmds, report_cmds, sim_cmds, spec_cmds, train_cmds
+from ablate.cli import (
+    audit_cmds,
+    export_cmds,
+    launch_cmds,
+    report_cmds,
+    sim_cmds,
+    spec_cmds,
+    train_cmds,
+)
+
+_display_type_rich = TyperOption.display_type_rich
+
+
+def _flag_aware_display_type(self: TyperOption, ctx: typer.Context) -> str | None:
+    # typer's rich help prints `--json <bool>` for a flag, which reads as if it took a
+    # value (and `--json true` is refused); a flag takes none, so it shows no type.
+    if self.is_flag:
+        return None
+    return _display_type_rich(self, ctx)
+
+
+TyperOption.display_type_rich = _flag_aware_display_type  # type: ignore[method-assign]
 
 app = typer.Typer(
     name="ablate",
@@ -21,7 +43,7 @@ app = typer.Typer(
     add_completion=False,
 )
 # The order here is the order of `ablate --help` and of `ablate bench --help`.
-for commands in (spec_cmds.app, train_cmds.app, launch_cmds.app, report_cmds.app):
+for commands in (spec_cmds.app, train_cmds.app, launch_cmds.app, report_cmds.app, audit_cmds.app):
     app.add_typer(commands)  # no name: the commands join the top level
 bench_app = typer.Typer(
     help="Benchmarks, measured as ratios against a baseline in the same run.", no_args_is_help=True
@@ -29,6 +51,7 @@ bench_app = typer.Typer(
 for commands in (train_cmds.bench_app, sim_cmds.bench_app, launch_cmds.bench_app):
     bench_app.add_typer(commands)
 app.add_typer(bench_app, name="bench")
+app.add_typer(export_cmds.export_app, name="export")
 
 
 def main() -> None:

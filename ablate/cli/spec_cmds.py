@@ -29,27 +29,63 @@ def _value(v: Any) -> str:
     return format_value(v)
 
 
+def _field_value(config: Any, dotted: str) -> Any:
+    node = config
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
-    seeds: int | None = typer.Option(None, "--seeds", help="seeds 1..N (overrides the sweep's)"),
+    seeds: int | None = typer.Option(
+        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
+    ),
     budget: str | None = typer.Option(
-        None, "--budget", help="a named budget of the sweep (smoke, quick, ...); 'none': no budget"
+        None,
+        "--budget",
+        metavar="NAME",
+        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
     sets: list[str] = typer.Option(
-        [], "--set", help="PATH=VALUE override (value read as YAML), repeatable"
+        [],
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
+        "not the varied field",
     ),
     records: Path | None = typer.Option(
         None,
         "--records",
+        metavar="DIR",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
+    ),
+    pilot: Path | None = typer.Option(
+        None,
+        "--pilot",
+        metavar="DIR",
+        help="a finished sweep's records folder (<records>/<sweep>): its per-seed spread is the noise estimate",
+    ),
+    no_estimate: bool = typer.Option(
+        False,
+        "--no-estimate",
+        help="skip the wall-time estimate (it may calibrate for a few seconds where no "
+        "earlier run of the same shape is on disk)",
     ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """Resolve a sweep into its run matrix; nothing is run."""
+    """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
+    from ablate.report.preregistration import plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    feas, left_out = plan_design(p, pilot=pilot)
+    estimate = None
+    if not no_estimate:
+        from ablate.run.estimate import cores, plan_estimate
+
+        estimate = plan_estimate(p, records or RECORDS_DEFAULT, workers=cores())
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:
@@ -59,6 +95,8 @@ def plan(
         out = p.summary()
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
+        out["design"] = feas.to_json() | {"left_out": left_out}
+        out["estimate"] = estimate.to_json() if estimate is not None else None
         _echo_json(out)
         return
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
@@ -74,6 +112,9 @@ def plan(
             f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
         )
     typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    echo_design(feas, left_out)
+    if estimate is not None:
+        typer.echo(estimate.text())
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(
@@ -82,14 +123,27 @@ def plan(
         )
 
 
+def echo_design(feas: Any, left_out: dict[str, str]) -> None:
+    """The design's feasibility lines (shared by plan and launch)."""
+    for line in feas.lines():
+        typer.echo(line)
+    for metric, why in left_out.items():
+        typer.echo(f"left out of the confirmatory family: {metric}: {why}")
+
+
 @app.command()
 def diff(
     a: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     b: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     ignore: list[str] = typer.Option(
-        [], "--ignore", help="field path not to count (and all under it), repeatable"
+        [],
+        "--ignore",
+        metavar="PATH",
+        help="dotted field path not to count (and all under it), repeatable",
     ),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Compare two runs field by field: exit 0 'comparable' (<= 1 field differs), 1 'refused'."""
@@ -98,6 +152,12 @@ def diff(
     rec_a = load_comparable(a, records_dir=records)
     rec_b = load_comparable(b, records_dir=records)
     result = diff_records(rec_a, rec_b, ignore=ignore)
+    if Path(a).is_dir() and Path(b).is_dir():
+        import dataclasses
+
+        from ablate.spec.diff import compare_init_weights
+
+        result = dataclasses.replace(result, init_weights=compare_init_weights(Path(a), Path(b)))
     if as_json:
         _echo_json(result.to_json())
     else:
@@ -124,6 +184,22 @@ def diff(
                     typer.echo(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
+        if result.implied:
+            causes = sorted({c for d in result.implied for c in d.cause})
+            typer.echo(
+                f"implied by {', '.join(causes)} (what it means for the learner, not counted):"
+            )
+            for d in result.implied:
+                typer.echo(f"  {d.what}: {d.a}  vs  {d.b}")
+        if result.init_weights is not None:
+            w = result.init_weights
+            typer.echo(
+                "initial weights: started identical: "
+                + (", ".join(w.identical) or "none")
+                + (f"; differ: {', '.join(w.different)}" if w.different else "")
+                + (f"; only in a: {', '.join(w.only_a)}" if w.only_a else "")
+                + (f"; only in b: {', '.join(w.only_b)}" if w.only_b else "")
+            )
         if result.derived:
             typer.echo(
                 f"derived (follows from the config, not counted): {len(result.derived)} fields"
@@ -161,11 +237,12 @@ def check(
     records: Path | None = typer.Option(
         None,
         "--records",
+        metavar="DIR",
         help="also verify every run under DIR: record hash and labels, a done run's artifact "
         "hashes, eval.json's binding",
     ),
     sweeps_dir: Path = typer.Option(
-        SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
+        SWEEPS_DEFAULT, "--sweeps-dir", metavar="DIR", help="where default sweeps are found"
     ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
@@ -191,7 +268,7 @@ def check(
     else:
         if not paths:
             typer.echo(f"no locked sweeps under {sweeps_dir}")
-        drifted = [r for r in report.runs if r.differences]
+        drifted = [r for r in report.runs + report.analysis if r.differences]
         for r in drifted:
             typer.echo(f"drift: {r.run_id} (budget {r.budget or 'none'})")
             for d in r.differences[:20]:
@@ -202,7 +279,10 @@ def check(
             if not rec.ok:
                 typer.echo(f"bad run: {rec.error}")
         n_ok = sum(r.ok for r in report.records)
-        summary = f"{len(report.runs) - len(drifted)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        run_drift = [r for r in report.runs if r.differences]
+        summary = f"{len(report.runs) - len(run_drift)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        if len(run_drift) < len(drifted):
+            summary += f"; the analysis of {len(drifted) - len(run_drift)} sweep(s) drifted"
         if records is not None:
             summary += f"; {n_ok}/{len(report.records)} run directories verify under {records}"
         typer.echo(("drift: " if report.drift else "ok: ") + summary)
@@ -238,7 +318,9 @@ def verify_records(records: Path) -> list[Any]:
 @app.command()
 def show(
     run: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
 ) -> None:
     """Print a run record, readable: identity, provenance, dims, then the full config."""
@@ -275,6 +357,21 @@ def show(
     if d.unified_critic_params:
         typer.echo(
             f"unified critic: {d.unified_critic_obs} obs, {d.unified_critic_params:,} params"
+        )
+    from ablate.spec.diff import STRUCTURE_FIELDS, structure_aspects
+
+    set_by = ", ".join(
+        f"{f}={_value(_field_value(c, f))}"
+        for f in STRUCTURE_FIELDS
+        if f in ("critic.topology", "critic.reward_routing", "optimizer.split")
+        or (rec.run is not None and rec.run.varied is not None and rec.run.varied.path == f)
+    )
+    typer.echo(f"learner structure (derived.learner, from {set_by}):")
+    for what, text in structure_aspects(d.learner).items():
+        typer.echo(f"  {what}: {text}")
+    if rec.run is not None and rec.run.varied is not None:
+        typer.echo(
+            f"  (the sweep varies {rec.run.varied.path}; `ablate diff` lists what of this it changes)"
         )
     typer.echo(
         f"budget {c.budget.n_envs} envs x {c.budget.rollout_steps} steps x {c.budget.iterations} iterations "

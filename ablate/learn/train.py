@@ -22,11 +22,13 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoint, sha256_file
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
+from ablate.learn.seeding import initial_weights
 from ablate.learn.telemetry import TelemetryWriter
+from ablate.learn.tensorboard import ScalarWriter
 from ablate.sim.vec_env import COUNTERS
 from ablate.spec.record import read_record
 from ablate.spec.schema import RunConfig
@@ -118,9 +120,9 @@ def _message(
     env: Any,
     fps: float,
     wall: float,
-) -> dict[str, float | int]:
+) -> dict[str, float | int | None]:
     steps = max(rollout.steps, 1)
-    msg: dict[str, float | int] = {
+    msg: dict[str, float | int | None] = {
         "iteration": iteration,
         "env_steps": int(algo.num_timesteps),
         "fps": fps,
@@ -150,7 +152,10 @@ def _message(
     for name, v in update.policy_loss.items():
         msg[f"policy_loss/{name}"] = v
     for name, v in update.explained_variance.items():
-        msg[f"explained_variance/{name}"] = v
+        # undefined (NaN) where the rollout's returns are constant: null, not a number
+        msg[f"explained_variance/{name}"] = v if np.isfinite(v) else None
+    for name, v in update.value_clip_fraction.items():
+        msg[f"value_clip_fraction/{name}"] = v
     return msg
 
 
@@ -186,19 +191,28 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     validate_before = th.distributions.Distribution._validate_args
     th.distributions.Distribution.set_default_validate_args(False)
     iterations = config.budget.iterations
+    began = time.perf_counter()
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
     run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
     telemetry = TelemetryWriter(run.output(run.telemetry))
+    scalars = ScalarWriter(run.path)  # the same messages for TensorBoard
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
         algo = build_learner(config, seed=seed, sim_threads=sim_threads)
         _apply_transfers(algo, config, run.record)
+        # what each module starts from (transfers applied), so diff can say which shared
+        # modules of two runs started identical
+        atomic_write_json(
+            run.init_weights,
+            initial_weights(algo.policy.named_modules_params(), seed),
+        )
         env = algo.env
         stats = RolloutStats()
         callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)
         before = _counters(env)
         start = time.perf_counter()
+        setup_s = start - began
         for iteration in range(iterations):
             t0 = time.perf_counter()
             stats.reset()
@@ -216,7 +230,9 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             msg = _message(
                 iteration, algo, update, stats, delta, env, fps, time.perf_counter() - start
             )
-            telemetry.write(msg)
+            sim_seconds = (iteration + 1) * algo.n_steps * config.derived.policy_dt
+            telemetry.write(msg, sim_seconds)
+            scalars.write(iteration, msg)
             done_iters = iteration + 1
             if done_iters % config.budget.checkpoint_every == 0 and done_iters < iterations:
                 save_checkpoint(
@@ -244,7 +260,16 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
         # done is written last: after the telemetry is closed and fsynced, with the sha256
         # of every artifact, so a done run's files are complete whenever it says done.
         telemetry.close()
-        run.write_done(record.config_hash, iteration=iterations, iterations=iterations, reason=None)
+        scalars.close()
+        # setup_s and train_s let `ablate plan` estimate the next sweep of this shape
+        run.write_done(
+            record.config_hash,
+            iteration=iterations,
+            iterations=iterations,
+            reason=None,
+            setup_s=round(setup_s, 3),
+            train_s=round(time.perf_counter() - began, 3),
+        )
     except (SystemExit, KeyboardInterrupt):
         # The process is being stopped (Ctrl-C, a Ray driver gone), not the run failing:
         # status stays running, the lock goes with the process, so the run reads as
@@ -266,5 +291,6 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     finally:
         th.distributions.Distribution.set_default_validate_args(validate_before)
         telemetry.close()
+        scalars.close()
         if algo is not None and algo.env is not None:
             algo.env.close()

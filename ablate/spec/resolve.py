@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ablate.errors import UserError
-from ablate.spec import contacts, curricula, robots, terms
+from ablate.spec import contacts, curricula, robots, structure, terms
 from ablate.spec.schema import (
     BRANCHES,
     BranchDims,
@@ -28,6 +28,7 @@ from ablate.spec.schema import (
     BranchTransfer,
     ContactSummary,
     ControlSpec,
+    CurriculumLevel,
     CurriculumSpec,
     Derived,
     RobotSpec,
@@ -260,6 +261,16 @@ def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> Cont
     )
 
 
+def level_min_distance(level: CurriculumLevel) -> float:
+    """The minimum target distance a level uses, m: ``target.min_distance`` where given, else
+    ``pos_threshold + displacement_threshold``, the nearest distance from which a reach can
+    still be validated (a nearer target is within the threshold before the hand has moved
+    ``displacement_threshold``, so it can only be reached position-only)."""
+    if level.target.min_distance is not None:
+        return level.target.min_distance
+    return round(level.pos_threshold + level.displacement_threshold, 12)
+
+
 def _resolve_curriculum(spec: CurriculumSpec) -> CurriculumSpec:
     if spec.schedule == "custom":
         if not spec.levels:
@@ -367,7 +378,7 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
             field="ppo.minibatch_size",
         )
     joints = {"loco": robot.loco_joints or (), "arm": robot.arm_joints or ()}
-    unified = spec.critic.topology == "unified"
+    per_branch_critics = spec.critic.topology == "per_branch"
     dims: dict[str, BranchDims] = {}
     for branch in BRANCHES:
         n_joints = len(joints[branch])
@@ -392,22 +403,40 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
             action=n_action,
             action_applied=n_joints,
             actor_params=actor_params,
-            critic_params=0 if unified else mlp_params(n_obs, spec.critic.network.hidden, 1),
+            critic_params=mlp_params(n_obs, spec.critic.network.hidden, 1)
+            if per_branch_critics
+            else 0,
         )
     unified_obs = dims["loco"].obs + dims["arm"].obs
     assert control.timestep is not None and control.decimation is not None
     policy_dt = round(control.timestep * control.decimation, 12)
+    learner = structure.learner_structure(
+        branches=BRANCHES,
+        obs_dims={b: dims[b].obs for b in BRANCHES},
+        topology=spec.critic.topology,
+        reward_routing=spec.critic.reward_routing,
+        split=spec.optimizer.split,
+        advantage_normalization=spec.ppo.advantage_normalization,
+        reward_clamp=spec.ppo.reward_clamp,
+        value_clip=spec.ppo.value_clip,
+        value_clip_scale=spec.ppo.value_clip_scale,
+        max_grad_norm=spec.ppo.max_grad_norm,
+    )
+    n_heads = len(learner.critics)
     derived = Derived(
         loco=dims["loco"],
         arm=dims["arm"],
         unified_critic_obs=unified_obs,
-        unified_critic_params=mlp_params(unified_obs, spec.critic.network.hidden, 1)
-        if unified
-        else 0,
-        n_critics=1 if unified else 2,
+        # one trunk on the concatenation with a value head per output (multi_head: two)
+        unified_critic_params=0
+        if per_branch_critics
+        else mlp_params(unified_obs, spec.critic.network.hidden, n_heads),
+        n_critics=n_heads,
         policy_dt=policy_dt,
         episode_steps=max(1, round(spec.budget.episode_length_s / policy_dt)),
         total_env_steps=batch * spec.budget.iterations,
+        learner=learner,
+        target_min_distance=tuple(level_min_distance(lv) for lv in curriculum.levels or ()),
         contacts=mjcf.contact_summary(robot),
     )
     data = spec.model_dump()

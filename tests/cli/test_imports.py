@@ -28,9 +28,11 @@ COMMANDS = (
     ("status",),
     ("eval",),
     ("report",),
+    ("audit",),
     ("bench", "train"),
     ("bench", "env"),
     ("bench", "launch"),
+    ("export", "csv"),
 )
 
 
