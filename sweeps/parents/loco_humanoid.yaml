@@ -11,11 +11,12 @@
 #
 # What it reaches, measured (seed 1, `ablate eval`: support 0.45, seed 42, 3,000 steps per
 # mode, zero arm actions): standing 0 falls, walking 0 falls; walking tracking error
-# 0.320 m/s xy / 0.146 rad/s yaw against 0.300 / 0.095 of a standing-still policy (zero
+# 0.324 m/s xy / 0.134 rad/s yaw against 0.300 / 0.095 of a standing-still policy (zero
 # actions at 0.45): it covers the walking commands but does not follow them, so a child
 # study should read walking falls, not tracking. Training falls 0 throughout (L3, 0.45, from
-# iteration ~25). Cost: 184,320 env steps, 437 s on the shared 2-core machine (load ~14,
-# ~420 env steps/s); eval 145 s there.
+# iteration ~25). Cost: 184,320 env steps, 377 s on the shared 2-core machine (load ~14,
+# ~500 env steps/s); eval 143 s there. (Before main's merge at 14c7a32: 0 / 0 falls,
+# 0.320 / 0.146, 437 s.)
 seed: 1
 robot: {name: humanoid}
 actions: {arm: {zeroed: true}}
