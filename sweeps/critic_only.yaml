@@ -37,6 +37,9 @@ analysis:
     - walking.mean_time_to_reach_steps
     - walking.validated_per_1k_steps
     - walking.timeout_rate
+# what `ablate plan` / `ablate launch` use without --budget: the one the README runs
+# (`--budget none` plans the schema's, i.e. the paper's, budget: weeks on 2 cores)
+default_budget: quick
 budgets:
   # a whole run in well under a minute on one core: for tests and CI
   smoke:

@@ -1,8 +1,15 @@
-"""Fixtures every layer's tests share: the repository root and the G1 model."""
+"""Fixtures every layer's tests share: the repository root, the G1 model, a throughput cache.
+
+The throughput cache of ``ablate plan``/``launch`` estimates lives in a temp dir for the
+session: a test run neither reads a developer's cached calibrations nor leaves its own
+behind; the subprocesses the tests start inherit the variable.
+"""
 
 from __future__ import annotations
 
+import os
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -20,6 +27,17 @@ def repo() -> Path:
 def g1_mjcf() -> Path:
     """The G1 MJCF: ``$ABLATE_G1_MJCF``, else ../shared; the test is skipped when it is absent."""
     return require_g1()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _throughput_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    before = os.environ.get("ABLATE_CACHE_DIR")
+    os.environ["ABLATE_CACHE_DIR"] = str(tmp_path_factory.mktemp("ablate-cache"))
+    yield
+    if before is None:
+        os.environ.pop("ABLATE_CACHE_DIR", None)
+    else:
+        os.environ["ABLATE_CACHE_DIR"] = before
 
 
 @pytest.fixture(scope="session")

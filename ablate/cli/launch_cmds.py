@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from enum import StrEnum
 from pathlib import Path
 
@@ -22,22 +23,36 @@ class BackendName(StrEnum):
 def launch(
     sweep: Path = typer.Argument(Path("sweeps/critic_only.yaml"), help="sweep file"),
     seeds: int | None = typer.Option(
-        None, "--seeds", help="number of seeds (overrides the sweep's)"
+        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
     ),
     budget: str | None = typer.Option(
-        None, "--budget", help="a named budget of the sweep (smoke, quick, ...)"
+        None,
+        "--budget",
+        metavar="NAME",
+        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
-    sets: list[str] = typer.Option([], "--set", help="PATH=VALUE override, repeatable"),
+    sets: list[str] = typer.Option(
+        [],
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
+        "not the varied field",
+    ),
     backend: BackendName = typer.Option(
         BackendName.local, "--backend", help="local process pool or a Ray cluster"
     ),
     workers: int | None = typer.Option(
-        None, "--workers", help="runs at once (default: the number of cores)"
+        None, "--workers", min=1, metavar="N", help="runs at once (default: the number of cores)"
     ),
     address: str | None = typer.Option(
-        None, "--address", help="Ray: join this cluster (default: start a local one)"
+        None,
+        "--address",
+        metavar="HOST:PORT|auto",
+        help="Ray: join this cluster (default: start a local one)",
     ),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
     retry_failed: bool = typer.Option(
         False, "--retry-failed", help="run failed runs again, from scratch"
     ),
@@ -50,19 +65,58 @@ def launch(
         help="refuse the whole launch when any run's record on disk does not verify "
         "(default: that run fails alone)",
     ),
+    yes: bool = typer.Option(
+        False, "--yes", "-y", help="launch without asking, however long the estimate"
+    ),
     as_json: bool = typer.Option(False, "--json", help="no live view; print a JSON summary"),
 ) -> None:
-    """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent."""
-    from ablate.run.launch import LaunchOptions
+    """Run every planned run of SWEEP that is not done yet; resumable, crash-safe, idempotent.
+
+    The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
+    """
+    from ablate.errors import UserError
+    from ablate.run.launch import MODEL_FIELDS, LaunchOptions, default_workers
     from ablate.run.launch import launch as run_launch
 
-    feas, left_out = _design(sweep, seeds, budget, sets)
-    if not as_json:
+    try:
+        feas, left_out = _design(sweep, seeds, budget, sets)
+    except UserError as err:
+        if err.field not in MODEL_FIELDS:
+            raise
+        # The plan needs the robot model, which is not at hand; a finished sweep needs
+        # none, and the launch says which it is (done, or this same error).
+        feas, left_out = None, []
+    if feas is not None and not as_json:
         from ablate.cli.spec_cmds import echo_design
 
         echo_design(feas, left_out)
         if feas.exploratory:
             typer.echo("launching anyway: the sweep's journal marks it exploratory")
+
+    def before_start(plan: object) -> None:
+        from ablate.run.estimate import plan_estimate
+
+        estimate = plan_estimate(
+            plan,
+            records,
+            workers=workers or default_workers(),
+            backend=backend.value,
+            retry_failed=retry_failed,
+        )
+        typer.echo(estimate.text(), err=as_json)
+        if not estimate.needs_confirmation or yes:
+            return
+        if sys.stdin.isatty():
+            if not typer.confirm("launch it?", default=False, err=as_json):
+                typer.echo("ablate: not launched; nothing was written", err=True)
+                raise typer.Exit(1)
+        else:
+            typer.echo(
+                "ablate: not a terminal, so not asking: launching (--yes says so explicitly; "
+                "Ctrl-C or a kill leaves the runs resumable)",
+                err=True,
+            )
+
     try:
         summary = run_launch(
             LaunchOptions(
@@ -78,6 +132,7 @@ def launch(
                 allow_dirty=allow_dirty,
                 quiet=as_json,
                 all_or_nothing=all_or_nothing,
+                before_start=before_start,
             )
         )
     except KeyboardInterrupt:
@@ -85,7 +140,8 @@ def launch(
         typer.echo("ablate: interrupted; launch the same sweep again to resume", err=True)
         raise typer.Exit(130) from None
     if as_json:
-        out = summary.to_json() | {"design": feas.to_json() | {"left_out": left_out}}
+        design = None if feas is None else feas.to_json() | {"left_out": left_out}
+        out = summary.to_json() | {"design": design}
         typer.echo(json.dumps(out, indent=2))
     else:
         typer.echo(summary.text())
@@ -103,7 +159,9 @@ def _design(sweep: Path, seeds: int | None, budget: str | None, sets: list[str])
 @app.command()
 def status(
     sweep: str = typer.Argument("sweeps/critic_only.yaml", help="sweep file or sweep name"),
-    records: Path = typer.Option(Path("run_records"), "--records", help="records directory"),
+    records: Path = typer.Option(
+        Path("run_records"), "--records", metavar="DIR", help="records directory"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
     """Print the progress table of a sweep from its run directories."""
@@ -123,11 +181,15 @@ def status(
 @bench_app.command("launch")
 def bench_launch(
     sweep: Path = typer.Argument(Path("sweeps/critic_only.yaml"), help="sweep file"),
-    budget: str = typer.Option("smoke", "--budget"),
-    seeds: int = typer.Option(3, "--seeds", help="runs = values x seeds"),
-    workers: int = typer.Option(2, "--workers"),
-    sets: list[str] = typer.Option([], "--set", help="PATH=VALUE override, repeatable"),
-    as_json: bool = typer.Option(False, "--json"),
+    budget: str = typer.Option(
+        "smoke", "--budget", metavar="NAME", help="a budget named in the sweep's budgets:"
+    ),
+    seeds: int = typer.Option(3, "--seeds", min=1, metavar="N", help="runs = values x seeds"),
+    workers: int = typer.Option(2, "--workers", min=1, metavar="N", help="runs at once"),
+    sets: list[str] = typer.Option(
+        [], "--set", metavar="PATH=VALUE", help="override a dotted field, repeatable"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Launch overhead: wall time of a fresh sweep against the ideal, sum of run times / workers."""
     from ablate.run.bench import bench_launch as run_bench

@@ -39,31 +39,53 @@ def _field_value(config: Any, dotted: str) -> Any:
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
-    seeds: int | None = typer.Option(None, "--seeds", help="seeds 1..N (overrides the sweep's)"),
+    seeds: int | None = typer.Option(
+        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
+    ),
     budget: str | None = typer.Option(
-        None, "--budget", help="a named budget of the sweep (smoke, quick, ...); 'none': no budget"
+        None,
+        "--budget",
+        metavar="NAME",
+        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
     ),
     sets: list[str] = typer.Option(
-        [], "--set", help="PATH=VALUE override (value read as YAML), repeatable"
+        [],
+        "--set",
+        metavar="PATH=VALUE",
+        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
+        "not the varied field",
     ),
     records: Path | None = typer.Option(
         None,
         "--records",
+        metavar="DIR",
         help="also materialise every run as DIR/<sweep>/<run_id>/record.json (state planned)",
     ),
     pilot: Path | None = typer.Option(
         None,
         "--pilot",
+        metavar="DIR",
         help="a finished sweep's records folder (<records>/<sweep>): its per-seed spread is the noise estimate",
+    ),
+    no_estimate: bool = typer.Option(
+        False,
+        "--no-estimate",
+        help="skip the wall-time estimate (it may calibrate for a few seconds where no "
+        "earlier run of the same shape is on disk)",
     ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """Resolve a sweep into its run matrix and say what the design can show; nothing is run."""
+    """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
     from ablate.report.preregistration import plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
     feas, left_out = plan_design(p, pilot=pilot)
+    estimate = None
+    if not no_estimate:
+        from ablate.run.estimate import cores, plan_estimate
+
+        estimate = plan_estimate(p, records or RECORDS_DEFAULT, workers=cores())
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:
@@ -74,6 +96,7 @@ def plan(
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
         out["design"] = feas.to_json() | {"left_out": left_out}
+        out["estimate"] = estimate.to_json() if estimate is not None else None
         _echo_json(out)
         return
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
@@ -90,6 +113,8 @@ def plan(
         )
     typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
     echo_design(feas, left_out)
+    if estimate is not None:
+        typer.echo(estimate.text())
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(
@@ -111,9 +136,14 @@ def diff(
     a: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     b: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
     ignore: list[str] = typer.Option(
-        [], "--ignore", help="field path not to count (and all under it), repeatable"
+        [],
+        "--ignore",
+        metavar="PATH",
+        help="dotted field path not to count (and all under it), repeatable",
     ),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Compare two runs field by field: exit 0 'comparable' (<= 1 field differs), 1 'refused'."""
@@ -207,11 +237,12 @@ def check(
     records: Path | None = typer.Option(
         None,
         "--records",
+        metavar="DIR",
         help="also verify every run under DIR: record hash and labels, a done run's artifact "
         "hashes, eval.json's binding",
     ),
     sweeps_dir: Path = typer.Option(
-        SWEEPS_DEFAULT, "--sweeps-dir", help="where default sweeps are found"
+        SWEEPS_DEFAULT, "--sweeps-dir", metavar="DIR", help="where default sweeps are found"
     ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
@@ -287,7 +318,9 @@ def verify_records(records: Path) -> list[Any]:
 @app.command()
 def show(
     run: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
-    records: Path = typer.Option(RECORDS_DEFAULT, "--records", help="where run ids are looked up"),
+    records: Path = typer.Option(
+        RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
 ) -> None:
     """Print a run record, readable: identity, provenance, dims, then the full config."""

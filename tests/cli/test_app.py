@@ -31,14 +31,16 @@ TOP_LEVEL = (
     "audit",
 )
 BENCH = ("train", "env", "launch")
+EXPORT = ("csv",)
 
 
 def test_every_command_is_composed_in_order() -> None:
     top = typer.main.get_group(app)
-    assert list(top.commands) == [*TOP_LEVEL, "bench"]
+    assert list(top.commands) == [*TOP_LEVEL, "bench", "export"]
     bench = top.commands["bench"]
     assert isinstance(bench, type(top))
     assert list(bench.commands) == list(BENCH)
+    assert list(top.commands["export"].commands) == list(EXPORT)
 
 
 def _listed(help_text: str) -> list[str]:
@@ -48,7 +50,10 @@ def _listed(help_text: str) -> list[str]:
     return [line[2:].split(" ", 1)[0] for line in panel.splitlines() if line[2:3].isalpha()]
 
 
-@pytest.mark.parametrize(("args", "names"), [((), (*TOP_LEVEL, "bench")), (("bench",), BENCH)])
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [((), (*TOP_LEVEL, "bench", "export")), (("bench",), BENCH), (("export",), EXPORT)],
+)
 def test_help_lists_the_commands_in_order(args: tuple[str, ...], names: tuple[str, ...]) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "ablate", *args, "--help"],
@@ -89,6 +94,7 @@ BAD_INPUT = [
     (("report", "nope", "--records", "{tmp}"), "no sweep 'nope'"),
     (("audit", "{tmp}/a", "{tmp}/b", "--records", "{tmp}"), "a: is neither"),
     (("bench", "env", "--mjcf", "{tmp}/no.xml"), "robot.mjcf: MJCF file"),
+    (("export", "csv", "nope", "--records", "{tmp}"), "no runs of sweep 'nope'"),
 ]
 
 
