@@ -6,7 +6,8 @@
 # standing 1 fall, walking 1 fall; walking tracking error 0.272 m/s xy / 0.233 rad/s yaw
 # against 0.263 / 0.092 of a standing-still policy (zero actions at the same gains): it
 # stands unsupported, it does not walk. Cost: 92,160 env steps, 368 s on the shared 2-core
-# machine (load ~14, ~380 env steps/s); eval 164 s there.
+# machine (load ~14, ~380 env steps/s); eval 164 s there (code at e473e68, after issue 12's
+# G1 contact model; before it the same protocol result in 342 s).
 #
 # Why it is built so:
 # - control.kp.loco 300 (the preset's 100, x3): at 100 the G1 at its nominal pose tips forward
