@@ -71,7 +71,14 @@ def test_command_modules_import_nothing_from_the_cli_package() -> None:
     """No import loop: the composition imports the modules, never the other way round."""
     cli_dir = Path(ablate.cli.__file__).parent
     modules = sorted(cli_dir.glob("*_cmds.py"))
-    assert len(modules) == 6
+    composed = {
+        alias.name
+        for node in ast.walk(ast.parse((cli_dir / "__init__.py").read_text()))
+        if isinstance(node, ast.ImportFrom) and node.module == "ablate.cli"
+        for alias in node.names
+    }
+    # every command module is composed, and nothing else is imported from the package
+    assert {p.stem for p in modules} == composed
     for path in modules:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module == "ablate.cli":
