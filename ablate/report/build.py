@@ -84,7 +84,7 @@ def make_report(
     analysis: Analysis | None = None,
     figures: bool = True,
 ) -> dict[str, Any]:
-    """Build and write the report; returns what ``report.json`` holds.
+    """Build and write the report (report.md, report.html, report.json, figures); returns report.json.
 
     ``analysis``: the sweep's pre-registered analysis (default: the first one its journal
     recorded, else the default analysis). ``metrics`` replaces its confirmatory family and
@@ -292,7 +292,11 @@ def make_report(
 
         atomic_write_bytes(out_dir / fname, data)
     atomic_write_json(out_dir / "report.json", report)
-    atomic_write_text(out_dir / "report.md", render_markdown(report))
+    markdown_text = render_markdown(report)
+    from ablate.report.html import render_html
+
+    atomic_write_text(out_dir / "report.html", render_html(report, markdown_text, files))
+    atomic_write_text(out_dir / "report.md", markdown_text)
     report["out_dir"] = str(out_dir)
     return report
 

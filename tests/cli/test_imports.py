@@ -32,6 +32,7 @@ COMMANDS = (
     ("bench", "train"),
     ("bench", "env"),
     ("bench", "launch"),
+    ("export", "csv"),
 )
 
 
