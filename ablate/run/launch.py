@@ -34,7 +34,7 @@ from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
 from ablate.run.progress import LiveView, SweepProgress, one_line, sweep_progress
-from ablate.run.verify import state_of
+from ablate.run.verify import state_of, verify_done
 from ablate.run.worker import RunOutcome
 
 Backend = Literal["local", "ray"]
@@ -368,7 +368,7 @@ def done_without_model(sweep: Any, options: LaunchOptions) -> list[RunDir] | Non
     root = options.records / sweep.name
     for path in sorted(root.glob("*/record.json")) if root.is_dir() else []:
         run = RunDir(path.parent)
-        if (run.read_status() or {}).get("state") != "done":
+        if not verify_done(run).ok:  # reused only when its files prove it done
             continue
         try:
             record = json.loads(path.read_text())

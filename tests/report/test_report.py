@@ -225,6 +225,7 @@ def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
 
     records = _two_metric_sweep(tmp_path, n=5)
     dirs = sorted(p for p in (records / SWEEP).iterdir() if (p / "record.json").exists())
+    done_status = {d: (d / "status.json").read_text() for d in dirs}  # verified done (manifest)
     for d in dirs:  # the journal is written before any run started
         (d / "status.json").write_text('{"state": "planned"}')
     pre = Analysis(baseline="unified", smallest_effect=0.1, noise_sd=0.1)
@@ -232,7 +233,7 @@ def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
         records / SWEEP, pre, dirs, sweep_design(pre, ["unified", "per_branch"], 5), budget=None
     )
     for d in dirs:
-        (d / "status.json").write_text('{"state": "done"}')
+        (d / "status.json").write_text(done_status[d])
     same = make_report(records, SWEEP, analysis=pre, figures=False)
     assert same["preregistration"]["status"] == "equal" and same["confirmatory"]
     assert same["design"]["can_reach_alpha"] and same["comparisons"][0]["established"]
