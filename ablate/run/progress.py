@@ -108,8 +108,12 @@ def run_progress(run: RunDir) -> RunProgress:
     )
 
 
-def one_line(reason: str | None, limit: int = 160) -> str | None:
-    """A reason as one display line (a trainer's reason may carry a tensor dump)."""
+def one_line(reason: str | None, limit: int = 1000) -> str | None:
+    """A reason as one display line (a trainer's reason may carry a tensor dump).
+
+    The limit is generous on purpose: a refusal names a file by its absolute path, and a
+    cut that falls inside the path or just after it drops what is wrong with the file.
+    """
     if reason is None:
         return None
     first = reason.strip().splitlines()[0] if reason.strip() else ""
