@@ -7,6 +7,29 @@ description: only critic.topology swapped (unified vs per_branch), all else held
 base:
   robot:
     name: humanoid
+# Stage 1 (issue 11): a locomotion parent, trained once (and reused by every later launch,
+# of this sweep or another naming the same parent); every run starts from its loco branch,
+# frozen, so the benchmark measures reaching on a robot that stands by itself.
+# `frozen: false` fine-tunes it instead (a sweep varying transfer[0].frozen is that study).
+parent:
+  spec: parents/loco_humanoid.yaml
+  branch: loco
+  frozen: true
+  budgets:
+    smoke:
+      budget.n_envs: 8
+      budget.rollout_steps: 16
+      budget.iterations: 3
+      budget.checkpoint_every: 3
+      ppo.minibatch_size: 64
+      ppo.epochs: 2
+    quick:
+      budget.n_envs: 64
+      budget.rollout_steps: 24
+      budget.iterations: 250
+      budget.checkpoint_every: 50
+      ppo.minibatch_size: 512
+      ppo.epochs: 5
 vary:
   critic.topology: [unified, per_branch]
 seeds: 3
@@ -27,6 +50,8 @@ budgets:
   #   (explained variance stayed ~0 and the unified arm never left L0)
   # - curriculum: Table I's stand+reach levels L0-4 as given, L4 made terminal; the walking
   #   levels drop the pelvis support, which needs far more than 10 min to learn to carry
+  # - evaluation.modes: standing only, since neither these levels nor the provisional
+  #   parent's command any walking (the walking mode is evaluated where training covered it)
   quick:
     budget.n_envs: 64
     budget.rollout_steps: 24
@@ -35,6 +60,7 @@ budgets:
     ppo.minibatch_size: 512
     ppo.epochs: 5
     rewards.scale_by_dt: true
+    evaluation.modes: [standing]
     curriculum.schedule: custom
     curriculum.levels:
       - {min_steps: 20000}

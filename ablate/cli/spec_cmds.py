@@ -63,6 +63,15 @@ def plan(
     typer.echo(f"sweep {p.sweep.name} ({sweep}), budget {p.budget or 'none'}")
     if p.sets:
         typer.echo(f"overrides: {', '.join(p.sets)}")
+    if p.parent is not None:
+        pp = p.parent
+        how = "frozen" if pp.frozen else "fine-tuned"
+        typer.echo(
+            f"parent (stage 1, trained once, then reused): {pp.rel_dir}  hash {pp.config_hash[:8]}  "
+            f"seed {pp.record.config.seed}  {pp.record.config.derived.total_env_steps:,} env steps  "
+            f"from {pp.source}"
+        )
+        typer.echo(f"children (stage 2) start from its {pp.branch} branch, {how}")
     typer.echo(f"varied: {p.varied} = {' | '.join(_value(v) for v in p.values)}")
     typer.echo(f"held constant: {p.held_constant} fields; seeds: {', '.join(map(str, p.seeds))}")
     width = max(len(r.run_id) for r in p.runs)
@@ -72,7 +81,11 @@ def plan(
         typer.echo(
             f"{r.run_id:<{width}}  {_value(r.value):<{vwidth}}  {r.seed:<4}  {r.config_hash[:8]}"
         )
-    typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
+    if p.parent is not None:
+        steps = p.total_env_steps + p.parent.record.config.derived.total_env_steps
+        typer.echo(f"1 parent + {len(p.runs)} runs, {steps:,} env steps in total")
+    else:
+        typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
     if records is not None:
         new = [d for d in dirs if d not in before]
         typer.echo(
@@ -123,6 +136,15 @@ def diff(
                     typer.echo(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
+        shared = [
+            t for t in rec_a.config.transfer if t.parent is not None and t in rec_b.config.transfer
+        ]
+        for t in shared:
+            how = "frozen" if t.frozen else "fine-tuned"
+            typer.echo(
+                f"shared parent: both start from parent {t.parent[:12]}'s {t.branch} branch ({how}), "
+                f"checkpoint sha256 {(t.checkpoint_sha256 or 'unbound')[:12]}"
+            )
         if result.derived:
             typer.echo(
                 f"derived (follows from the config, not counted): {len(result.derived)} fields"

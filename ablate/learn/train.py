@@ -25,7 +25,7 @@ from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.spec.record import read_record
-from ablate.spec.schema import RunConfig
+from ablate.spec.schema import BranchTransfer, RunConfig
 
 STATUS_EVERY = 5  # iterations between status.json updates
 COUNTERS = ("targets", "validated", "position_only", "timeouts", "falls", "diverged", "env_steps")
@@ -71,10 +71,25 @@ def _check_seed(config: RunConfig, record_file: Path) -> int:
     return config.seed
 
 
+def transfer_checkpoint(t: BranchTransfer, run_dir: Path) -> Path:
+    """Where a transfer's checkpoint lies: a stage transfer's is relative to the records dir."""
+    path = Path(t.checkpoint)
+    if t.parent is not None and not path.is_absolute():
+        return Path(run_dir).resolve().parents[1] / path
+    return path
+
+
 def _verify_transfers(config: RunConfig, record_file: Path) -> None:
     """Every parent checkpoint exists and has the sha256 the record pins (before anything is written)."""
     for i, t in enumerate(config.transfer):
-        path = Path(t.checkpoint)
+        path = transfer_checkpoint(t, record_file.parent)
+        if t.checkpoint_sha256 is None:
+            raise UserError(
+                f"is not bound: the parent run {str(t.parent)[:12]} has not trained yet; "
+                "`ablate launch` trains the parent first and then binds it",
+                file=str(record_file),
+                field=f"config.transfer[{i}].checkpoint_sha256",
+            )
         if not path.is_file():
             raise UserError(
                 f"{path} does not exist",
@@ -93,7 +108,7 @@ def _verify_transfers(config: RunConfig, record_file: Path) -> None:
 def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path) -> None:
     """Initialise branches from parent checkpoints (verified by ``_verify_transfers``)."""
     for i, t in enumerate(config.transfer):
-        path = Path(t.checkpoint)
+        path = transfer_checkpoint(t, record_file.parent)
         parent = branch_keys(load_checkpoint(path), t.branch)
         own = branch_keys(algo.policy.state_dict(), t.branch)
         bad = sorted(k for k in own if k not in parent or parent[k].shape != own[k].shape)
@@ -238,7 +253,14 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             env_steps=algo.num_timesteps,
             config_hash=record.config_hash,
         )
-        run.write_status("done", iteration=iterations, iterations=iterations, reason=None)
+        # the final checkpoint's sha256, so a child or a reuse can tell it was not changed since
+        run.write_status(
+            "done",
+            iteration=iterations,
+            iterations=iterations,
+            reason=None,
+            checkpoint_sha256=sha256_file(run.final_checkpoint),
+        )
     except BaseException as exc:
         if isinstance(exc, TrainingFailed | UserError):
             reason = str(exc)

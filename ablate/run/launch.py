@@ -9,12 +9,19 @@ Order of events, each a guarantee:
    run is frozen before any starts;
 3. run each run that is not done, at most ``workers`` at once; a run another launch
    holds is waited for, never run twice; a failed run is left failed unless
-   ``retry_failed``;
+   ``retry_failed``; a run whose config hash is done and verified elsewhere in the
+   records dir is reused, not trained (``ablate.run.reuse``);
 4. summarise: exit 0 when every run is done, 1 otherwise.
+
+A sweep with a parent stage runs in two stages: the parent first (reused when done), then,
+once its final checkpoint exists and verifies, the children's records are written with its
+sha256 bound and the children run. A parent that fails, or whose checkpoint no longer has
+the sha256 its trainer recorded, stops the children with one line naming it.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections import deque
@@ -28,8 +35,16 @@ from filelock import FileLock
 from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
-from ablate.run.progress import LiveView, SweepProgress, one_line, sweep_progress
+from ablate.run.progress import (
+    PARENTS_NOTE,
+    LiveView,
+    SweepProgress,
+    one_line,
+    sweep_progress,
+)
+from ablate.run.reuse import reuse
 from ablate.run.worker import RunOutcome
+from ablate.spec.stage import PARENTS_DIR
 
 Backend = Literal["local", "ray"]
 
@@ -61,6 +76,9 @@ class LaunchOptions:
 
 @dataclass
 class RunSummary:
+    """``result``: done/failed (trained here), reused (a donor's or another sweep's training),
+    already_done, already_failed, blocked (its parent stage did not give a checkpoint)."""
+
     run_id: str
     state: str
     result: str
@@ -79,6 +97,7 @@ class LaunchSummary:
     workers: int
     runs: list[RunSummary] = field(default_factory=list)
     wall_s: float = 0.0
+    blocked_by: str | None = None  # one line: the parent that stopped the children
 
     @property
     def done(self) -> list[RunSummary]:
@@ -107,17 +126,24 @@ class LaunchSummary:
             "failed": len(self.failed),
             "ran": len(self.ran),
             "wall_s": self.wall_s,
+            "blocked_by": self.blocked_by,
             "runs": [vars(r) for r in self.runs],
         }
 
     def text(self) -> str:
-        already = len(self.done) - sum(r.result == "done" for r in self.runs)
+        reused = sum(r.result == "reused" for r in self.runs)
+        already = len(self.done) - sum(r.result in ("done", "reused") for r in self.runs)
         lines = [
             f"sweep {self.sweep}: {len(self.done)}/{len(self.runs)} done "
-            f"({len(self.ran)} ran here, {already} already done or done elsewhere) "
+            f"({len(self.ran)} ran here, {reused} reused, {already} already done or done elsewhere) "
             f"in {self.wall_s:.1f} s on {self.backend} with {self.workers} workers"
         ]
+        if self.blocked_by:
+            n = sum(r.result == "blocked" for r in self.runs)
+            lines.append(f"  blocked: {self.blocked_by}; its {n} children were not started")
         for r in self.failed:
+            if r.result == "blocked":
+                continue
             lines.append(
                 f"  failed {r.run_id}: {r.reason or r.state}  ({self.records / self.sweep / r.run_id / 'traceback.txt'})"
             )
@@ -236,10 +262,22 @@ def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
     raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
 
 
-def prepare(
-    options: LaunchOptions, *, planned: Callable[[int], None] | None = None
-) -> tuple[str, list[RunDir]]:
-    """Plan, refuse, materialise. Returns the sweep name and its run directories, in plan order.
+@dataclass
+class Prepared:
+    """A planned, materialised launch: the parent stage's run dir (if any), then the runs."""
+
+    sweep: str
+    plan: Any  # ablate.spec.sweep.Plan (imported lazily)
+    parent: RunDir | None
+    runs: list[RunDir]
+
+    @property
+    def shown(self) -> list[RunDir]:
+        return ([self.parent] if self.parent else []) + self.runs
+
+
+def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = None) -> Prepared:
+    """Plan, refuse, materialise. The children of a parent not yet trained get their records later.
 
     ``planned(n)`` is told, once the refusals have passed and before anything is written,
     how many runs may need a worker (to start workers, or to join a Ray cluster, early).
@@ -255,7 +293,10 @@ def prepare(
     if planned is not None:
         root = options.records / sweep.name
         settled = {"done"} if options.retry_failed else {"done", "failed"}
-        states = [(RunDir(root / r.run_id).read_status() or {}).get("state") for r in plan.runs]
+        dirs = [RunDir(root / r.run_id) for r in plan.runs]
+        if plan.parent is not None:
+            dirs.append(plan.parent.run_dir(options.records))
+        states = [(d.read_status() or {}).get("state") for d in dirs]
         planned(sum(state not in settled for state in states))
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.
@@ -263,7 +304,44 @@ def prepare(
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with FileLock(sweep_dir / ".materialize.lock"):
         paths = sweep_mod.materialize(plan, options.records)
-    return sweep.name, [RunDir(Path(p)) for p in paths]
+    parent = plan.parent.run_dir(options.records) if plan.parent is not None else None
+    return Prepared(sweep.name, plan, parent, [RunDir(Path(p)) for p in paths])
+
+
+def bind_children(options: LaunchOptions, prepared: Prepared) -> str | None:
+    """After the parent stage: write the children's records with its checkpoint bound.
+
+    Returns None, or the one line that says why the children cannot start.
+    """
+    from ablate.spec import sweep as sweep_mod
+    from ablate.spec.stage import parent_checkpoint
+
+    parent = prepared.plan.parent
+    checkpoint = parent_checkpoint(options.records, parent)
+    if not checkpoint.ready:
+        problem = checkpoint.problem or "did not finish training"
+        where = ""
+        if (prepared.parent is not None) and prepared.parent.traceback.exists():
+            where = f" ({prepared.parent.traceback})"
+        return f"parent {parent.rel_dir} {problem}{where}"
+    with FileLock(options.records / prepared.sweep / ".materialize.lock"):
+        sweep_mod.materialize(prepared.plan, options.records)
+    return None
+
+
+def _note_parent_use(records: Path, sweep: str, parent_id: str, trained_here: bool) -> None:
+    """``<records>/<sweep>/parents.json``: per parent, whether this sweep trained it (else reused)."""
+    from ablate.io import atomic_write_json
+
+    path = records / sweep / PARENTS_NOTE
+    with FileLock(records / sweep / ".materialize.lock"):
+        try:
+            note = json.loads(path.read_text())
+        except (OSError, ValueError):
+            note = {}
+        if parent_id not in note:
+            note[parent_id] = {"trained_by_this_sweep": trained_here}
+            atomic_write_json(path, note)
 
 
 def launch(options: LaunchOptions) -> LaunchSummary:
@@ -288,33 +366,83 @@ def launch(options: LaunchOptions) -> LaunchSummary:
         # Join the cluster before writing records: a wrong --address writes nothing.
         warm = lazy.open_if
     try:
-        sweep_name, runs = prepare(options, planned=warm)
+        prepared = prepare(options, planned=warm)
     except BaseException:
         pool.shutdown()
         raise
-    summary = LaunchSummary(sweep_name, options.records, options.backend, workers)
+    summary = LaunchSummary(prepared.sweep, options.records, options.backend, workers)
+    outcomes: dict[str, RunOutcome] = {}
+    reused: set[str] = set()
+    parent_reused = False
     try:
         with LiveView(quiet=options.quiet) as view:
-            outcomes = schedule(
-                pool, runs, sweep_name, workers, view, retry_failed=options.retry_failed
-            )
+
+            def run_stage(runs: list[RunDir]) -> None:
+                for run in runs:
+                    if reuse(options.records, run) is not None:
+                        reused.add(run.path.name)
+                outcomes.update(
+                    schedule(
+                        pool,
+                        runs,
+                        prepared.sweep,
+                        workers,
+                        view,
+                        retry_failed=options.retry_failed,
+                        shown=prepared.shown,
+                    )
+                )
+
+            if prepared.parent is not None:
+                run_stage([prepared.parent])
+                name = prepared.parent.path.name
+                trained_here = outcomes.get(name) is not None and outcomes[name].result == "done"
+                summary.blocked_by = bind_children(options, prepared)
+                if summary.blocked_by is None:
+                    _note_parent_use(options.records, prepared.sweep, name, trained_here)
+                    parent_reused = _parent_reused(options.records, prepared.sweep, name)
+            if summary.blocked_by is None:
+                run_stage(prepared.runs)
+            else:
+                view.update(sweep_progress(prepared.sweep, prepared.shown, workers=workers))
     finally:
         pool.shutdown()
     summary.wall_s = time.monotonic() - started
-    for run in runs:
+    for run in prepared.shown:
         status = run.read_status() or {}
-        outcome = outcomes.get(run.path.name)
+        name = run.path.name
+        outcome = outcomes.get(name)
+        is_parent = prepared.parent is not None and run.path == prepared.parent.path
+        if name in reused or (is_parent and parent_reused and outcome is None):
+            result = "reused"
+        elif outcome is not None:
+            result = outcome.result
+        elif summary.blocked_by is not None and not is_parent:
+            result = "blocked"
+        else:
+            result = "already_done"
+        reason = one_line(status.get("reason")) if status.get("state") != "done" else None
+        if result == "blocked":
+            reason = summary.blocked_by
         summary.runs.append(
             RunSummary(
-                run_id=run.path.name,
+                run_id=f"{PARENTS_DIR}/{name}" if is_parent else name,
                 state=status.get("state", "planned"),
-                result=outcome.result if outcome else "already_done",
-                reason=one_line(status.get("reason")) if status.get("state") != "done" else None,
+                result=result,
+                reason=reason,
                 train_seconds=outcome.train_seconds if outcome else None,
                 worker_seconds=outcome.worker_seconds if outcome else None,
             )
         )
     return summary
+
+
+def _parent_reused(records: Path, sweep: str, parent_id: str) -> bool:
+    try:
+        note = json.loads((records / sweep / PARENTS_NOTE).read_text())
+        return not note[parent_id]["trained_by_this_sweep"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
 
 
 def schedule(
@@ -328,9 +456,11 @@ def schedule(
     refresh_s: float = 1.0,
     tick_s: float = 0.05,
     wait_check_s: float = 0.5,
+    shown: list[RunDir] | None = None,
 ) -> dict[str, RunOutcome]:
     """Feed ``pool`` until every run has an outcome. Runs another process holds are waited for.
 
+    ``shown``: the rows of the view (default ``runs``; a stage shows the whole sweep).
     Every ``tick_s`` the pool is polled (a finished run's slot is refilled within a tick);
     the view is redrawn every ``refresh_s``; runs held elsewhere are re-probed every
     ``wait_check_s``.
@@ -378,16 +508,16 @@ def schedule(
             pending.extend(freed)
             last_wait_check = now
         if now - last_refresh >= refresh_s:
-            view.update(sweep_progress(sweep_name, runs, workers=workers))
+            view.update(sweep_progress(sweep_name, shown or runs, workers=workers))
             last_refresh = now
         time.sleep(tick_s)
-    view.update(sweep_progress(sweep_name, runs, workers=workers))
+    view.update(sweep_progress(sweep_name, shown or runs, workers=workers))
     return outcomes
 
 
 def status_of(sweep: Path | str, records: Path) -> SweepProgress:
     """The progress of a sweep from disk; ``sweep`` is a sweep file or a sweep name."""
-    from ablate.run.progress import runs_in
+    from ablate.run.progress import parents_of, runs_in
 
     name = str(sweep)
     path = Path(sweep)
@@ -396,6 +526,7 @@ def status_of(sweep: Path | str, records: Path) -> SweepProgress:
 
         name = sweep_mod.load_sweep(path).name
     runs = runs_in(records, name)
+    runs = parents_of(records, runs) + runs
     if not runs:
         raise UserError(
             f"no runs of sweep {name!r} under {records}; launch it (or plan it with --records) first"

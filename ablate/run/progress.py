@@ -10,12 +10,16 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
 from ablate.io import RunDir
-from ablate.run.journal import DisplayState, display_state
+from ablate.run.journal import display_state
+
+#: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
+PARENTS_NOTE = "parents.json"
+PARENTS_DIR = "_parents"  # = ablate.spec.stage.PARENTS_DIR (not imported: no pydantic here)
 
 
 @dataclass(frozen=True)
@@ -23,7 +27,9 @@ class RunProgress:
     """One run as a reader sees it. ``env_steps`` counts those done, of ``env_steps_total``."""
 
     run_id: str
-    state: DisplayState
+    state: (
+        str  # journal.DisplayState, or reused / waiting (for its parent) / blocked (parent failed)
+    )
     iteration: int
     iterations: int | None
     fps: float | None
@@ -53,7 +59,17 @@ class SweepProgress:
         return sum(r.state == state for r in self.runs)
 
     def to_json(self) -> dict[str, Any]:
-        counts = {s: self.count(s) for s in ("planned", "running", "interrupted", "done", "failed")}
+        states = (
+            "planned",
+            "waiting",
+            "running",
+            "interrupted",
+            "done",
+            "reused",
+            "failed",
+            "blocked",
+        )
+        counts = {s: self.count(s) for s in states}
         return {
             "sweep": self.sweep,
             "total": self.total,
@@ -82,9 +98,13 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
     return _TOTALS_CACHE[run.path]
 
 
-def run_progress(run: RunDir) -> RunProgress:
+def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
     status = run.read_status() or {}
-    state = display_state(run)
+    state: str = display_state(run)
+    if state == "done" and (status.get("reused_from") or reused_parent):
+        state = "reused"
+    elif state == "planned" and status.get("parent") and not run.record.exists():
+        state = "waiting"
     iterations, total = _totals(run)
     iterations = status.get("iterations") or iterations
     iteration = int(status.get("iteration") or 0)
@@ -93,8 +113,13 @@ def run_progress(run: RunDir) -> RunProgress:
     steps = 0
     if total is not None and iterations:
         steps = total if state == "done" else int(total * min(iteration, iterations) / iterations)
+    if state in ("done", "reused") and iterations is not None:
+        iteration = iterations
+    label = run.path.name
+    if run.path.parent.name == PARENTS_DIR:
+        label = f"{PARENTS_DIR}/{label}"
     return RunProgress(
-        run_id=run.path.name,
+        run_id=label,
         state=state,
         iteration=iteration,
         iterations=iterations,
@@ -116,12 +141,36 @@ def one_line(reason: str | None, limit: int = 160) -> str | None:
 
 
 def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None) -> SweepProgress:
-    views = tuple(run_progress(r) for r in runs)
-    return SweepProgress(sweep, views, _eta(views, workers))
+    """Rows in ``runs`` order. A parent's row says ``reused`` where this sweep did not train it;
+    a waiting child's says ``blocked`` once its parent has failed."""
+    note = _parents_note(runs, sweep)
+    views = []
+    for r in runs:
+        is_parent = r.path.parent.name == PARENTS_DIR
+        reused = is_parent and note.get(r.path.name, {}).get("trained_by_this_sweep") is False
+        views.append(run_progress(r, reused_parent=reused))
+    parent_failed = any(
+        v.state == "failed" for v in views if v.run_id.startswith(PARENTS_DIR + "/")
+    )
+    if parent_failed:
+        views = [replace(v, state="blocked") if v.state == "waiting" else v for v in views]
+    rows = tuple(views)
+    return SweepProgress(sweep, rows, _eta(rows, workers))
+
+
+def _parents_note(runs: list[RunDir], sweep: str) -> dict[str, Any]:
+    for r in runs:
+        if r.path.parent.name == sweep:
+            try:
+                note = json.loads((r.path.parent / PARENTS_NOTE).read_text())
+                return note if isinstance(note, dict) else {}
+            except (OSError, ValueError):
+                return {}
+    return {}
 
 
 def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
-    todo = [v for v in views if v.state in ("planned", "running", "interrupted")]
+    todo = [v for v in views if v.state in ("planned", "waiting", "running", "interrupted")]
     if not todo:
         return 0.0
     running = [v for v in views if v.state == "running" and v.fps]
@@ -135,11 +184,26 @@ def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
 
 
 def runs_in(records: Path, sweep: str) -> list[RunDir]:
-    """Every run directory of ``sweep`` on disk, in run-id order."""
+    """Every run directory of ``sweep`` on disk, in run-id order (children waiting for their
+    parent have a status.json and no record yet)."""
     root = records / sweep
     if not root.is_dir():
         return []
-    return [RunDir(p) for p in sorted(root.iterdir()) if (p / "record.json").exists()]
+    return [
+        RunDir(p)
+        for p in sorted(root.iterdir())
+        if (p / "record.json").exists() or (p / "status.json").exists()
+    ]
+
+
+def parents_of(records: Path, runs: list[RunDir]) -> list[RunDir]:
+    """The parent stages the runs name (``status.json`` ``parent``), each once, in order."""
+    seen: list[str] = []
+    for r in runs:
+        parent = (r.read_status() or {}).get("parent")
+        if isinstance(parent, str) and parent not in seen:
+            seen.append(parent)
+    return [RunDir(records / p) for p in seen if (records / p / "status.json").exists()]
 
 
 # --------------------------------------------------------------------------- rendering
@@ -160,6 +224,9 @@ _STYLE = {
     "running": "cyan",
     "interrupted": "yellow",
     "planned": "dim",
+    "reused": "green",
+    "waiting": "dim",
+    "blocked": "red",
 }
 
 
@@ -193,11 +260,12 @@ def render_table(progress: SweepProgress) -> Any:
 
 
 def summary_line(progress: SweepProgress) -> str:
-    parts = [f"{progress.count('done')}/{progress.total} done"]
-    for state in ("running", "failed", "interrupted"):
+    done = progress.count("done") + progress.count("reused")
+    parts = [f"{done}/{progress.total} done"]
+    for state in ("reused", "running", "failed", "interrupted", "blocked"):
         if progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
-    if any(progress.count(s) for s in ("planned", "running", "interrupted")):
+    if any(progress.count(s) for s in ("planned", "waiting", "running", "interrupted")):
         parts.append(f"ETA {_fmt_duration(progress.eta_s)}")
     return ", ".join(parts)
 

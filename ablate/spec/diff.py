@@ -18,7 +18,13 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.spec.loading import load_spec, load_yaml, with_file
 from ablate.spec.paths import ABSENT, flatten_aligned, parse_path
-from ablate.spec.record import LOCATION_FIELDS, RunRecord, canonical_json, make_record, read_record
+from ablate.spec.record import (
+    RunRecord,
+    canonical_json,
+    make_record,
+    read_record,
+    without_locations,
+)
 from ablate.spec.resolve import resolve
 
 # provenance fields that say what ran; created_utc, host and platform say when and where.
@@ -69,10 +75,8 @@ class DiffResult:
 
 def compared_view(record: RunRecord) -> dict[str, Any]:
     """The part of a record that diff compares, as plain JSON data."""
-    config = record.config.model_dump(mode="json")
-    for path in LOCATION_FIELDS:
-        section, _, key = path.partition(".")
-        config.get(section, {}).pop(key, None)
+    # a parent checkpoint's sha256 is compared: two children of different parent bytes differ
+    config = without_locations(record.config.model_dump(mode="json"))
     prov = record.provenance.model_dump(mode="json")
     config["provenance"] = {k: prov[k] for k in PROVENANCE_COMPARED}
     return config

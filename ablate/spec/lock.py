@@ -20,7 +20,7 @@ from ablate.io import atomic_write_text
 from ablate.spec.diff import Difference, compare_data
 from ablate.spec.loading import read_json_file
 from ablate.spec.paths import ABSENT
-from ablate.spec.record import LOCATION_FIELDS, canonical_json, config_hash, read_record
+from ablate.spec.record import canonical_json, config_hash, hashed_view, read_record
 from ablate.spec.sweep import NO_BUDGET, Plan, load_sweep, plan_sweep
 
 LOCK_VERSION = 1
@@ -33,7 +33,16 @@ def lock_path_for(sweep_path: Path) -> Path:
 
 
 def _plan_entry(plan: Plan) -> dict[str, Any]:
-    return {
+    entry: dict[str, Any] = {}
+    if (
+        plan.parent is not None
+    ):  # a parent stage is locked like a run (its sha256 is not: docs/record.md)
+        entry["parent"] = {
+            "run_id": plan.parent.run_id,
+            "config_hash": plan.parent.config_hash,
+            "config": plan.parent.record.config.model_dump(mode="json"),
+        }
+    return entry | {
         "budget": plan.budget,
         "runs": [
             {
@@ -122,6 +131,14 @@ def _read_lock(lock: Path) -> dict[str, Any]:
             f"is not an ablate lock (version {LOCK_VERSION}); relock it", file=str(lock)
         )
     for pi, plan in enumerate(doc["plans"]):
+        parent = plan.get("parent")
+        if parent is not None and config_hash(parent["config"]) != parent["config_hash"]:
+            raise UserError(
+                "config does not match its config_hash: the lock was edited by hand; "
+                "relock with `ablate lock`",
+                file=str(lock),
+                field=f"plans[{pi}].parent",
+            )
         for ri, run in enumerate(plan["runs"]):
             if config_hash(run["config"]) != run["config_hash"]:
                 raise UserError(
@@ -134,14 +151,14 @@ def _read_lock(lock: Path) -> dict[str, Any]:
 
 
 def _strip_location(config: dict[str, Any]) -> dict[str, Any]:
-    config = json.loads(json.dumps(config))
-    for path in LOCATION_FIELDS:
-        section, _, key = path.partition(".")
-        config.get(section, {}).pop(key, None)
-    return config
+    # what the hash covers: no locations, no sha256 of a stage's checkpoint (bound at launch)
+    return hashed_view(config)
 
 
-def _run_key(budget: str | None, value: Any, seed: int) -> str:
+PARENT_KEY = "(parent stage)"
+
+
+def _run_key(budget: str | None, value: Any, seed: int | None) -> str:
     return canonical_json([budget, value, seed])
 
 
@@ -173,6 +190,12 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
         name, plans = _current_plans(sweep_path)
         current: dict[str, tuple[str, dict[str, Any], str | None]] = {}
         for plan in plans:
+            if plan.parent is not None:
+                current[_run_key(plan.budget, PARENT_KEY, None)] = (
+                    plan.parent.run_id,
+                    plan.parent.record.config.model_dump(mode="json"),
+                    plan.budget,
+                )
             for r in plan.runs:
                 current[_run_key(plan.budget, r.value, r.seed)] = (
                     r.run_id,
@@ -181,6 +204,10 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
                 )
         locked: dict[str, tuple[str, dict[str, Any], str | None]] = {}
         for plan_doc in doc["plans"]:
+            if "parent" in plan_doc:
+                p = plan_doc["parent"]
+                key = _run_key(plan_doc["budget"], PARENT_KEY, None)
+                locked[key] = (p["run_id"], p["config"], plan_doc["budget"])
             for r in plan_doc["runs"]:
                 locked[_run_key(plan_doc["budget"], r["value"], r["seed"])] = (
                     r["run_id"],

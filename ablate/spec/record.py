@@ -17,6 +17,7 @@ import functools
 import hashlib
 import json
 import platform
+import re
 import socket
 import subprocess
 from datetime import UTC, datetime
@@ -46,10 +47,49 @@ __all__ = [
     "read_record",
     "load_spec",
     "LOCATION_FIELDS",
+    "is_location",
+    "without_locations",
+    "hashed_view",
 ]
 
 # Fields that say where something lies on this machine, not what it is (its sha256 is hashed).
+# Besides these, every ``transfer[i].checkpoint`` is a location (see ``is_location``).
 LOCATION_FIELDS: tuple[str, ...] = ("robot.mjcf",)
+_TRANSFER_CHECKPOINT = re.compile(r"^transfer\[\d+\]\.checkpoint$")
+
+
+def is_location(path: str) -> bool:
+    """Whether the config path ``path`` says where a file lies (left out of hash, lock and diff)."""
+    return path in LOCATION_FIELDS or bool(_TRANSFER_CHECKPOINT.match(path))
+
+
+def without_locations(config: dict[str, Any]) -> dict[str, Any]:
+    """A copy of the config dict without its location fields (what ``ablate diff`` compares)."""
+    view = copy.deepcopy(config)
+    for path in LOCATION_FIELDS:
+        section, _, key = path.partition(".")
+        if isinstance(view.get(section), dict):
+            view[section].pop(key, None)
+    for t in view.get("transfer") or []:
+        if isinstance(t, dict):
+            t.pop("checkpoint", None)
+    return view
+
+
+def hashed_view(config: dict[str, Any]) -> dict[str, Any]:
+    """What the config hash (and a lock) covers: no locations, and no sha256 a stage binds at launch.
+
+    A stage transfer is identified by its parent's config hash, which is known at plan time
+    and the same on every machine; the parent checkpoint's sha256 is known only after the
+    parent has trained, and only per machine, so the record holds it (and training verifies
+    it) outside the hash.
+    """
+    view = without_locations(config)
+    for t in view.get("transfer") or []:
+        if isinstance(t, dict) and t.get("parent") is not None:
+            t.pop("checkpoint_sha256", None)
+    return view
+
 
 VERSIONED_PACKAGES: tuple[str, ...] = (
     "ablate",
@@ -117,19 +157,10 @@ def canonical_json(obj: Any) -> str:
     )
 
 
-def _hashed_view(config: dict[str, Any]) -> dict[str, Any]:
-    view = copy.deepcopy(config)
-    for path in LOCATION_FIELDS:
-        section, _, key = path.partition(".")
-        if isinstance(view.get(section), dict):
-            view[section].pop(key, None)
-    return view
-
-
 def config_hash(config: RunConfig | dict[str, Any]) -> str:
-    """sha256 hex of the canonical JSON of ``config`` (location fields excluded)."""
+    """sha256 hex of the canonical JSON of ``config``'s :func:`hashed_view`."""
     data = config.model_dump(mode="json") if isinstance(config, BaseModel) else config
-    return hashlib.sha256(canonical_json(_hashed_view(data)).encode("utf-8")).hexdigest()
+    return hashlib.sha256(canonical_json(hashed_view(data)).encode("utf-8")).hexdigest()
 
 
 def _repo_root() -> Path:

@@ -295,6 +295,10 @@ def _check_terms(spec: RunSpec) -> None:
 def _resolve_transfer(spec: RunSpec, base_dir: Path | None) -> tuple[BranchTransfer, ...]:
     out = []
     for i, t in enumerate(spec.transfer):
+        if t.parent is not None:
+            # a stage transfer: the parent may not have trained yet; launch binds the sha256
+            out.append(t)
+            continue
         path = _locate(t.checkpoint, base_dir)
         try:
             digest = hashlib.sha256(path.read_bytes()).hexdigest()

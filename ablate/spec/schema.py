@@ -337,11 +337,27 @@ class BudgetSpec(Frozen):
 
 
 class BranchTransfer(Frozen):
-    """Initialise one branch from a parent run's checkpoint (the paper's S7)."""
+    """Initialise one branch from a parent run's checkpoint (the paper's S7).
+
+    Two kinds. A *file* transfer names a checkpoint file; its sha256 is its identity
+    (resolved, hashed). A *stage* transfer (a sweep's ``parent:``) names the parent run by
+    its config hash (``parent``, hashed); its checkpoint lies in the records dir and its
+    sha256 is bound at launch, once the parent has trained (a trained checkpoint's bytes
+    are reproducible per machine only, so the sha256 is recorded and verified, not hashed).
+    The checkpoint path is a location in both: never hashed (docs/record.md).
+    """
 
     branch: BranchName
-    checkpoint: str = Field(description="path to the parent's safetensors checkpoint")
-    checkpoint_sha256: str | None = Field(None, description="resolved: sha256 of the checkpoint's bytes")
+    checkpoint: str = Field(
+        description="the parent's safetensors checkpoint; a stage transfer's is relative to the records dir"
+    )
+    checkpoint_sha256: str | None = Field(
+        None,
+        description="sha256 of the checkpoint's bytes: resolved (file), bound at launch (stage)",
+    )
+    parent: str | None = Field(
+        None, description="stage transfer: config hash of the parent run that trains the checkpoint"
+    )
     frozen: bool = True
 
 

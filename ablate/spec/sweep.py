@@ -43,11 +43,11 @@ from ablate.spec.loading import (
 )
 from ablate.spec.paths import flatten, parse_path, set_path
 from ablate.spec.record import (
-    LOCATION_FIELDS,
     Provenance,
     RunInfo,
     RunRecord,
     Varied,
+    is_location,
     make_record,
     provenance,
     read_record,
@@ -55,6 +55,15 @@ from ablate.spec.record import (
 )
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import Frozen, RunSpec
+from ablate.spec.stage import (
+    ParentStage,
+    PlannedParent,
+    check_compatible,
+    load_parent,
+    placeholder_transfer,
+    plan_parent,
+    with_stage,
+)
 
 # ``--budget none``: no budget overrides, even where the sweep names a default budget.
 NO_BUDGET = "none"
@@ -84,6 +93,10 @@ class SweepFile(Frozen):
         default_factory=dict, description="name -> {dotted.path: value}"
     )
     default_budget: str | None = None
+    parent: dict[str, Any] | None = Field(
+        None,
+        description="a parent stage (ablate/spec/stage.py): spec, base or run; budgets; branch; frozen",
+    )
 
 
 @dataclass(frozen=True)
@@ -99,6 +112,7 @@ class Sweep:
     budgets: dict[str, dict[str, Any]]
     default_budget: str | None
     description: str | None = None
+    parent: ParentStage | None = None
 
     @property
     def file(self) -> str:
@@ -133,6 +147,7 @@ class Plan:
     held_constant: int  # config fields equal in every run (derived, seed, location excluded)
     total_env_steps: int = 0
     differing: dict[str, list[str]] = field(default_factory=dict)
+    parent: PlannedParent | None = None
 
     def summary(self) -> dict[str, Any]:
         """The JSON form printed by ``ablate plan --json``."""
@@ -146,6 +161,7 @@ class Plan:
             "sets": list(self.sets),
             "held_constant": self.held_constant,
             "total_env_steps": self.total_env_steps,
+            "parent": self.parent.summary() if self.parent else None,
             "runs": [
                 {
                     "run_id": r.run_id,
@@ -252,6 +268,14 @@ def load_sweep(path: Path) -> Sweep:
         base = _validated(_deep_merge(extended, sf.base), file=file, field_prefix="base")
     else:
         base = _validated(sf.base, file=file, field_prefix="base")
+    stage = None
+    checked = base  # what vary and budgets are checked against: the base as each child sees it
+    if sf.parent is not None:
+        stage = load_parent(sf.parent, sweep_path=path, sweep_budgets=sf.budgets)
+        try:
+            checked = with_stage(base, placeholder_transfer(stage))
+        except UserError as err:
+            raise with_file(err, file) from None
 
     if len(sf.vary) != 1:
         got = ", ".join(sf.vary) if sf.vary else "none"
@@ -271,7 +295,7 @@ def load_sweep(path: Path) -> Sweep:
     seen: dict[str, int] = {}
     for i, value in enumerate(values):
         applied = _override(
-            base, varied, value, file=file, field_prefix="", label=f"vary.{varied}[{i}]"
+            checked, varied, value, file=file, field_prefix="", label=f"vary.{varied}[{i}]"
         )
         key = _canonical(_leaf(applied, varied))
         if key in seen:
@@ -304,7 +328,7 @@ def load_sweep(path: Path) -> Sweep:
                 file=file,
                 field=f"budgets.{name}",
             )
-        data = base
+        data = checked
         for p, v in overrides.items():
             _check_path_syntax(p, file=file, field=f"budgets.{name}.{p}")
             if p == varied or p.startswith(varied + ".") or p.startswith(varied + "["):
@@ -331,6 +355,7 @@ def load_sweep(path: Path) -> Sweep:
         budgets={k: dict(v) for k, v in sf.budgets.items()},
         default_budget=sf.default_budget,
         description=sf.description,
+        parent=stage,
     )
 
 
@@ -453,6 +478,14 @@ def plan_sweep(
         data = _override(data, p, v, file="--set", field_prefix="")
 
     prov = prov or provenance()
+    parent = None
+    if sweep.parent is not None:
+        # the parent before the children: their stage transfer names its config hash
+        parent = plan_parent(sweep.parent, budget=budget_name, prov=prov)
+        try:
+            data = with_stage(data, parent.transfer())
+        except UserError as err:
+            raise with_file(err, file) from None
     runs: list[PlannedRun] = []
     specs: dict[tuple[int, int], dict[str, Any]] = {}
     for vi, value in enumerate(sweep.values):
@@ -467,6 +500,8 @@ def plan_sweep(
                 config = resolve(spec, base_dir=sweep.base_dir)
             except UserError as err:
                 raise with_file(err, file) from None
+            if parent is not None and not runs:
+                check_compatible(parent, config, file=file)
             rec = make_record(config, prov=prov)
             value_json = _leaf(specs[(vi, seed)], sweep.varied)
             run_id = run_id_for(sweep.name, value_json, seed, rec.config_hash)
@@ -496,6 +531,7 @@ def plan_sweep(
         held_constant=held,
         total_env_steps=sum(r.record.config.derived.total_env_steps for r in runs),
         differing=differing,
+        parent=parent,
     )
 
 
@@ -532,7 +568,7 @@ def _assert_single_variable(
         for p in differ:
             # derived, or filled by resolution where the spec said None (or had no such leaf)
             filled = p.startswith("derived.") or any(f.get(p) is None for f in flat_specs)
-            if not (_under(p, sweep.varied) or filled or p in LOCATION_FIELDS):
+            if not (_under(p, sweep.varied) or filled or is_location(p)):
                 raise RuntimeError(f"planning bug: resolved runs of seed {seed} differ in {p}")
         out[str(seed)] = differ
     return out
@@ -543,7 +579,7 @@ def _held_constant(varied: str, runs: list[PlannedRun]) -> int:
     paths = set().union(*configs)
     held = 0
     for p in paths:
-        if p.startswith("derived.") or p == "seed" or _under(p, varied) or p in LOCATION_FIELDS:
+        if p.startswith("derived.") or p == "seed" or _under(p, varied) or is_location(p):
             continue
         if len({_canonical(c.get(p)) for c in configs}) == 1:
             held += 1
@@ -559,33 +595,73 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
     Idempotent: a run whose record already exists (and verifies) is left untouched, so a
     second call changes no byte, and a run already running or done is never touched.
     Returns the run directories, in plan order.
+
+    With a parent stage, its record goes to ``<records>/_parents/<id>/``; a child's record
+    is written once the parent's final checkpoint exists and verifies (its sha256 is then
+    bound into the child's stage transfer); until then the child's run dir holds only its
+    status.json (``planned``, ``parent: _parents/<id>``), and a later call writes the record.
     """
+    from ablate.spec.stage import bind_parent_checkpoint, parent_checkpoint, stage_transfer_of
+
+    records_dir = Path(records_dir)
     dirs: list[Path] = []
-    pending: list[tuple[RunDir, PlannedRun]] = []
+    pending: list[tuple[RunDir, RunRecord | None, int, str | None]] = []
+    sha256: str | None = None
+    if plan.parent is not None:
+        prd = plan.parent.run_dir(records_dir)
+        if _check_existing(prd, plan.parent.config_hash):
+            pending.append(
+                (prd, plan.parent.record, plan.parent.record.config.budget.iterations, None)
+            )
+        sha256 = parent_checkpoint(records_dir, plan.parent).sha256
     for run in plan.runs:
-        rd = RunDir(Path(records_dir) / plan.sweep.name / run.run_id)
+        rd = RunDir(records_dir / plan.sweep.name / run.run_id)
         dirs.append(rd.path)
-        if rd.record.exists():
+        record: RunRecord | None = run.record
+        parent_dir = None
+        if plan.parent is not None:
+            parent_dir = plan.parent.rel_dir
+            record = (
+                None if sha256 is None else bind_parent_checkpoint(run.record, plan.parent, sha256)
+            )
+        if rd.record.exists() and plan.parent is not None and sha256 is not None:
             existing = read_record(rd.path)
-            if existing.config_hash != run.config_hash:
+            pinned = stage_transfer_of(existing.config)
+            if pinned is not None and pinned.checkpoint_sha256 not in (None, sha256):
                 raise UserError(
-                    f"holds a record of another config (hash {existing.config_hash[:12]}, planned "
-                    f"{run.config_hash[:12]}); refusing to overwrite it",
+                    f"pins the parent checkpoint sha256 {pinned.checkpoint_sha256[:12]}, but "
+                    f"{parent_dir} now holds {sha256[:12]} (the parent was trained again, "
+                    "elsewhere?); remove this run dir to plan it from the parent as it is",
                     file=str(rd.record),
                 )
+        if not _check_existing(rd, run.config_hash):
             continue
-        status = rd.read_status()
-        if status is not None and status.get("state") != "planned":
-            continue
-        pending.append((rd, run))
+        pending.append((rd, record, run.record.config.budget.iterations, parent_dir))
     # Checked everything first: a refusal above leaves nothing half-materialised.
-    for rd, run in pending:
-        write_record(rd.path, run.record)
+    for rd, record, iterations, parent_dir in pending:
+        if record is not None:
+            write_record(rd.path, record)
         if rd.read_status() is None:
-            rd.write_status(
-                "planned", iteration=0, iterations=run.record.config.budget.iterations, reason=None
-            )
+            extra = {} if parent_dir is None else {"parent": parent_dir}
+            rd.write_status("planned", iteration=0, iterations=iterations, reason=None, **extra)
     return dirs
+
+
+def _check_existing(rd: RunDir, config_hash: str) -> bool:
+    """Whether ``rd`` still needs its record: refuses a record of another config there."""
+    if rd.record.exists():
+        existing = read_record(rd.path)
+        if existing.config_hash != config_hash:
+            raise UserError(
+                f"holds a record of another config (hash {existing.config_hash[:12]}, planned "
+                f"{config_hash[:12]}); refusing to overwrite it",
+                file=str(rd.record),
+            )
+        return False
+    status = rd.read_status()
+    # a run that started elsewhere without its record here is left alone; a waiting child
+    # (planned, no record yet) gets its record once its parent has trained
+    return status is None or status.get("state") == "planned"
 
 
 __all__ = [

@@ -18,10 +18,17 @@ def _single_thread() -> None:
 
 
 def smoke_runs(tmp: Path, *sets: str, seed: int = 1) -> dict[str, Path]:
-    """Materialise the smoke budget's runs for one seed; topology -> run dir."""
+    """Materialise the smoke budget's runs for one seed; topology -> run dir.
+
+    Without the sweep's parent stage: these tests train single runs from scratch
+    (tests/run/test_stages.py trains the stages).
+    """
+    import dataclasses
+
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
-    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke", sets=list(sets))
+    sweep = dataclasses.replace(load_sweep(SWEEP), parent=None)
+    plan = plan_sweep(sweep, seeds=1, budget="smoke", sets=list(sets))
     plan_seeded = [r for r in plan.runs if r.seed == 1]
     assert plan_seeded
     dirs = materialize(plan, tmp)

@@ -41,6 +41,8 @@ def smoke_sweep(tmp_path_factory):
     plan = plan_sweep(
         load_sweep(SWEEP_FILE), budget="smoke", sets=["evaluation.steps_per_mode=100"]
     )
+    materialize(plan, records)
+    train_run(plan.parent.run_dir(records).path)  # stage 1; then the children's records bind it
     dirs = materialize(plan, records)
     for d in dirs:
         train_run(d)

@@ -1,8 +1,8 @@
 """Helpers for the launch tests: the real CLI in real processes, on the smoke budget.
 
 Every launch here trains for real (``ablate.learn.train.train_run``), on
-``sweeps/critic_only.yaml --budget smoke --seeds 1``: two runs (unified, per_branch)
-of a few seconds each. ``--allow-dirty`` because a developer's tree is dirty; the
+``sweeps/critic_only.yaml --budget smoke --seeds 1``: its parent stage, then two runs
+(unified, per_branch), of a few seconds each. ``--allow-dirty`` because a developer's tree is dirty; the
 dirty-tree refusal has its own test on a throwaway git checkout.
 """
 
@@ -23,7 +23,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SWEEP = REPO / "sweeps" / "critic_only.yaml"
-SMOKE = ["--budget", "smoke", "--seeds", "1"]
+SMOKE = ["--budget", "smoke", "--seeds", "1"]  # the parent stage and 2 runs
 
 
 def ablate(

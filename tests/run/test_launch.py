@@ -37,12 +37,13 @@ def test_relaunch_runs_nothing_and_touches_no_file(reference, tmp_path: Path) ->
     # Not a terminal: plain log lines, one per state change, and the summary.
     for run_id in runs:
         assert f"ablate: {run_id} done" in first.stdout
-    assert "2/2 done (2 ran here" in first.stdout
+    # the sweep's parent stage and its two runs
+    assert "3/3 done (3 ran here" in first.stdout
     before = {k: snapshot(v) for k, v in runs.items()}
     again = launch_smoke(records, "--json")
     assert again.returncode == 0, again.stderr
     summary = launch_json(again)
-    assert (summary["total"], summary["done"], summary["ran"]) == (2, 2, 0)
+    assert (summary["total"], summary["done"], summary["ran"]) == (3, 3, 0)
     assert {r["result"] for r in summary["runs"]} == {"already_done"}
     assert {k: snapshot(v) for k, v in runs.items()} == before
 
@@ -53,9 +54,9 @@ def test_status_prints_the_table_from_disk(reference) -> None:
     assert table.returncode == 0, table.stderr
     for run_id in run_dirs(records):
         assert run_id in table.stdout
-    assert "2/2 done" in table.stdout
+    assert "3/3 done" in table.stdout
     as_json = launch_json(ablate("status", "critic_only", "--records", records, "--json"))
-    assert (as_json["total"], as_json["done"], as_json["failed"]) == (2, 2, 0)
+    assert (as_json["total"], as_json["done"], as_json["failed"]) == (3, 3, 0)
     assert all(r["iteration"] == r["iterations"] == 3 for r in as_json["runs"])
     missing = ablate("status", SWEEP, "--records", records / "nowhere")
     assert missing.returncode == 2 and missing.stderr.startswith("ablate: error: no runs of sweep")
@@ -84,7 +85,7 @@ def test_resume_after_sigkill_of_the_launcher(reference, tmp_path: Path) -> None
     # The worker died with its launcher (no orphan trains on), leaving the run interrupted.
     wait_for(lambda: not lock_is_held(RunDir(second)), "the worker to die", timeout=10)
     shown = launch_json(ablate("status", SWEEP, "--records", records, "--json"))
-    assert {r["run_id"]: r["state"] for r in shown["runs"]} == {
+    assert {r["run_id"]: r["state"] for r in shown["runs"] if r["run_id"] in run_dirs(records)} == {
         first.name: "done",
         second.name: "interrupted",
     }
@@ -93,10 +94,10 @@ def test_resume_after_sigkill_of_the_launcher(reference, tmp_path: Path) -> None
     resumed = launch_smoke(records, "--workers", "1", "--json")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     summary = launch_json(resumed)
-    assert [(r["run_id"], r["result"]) for r in summary["runs"]] == [
+    assert [(r["run_id"], r["result"]) for r in summary["runs"]][1:] == [
         (first.name, "already_done"),
         (second.name, "done"),
-    ]
+    ]  # after the parent stage's row
     assert snapshot(first) == done_before  # byte-identical, not even rewritten
     assert status(second)["attempt"] == 2
     # Rerun from scratch ends bit-identical to the uninterrupted reference run.
@@ -140,7 +141,8 @@ def test_sigkill_of_one_worker_fails_that_run_only_and_retry_reruns_it(
     assert plain.returncode == 1 and launch_json(plain)["ran"] == 0
     retried = launch_smoke(records, "--retry-failed", "--json")
     assert retried.returncode == 0, retried.stdout + retried.stderr
-    assert [r["result"] for r in launch_json(retried)["runs"]] == ["done", "already_done"]
+    results = {r["run_id"]: r["result"] for r in launch_json(retried)["runs"]}
+    assert (results[victim.name], results[other.name]) == ("done", "already_done")
     assert status(victim)["attempt"] == 2 and status(victim)["reason"] is None
     assert not (victim / "traceback.txt").exists()
     assert snapshot(other) == other_before
@@ -168,7 +170,10 @@ def test_two_concurrent_launches_run_each_run_once(reference, tmp_path: Path) ->
         r["run_id"] for s in summaries for r in s["runs"] if r["result"] in ("done", "failed")
     ]
     runs = run_dirs(records)
-    assert sorted(trained) == sorted(runs)  # each run trained by exactly one of the two
+    parents = [t for t in trained if t.startswith("_parents/")]
+    assert len(parents) == 1  # the parent stage too: trained by one launch, waited for by the other
+    children = [t for t in trained if t not in parents]
+    assert sorted(children) == sorted(runs)  # each run trained by exactly one of the two
     for run in runs.values():
         assert status(run)["state"] == "done" and status(run)["attempt"] == 1
         assert_same_training(run, run_dirs(reference[0])[run.name])

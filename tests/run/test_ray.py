@@ -14,10 +14,10 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
     summary = launch_json(result)
     assert (summary["backend"], summary["total"], summary["done"], summary["ran"]) == (
         "ray",
-        2,
-        2,
-        2,
-    )
+        3,
+        3,
+        3,
+    )  # the parent stage and its two runs
     local = run_dirs(reference[0])
     for run_id, run in run_dirs(records).items():
         assert status(run)["state"] == "done"
@@ -25,7 +25,7 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
         assert_same_training(run, local[run_id])
     # Launching again through Ray runs nothing.
     again = launch_json(launch_smoke(records, "--backend", "ray", "--workers", "2", "--json"))
-    assert again["ran"] == 0 and again["done"] == 2
+    assert again["ran"] == 0 and again["done"] == 3
 
 
 def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path: Path) -> None:

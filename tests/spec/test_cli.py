@@ -175,8 +175,10 @@ def test_paper_diff_cli_names_the_confounds() -> None:
 def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
+    shutil.copytree(REPO / "sweeps" / "parents", tmp_path / "parents")
     ok = ablate("check", "--sweeps-dir", str(tmp_path))
-    assert ok.returncode == 0 and ok.stdout.startswith("ok: 18/18 locked runs match")
+    # 18 runs and the parent stage of each of the 3 plans (no budget, smoke, quick)
+    assert ok.returncode == 0 and ok.stdout.startswith("ok: 21/21 locked runs match")
     text = (
         (tmp_path / "critic_only.yaml")
         .read_text()

@@ -107,10 +107,11 @@ def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
 def test_lock_is_portable_across_locations(tmp_path: Path) -> None:
     # A lock made in one checkout checks clean in another (the MJCF path is a location).
     shutil.copy(SWEEPS / "critic_only.yaml", tmp_path / "c.yaml")
+    shutil.copytree(SWEEPS / "parents", tmp_path / "parents")
     lock_sweep(tmp_path / "c.yaml")
     doc = json.loads((tmp_path / "c.lock.json").read_text())
     for plan in doc["plans"]:
-        for run in plan["runs"]:
+        for run in [*plan["runs"], plan["parent"]]:
             run["config"]["robot"]["mjcf"] = "/some/other/site-packages/humanoid.xml"
     (tmp_path / "c.lock.json").write_text(json.dumps(doc))
     assert not check_locks([tmp_path / "c.yaml"]).drift

@@ -1,0 +1,126 @@
+"""Content-addressed reuse: a run whose config hash is already done, verified, in the records dir
+is not trained again, by this sweep or another.
+
+A run's identity is its config hash (docs/record.md). Before a launch trains a run it looks
+for a *donor*: another run directory under the same records dir whose record has the same
+config hash, whose status is ``done`` and whose final checkpoint still has the sha256 its
+trainer recorded. The run then takes the donor's training outputs as hard links (the same
+bytes and the same mtimes; nothing of the donor is written) and a ``done`` status that says
+``reused_from: <sweep>/<run_id>``; ``ablate status`` shows it as ``reused``. Its own
+record.json (its sweep, its run id) stays as planned, and evaluation writes its own eval.json.
+
+Run ids end in ``-<hash8>`` (parents in ``-<hash16>``), so finding donors reads only the
+records whose folder name matches the hash. stdlib only.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.run.journal import hold_run_lock
+from ablate.spec.record import read_record
+from ablate.spec.stage import sha256_file
+
+# What is the run's own and never taken from a donor: its identity, its journal, its lock,
+# its evaluation (bound to its run id), and the logs of its own attempts.
+OWN_FILES = frozenset(
+    {
+        "record.json",
+        "status.json",
+        "eval.json",
+        "eval.mcap",
+        "worker.log",
+        "traceback.txt",
+        ".run.lock",
+    }
+)
+
+
+def verified_done(run: RunDir) -> str | None:
+    """Why ``run`` is not a usable done run (None: it is): done, record verifies, checkpoint intact."""
+    status = run.read_status() or {}
+    if status.get("state") != "done":
+        return f"is {status.get('state', 'missing')}, not done"
+    if status.get("reused_from") is not None and not run.final_checkpoint.is_file():
+        return "is reused but lost its files"
+    try:
+        read_record(run.path)
+    except UserError as err:
+        return str(err)
+    if not run.final_checkpoint.is_file():
+        return "is done but has no checkpoints/final.safetensors"
+    recorded = status.get("checkpoint_sha256")
+    if recorded is not None and sha256_file(run.final_checkpoint) != recorded:
+        return "its final checkpoint no longer has the sha256 its trainer recorded"
+    if not run.telemetry.is_file():
+        return "is done but has no telemetry.mcap"
+    return None
+
+
+def find_donor(records: Path, run: RunDir, config_hash: str) -> RunDir | None:
+    """A verified done run elsewhere under ``records`` with ``config_hash`` (sorted, first wins)."""
+    records = Path(records)
+    me = run.path.resolve()
+    for candidate in sorted(records.glob(f"*/*-{config_hash[:8]}*")):
+        if candidate.resolve() == me or not (candidate / "record.json").is_file():
+            continue
+        donor = RunDir(candidate)
+        try:
+            if read_record(donor.path).config_hash != config_hash:
+                continue
+        except UserError:
+            continue
+        if verified_done(donor) is None:
+            return donor
+    return None
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, dst)
+    except OSError:  # another filesystem, or links not allowed: a copy keeps bytes and mtime
+        shutil.copy2(src, dst)
+
+
+def reuse(records: Path, run: RunDir) -> RunDir | None:
+    """Make ``run`` done from a donor, if one exists; returns the donor (None: train it).
+
+    Under the run's lock, so no worker of this or another launch is on it meanwhile; a run
+    that is done already, held elsewhere, or has no record yet is left alone.
+    """
+    if not run.record.is_file():
+        return None
+    status = run.read_status() or {}
+    if status.get("state") == "done":
+        return None
+    config_hash = read_record(run.path).config_hash
+    donor = find_donor(records, run, config_hash)
+    if donor is None:
+        return None
+    with hold_run_lock(run) as claimed:
+        status = run.read_status() or {}
+        if not claimed or status.get("state") == "done":
+            return None
+        for name in ("telemetry.mcap", "checkpoints", "traceback.txt"):
+            target = run.path / name
+            if target.is_dir():
+                shutil.rmtree(target)
+            elif target.exists():
+                target.unlink()
+        for src in sorted(donor.path.rglob("*")):
+            rel = src.relative_to(donor.path)
+            if src.is_file() and rel.parts[0] not in OWN_FILES and not rel.name.startswith("."):
+                _link_or_copy(src, run.path / rel)
+        donor_status = donor.read_status() or {}
+        carried = {
+            k: donor_status.get(k)
+            for k in ("iteration", "iterations", "fps", "level", "checkpoint_sha256")
+        }
+        rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
+        run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)
+    return donor

@@ -1,0 +1,441 @@
+"""Stages: a sweep's ``parent:`` run, trained once, whose branch every child starts from.
+
+A sweep file may name one parent::
+
+    parent:
+      spec: parents/loco_humanoid.yaml   # a run-spec YAML, relative to the sweep file; or
+      base: {budget: {n_envs: 64}}       # an inline spec (with spec: overrides merged into it); or
+      run: {sweep: other.yaml, value: per_branch, seed: 1}   # another sweep's run
+      budgets:                           # the parent's overrides for each of the sweep's budgets
+        smoke: {budget.iterations: 3}
+      branch: loco                       # the branch the children take (default loco)
+      frozen: true                       # frozen (default) or fine-tuned in the children
+
+Planning a sweep with budget B resolves the parent with ``parent.budgets[B]`` into a record
+of its own, stored content-addressed at ``<records>/_parents/<robot>-<hash16>/`` (two
+sweeps naming the same parent share it), and gives every child one more transfer, a
+*stage transfer*: ``{branch, parent: <parent config hash>, checkpoint:
+_parents/<id>/checkpoints/final.safetensors, checkpoint_sha256: null, frozen}``. The parent's
+hash is in each child's hash; the checkpoint's sha256 is bound once the parent has trained
+(``bind_parent_checkpoint``), outside the hash (docs/record.md says why).
+
+No torch: imported by plan, lock and check.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.spec.loading import load_spec, validate_model, with_file
+from ablate.spec.record import Provenance, RunInfo, RunRecord, make_record
+from ablate.spec.resolve import resolve
+from ablate.spec.schema import BranchName, Frozen, RunConfig, RunSpec
+
+#: Where parents live in a records dir (a sweep name cannot start with ``_``).
+PARENTS_DIR = "_parents"
+FINAL_CHECKPOINT = "checkpoints/final.safetensors"
+#: Stands in for the parent's config hash while a sweep file is validated (no budget yet).
+PLACEHOLDER_HASH = "0" * 64
+
+
+class ParentRun(Frozen):
+    """``parent.run``: a run of another sweep, by its varied value and seed."""
+
+    sweep: str = Field(description="that sweep's YAML, relative to this sweep file")
+    value: Any = Field(description="the run's value of that sweep's varied field")
+    seed: int = Field(ge=0)
+    budget: str | None = Field(
+        None, description="that sweep's budget; default: the one of this sweep's name"
+    )
+
+
+class ParentFile(Frozen):
+    """The ``parent:`` section as written."""
+
+    spec: str | None = Field(None, description="run-spec YAML, relative to the sweep file")
+    base: dict[str, Any] = Field(
+        default_factory=dict, description="inline spec, or overrides of spec"
+    )
+    run: ParentRun | None = None
+    budgets: dict[str, dict[str, Any]] | None = Field(
+        None, description="sweep budget name -> {dotted.path: value} for the parent"
+    )
+    branch: BranchName = "loco"
+    frozen: bool = True
+
+
+@dataclass(frozen=True)
+class ParentStage:
+    """A loaded ``parent:``. ``base`` is the full spec mapping (``None`` for a ``run`` reference)."""
+
+    file: str
+    source: str
+    base: dict[str, Any] | None
+    base_dir: Path | None
+    run: ParentRun | None
+    run_base_dir: Path | None
+    budgets: dict[str, dict[str, Any]] | None
+    branch: BranchName
+    frozen: bool
+
+
+@dataclass(frozen=True)
+class PlannedParent:
+    """The parent of one plan: its record and where it lives under a records dir."""
+
+    run_id: str
+    record: RunRecord
+    branch: BranchName
+    frozen: bool
+    source: str
+
+    @property
+    def config_hash(self) -> str:
+        return self.record.config_hash
+
+    @property
+    def rel_dir(self) -> str:
+        return f"{PARENTS_DIR}/{self.run_id}"
+
+    @property
+    def checkpoint(self) -> str:
+        """The final checkpoint, relative to the records dir."""
+        return f"{self.rel_dir}/{FINAL_CHECKPOINT}"
+
+    def run_dir(self, records: Path) -> RunDir:
+        return RunDir(Path(records) / PARENTS_DIR / self.run_id)
+
+    def transfer(self, checkpoint_sha256: str | None = None) -> dict[str, Any]:
+        """The stage transfer every child gets (spec form)."""
+        return {
+            "branch": self.branch,
+            "checkpoint": self.checkpoint,
+            "checkpoint_sha256": checkpoint_sha256,
+            "parent": self.config_hash,
+            "frozen": self.frozen,
+        }
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "run_id": self.run_id,
+            "dir": self.rel_dir,
+            "config_hash": self.config_hash,
+            "source": self.source,
+            "branch": self.branch,
+            "frozen": self.frozen,
+            "seed": self.record.config.seed,
+            "env_steps": self.record.config.derived.total_env_steps,
+        }
+
+
+def parent_run_id(config: RunConfig, config_hash: str) -> str:
+    """``<robot>-<hash16>``: a function of the config only, so equal parents share a folder."""
+    return f"{config.robot.name}-{config_hash[:16]}"
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_parent(
+    raw: Any, *, sweep_path: Path, sweep_budgets: dict[str, dict[str, Any]]
+) -> ParentStage:
+    """Validate a sweep's ``parent:`` section (the parent spec is resolved per plan)."""
+    from ablate.spec.sweep import _deep_merge, _relocate, _validated
+
+    file = str(sweep_path)
+    pf: ParentFile = validate_model(ParentFile, raw, file=file, prefix="parent")
+    if pf.run is not None and (pf.spec is not None or pf.base):
+        raise UserError(
+            "names both a run of another sweep and a spec; give run, or spec and/or base",
+            file=file,
+            field="parent.run",
+        )
+    if pf.run is None and pf.spec is None and not pf.base:
+        raise UserError(
+            "needs spec (a run-spec YAML), base (an inline spec) or run (another sweep's run)",
+            file=file,
+            field="parent",
+        )
+    if pf.budgets is not None and pf.run is None:
+        missing = [b for b in sweep_budgets if b not in pf.budgets]
+        if missing:
+            raise UserError(
+                f"has no entry for the sweep's budget(s) {', '.join(missing)}; give each "
+                "(an empty mapping {} trains the parent spec as it is)",
+                file=file,
+                field="parent.budgets",
+            )
+    base: dict[str, Any] | None = None
+    base_dir: Path | None = sweep_path.parent
+    run_base_dir: Path | None = None
+    if pf.run is not None:
+        source = f"run {pf.run.value!r} seed {pf.run.seed} of {pf.run.sweep}"
+        run_base_dir = sweep_path.parent
+    elif pf.spec is not None:
+        spec_path = Path(pf.spec)
+        if not spec_path.is_absolute():
+            spec_path = sweep_path.parent / spec_path
+        extended = load_spec(spec_path).model_dump(mode="json")
+        extended = _relocate(extended, spec_path.parent)
+        base = _validated(_deep_merge(extended, pf.base), file=file, field_prefix="parent.base")
+        source = str(pf.spec) + (" + parent.base" if pf.base else "")
+    else:
+        base = _validated(pf.base, file=file, field_prefix="parent.base")
+        source = "parent.base (inline)"
+    if base is not None:
+        if base.get("seed") is None:
+            raise UserError(
+                "the parent spec has no seed; a parent is trained once, from one seed: set seed",
+                file=file,
+                field="parent.seed",
+            )
+        if any(t.get("parent") is not None for t in base.get("transfer") or []):
+            raise UserError(
+                "the parent has a parent of its own; one stage is supported",
+                file=file,
+                field="parent.transfer",
+            )
+    for name, overrides in (pf.budgets or {}).items():
+        data = base
+        for p, v in overrides.items():
+            if p == "seed":
+                raise UserError(
+                    "the parent's seed is set in its spec, not per budget",
+                    file=file,
+                    field=f"parent.budgets.{name}.{p}",
+                )
+            if data is not None:
+                data = _parent_override(data, p, v, file=file, label=f"parent.budgets.{name}.{p}")
+    return ParentStage(
+        file=file,
+        source=source,
+        base=base,
+        base_dir=base_dir,
+        run=pf.run,
+        run_base_dir=run_base_dir,
+        budgets=None if pf.budgets is None else {k: dict(v) for k, v in pf.budgets.items()},
+        branch=pf.branch,
+        frozen=pf.frozen,
+    )
+
+
+def _parent_override(
+    data: dict[str, Any], path: str, value: Any, *, file: str, label: str
+) -> dict[str, Any]:
+    from ablate.spec.sweep import _override
+
+    return _override(data, path, value, file=file, field_prefix="", label=label)
+
+
+def with_stage(data: dict[str, Any], transfer: dict[str, Any]) -> dict[str, Any]:
+    """``data`` (a child spec mapping) with the stage transfer appended, validated."""
+    from ablate.spec.sweep import _validated
+
+    out = copy.deepcopy(data)
+    existing = out.get("transfer") or []
+    if any(t.get("branch") == transfer["branch"] for t in existing):
+        raise UserError(
+            f"the children already transfer the {transfer['branch']} branch; the parent "
+            "stage gives it to them",
+            field="base.transfer",
+        )
+    out["transfer"] = [*existing, transfer]
+    return _validated(out, file="", field_prefix="")
+
+
+def placeholder_transfer(stage: ParentStage) -> dict[str, Any]:
+    """The stage transfer with a stand-in hash: lets a sweep file be checked before planning."""
+    return {
+        "branch": stage.branch,
+        "checkpoint": f"{PARENTS_DIR}/(planned)/{FINAL_CHECKPOINT}",
+        "checkpoint_sha256": None,
+        "parent": PLACEHOLDER_HASH,
+        "frozen": stage.frozen,
+    }
+
+
+# --------------------------------------------------------------------------- planning
+
+
+def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> PlannedParent:
+    """Resolve the parent for the sweep budget ``budget`` (None: no budget overrides)."""
+    if stage.run is not None:
+        config = _referenced_config(stage, budget=budget, prov=prov)
+    else:
+        assert stage.base is not None
+        data = stage.base
+        if budget is not None and stage.budgets is not None:
+            for p, v in stage.budgets[budget].items():
+                data = _parent_override(
+                    data, p, v, file=stage.file, label=f"parent.budgets.{budget}.{p}"
+                )
+        try:
+            config = resolve(RunSpec.model_validate(data), base_dir=stage.base_dir)
+        except UserError as err:
+            if err.file is not None:
+                raise
+            message = str(err)
+            if err.field and message.startswith(f"{err.field}: "):
+                message = message[len(err.field) + 2 :]
+            field = f"parent.{err.field}" if err.field else "parent"
+            raise UserError(message, file=stage.file, field=field) from None
+    record = make_record(config, prov=prov)
+    run_id = parent_run_id(config, record.config_hash)
+    record = record.model_copy(update={"run": RunInfo(run_id=run_id, sweep=PARENTS_DIR)})
+    return PlannedParent(
+        run_id=run_id, record=record, branch=stage.branch, frozen=stage.frozen, source=stage.source
+    )
+
+
+def _referenced_config(stage: ParentStage, *, budget: str | None, prov: Provenance) -> RunConfig:
+    from ablate.spec.sweep import _canonical, load_sweep, plan_sweep
+
+    ref = stage.run
+    assert ref is not None and stage.run_base_dir is not None
+    path = Path(ref.sweep)
+    if not path.is_absolute():
+        path = stage.run_base_dir / path
+    other = load_sweep(path)
+    if other.parent is not None:
+        raise UserError(
+            f"{path} has a parent stage of its own; one stage is supported",
+            file=stage.file,
+            field="parent.run.sweep",
+        )
+    name = ref.budget if ref.budget is not None else budget
+    if name is not None and name not in other.budgets:
+        raise UserError(
+            f"{path} has no budget {name!r}; allowed: {', '.join(other.budgets) or '(none)'} "
+            "(set parent.run.budget)",
+            file=stage.file,
+            field="parent.run.budget",
+        )
+    plan = plan_sweep(other, budget=name or "none", prov=prov)
+    for r in plan.runs:
+        if r.seed == ref.seed and _canonical(r.value) == _canonical(ref.value):
+            return r.record.config
+    values = ", ".join(_canonical(v) for v in plan.values)
+    raise UserError(
+        f"{path} has no run with value {ref.value!r} and seed {ref.seed}; values: {values}; "
+        f"seeds: {', '.join(map(str, plan.seeds))}",
+        file=stage.file,
+        field="parent.run",
+    )
+
+
+def check_compatible(parent: PlannedParent, child: RunConfig, *, file: str) -> None:
+    """The child's branch actor has the parent's shape (else the transfer could not load)."""
+    b = parent.branch
+    pc = parent.record.config
+    pairs = {
+        "robot.mjcf_sha256": (pc.robot.mjcf_sha256, child.robot.mjcf_sha256),
+        f"derived.{b}.joints": (getattr(pc.derived, b).joints, getattr(child.derived, b).joints),
+        f"derived.{b}.obs_terms": (
+            getattr(pc.derived, b).obs_terms,
+            getattr(child.derived, b).obs_terms,
+        ),
+        f"derived.{b}.action": (getattr(pc.derived, b).action, getattr(child.derived, b).action),
+        "actor.network": (pc.actor.network, child.actor.network),
+        "actor.std.mode": (pc.actor.std.mode, child.actor.std.mode),
+    }
+    for path, (a, c) in pairs.items():
+        if a != c:
+            raise UserError(
+                f"the parent's {b} actor does not fit the children's: {path} is {_short(a)} in the "
+                f"parent, {_short(c)} in the children; a branch transfers only to an actor of its shape",
+                file=file,
+                field="parent",
+            )
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value.model_dump(mode="json") if hasattr(value, "model_dump") else value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+# --------------------------------------------------------------------------- after training
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class ParentCheckpoint:
+    """The parent's trained checkpoint, or why the children cannot start from it."""
+
+    sha256: str | None = None
+    problem: str | None = None  # None and no sha256: not trained yet
+
+    @property
+    def ready(self) -> bool:
+        return self.sha256 is not None
+
+
+def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
+    """Done, and its final checkpoint has the sha256 its trainer recorded: ready. stdlib only."""
+    run = parent.run_dir(records)
+    status = run.read_status() or {}
+    state = status.get("state")
+    if state == "failed":
+        return ParentCheckpoint(problem=f"failed: {status.get('reason') or 'no reason recorded'}")
+    if state != "done":
+        return ParentCheckpoint()
+    ckpt = run.final_checkpoint
+    if not ckpt.is_file():
+        return ParentCheckpoint(problem=f"is done but has no {FINAL_CHECKPOINT}")
+    digest = sha256_file(ckpt)
+    recorded = status.get("checkpoint_sha256")
+    if recorded is not None and recorded != digest:
+        return ParentCheckpoint(
+            problem=f"{FINAL_CHECKPOINT} has sha256 {digest[:12]}, its trainer recorded "
+            f"{recorded[:12]}: the checkpoint was changed after training"
+        )
+    return ParentCheckpoint(sha256=digest)
+
+
+def bind_parent_checkpoint(record: RunRecord, parent: PlannedParent, sha256: str) -> RunRecord:
+    """A child's record with its stage transfer's sha256 bound; the config hash is unchanged."""
+    data = record.config.model_dump(mode="json")
+    for t in data["transfer"]:
+        if t.get("parent") == parent.config_hash:
+            t["checkpoint_sha256"] = sha256
+    config = RunConfig.model_validate(data)
+    bound = make_record(config, run=record.run, prov=record.provenance)
+    assert bound.config_hash == record.config_hash, "a stage's sha256 must stay outside the hash"
+    return bound
+
+
+def stage_transfer_of(config: RunConfig) -> Any:
+    """The stage transfer of a child config, or None."""
+    return next((t for t in config.transfer if t.parent is not None), None)
+
+
+__all__ = [
+    "PARENTS_DIR",
+    "ParentStage",
+    "PlannedParent",
+    "ParentCheckpoint",
+    "load_parent",
+    "plan_parent",
+    "with_stage",
+    "placeholder_transfer",
+    "check_compatible",
+    "parent_checkpoint",
+    "bind_parent_checkpoint",
+    "stage_transfer_of",
+    "with_file",
+]

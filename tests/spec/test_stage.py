@@ -1,0 +1,143 @@
+"""Parent stages at plan time: the parent planned first, its hash in every child, no sha256 yet."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ablate.errors import UserError
+from ablate.spec.lock import check_locks, lock_sweep
+from ablate.spec.record import config_hash
+from ablate.spec.stage import bind_parent_checkpoint, stage_transfer_of
+from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+from tests.spec.test_cli import ablate
+
+REPO = Path(__file__).resolve().parents[2]
+SWEEPS = REPO / "sweeps"
+
+
+def staged_copy(tmp: Path, name: str = "staged", **parent: object) -> Path:
+    """critic_only.yaml under another name, with ``parent`` fields replaced."""
+    data = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    data["name"] = name
+    data["parent"]["spec"] = str(SWEEPS / "parents" / "loco_humanoid.yaml")
+    data["parent"].update(parent)
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_plan_puts_the_parent_first_and_its_hash_in_every_child() -> None:
+    plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke")
+    parent = plan.parent
+    assert parent is not None and parent.rel_dir == f"_parents/humanoid-{parent.config_hash[:16]}"
+    assert parent.record.config.budget.iterations == 3  # parent.budgets.smoke
+    for run in plan.runs:
+        t = stage_transfer_of(run.record.config)
+        assert t is not None
+        assert (t.branch, t.parent, t.frozen) == ("loco", parent.config_hash, True)
+        assert t.checkpoint == f"{parent.rel_dir}/checkpoints/final.safetensors"
+        assert t.checkpoint_sha256 is None  # bound at launch, once the parent has trained
+    # the CLI shows the parent (and its hash) above the children
+    text = ablate("plan", "sweeps/critic_only.yaml", "--budget", "smoke").stdout.splitlines()
+    first_run = next(i for i, line in enumerate(text) if line.startswith("critic_only-"))
+    parent_line = next(i for i, line in enumerate(text) if line.startswith("parent (stage 1"))
+    assert parent_line < first_run and parent.config_hash[:8] in text[parent_line]
+    summary = json.loads(ablate("plan", "sweeps/critic_only.yaml", "--json").stdout)
+    assert (
+        summary["parent"]["config_hash"]
+        == plan_sweep(load_sweep(SWEEPS / "critic_only.yaml")).parent.config_hash
+    )  # type: ignore[union-attr]
+
+
+def test_binding_the_checkpoint_keeps_the_hash_and_the_lock_holds_the_parent(
+    tmp_path: Path,
+) -> None:
+    plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke")
+    assert plan.parent is not None
+    child = plan.runs[0].record
+    bound = bind_parent_checkpoint(child, plan.parent, "ab" * 32)
+    assert bound.config_hash == child.config_hash == config_hash(bound.config)
+    assert stage_transfer_of(bound.config).checkpoint_sha256 == "ab" * 32  # type: ignore[union-attr]
+    # a changed parent spec changes every child's hash, and the lock says so
+    shutil.copytree(SWEEPS / "parents", tmp_path / "parents")
+    shutil.copy(SWEEPS / "critic_only.yaml", tmp_path / "critic_only.yaml")
+    lock_sweep(tmp_path / "critic_only.yaml")
+    assert not check_locks([tmp_path / "critic_only.yaml"]).drift
+    spec = tmp_path / "parents" / "loco_humanoid.yaml"
+    spec.write_text(spec.read_text().replace("seed: 1", "seed: 2"))
+    drift = check_locks([tmp_path / "critic_only.yaml"])
+    paths = {d.path for r in drift.runs for d in r.differences}
+    assert "seed" in paths and "transfer[0].parent" in paths and "run_id" in paths
+
+
+def test_materialize_writes_a_child_record_only_once_the_parent_has_trained(
+    tmp_path: Path,
+) -> None:
+    plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke", seeds=1)
+    dirs = materialize(plan, tmp_path)
+    assert plan.parent is not None
+    assert (plan.parent.run_dir(tmp_path).record).is_file()
+    for d in dirs:
+        assert not (d / "record.json").exists()
+        status = json.loads((d / "status.json").read_text())
+        assert (status["state"], status["parent"]) == ("planned", plan.parent.rel_dir)
+
+
+@pytest.mark.parametrize(
+    ("parent", "field", "fragment"),
+    [
+        (
+            {"budgets": {"smoke": {}}},
+            "parent.budgets",
+            "has no entry for the sweep's budget(s) quick",
+        ),
+        ({"branch": "legs"}, "parent.branch", "loco"),
+        (
+            {"base": {"robot": {"name": "humanoid"}, "actor": {"network": {"hidden": [64]}}}},
+            "parent",
+            "actor.network",
+        ),
+        ({"run": {"sweep": "x.yaml", "value": 1, "seed": 1}}, "parent.run", "both"),
+    ],
+)
+def test_bad_parents_are_one_line(
+    tmp_path: Path, parent: dict[str, object], field: str, fragment: str
+) -> None:
+    path = staged_copy(tmp_path, **parent)
+    with pytest.raises(UserError) as err:
+        plan_sweep(load_sweep(path), budget="smoke")
+    assert str(err.value).startswith(f"{path}: {field}") and fragment in str(err.value)
+
+
+def test_a_parent_without_a_seed_is_refused(tmp_path: Path) -> None:
+    spec = tmp_path / "p.yaml"
+    spec.write_text("robot: {name: humanoid}\n")
+    path = staged_copy(tmp_path, spec=str(spec))
+    with pytest.raises(UserError, match="parent.seed: the parent spec has no seed"):
+        load_sweep(path)
+
+
+def test_a_parent_may_be_another_sweeps_run(tmp_path: Path) -> None:
+    path = staged_copy(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    del data["parent"]["spec"], data["parent"]["budgets"]
+    data["parent"]["run"] = {
+        "sweep": str(tmp_path / "plain.yaml"),
+        "value": "per_branch",
+        "seed": 2,
+    }
+    plain = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    del plain["parent"]
+    plain["name"] = "plain"
+    (tmp_path / "plain.yaml").write_text(yaml.safe_dump(plain))
+    path.write_text(yaml.safe_dump(data))
+    plan = plan_sweep(load_sweep(path), budget="smoke")
+    other = plan_sweep(load_sweep(tmp_path / "plain.yaml"), budget="smoke")
+    donor = next(r for r in other.runs if r.value == "per_branch" and r.seed == 2)
+    # the same config, so the same hash: a launch reuses that run's training
+    assert plan.parent is not None and plan.parent.config_hash == donor.config_hash
