@@ -142,12 +142,12 @@ class LaunchSummary:
             n = sum(r.result == "blocked" for r in self.runs)
             lines.append(f"  blocked: {self.blocked_by}; its {n} children were not started")
         for r in self.failed:
-            if r.result == "blocked":
-                continue
-            lines.append(
-                f"  failed {r.run_id}: {r.reason or r.state}  ({self.records / self.sweep / r.run_id / 'traceback.txt'})"
-            )
-        if self.failed:
+            is_parent = r.run_id.startswith(PARENTS_DIR + "/")
+            if r.result == "blocked" or (is_parent and self.blocked_by):
+                continue  # the blocked line above names the parent, its reason and traceback
+            where = self.records / r.run_id if is_parent else self.records / self.sweep / r.run_id
+            lines.append(f"  failed {r.run_id}: {r.reason or r.state}  ({where / 'traceback.txt'})")
+        if any(r.state == "failed" for r in self.failed):
             lines.append("  rerun with --retry-failed to run the failed ones again")
         return "\n".join(lines)
 

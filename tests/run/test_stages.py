@@ -1,0 +1,188 @@
+"""Staged launches and content-addressed reuse, for real: the parent trains once, ever.
+
+Every test here starts from the ``reference`` launch (sweeps/critic_only.yaml on the smoke
+budget, seed 1: its parent stage and two runs) copied into a fresh records dir, and
+launches other sweeps into it: one naming the same parent with other children, one
+identical to critic_only under another name (every run reused), one whose parent fails.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tests.run.conftest import (
+    REPO,
+    SMOKE,
+    ablate,
+    assert_same_training,
+    launch_json,
+    launch_smoke,
+    run_dirs,
+    snapshot,
+    status,
+)
+
+SWEEPS = REPO / "sweeps"
+
+
+def parent_dir(records: Path) -> Path:
+    (only,) = sorted((records / "_parents").iterdir())
+    return only
+
+
+def sweep_like_critic_only(tmp: Path, name: str, **base: Any) -> Path:
+    """critic_only.yaml under another name; ``base``: fields added to its children's base."""
+    data = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    data["name"] = name
+    data["parent"]["spec"] = str(SWEEPS / "parents" / "loco_humanoid.yaml")
+    data["base"].update(base)
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def copy_records(reference: Path, tmp: Path) -> Path:
+    records = tmp / "records"
+    shutil.copytree(reference, records)  # copy2: the same bytes and mtimes
+    return records
+
+
+def launch(sweep: Path, records: Path, *extra: str) -> Any:
+    return ablate("launch", sweep, *SMOKE, "--records", records, "--allow-dirty", *extra)
+
+
+def test_relaunch_reuses_the_done_parent_and_touches_none_of_its_files(reference) -> None:
+    records, first = reference
+    parent = parent_dir(records)
+    assert status(parent)["state"] == "done"
+    # the children's records pin the checkpoint the parent left, and its config hash
+    sha = status(parent)["checkpoint_sha256"]
+    parent_hash = json.loads((parent / "record.json").read_text())["config_hash"]
+    for run in run_dirs(records).values():
+        (t,) = json.loads((run / "record.json").read_text())["config"]["transfer"]
+        assert (t["parent"], t["checkpoint_sha256"], t["frozen"]) == (parent_hash, sha, True)
+    lines = first.stdout.splitlines()
+    parent_done = next(
+        i for i, line in enumerate(lines) if line.startswith(f"ablate: _parents/{parent.name} done")
+    )
+    first_child_running = min(
+        i
+        for i, line in enumerate(lines)
+        if line.startswith("ablate: critic_only-") and " running" in line
+    )
+    assert parent_done < first_child_running
+    before = snapshot(parent)
+    again = launch_json(launch_smoke(records, "--json"))
+    assert again["ran"] == 0
+    assert again["runs"][0] == {
+        "run_id": f"_parents/{parent.name}",
+        "state": "done",
+        "result": "already_done",
+        "reason": None,
+        "train_seconds": None,
+        "worker_seconds": None,
+    }
+    assert snapshot(parent) == before  # bytes and mtimes
+    # the two children share it: diff says so, and still calls them comparable
+    a, b = sorted(run_dirs(records).values())
+    shown = ablate("diff", a, b)
+    assert shown.returncode == 0
+    assert f"shared parent: both start from parent {parent_hash[:12]}'s loco branch (frozen)" in (
+        shown.stdout
+    )
+
+
+def test_two_sweeps_naming_the_same_parent_train_it_once(reference, tmp_path: Path) -> None:
+    records = copy_records(reference[0], tmp_path)
+    parent = parent_dir(records)
+    before = snapshot(parent)
+    other = sweep_like_critic_only(tmp_path, "stage_b", ppo={"ent_coef": 0.02})
+    result = launch(other, records, "--json")
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = launch_json(result)
+    results = {r["run_id"]: r["result"] for r in summary["runs"]}
+    assert results.pop(f"_parents/{parent.name}") == "reused"
+    assert sorted(results.values()) == ["done", "done"]  # its own children: trained
+    assert snapshot(parent) == before
+    assert len(list((records / "_parents").iterdir())) == 1
+    table = launch_json(ablate("status", "stage_b", "--records", records, "--json"))
+    assert table["runs"][0]["run_id"] == f"_parents/{parent.name}"
+    assert [r["state"] for r in table["runs"]] == ["reused", "done", "done"]
+    assert "reused" in ablate("status", "stage_b", "--records", records).stdout
+    # in critic_only's own view the parent is the one it trained
+    own = launch_json(ablate("status", "critic_only", "--records", records, "--json"))
+    assert own["runs"][0]["state"] == "done"
+
+
+def test_any_run_done_elsewhere_with_the_same_hash_is_reused(reference, tmp_path: Path) -> None:
+    records = copy_records(reference[0], tmp_path)
+    donors = run_dirs(records)
+    before = {name: snapshot(run) for name, run in donors.items()}
+    twin = sweep_like_critic_only(tmp_path, "twin")  # critic_only under another name
+    result = launch(twin, records, "--json")
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = launch_json(result)
+    assert summary["ran"] == 0
+    assert [r["result"] for r in summary["runs"]] == ["reused"] * 3
+    for name, run in run_dirs(records, "twin").items():
+        donor = donors[name.replace("twin-", "critic_only-", 1)]
+        assert status(run)["reused_from"] == f"critic_only/{donor.name}"
+        final = "checkpoints/final.safetensors"
+        assert (run / final).stat().st_ino == (donor / final).stat().st_ino  # a link, no copy
+        assert_same_training(run, donor)
+    assert {name: snapshot(run) for name, run in donors.items()} == before
+    table = launch_json(ablate("status", "twin", "--records", records, "--json"))
+    assert [r["state"] for r in table["runs"]] == ["reused"] * 3
+
+
+def test_a_tampered_parent_checkpoint_stops_the_children_with_one_line(
+    reference, tmp_path: Path
+) -> None:
+    records = copy_records(reference[0], tmp_path)
+    parent = parent_dir(records)
+    final = parent / "checkpoints" / "final.safetensors"
+    data = bytearray(final.read_bytes())
+    data[-1] ^= 0xFF
+    final.write_bytes(bytes(data))
+    other = sweep_like_critic_only(tmp_path, "stage_c", ppo={"ent_coef": 0.02})
+    result = launch(other, records)
+    assert result.returncode == 1
+    blocked = [line for line in result.stdout.splitlines() if line.startswith("  blocked:")]
+    assert blocked == [
+        f"  blocked: parent _parents/{parent.name} checkpoints/final.safetensors has sha256 "
+        f"{_sha(final)[:12]}, its trainer recorded {status(parent)['checkpoint_sha256'][:12]}: "
+        "the checkpoint was changed after training; its 2 children were not started"
+    ]
+    for run in (records / "stage_c").iterdir():
+        if run.is_dir():  # no record bound to the changed bytes, nothing trained
+            assert sorted(p.name for p in run.iterdir()) == ["status.json"]
+
+
+def test_a_failed_parent_stops_the_children_with_one_line(tmp_path: Path) -> None:
+    spec = yaml.safe_load((SWEEPS / "parents" / "loco_humanoid.yaml").read_text())
+    spec["optimizer"] = {"learning_rate": 1.0e30, "schedule": "constant"}
+    (tmp_path / "bad_parent.yaml").write_text(yaml.safe_dump(spec))
+    sweep = sweep_like_critic_only(tmp_path, "stage_d")
+    data = yaml.safe_load(sweep.read_text())
+    data["parent"]["spec"] = str(tmp_path / "bad_parent.yaml")
+    sweep.write_text(yaml.safe_dump(data))
+    records = tmp_path / "records"
+    result = launch(sweep, records, "--workers", "1")
+    assert result.returncode == 1
+    blocked = [line for line in result.stdout.splitlines() if line.startswith("  blocked:")]
+    assert len(blocked) == 1 and blocked[0].startswith("  blocked: parent _parents/humanoid-")
+    assert "failed: non-finite loss or parameters at iteration 0" in blocked[0]
+    assert blocked[0].endswith("traceback.txt); its 2 children were not started")
+    table = launch_json(ablate("status", "stage_d", "--records", records, "--json"))
+    assert [r["state"] for r in table["runs"]] == ["failed", "blocked", "blocked"]
+
+
+def _sha(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
