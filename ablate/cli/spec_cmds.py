@@ -66,6 +66,8 @@ def plan(
     if p.parent is not None:
         pp = p.parent
         how = "frozen" if pp.frozen else "fine-tuned"
+        if p.varied.startswith("transfer["):
+            how = f"frozen or fine-tuned as {p.varied} varies"
         typer.echo(
             f"parent (stage 1, trained once, then reused): {pp.rel_dir}  hash {pp.config_hash[:8]}  "
             f"seed {pp.record.config.seed}  {pp.record.config.derived.total_env_steps:,} env steps  "

@@ -141,3 +141,27 @@ def test_a_parent_may_be_another_sweeps_run(tmp_path: Path) -> None:
     donor = next(r for r in other.runs if r.value == "per_branch" and r.seed == 2)
     # the same config, so the same hash: a launch reuses that run's training
     assert plan.parent is not None and plan.parent.config_hash == donor.config_hash
+
+
+def test_the_fine_tune_study_shares_its_frozen_arm_with_critic_only() -> None:
+    # loco_transfer varies transfer[0].frozen; its frozen arm is critic_only's per_branch arm
+    for budget in ("smoke", "quick", "none"):
+        critic = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget=budget)
+        transfer = plan_sweep(load_sweep(SWEEPS / "loco_transfer.yaml"), budget=budget)
+        per_branch = {r.seed: r.config_hash for r in critic.runs if r.value == "per_branch"}
+        frozen = {r.seed: r.config_hash for r in transfer.runs if r.value is True}
+        assert frozen == per_branch
+        tuned = [r for r in transfer.runs if r.value is False]
+        assert all(not stage_transfer_of(r.record.config).frozen for r in tuned)  # type: ignore[union-attr]
+        assert transfer.differing["1"][:1] == ["transfer[0].frozen"]
+
+
+def test_the_g1_study_is_staged_on_a_g1_parent() -> None:
+    import os
+
+    if not Path(os.environ.get("ABLATE_G1_MJCF", "/nonexistent")).is_file():
+        pytest.skip("ABLATE_G1_MJCF does not name the G1 model")
+    plan = plan_sweep(load_sweep(SWEEPS / "critic_only_g1.yaml"), budget="smoke")
+    assert plan.parent is not None and plan.parent.run_id.startswith("unitree_g1_23dof-")
+    assert {r.record.config.derived.loco.action for r in plan.runs} == {12}
+    assert {r.record.config.derived.arm.action for r in plan.runs} == {5}

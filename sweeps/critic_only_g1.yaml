@@ -1,0 +1,59 @@
+# The staged critic study on the paper's robot, the Unitree G1 23-DoF (12 leg + 5 right-arm
+# actions; waist and left arm held): stage 1 trains a locomotion parent once, stage 2 the
+# critic ablation of critic_only.yaml (only critic.topology swapped, 3 seeds) on top of its
+# frozen loco branch. The model is read from $ABLATE_G1_MJCF (never copied here), so this
+# sweep has no lock beside it: `ablate check` on a machine without the model would fail.
+# PROVISIONAL: the parent spec (sweeps/parents/loco_g1.yaml) and the quick budget are
+# critic_only's; the G1's own budget is to be chosen by measurement (docs/training.md: at
+# this budget both arms reach level 2 and the reach rate then decays).
+name: critic_only_g1
+description: G1, staged - a locomotion parent, then only critic.topology swapped, 3 seeds
+parent:
+  spec: parents/loco_g1.yaml
+  branch: loco
+  frozen: true
+  budgets:
+    smoke:
+      budget.n_envs: 8
+      budget.rollout_steps: 16
+      budget.iterations: 3
+      budget.checkpoint_every: 3
+      ppo.minibatch_size: 64
+      ppo.epochs: 2
+    quick:
+      budget.n_envs: 64
+      budget.rollout_steps: 24
+      budget.iterations: 250
+      budget.checkpoint_every: 50
+      ppo.minibatch_size: 512
+      ppo.epochs: 5
+base:
+  robot:
+    name: unitree_g1_23dof
+vary:
+  critic.topology: [unified, per_branch]
+seeds: 3
+budgets:
+  smoke:
+    budget.n_envs: 8
+    budget.rollout_steps: 16
+    budget.iterations: 3
+    budget.checkpoint_every: 3
+    ppo.minibatch_size: 64
+    ppo.epochs: 2
+  quick:
+    budget.n_envs: 64
+    budget.rollout_steps: 24
+    budget.iterations: 250
+    budget.checkpoint_every: 50
+    ppo.minibatch_size: 512
+    ppo.epochs: 5
+    rewards.scale_by_dt: true
+    evaluation.modes: [standing]
+    curriculum.schedule: custom
+    curriculum.levels:
+      - {min_steps: 20000}
+      - {target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
+      - {target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
+      - {target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
+      - {target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
