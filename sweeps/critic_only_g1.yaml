@@ -1,8 +1,8 @@
 # The staged critic study on the paper's robot, the Unitree G1 23-DoF (12 leg + 5 right-arm
 # actions; waist and left arm held): stage 1 trains a locomotion parent once, stage 2 the
 # critic ablation of critic_only.yaml (only critic.topology swapped, 3 seeds) on top of its
-# frozen loco branch. The model is read from $ABLATE_G1_MJCF (never copied here), so this
-# sweep has no lock beside it: `ablate check` on a machine without the model would fail.
+# frozen loco branch. The model is the mesh-free G1 that ships with ablate, named here (not
+# left to $ABLATE_G1_MJCF), so every machine resolves, locks and checks the same model.
 # PROVISIONAL: the parent spec (sweeps/parents/loco_g1.yaml) and the quick budget are
 # critic_only's; the G1's own budget is to be chosen by measurement (docs/training.md: at
 # this budget both arms reach level 2 and the reach rate then decays).
@@ -30,6 +30,7 @@ parent:
 base:
   robot:
     name: unitree_g1_23dof
+    mjcf: ../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml
 vary:
   critic.topology: [unified, per_branch]
 seeds: 3

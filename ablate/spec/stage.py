@@ -283,11 +283,8 @@ def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> 
         except UserError as err:
             if err.file is not None:
                 raise
-            message = str(err)
-            if err.field and message.startswith(f"{err.field}: "):
-                message = message[len(err.field) + 2 :]
             field = f"parent.{err.field}" if err.field else "parent"
-            raise UserError(message, file=stage.file, field=field) from None
+            raise UserError(err.message, file=stage.file, field=field) from None
     record = make_record(config, prov=prov)
     run_id = parent_run_id(config, record.config_hash)
     record = record.model_copy(update={"run": RunInfo(run_id=run_id, sweep=PARENTS_DIR)})

@@ -6,6 +6,7 @@
 # parent.budgets; without a budget this spec trains at the schema's full size.
 robot:
   name: unitree_g1_23dof
+  mjcf: ../../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml   # the mesh-free G1 shipped with ablate
 seed: 1
 rewards:
   scale_by_dt: true

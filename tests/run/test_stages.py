@@ -15,8 +15,8 @@ from typing import Any
 
 import yaml
 
-from tests.run.conftest import (
-    REPO,
+from tests.helpers import REPO
+from tests.run.helpers import (
     SMOKE,
     ablate,
     assert_same_training,

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,10 +16,15 @@ from ablate.spec.lock import check_locks, lock_sweep
 from ablate.spec.record import config_hash
 from ablate.spec.stage import bind_parent_checkpoint, stage_transfer_of
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.spec.test_cli import ablate
+from tests.helpers import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 SWEEPS = REPO / "sweeps"
+
+
+def ablate(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "ablate", *args], cwd=REPO, capture_output=True, text=True
+    )
 
 
 def staged_copy(tmp: Path, name: str = "staged", **parent: object) -> Path:
@@ -157,11 +164,11 @@ def test_the_fine_tune_study_shares_its_frozen_arm_with_critic_only() -> None:
 
 
 def test_the_g1_study_is_staged_on_a_g1_parent() -> None:
-    import os
-
-    if not Path(os.environ.get("ABLATE_G1_MJCF", "/nonexistent")).is_file():
-        pytest.skip("ABLATE_G1_MJCF does not name the G1 model")
+    # the shipped mesh-free G1, named by the sweep: the same model (and lock) on every machine
     plan = plan_sweep(load_sweep(SWEEPS / "critic_only_g1.yaml"), budget="smoke")
     assert plan.parent is not None and plan.parent.run_id.startswith("unitree_g1_23dof-")
     assert {r.record.config.derived.loco.action for r in plan.runs} == {12}
     assert {r.record.config.derived.arm.action for r in plan.runs} == {5}
+    model = REPO / "ablate" / "robots" / "unitree_g1_23dof" / "g1_23dof_nomesh.xml"
+    for config in [plan.parent.record.config, *(r.record.config for r in plan.runs)]:
+        assert Path(config.robot.mjcf) == model.resolve()
