@@ -94,7 +94,9 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
                 total = iterations * budget.get("n_envs", 0) * budget.get("rollout_steps", 0)
             _TOTALS_CACHE[run.path] = (iterations, total)
         except (OSError, ValueError, KeyError, TypeError):
-            return (None, None)
+            # a child waiting for its parent has no record yet; its status says its size
+            status = run.read_status() or {}
+            return (status.get("iterations"), status.get("env_steps_total"))
     return _TOTALS_CACHE[run.path]
 
 

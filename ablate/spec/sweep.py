@@ -613,6 +613,7 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
                 (prd, plan.parent.record, plan.parent.record.config.budget.iterations, None)
             )
         sha256 = parent_checkpoint(records_dir, plan.parent).sha256
+    run_steps = {r.run_id: r.record.config.derived.total_env_steps for r in plan.runs}
     for run in plan.runs:
         rd = RunDir(records_dir / plan.sweep.name / run.run_id)
         dirs.append(rd.path)
@@ -641,7 +642,10 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
         if record is not None:
             write_record(rd.path, record)
         if rd.read_status() is None:
-            extra = {} if parent_dir is None else {"parent": parent_dir}
+            extra = {}
+            if parent_dir is not None:  # a child: its size, for progress before its record exists
+                steps = run_steps.get(rd.path.name)
+                extra = {"parent": parent_dir, "env_steps_total": steps}
             rd.write_status("planned", iteration=0, iterations=iterations, reason=None, **extra)
     return dirs
 
