@@ -1,6 +1,7 @@
 # PROVISIONAL locomotion parent for the Unitree G1 23-DoF (issue 11): the stand-and-reach levels of
-# critic_only's quick budget (Table I L0-4, pelvis support on), both branches trained, of
-# which the children take the loco branch. It is here so that the staged machinery and its
+# critic_only's quick budget (Table I L0-4, pelvis support on), the arm held still
+# (actions.arm.zeroed: its joints PD-held at nominal), the loco branch trained; the children
+# take the loco branch. It is here so that the staged machinery and its
 # tests are real; the researched parent (a curriculum that fades the support to 0 and covers
 # the protocol's walking commands) replaces this file. Budgets come from the sweep's
 # parent.budgets; without a budget this spec trains at the schema's full size.
@@ -8,6 +9,9 @@ robot:
   name: unitree_g1_23dof
   mjcf: ../../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml   # the mesh-free G1 shipped with ablate
 seed: 1
+actions:
+  arm:
+    zeroed: true
 rewards:
   scale_by_dt: true
 curriculum:
