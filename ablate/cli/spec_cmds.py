@@ -90,11 +90,15 @@ def plan(
     else:
         typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
     if records is not None:
-        new = [d for d in dirs if d not in before]
+        new = [d for d in dirs if d not in before and (d / "record.json").exists()]
+        waiting = [d for d in dirs if not (d / "record.json").exists()]
         typer.echo(
             f"materialised {len(dirs)} runs under {records / p.sweep.name} "
-            f"({len(new)} new, {len(dirs) - len(new)} already there)"
+            f"({len(new)} new, {len(dirs) - len(new) - len(waiting)} already there"
+            + (f", {len(waiting)} waiting for the parent to train)" if waiting else ")")
         )
+        if p.parent is not None:
+            typer.echo(f"parent record under {records / p.parent.rel_dir}")
 
 
 @app.command()

@@ -413,7 +413,8 @@ def launch(options: LaunchOptions) -> LaunchSummary:
         name = run.path.name
         outcome = outcomes.get(name)
         is_parent = prepared.parent is not None and run.path == prepared.parent.path
-        if name in reused or (is_parent and parent_reused and outcome is None):
+        found_done = outcome is None or outcome.result == "already_done"
+        if name in reused or (is_parent and parent_reused and found_done):
             result = "reused"
         elif outcome is not None:
             result = outcome.result
