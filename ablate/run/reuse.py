@@ -53,7 +53,9 @@ def verified_done(run: RunDir) -> str | None:
         return str(err)
     if not run.final_checkpoint.is_file():
         return "is done but has no checkpoints/final.safetensors"
-    recorded = status.get("checkpoint_sha256")
+    recorded = status.get("checkpoint_sha256") or (status.get("artifacts") or {}).get(
+        "checkpoints/final.safetensors"
+    )
     if recorded is not None and sha256_file(run.final_checkpoint) != recorded:
         return "its final checkpoint no longer has the sha256 its trainer recorded"
     if not run.telemetry.is_file():
@@ -117,9 +119,19 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
             if src.is_file() and rel.parts[0] not in OWN_FILES and not rel.name.startswith("."):
                 _link_or_copy(src, run.path / rel)
         donor_status = donor.read_status() or {}
+        # the donor's done status, manifest included (the linked files are the same bytes)
         carried = {
-            k: donor_status.get(k)
-            for k in ("iteration", "iterations", "fps", "level", "checkpoint_sha256")
+            k: donor_status[k]
+            for k in (
+                "iteration",
+                "iterations",
+                "fps",
+                "level",
+                "checkpoint_sha256",
+                "artifacts",
+                "config_hash",
+            )
+            if k in donor_status
         }
         rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
         run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)

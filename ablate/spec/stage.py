@@ -395,7 +395,10 @@ def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
     if not ckpt.is_file():
         return ParentCheckpoint(problem=f"is done but has no {FINAL_CHECKPOINT}")
     digest = sha256_file(ckpt)
-    recorded = status.get("checkpoint_sha256")
+    # the trainer's own record of it (issue 14's manifest, where there is one)
+    recorded = status.get("checkpoint_sha256") or (status.get("artifacts") or {}).get(
+        FINAL_CHECKPOINT
+    )
     if recorded is not None and recorded != digest:
         return ParentCheckpoint(
             problem=f"{FINAL_CHECKPOINT} has sha256 {digest[:12]}, its trainer recorded "
