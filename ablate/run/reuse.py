@@ -22,8 +22,8 @@ from pathlib import Path
 from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.journal import hold_run_lock
-from ablate.spec.record import read_record
-from ablate.spec.stage import sha256_file
+from ablate.spec.record import RunRecord, read_record
+from ablate.spec.stage import sha256_file, stage_transfer_of
 
 # What is the run's own and never taken from a donor: its identity, its journal, its lock,
 # its evaluation (bound to its run id), and the logs of its own attempts.
@@ -63,18 +63,26 @@ def verified_done(run: RunDir) -> str | None:
     return None
 
 
-def find_donor(records: Path, run: RunDir, config_hash: str) -> RunDir | None:
-    """A verified done run elsewhere under ``records`` with ``config_hash`` (sorted, first wins)."""
+def _parent_bytes(record: RunRecord) -> str | None:
+    t = stage_transfer_of(record.config)
+    return None if t is None else t.checkpoint_sha256
+
+
+def find_donor(records: Path, run: RunDir, record: RunRecord) -> RunDir | None:
+    """A verified done run elsewhere under ``records`` with ``record``'s config hash (and, for a
+    child, the same parent checkpoint bytes, which the hash does not cover); first by name."""
     records = Path(records)
     me = run.path.resolve()
+    config_hash = record.config_hash
     for candidate in sorted(records.glob(f"*/*-{config_hash[:8]}*")):
         if candidate.resolve() == me or not (candidate / "record.json").is_file():
             continue
         donor = RunDir(candidate)
         try:
-            if read_record(donor.path).config_hash != config_hash:
-                continue
+            theirs = read_record(donor.path)
         except UserError:
+            continue
+        if theirs.config_hash != config_hash or _parent_bytes(theirs) != _parent_bytes(record):
             continue
         if verified_done(donor) is None:
             return donor
@@ -100,8 +108,7 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
     status = run.read_status() or {}
     if status.get("state") == "done":
         return None
-    config_hash = read_record(run.path).config_hash
-    donor = find_donor(records, run, config_hash)
+    donor = find_donor(records, run, read_record(run.path))
     if donor is None:
         return None
     with hold_run_lock(run) as claimed:
