@@ -2,9 +2,12 @@
 
 Order of effects, so that nothing already written is lost: the record exists
 before this starts; ``status.json`` says ``running``; per iteration one telemetry
-message; periodic checkpoints; ``final.safetensors``; ``status.json`` ``done``.
+message; periodic checkpoints; ``final.safetensors``; the telemetry closed and fsynced;
+``status.json`` ``done`` with the manifest (record hash, sha256 of every artifact), last.
 Any exception (non-finite losses or parameters included) leaves ``failed`` with
-the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file.
+the reason, ``traceback.txt``, the checkpoints so far and a finished telemetry file;
+SystemExit and KeyboardInterrupt (the process stopped, not the run) leave ``running``,
+which reads as interrupted once the process is gone.
 """
 
 from __future__ import annotations
@@ -19,10 +22,11 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoint, sha256_file
 from ablate.learn.config import learner_config_from_run
 from ablate.learn.ppo import MultiCriticPPO, UpdateStats
+from ablate.learn.seeding import initial_weights
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.sim.vec_env import COUNTERS
 from ablate.spec.record import read_record
@@ -163,6 +167,8 @@ def _message(
         msg[f"policy_loss/{name}"] = v
     for name, v in update.explained_variance.items():
         msg[f"explained_variance/{name}"] = v
+    for name, v in update.value_clip_fraction.items():
+        msg[f"value_clip_fraction/{name}"] = v
     return msg
 
 
@@ -199,13 +205,19 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     th.distributions.Distribution.set_default_validate_args(False)
     iterations = config.budget.iterations
     run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
-    run.checkpoints.mkdir(parents=True, exist_ok=True)
-    telemetry = TelemetryWriter(run.telemetry)
+    run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
+    telemetry = TelemetryWriter(run.output(run.telemetry))
     algo: MultiCriticPPO | None = None
     iteration = -1
     try:
         algo = build_learner(config, seed=seed, sim_threads=sim_threads)
         _apply_transfers(algo, config, run.record)
+        # what each module starts from (transfers applied), so diff can say which shared
+        # modules of two runs started identical
+        atomic_write_json(
+            run.init_weights,
+            initial_weights(algo.policy.named_modules_params(), seed),
+        )
         env = algo.env
         stats = RolloutStats()
         callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)
@@ -253,14 +265,15 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             env_steps=algo.num_timesteps,
             config_hash=record.config_hash,
         )
-        # the final checkpoint's sha256, so a child or a reuse can tell it was not changed since
-        run.write_status(
-            "done",
-            iteration=iterations,
-            iterations=iterations,
-            reason=None,
-            checkpoint_sha256=sha256_file(run.final_checkpoint),
-        )
+        # done is written last: after the telemetry is closed and fsynced, with the sha256
+        # of every artifact, so a done run's files are complete whenever it says done.
+        telemetry.close()
+        run.write_done(record.config_hash, iteration=iterations, iterations=iterations, reason=None)
+    except (SystemExit, KeyboardInterrupt):
+        # The process is being stopped (Ctrl-C, a Ray driver gone), not the run failing:
+        # status stays running, the lock goes with the process, so the run reads as
+        # interrupted and the next launch resumes it.
+        raise
     except BaseException as exc:
         if isinstance(exc, TrainingFailed | UserError):
             reason = str(exc)
@@ -269,9 +282,9 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             reason = f"{type(exc).__name__}: {first}"
             if iteration >= 0:
                 reason = f"at iteration {iteration}: {reason}"
-        atomic_write_text(run.traceback, traceback.format_exc())
+        atomic_write_text(run.output(run.traceback), traceback.format_exc())
         run.write_status("failed", reason=reason)
-        if isinstance(exc, UserError | KeyboardInterrupt):
+        if isinstance(exc, UserError):
             raise
         raise TrainingFailed(reason) from exc
     finally:

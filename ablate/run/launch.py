@@ -6,11 +6,17 @@ Order of events, each a guarantee:
    field diff), a dirty git tree (exit 2, unless ``allow_dirty``; the records' provenance
    then says dirty);
 2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
-   run is frozen before any starts;
-3. run each run that is not done, at most ``workers`` at once; a run another launch
-   holds is waited for, never run twice; a failed run is left failed unless
-   ``retry_failed``; a run whose config hash is done and verified elsewhere in the
-   records dir is reused, not trained (``ablate.run.reuse``);
+   run is frozen before any starts, and journal the sweep's analysis and its design's
+   feasibility (``analysis_journal.json``, :mod:`ablate.report.preregistration`); a run
+   whose record on disk does not verify (tampered, another config, a link) fails alone,
+   with one line, and nothing of it is written, unless ``all_or_nothing`` refuses the
+   whole launch for it;
+3. run each run that is not verified done (:func:`ablate.run.verify.verify_done`: a
+   ``done`` whose files fail their hashes is corrupt and rerun), at most ``workers`` at
+   once; a run another launch holds is waited for, never run twice; a failed run is left
+   failed unless ``retry_failed``;
+   a run whose config hash is done and verified elsewhere in the records dir is reused,
+   not trained (``ablate.run.reuse``);
 4. summarise: exit 0 when every run is done, 1 otherwise.
 
 A sweep with a parent stage runs in two stages: the parent first (reused when done), then,
@@ -26,7 +32,7 @@ import os
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
@@ -43,6 +49,7 @@ from ablate.run.progress import (
     sweep_progress,
 )
 from ablate.run.reuse import reuse
+from ablate.run.verify import state_of
 from ablate.run.worker import RunOutcome
 from ablate.spec.stage import PARENTS_DIR
 
@@ -72,6 +79,7 @@ class LaunchOptions:
     retry_failed: bool = False
     allow_dirty: bool = False
     quiet: bool = False
+    all_or_nothing: bool = False
 
 
 @dataclass
@@ -141,13 +149,15 @@ class LaunchSummary:
         if self.blocked_by:
             n = sum(r.result == "blocked" for r in self.runs)
             lines.append(f"  blocked: {self.blocked_by}; its {n} children were not started")
+        listed = 0
         for r in self.failed:
             is_parent = r.run_id.startswith(PARENTS_DIR + "/")
             if r.result == "blocked" or (is_parent and self.blocked_by):
                 continue  # the blocked line above names the parent, its reason and traceback
             where = self.records / r.run_id if is_parent else self.records / self.sweep / r.run_id
             lines.append(f"  failed {r.run_id}: {r.reason or r.state}  ({where / 'traceback.txt'})")
-        if any(r.state == "failed" for r in self.failed):
+            listed += 1
+        if listed or any(r.state == "failed" for r in self.failed):
             lines.append("  rerun with --retry-failed to run the failed ones again")
         return "\n".join(lines)
 
@@ -167,7 +177,7 @@ def refuse_drift(sweep_path: Path) -> None:
     report = check_locks([sweep_path])
     lines = [
         f"{r.run_id}: {d.path}: locked {_show(d.a)}, current {_show(d.b)}"
-        for r in report.runs
+        for r in report.runs + report.analysis
         for d in r.differences
     ]
     if not lines:
@@ -267,17 +277,49 @@ class Prepared:
     """A planned, materialised launch: the parent stage's run dir (if any), then the runs."""
 
     sweep: str
-    plan: Any  # ablate.spec.sweep.Plan (imported lazily)
+    plan: Any  # ablate.spec.sweep.Plan (imported lazily), less the refused runs
     parent: RunDir | None
     runs: list[RunDir]
+    refused: dict[str, str] = field(default_factory=dict)
 
     @property
     def shown(self) -> list[RunDir]:
         return ([self.parent] if self.parent else []) + self.runs
 
 
+def refused_records(plan: Any, records: Path) -> dict[str, str]:
+    """Run id -> why, for each planned run whose files on disk cannot be trusted to run it.
+
+    A record that does not verify or is of another config, a symbolic link among the run's
+    files, an unreadable status beside a missing record: that run fails alone.
+    """
+    from ablate.io import BrokenFile
+    from ablate.spec.record import read_record
+
+    refused: dict[str, str] = {}
+    for r in plan.runs:
+        run = RunDir(records / plan.sweep.name / r.run_id)
+        try:
+            run.check_links()
+            if run.record.exists():
+                existing = read_record(run.record)
+                if existing.config_hash != r.config_hash:
+                    raise UserError(
+                        f"holds a record of another config (hash {existing.config_hash[:12]}, "
+                        f"planned {r.config_hash[:12]}); refusing to overwrite it",
+                        file=str(run.record),
+                    )
+            else:
+                run.read_status()
+        except (UserError, BrokenFile) as err:
+            refused[r.run_id] = str(err)
+    return refused
+
+
 def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = None) -> Prepared:
-    """Plan, refuse, materialise. The children of a parent not yet trained get their records later.
+    """Plan, refuse, materialise. The children of a parent not yet trained get their records
+    later (:func:`bind_children`); ``Prepared.refused``: the runs refused for their files on
+    disk (run id -> one line; nothing of them written).
 
     ``planned(n)`` is told, once the refusals have passed and before anything is written,
     how many runs may need a worker (to start workers, or to join a Ray cluster, early).
@@ -290,22 +332,35 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
     )
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
+    refused = refused_records(plan, options.records)
+    if refused and options.all_or_nothing:
+        run_id, why = next(iter(refused.items()))
+        more = f" (and {len(refused) - 1} more runs)" if len(refused) > 1 else ""
+        raise UserError(f"{why}{more}; --all-or-nothing: nothing was launched")
     if planned is not None:
         root = options.records / sweep.name
         settled = {"done"} if options.retry_failed else {"done", "failed"}
         dirs = [RunDir(root / r.run_id) for r in plan.runs]
         if plan.parent is not None:
             dirs.append(plan.parent.run_dir(options.records))
-        states = [(d.read_status() or {}).get("state") for d in dirs]
-        planned(sum(state not in settled for state in states))
+        states = [d.read_status_lenient().get("state") for d in dirs]
+        planned(sum(state not in settled for state in states) - len(refused))
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.
     sweep_dir = options.records / sweep.name
     sweep_dir.mkdir(parents=True, exist_ok=True)
     with FileLock(sweep_dir / ".materialize.lock"):
-        paths = sweep_mod.materialize(plan, options.records)
+        kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
+        paths = sweep_mod.materialize(kept, options.records)
+        # The analysis is journalled before any run of this launch starts (issue 10).
+        from ablate.report.preregistration import plan_design, record_analysis
+
+        record_analysis(
+            sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+        )
     parent = plan.parent.run_dir(options.records) if plan.parent is not None else None
-    return Prepared(sweep.name, plan, parent, [RunDir(Path(p)) for p in paths])
+    runs = [RunDir(sweep_dir / r.run_id) for r in plan.runs]
+    return Prepared(sweep.name, kept, parent, runs, refused)
 
 
 def bind_children(options: LaunchOptions, prepared: Prepared) -> str | None:
@@ -384,7 +439,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                 outcomes.update(
                     schedule(
                         pool,
-                        runs,
+                        [r for r in runs if r.path.name not in prepared.refused],
                         prepared.sweep,
                         workers,
                         view,
@@ -407,12 +462,23 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                 view.update(sweep_progress(prepared.sweep, prepared.shown, workers=workers))
     finally:
         pool.shutdown()
+    outcomes.update(
+        {
+            run_id: RunOutcome(run_id, "refused", reason=why)
+            for run_id, why in prepared.refused.items()
+        }
+    )
     summary.wall_s = time.monotonic() - started
     for run in prepared.shown:
-        status = run.read_status() or {}
         name = run.path.name
         outcome = outcomes.get(name)
         is_parent = prepared.parent is not None and run.path == prepared.parent.path
+        waiting = not run.record.exists()  # a child whose parent gave no checkpoint
+        verdict = None if waiting else state_of(run)
+        if name in prepared.refused:
+            state = "corrupt"
+        else:
+            state = "planned" if verdict is None else verdict.state
         found_done = outcome is None or outcome.result == "already_done"
         if name in reused or (is_parent and parent_reused and found_done):
             result = "reused"
@@ -422,13 +488,16 @@ def launch(options: LaunchOptions) -> LaunchSummary:
             result = "blocked"
         else:
             result = "already_done"
-        reason = one_line(status.get("reason")) if status.get("state") != "done" else None
+        reason = None
+        if state != "done":
+            problem = verdict.problem if verdict is not None else None
+            reason = one_line((outcome.reason if outcome else None) or problem)
         if result == "blocked":
             reason = summary.blocked_by
         summary.runs.append(
             RunSummary(
                 run_id=f"{PARENTS_DIR}/{name}" if is_parent else name,
-                state=status.get("state", "planned"),
+                state=state,
                 result=result,
                 reason=reason,
                 train_seconds=outcome.train_seconds if outcome else None,
@@ -468,24 +537,20 @@ def schedule(
     """
     # Only runs that had failed before this launch are retried, and once: a run that
     # fails again here, or fails in a concurrent launch meanwhile, stays failed.
-    retry = {
-        r.path.name
-        for r in runs
-        if retry_failed and (r.read_status() or {}).get("state") == "failed"
-    }
+    verdicts = {r.path.name: state_of(r) for r in runs}
+    retry = {name for name, v in verdicts.items() if retry_failed and v.state == "failed"}
     pending: deque[RunDir] = deque()
     outcomes: dict[str, RunOutcome] = {}
     for run in runs:
-        state = (run.read_status() or {}).get("state")
-        if state == "done":
+        verdict = verdicts[run.path.name]
+        if verdict.state == "done":
             continue
-        if state == "failed" and run.path.name not in retry:
-            status = run.read_status() or {}
+        if verdict.state == "failed" and run.path.name not in retry:
             outcomes[run.path.name] = RunOutcome(
-                run.path.name, "already_failed", reason=status.get("reason")
+                run.path.name, "already_failed", reason=verdict.problem
             )
             continue
-        pending.append(run)
+        pending.append(run)  # planned, interrupted, corrupt (rerun from scratch), retried
     waiting: list[RunDir] = []
     last_refresh = last_wait_check = 0.0
     while pending or waiting or pool.in_flight():

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ablate.io import RunDir
-from ablate.run.journal import display_state
+from ablate.run.journal import display
 
 #: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
 PARENTS_NOTE = "parents.json"
@@ -68,6 +68,7 @@ class SweepProgress:
             "reused",
             "failed",
             "blocked",
+            "corrupt",
         )
         counts = {s: self.count(s) for s in states}
         return {
@@ -95,18 +96,19 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
             _TOTALS_CACHE[run.path] = (iterations, total)
         except (OSError, ValueError, KeyError, TypeError):
             # a child waiting for its parent has no record yet; its status says its size
-            status = run.read_status() or {}
+            status = run.read_status_lenient()
             return (status.get("iterations"), status.get("env_steps_total"))
     return _TOTALS_CACHE[run.path]
 
 
 def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
-    status = run.read_status() or {}
-    state: str = display_state(run)
+    status = run.read_status_lenient()
+    if status.get("state") == "planned" and status.get("parent") and not run.record.exists():
+        state, why = "waiting", None  # a child whose record waits for its parent's checkpoint
+    else:
+        state, why = display(run, cached=True)
     if state == "done" and (status.get("reused_from") or reused_parent):
         state = "reused"
-    elif state == "planned" and status.get("parent") and not run.record.exists():
-        state = "waiting"
     iterations, total = _totals(run)
     iterations = status.get("iterations") or iterations
     iteration = int(status.get("iteration") or 0)
@@ -114,7 +116,8 @@ def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
         iteration = iterations
     steps = 0
     if total is not None and iterations:
-        steps = total if state == "done" else int(total * min(iteration, iterations) / iterations)
+        finished = state in ("done", "reused")
+        steps = total if finished else int(total * min(iteration, iterations) / iterations)
     if state in ("done", "reused") and iterations is not None:
         iteration = iterations
     label = run.path.name
@@ -129,7 +132,7 @@ def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
         level=status.get("level"),
         env_steps=steps,
         env_steps_total=total,
-        reason=one_line(status.get("reason")) if state == "failed" else None,
+        reason=one_line(why) if state in ("failed", "corrupt") else None,
         attempt=status.get("attempt"),
     )
 
@@ -172,7 +175,9 @@ def _parents_note(runs: list[RunDir], sweep: str) -> dict[str, Any]:
 
 
 def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
-    todo = [v for v in views if v.state in ("planned", "waiting", "running", "interrupted")]
+    todo = [
+        v for v in views if v.state in ("planned", "waiting", "running", "interrupted", "corrupt")
+    ]
     if not todo:
         return 0.0
     running = [v for v in views if v.state == "running" and v.fps]
@@ -225,6 +230,7 @@ _STYLE = {
     "failed": "red",
     "running": "cyan",
     "interrupted": "yellow",
+    "corrupt": "magenta",
     "planned": "dim",
     "reused": "green",
     "waiting": "dim",
@@ -254,9 +260,11 @@ def render_table(progress: SweepProgress) -> Any:
             "" if r.level is None else str(r.level),
         )
     reasons = [
-        Text.from_markup(f"[red]failed[/] {escape(r.run_id)}: {escape(r.reason or '')}")
+        Text.from_markup(
+            f"[{_STYLE[r.state]}]{r.state}[/] {escape(r.run_id)}: {escape(r.reason or '')}"
+        )
         for r in progress.runs
-        if r.state == "failed"
+        if r.state in ("failed", "corrupt")
     ]
     return Group(table, *reasons)
 
@@ -264,7 +272,7 @@ def render_table(progress: SweepProgress) -> Any:
 def summary_line(progress: SweepProgress) -> str:
     done = progress.count("done") + progress.count("reused")
     parts = [f"{done}/{progress.total} done"]
-    for state in ("reused", "running", "failed", "interrupted", "blocked"):
+    for state in ("reused", "running", "failed", "corrupt", "interrupted", "blocked"):
         if progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
     if any(progress.count(s) for s in ("planned", "waiting", "running", "interrupted")):

@@ -7,10 +7,11 @@ import json
 import pytest
 
 from ablate.errors import UserError
+from ablate.evaluate.binding import seal
 from ablate.io import atomic_write_json
 from ablate.report.build import make_report
 from ablate.spec.schema import LOCO_REWARDS_DEFAULT
-from tests.report.helpers import SWEEP, make_run
+from tests.report.helpers import SWEEP, make_run, run_path
 
 
 def test_report_outputs_on_3v3(make_sweep):
@@ -35,8 +36,20 @@ def test_report_outputs_on_3v3(make_sweep):
     md = (out / "report.md").read_text()
     assert "not established at n=3 vs 3; the smallest possible exact p is 0.1" in md
     assert "no difference" not in md.lower()
-    assert "Holm over" in md and "Training-time metrics" in md
+    assert "Training-time metrics" in md
+    # a 3-seed design can never reach alpha: the verdict opens with it, the report is exploratory
+    verdict = md.split("## Verdict\n\n", 1)[1]
+    assert verdict.startswith("**Exploratory:** this design cannot reach alpha = 0.05")
+    assert not data["confirmatory"] and data["design"]["min_p"] == pytest.approx(0.1)
+    assert "would be detected with" not in md
     assert "| Validated reach rate | 55.0% [" in md  # mean with its interval
+    # the pairing sentence names what the one varied field implies, not "differs only in"
+    assert "every pair of runs differs in one field, `critic.topology`, and the seed" in md
+    assert "- critic network (`per_branch`): shared vs per_branch" in md
+    assert "- credit (`per_branch`): summed vs per_branch" in md
+    assert "differs only in" not in md
+    assert {d["what"] for d in data["implied"]} >= {"critic network", "credit", "value heads"}
+    assert all(d["cause"] == ["critic.topology"] for d in data["implied"])
     # training-time metrics of the same runs sit beside the benchmark
     assert any(row["metric"] == "reward_arm" for row in r["training"])
 
@@ -65,7 +78,7 @@ def test_refuses_fewer_than_three_per_arm(make_sweep):
 def test_refuses_when_a_run_is_not_done_or_not_evaluated(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7]})
     make_run(tmp_path, "per_branch", 2, state="failed")
-    _refused(records, r"per_branch has 2 done .*not compared: .*s2 \(state failed\)")
+    _refused(records, r"per_branch has 2 done .*not compared: .*s2-\w{8} \(state failed\)")
 
 
 def test_refuses_unevaluated_run(make_sweep, tmp_path):
@@ -94,11 +107,11 @@ def test_refuses_different_budgets(make_sweep, tmp_path):
 
 def test_refuses_another_protocol(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    run = tmp_path / SWEEP / "per_branch-s2"
+    run = run_path(tmp_path, "per_branch", 2)
     data = json.loads((run / "eval.json").read_text())
     data["protocol_hash"] = "0" * 64
-    atomic_write_json(run / "eval.json", data)
-    _refused(records, r"eval\.json: was evaluated under protocol 000000000000, not the record's")
+    atomic_write_json(run / "eval.json", seal(data))
+    _refused(records, r"eval\.json: protocol_hash: is '0000000000000000', this run's is")
 
 
 def test_refuses_different_seed_sets(make_sweep, tmp_path):
@@ -120,32 +133,120 @@ def test_refuses_unknown_metric_and_missing_sweep(make_sweep):
 
 def test_refuses_tampered_record(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    rec = tmp_path / SWEEP / "unified-s0" / "record.json"
+    rec = run_path(tmp_path, "unified", 0) / "record.json"
     data = json.loads(rec.read_text())
     data["config"]["ppo"]["gamma"] = 0.9
     rec.write_text(json.dumps(data))
     _refused(records, r"config_hash: does not match")
 
 
-def test_holm_over_several_metrics_is_said(make_sweep):
-    records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.9]})
-    one = make_report(records, SWEEP, ["standing.validated_reach_rate"], baseline="unified")
-    assert one["multiple_testing"] == "one test, no correction"
+def _two_metric_sweep(root, n=3):
+    vals = {"unified": [0.5, 0.6, 0.7, 0.55, 0.65], "per_branch": [0.8, 0.9, 0.95, 0.85, 0.88]}
+    for arm, vs in vals.items():
+        for seed, v in enumerate(vs[:n]):
+            make_run(
+                root,
+                arm,
+                seed,
+                standing={"validated_reach_rate": v, "validated_per_1k_steps": 10 * v},
+            )
+    return root
+
+
+def test_holm_covers_only_the_confirmatory_family(tmp_path):
+    records = _two_metric_sweep(tmp_path)
+    one = make_report(
+        records, SWEEP, ["standing.validated_reach_rate"], baseline="unified", figures=False
+    )
+    assert one["multiple_testing"] == "one confirmatory test, no correction"
+    # the secondary metrics are compared too, but neither corrected nor counted in Holm
+    secondary = {c["metric"] for c in one["exploratory"]}
+    assert "standing.validated_per_1k_steps" in secondary
+    c = one["comparisons"][0]
+    assert c["permutation_p_adjusted"] == c["permutation_p"]
     two = make_report(
         records,
         SWEEP,
-        ["standing.validated_reach_rate", "walking.timeout_rate"],
+        ["standing.validated_reach_rate", "standing.validated_per_1k_steps"],
         baseline="unified",
+        figures=False,
     )
     assert two["multiple_testing"].startswith("Holm over 2 tests")
     c = two["comparisons"][0]
     assert c["permutation_p_adjusted"] >= c["permutation_p"]
+    assert two["design"]["n_tests"] == 2
+    assert "--metric" in " ".join(two["exploratory_why"])  # a family chosen after the fact
+
+
+def test_unmeasurable_metrics_are_left_out_with_the_reason(tmp_path):
+    records = _two_metric_sweep(tmp_path)
+    r = make_report(
+        records,
+        SWEEP,
+        ["standing.validated_reach_rate", "standing.timeout_rate", "walking.validated_reach_rate"],
+        baseline="unified",
+        figures=False,
+    )
+    # the runs never left level 2 of paper_table1: no velocity command was ever trained
+    assert "no run trained with a velocity command" in r["excluded"]["walking.validated_reach_rate"]
+    assert "every run of every arm gave 0.4" in r["excluded"]["standing.timeout_rate"]
+    assert r["tested_metrics"] == ["standing.validated_reach_rate"]
+    assert r["design"]["n_tests"] == 1
+    walking = next(c for c in r["conditions"] if c["mode"] == "walking")
+    assert not walking["trained"] and walking["last_reached_index"] == 2
+    standing = next(c for c in r["conditions"] if c["mode"] == "standing")
+    assert any("support" in d for d in standing["differences"])
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    assert "## Training conditions against the protocol" in md and "left out" in md
+
+
+def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
+    import re
+
+    records = make_sweep({"unified": [0.0, 0.02, 0.12], "per_branch": [0.9, 1.0, 0.98]})
+    r = make_report(records, SWEEP, baseline="unified")
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    intervals = re.findall(r"\[(-?[\d.]+)%, (-?[\d.]+)%\]", md)
+    assert intervals
+    row = next(t for t in r["table"] if t["metric"] == "standing.validated_reach_rate")
+    assert row["arms"]["unified"]["clipped"] and row["arms"]["unified"]["ci_low"] == 0.0
+    for lo, hi in intervals:
+        # an arm's rate in [0, 100]%, a difference of rates in [-100, 100]%
+        assert -100.0 <= float(lo) <= float(hi) <= 100.0
+    arm_cells = re.findall(r"\| ([\d.]+)% \[(-?[\d.]+)%, (-?[\d.]+)%\]", md)
+    for _, lo, hi in arm_cells:
+        assert 0.0 <= float(lo) <= float(hi) <= 100.0
+
+
+def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
+    from ablate.report.preregistration import record_analysis, sweep_design
+    from ablate.spec.analysis import Analysis
+
+    records = _two_metric_sweep(tmp_path, n=5)
+    dirs = sorted(p for p in (records / SWEEP).iterdir() if (p / "record.json").exists())
+    for d in dirs:  # the journal is written before any run started
+        (d / "status.json").write_text('{"state": "planned"}')
+    pre = Analysis(baseline="unified", smallest_effect=0.1, noise_sd=0.1)
+    record_analysis(
+        records / SWEEP, pre, dirs, sweep_design(pre, ["unified", "per_branch"], 5), budget=None
+    )
+    for d in dirs:
+        (d / "status.json").write_text('{"state": "done"}')
+    same = make_report(records, SWEEP, analysis=pre, figures=False)
+    assert same["preregistration"]["status"] == "equal" and same["confirmatory"]
+    assert same["design"]["can_reach_alpha"] and same["comparisons"][0]["established"]
+    changed = make_report(
+        records, SWEEP, analysis=pre.model_copy(update={"alpha": 0.1}), figures=False
+    )
+    assert changed["preregistration"]["status"] == "differs" and not changed["confirmatory"]
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    assert "differs from the one recorded before the first run" in md
 
 
 def test_refuses_different_target_sequences(make_sweep, tmp_path):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.8]})
-    run = tmp_path / SWEEP / "unified-s1"
+    run = run_path(tmp_path, "unified", 1)
     data = json.loads((run / "eval.json").read_text())
     data["target_sequence_sha256"] = "cd" * 32
-    atomic_write_json(run / "eval.json", data)
+    atomic_write_json(run / "eval.json", seal(data))  # a sealed eval of another sequence
     _refused(records, r"runs met 2 different target sequences under one protocol")

@@ -157,7 +157,7 @@ def test_the_fine_tune_study_shares_its_frozen_arm_with_critic_only() -> None:
         transfer = plan_sweep(load_sweep(SWEEPS / "loco_transfer.yaml"), budget=budget)
         per_branch = {r.seed: r.config_hash for r in critic.runs if r.value == "per_branch"}
         frozen = {r.seed: r.config_hash for r in transfer.runs if r.value is True}
-        assert frozen == per_branch
+        assert frozen == {seed: per_branch[seed] for seed in frozen}  # its seeds are critic_only's
         tuned = [r for r in transfer.runs if r.value is False]
         assert all(not stage_transfer_of(r.record.config).frozen for r in tuned)  # type: ignore[union-attr]
         assert transfer.differing["1"][:1] == ["transfer[0].frozen"]
