@@ -90,7 +90,11 @@ def test_a_cut_at_each_write_boundary_loses_nothing(
     states = _states_after_cut(records)
     # Nothing silently accepted: done means verified; nothing else reads as done.
     for run_id, state in states.items():
-        verdict = verify_done(records / "critic_only" / run_id)
+        # the parent stage's row is _parents/<id>, beside the sweep's folder
+        where = (
+            records / run_id if run_id.startswith("_parents/") else records / "critic_only" / run_id
+        )
+        verdict = verify_done(where)
         assert (state == "done") == verdict.ok, (boundary, run_id, state, verdict)
     if boundary in ("record.json", "status.json:planned", "telemetry.mcap", "final.safetensors"):
         assert "done" not in states.values(), (boundary, states)
@@ -98,7 +102,7 @@ def test_a_cut_at_each_write_boundary_loses_nothing(
     relaunch = launch_smoke(records, "--workers", "2", "--json")
     assert relaunch.returncode == 0, relaunch.stdout + relaunch.stderr
     summary = launch_json(relaunch)
-    assert summary["done"] == summary["total"] == 2
+    assert summary["done"] == summary["total"] == 3  # the parent stage and two runs
     reference_runs = run_dirs(reference[0])
     for run_id, run in run_dirs(records).items():
         assert_same_training(run, reference_runs[run_id])
@@ -106,7 +110,7 @@ def test_a_cut_at_each_write_boundary_loses_nothing(
     empty = tmp_path / "no-sweeps"
     empty.mkdir()
     check = ablate("check", "--sweeps-dir", empty, "--records", records)
-    assert check.returncode == 0 and "2/2 run directories verify" in check.stdout, check.stdout
+    assert check.returncode == 0 and "3/3 run directories verify" in check.stdout, check.stdout
     ran = sorted(r["result"] for r in summary["runs"])
     print(f"FAULT {boundary:24s} after cut: {sorted(states.values())}  relaunch: {ran}  -> ok")
 

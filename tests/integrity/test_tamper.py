@@ -129,12 +129,15 @@ def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
     victim, other = sorted(run_dirs(records).values())
     (victim / "telemetry.mcap").write_bytes(b"")
     code, out, _ = run_cli(["status", "critic_only", "--records", str(records), "--json"])
-    states = {r["run_id"]: r["state"] for r in json.loads(out)["runs"]}
+    # the sweep's runs (the parent stage's row, _parents/<id>, is done and stays so)
+    rows = [r for r in json.loads(out)["runs"] if not r["run_id"].startswith("_parents/")]
+    states = {r["run_id"]: r["state"] for r in rows}
     assert states == {victim.name: "corrupt", other.name: "done"}
     other_before = tree(other)
     result = launch_smoke(records, "--workers", "1", "--json")
     assert result.returncode == 0, result.stdout + result.stderr
-    results = {r["run_id"]: r["result"] for r in launch_json(result)["runs"]}
+    rows = [r for r in launch_json(result)["runs"] if not r["run_id"].startswith("_parents/")]
+    results = {r["run_id"]: r["result"] for r in rows}
     assert results == {victim.name: "done", other.name: "already_done"}
     assert tree(other) == other_before
     reference_runs = run_dirs(reference[0])
