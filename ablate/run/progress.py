@@ -207,7 +207,7 @@ def parents_of(records: Path, runs: list[RunDir]) -> list[RunDir]:
     """The parent stages the runs name (``status.json`` ``parent``), each once, in order."""
     seen: list[str] = []
     for r in runs:
-        parent = (r.read_status() or {}).get("parent")
+        parent = r.read_status_lenient().get("parent")
         if isinstance(parent, str) and parent not in seen:
             seen.append(parent)
     return [RunDir(records / p) for p in seen if (records / p / "status.json").exists()]

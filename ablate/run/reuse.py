@@ -42,7 +42,7 @@ OWN_FILES = frozenset(
 
 def verified_done(run: RunDir) -> str | None:
     """Why ``run`` is not a usable done run (None: it is): done, record verifies, checkpoint intact."""
-    status = run.read_status() or {}
+    status = run.read_status_lenient()
     if status.get("state") != "done":
         return f"is {status.get('state', 'missing')}, not done"
     if status.get("reused_from") is not None and not run.final_checkpoint.is_file():
@@ -105,14 +105,14 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
     """
     if not run.record.is_file():
         return None
-    status = run.read_status() or {}
+    status = run.read_status_lenient()
     if status.get("state") == "done":
         return None
     donor = find_donor(records, run, read_record(run.path))
     if donor is None:
         return None
     with hold_run_lock(run) as claimed:
-        status = run.read_status() or {}
+        status = run.read_status_lenient()
         if not claimed or status.get("state") == "done":
             return None
         for name in ("telemetry.mcap", "checkpoints", "traceback.txt"):
@@ -125,7 +125,7 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
             rel = src.relative_to(donor.path)
             if src.is_file() and rel.parts[0] not in OWN_FILES and not rel.name.startswith("."):
                 _link_or_copy(src, run.path / rel)
-        donor_status = donor.read_status() or {}
+        donor_status = donor.read_status_lenient()
         # the donor's done status, manifest included (the linked files are the same bytes)
         carried = {
             k: donor_status[k]

@@ -385,7 +385,7 @@ class ParentCheckpoint:
 def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
     """Done, and its final checkpoint has the sha256 its trainer recorded: ready. stdlib only."""
     run = parent.run_dir(records)
-    status = run.read_status() or {}
+    status = run.read_status_lenient()
     state = status.get("state")
     if state == "failed":
         return ParentCheckpoint(problem=f"failed: {status.get('reason') or 'no reason recorded'}")
