@@ -89,7 +89,7 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
 
     resumed = launch_smoke(records, "--backend", "ray", "--workers", "2", "--json")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-    assert launch_json(resumed)["done"] == 2
+    assert launch_json(resumed)["done"] == 3  # the parent stage and two runs
     local = run_dirs(reference[0])
     for run_id, run in run_dirs(records).items():
         assert_same_training(run, local[run_id])

@@ -61,7 +61,7 @@ def test_relaunch_reuses_the_done_parent_and_touches_none_of_its_files(reference
     parent = parent_dir(records)
     assert status(parent)["state"] == "done"
     # the children's records pin the checkpoint the parent left, and its config hash
-    sha = status(parent)["checkpoint_sha256"]
+    sha = status(parent)["artifacts"]["checkpoints/final.safetensors"]
     parent_hash = json.loads((parent / "record.json").read_text())["config_hash"]
     for run in run_dirs(records).values():
         (t,) = json.loads((run / "record.json").read_text())["config"]["transfer"]
@@ -140,27 +140,26 @@ def test_any_run_done_elsewhere_with_the_same_hash_is_reused(reference, tmp_path
     assert [r["state"] for r in table["runs"]] == ["reused"] * 3
 
 
-def test_a_tampered_parent_checkpoint_stops_the_children_with_one_line(
-    reference, tmp_path: Path
-) -> None:
+def test_a_tampered_parent_checkpoint_is_never_given_to_a_child(reference, tmp_path: Path) -> None:
+    # The integrity chain reads a done run whose checkpoint no longer has its recorded
+    # sha256 as corrupt, and launch trains it again (bit-identical on this machine) before
+    # any child is bound: no child record ever pins the changed bytes.
     records = copy_records(reference[0], tmp_path)
     parent = parent_dir(records)
     final = parent / "checkpoints" / "final.safetensors"
+    original = _sha(final)
     data = bytearray(final.read_bytes())
     data[-1] ^= 0xFF
     final.write_bytes(bytes(data))
     other = sweep_like_critic_only(tmp_path, "stage_c", ppo={"ent_coef": 0.02})
-    result = launch(other, records)
-    assert result.returncode == 1
-    blocked = [line for line in result.stdout.splitlines() if line.startswith("  blocked:")]
-    assert blocked == [
-        f"  blocked: parent _parents/{parent.name} checkpoints/final.safetensors has sha256 "
-        f"{_sha(final)[:12]}, its trainer recorded {status(parent)['checkpoint_sha256'][:12]}: "
-        "the checkpoint was changed after training; its 2 children were not started"
-    ]
-    for run in (records / "stage_c").iterdir():
-        if run.is_dir():  # no record bound to the changed bytes, nothing trained
-            assert sorted(p.name for p in run.iterdir()) == ["status.json"]
+    result = launch(other, records, "--json")
+    assert result.returncode == 0, result.stdout + result.stderr
+    results = {r["run_id"]: r["result"] for r in launch_json(result)["runs"]}
+    assert results[f"_parents/{parent.name}"] == "done"  # trained again, not reused
+    assert _sha(final) == original
+    for run in run_dirs(records, "stage_c").values():
+        (t,) = json.loads((run / "record.json").read_text())["config"]["transfer"]
+        assert t["checkpoint_sha256"] == original
 
 
 def test_a_failed_parent_stops_the_children_with_one_line(tmp_path: Path) -> None:
