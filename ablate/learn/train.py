@@ -31,7 +31,7 @@ from ablate.learn.telemetry import TelemetryWriter
 from ablate.learn.tensorboard import ScalarWriter
 from ablate.sim.vec_env import COUNTERS
 from ablate.spec.record import read_record
-from ablate.spec.schema import RunConfig
+from ablate.spec.schema import BranchTransfer, RunConfig
 
 STATUS_EVERY = 5  # iterations between status.json updates
 
@@ -76,10 +76,25 @@ def _check_seed(config: RunConfig, record_file: Path) -> int:
     return config.seed
 
 
+def transfer_checkpoint(t: BranchTransfer, run_dir: Path) -> Path:
+    """Where a transfer's checkpoint lies: a stage transfer's is relative to the records dir."""
+    path = Path(t.checkpoint)
+    if t.parent is not None and not path.is_absolute():
+        return Path(run_dir).resolve().parents[1] / path
+    return path
+
+
 def _verify_transfers(config: RunConfig, record_file: Path) -> None:
     """Every parent checkpoint exists and has the sha256 the record pins (before anything is written)."""
     for i, t in enumerate(config.transfer):
-        path = Path(t.checkpoint)
+        path = transfer_checkpoint(t, record_file.parent)
+        if t.checkpoint_sha256 is None:
+            raise UserError(
+                f"is not bound: the parent run {str(t.parent)[:12]} has not trained yet; "
+                "`ablate launch` trains the parent first and then binds it",
+                file=str(record_file),
+                field=f"config.transfer[{i}].checkpoint_sha256",
+            )
         if not path.is_file():
             raise UserError(
                 f"{path} does not exist",
@@ -98,7 +113,7 @@ def _verify_transfers(config: RunConfig, record_file: Path) -> None:
 def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path) -> None:
     """Initialise branches from parent checkpoints (verified by ``_verify_transfers``)."""
     for i, t in enumerate(config.transfer):
-        path = Path(t.checkpoint)
+        path = transfer_checkpoint(t, record_file.parent)
         parent = branch_keys(load_checkpoint(path), t.branch)
         own = branch_keys(algo.policy.state_dict(), t.branch)
         bad = sorted(k for k in own if k not in parent or parent[k].shape != own[k].shape)

@@ -10,12 +10,16 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
 from ablate.io import RunDir
-from ablate.run.journal import DisplayState, display
+from ablate.run.journal import display
+
+#: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
+PARENTS_NOTE = "parents.json"
+PARENTS_DIR = "_parents"  # = ablate.spec.stage.PARENTS_DIR (not imported: no pydantic here)
 
 
 @dataclass(frozen=True)
@@ -23,7 +27,9 @@ class RunProgress:
     """One run as a reader sees it. ``env_steps`` counts those done, of ``env_steps_total``."""
 
     run_id: str
-    state: DisplayState
+    state: (
+        str  # journal.DisplayState, or reused / waiting (for its parent) / blocked (parent failed)
+    )
     iteration: int
     iterations: int | None
     fps: float | None
@@ -53,7 +59,17 @@ class SweepProgress:
         return sum(r.state == state for r in self.runs)
 
     def to_json(self) -> dict[str, Any]:
-        states = ("planned", "running", "interrupted", "done", "failed", "corrupt")
+        states = (
+            "planned",
+            "waiting",
+            "running",
+            "interrupted",
+            "done",
+            "reused",
+            "failed",
+            "blocked",
+            "corrupt",
+        )
         counts = {s: self.count(s) for s in states}
         return {
             "sweep": self.sweep,
@@ -79,13 +95,20 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
                 total = iterations * budget.get("n_envs", 0) * budget.get("rollout_steps", 0)
             _TOTALS_CACHE[run.path] = (iterations, total)
         except (OSError, ValueError, KeyError, TypeError):
-            return (None, None)
+            # a child waiting for its parent has no record yet; its status says its size
+            status = run.read_status_lenient()
+            return (status.get("iterations"), status.get("env_steps_total"))
     return _TOTALS_CACHE[run.path]
 
 
-def run_progress(run: RunDir) -> RunProgress:
+def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
     status = run.read_status_lenient()
-    state, why = display(run, cached=True)
+    if status.get("state") == "planned" and status.get("parent") and not run.record.exists():
+        state, why = "waiting", None  # a child whose record waits for its parent's checkpoint
+    else:
+        state, why = display(run, cached=True)
+    if state == "done" and (status.get("reused_from") or reused_parent):
+        state = "reused"
     iterations, total = _totals(run)
     iterations = status.get("iterations") or iterations
     iteration = int(status.get("iteration") or 0)
@@ -93,9 +116,15 @@ def run_progress(run: RunDir) -> RunProgress:
         iteration = iterations
     steps = 0
     if total is not None and iterations:
-        steps = total if state == "done" else int(total * min(iteration, iterations) / iterations)
+        finished = state in ("done", "reused")
+        steps = total if finished else int(total * min(iteration, iterations) / iterations)
+    if state in ("done", "reused") and iterations is not None:
+        iteration = iterations
+    label = run.path.name
+    if run.path.parent.name == PARENTS_DIR:
+        label = f"{PARENTS_DIR}/{label}"
     return RunProgress(
-        run_id=run.path.name,
+        run_id=label,
         state=state,
         iteration=iteration,
         iterations=iterations,
@@ -121,12 +150,38 @@ def one_line(reason: str | None, limit: int = 1000) -> str | None:
 
 
 def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None) -> SweepProgress:
-    views = tuple(run_progress(r) for r in runs)
-    return SweepProgress(sweep, views, _eta(views, workers))
+    """Rows in ``runs`` order. A parent's row says ``reused`` where this sweep did not train it;
+    a waiting child's says ``blocked`` once its parent has failed."""
+    note = _parents_note(runs, sweep)
+    views = []
+    for r in runs:
+        is_parent = r.path.parent.name == PARENTS_DIR
+        reused = is_parent and note.get(r.path.name, {}).get("trained_by_this_sweep") is False
+        views.append(run_progress(r, reused_parent=reused))
+    parent_failed = any(
+        v.state == "failed" for v in views if v.run_id.startswith(PARENTS_DIR + "/")
+    )
+    if parent_failed:
+        views = [replace(v, state="blocked") if v.state == "waiting" else v for v in views]
+    rows = tuple(views)
+    return SweepProgress(sweep, rows, _eta(rows, workers))
+
+
+def _parents_note(runs: list[RunDir], sweep: str) -> dict[str, Any]:
+    for r in runs:
+        if r.path.parent.name == sweep:
+            try:
+                note = json.loads((r.path.parent / PARENTS_NOTE).read_text())
+                return note if isinstance(note, dict) else {}
+            except (OSError, ValueError):
+                return {}
+    return {}
 
 
 def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
-    todo = [v for v in views if v.state in ("planned", "running", "interrupted", "corrupt")]
+    todo = [
+        v for v in views if v.state in ("planned", "waiting", "running", "interrupted", "corrupt")
+    ]
     if not todo:
         return 0.0
     running = [v for v in views if v.state == "running" and v.fps]
@@ -150,7 +205,12 @@ def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) ->
     root = records / sweep
     if not root.is_dir():
         return []
-    dirs = [p for p in sorted(root.iterdir()) if (p / "record.json").exists()]
+    # children waiting for their parent have a status.json and no record yet
+    dirs = [
+        p
+        for p in sorted(root.iterdir())
+        if (p / "record.json").exists() or (p / "status.json").exists()
+    ]
     keys = {p: _plan_key(p) for p in dirs}
     order = [_canonical(v) for v in values] if values is not None else []
     for _, value, _ in sorted(keys.values()):
@@ -182,6 +242,16 @@ def _plan_key(run_dir: Path) -> tuple[str, str, int]:
         return ("", _canonical(None), 0)
 
 
+def parents_of(records: Path, runs: list[RunDir]) -> list[RunDir]:
+    """The parent stages the runs name (``status.json`` ``parent``), each once, in order."""
+    seen: list[str] = []
+    for r in runs:
+        parent = r.read_status_lenient().get("parent")
+        if isinstance(parent, str) and parent not in seen:
+            seen.append(parent)
+    return [RunDir(records / p) for p in seen if (records / p / "status.json").exists()]
+
+
 # --------------------------------------------------------------------------- rendering
 
 
@@ -201,6 +271,9 @@ _STYLE = {
     "interrupted": "yellow",
     "corrupt": "magenta",
     "planned": "dim",
+    "reused": "green",
+    "waiting": "dim",
+    "blocked": "red",
 }
 
 
@@ -236,11 +309,12 @@ def render_table(progress: SweepProgress) -> Any:
 
 
 def summary_line(progress: SweepProgress) -> str:
-    parts = [f"{progress.count('done')}/{progress.total} done"]
-    for state in ("running", "failed", "corrupt", "interrupted"):
+    done = progress.count("done") + progress.count("reused")
+    parts = [f"{done}/{progress.total} done"]
+    for state in ("reused", "running", "failed", "corrupt", "interrupted", "blocked"):
         if progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
-    if any(progress.count(s) for s in ("planned", "running", "interrupted")):
+    if any(progress.count(s) for s in ("planned", "waiting", "running", "interrupted")):
         parts.append(f"ETA {_fmt_duration(progress.eta_s)}")
     return ", ".join(parts)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from tests.run.helpers import assert_same_training, launch_json, launch_smoke, run_dirs, status
@@ -14,10 +15,10 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
     summary = launch_json(result)
     assert (summary["backend"], summary["total"], summary["done"], summary["ran"]) == (
         "ray",
-        2,
-        2,
-        2,
-    )
+        3,
+        3,
+        3,
+    )  # the parent stage and its two runs
     local = run_dirs(reference[0])
     for run_id, run in run_dirs(records).items():
         assert status(run)["state"] == "done"
@@ -25,7 +26,7 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
         assert_same_training(run, local[run_id])
     # Launching again through Ray runs nothing.
     again = launch_json(launch_smoke(records, "--backend", "ray", "--workers", "2", "--json"))
-    assert again["ran"] == 0 and again["done"] == 2
+    assert again["ran"] == 0 and again["done"] == 3
 
 
 def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path: Path) -> None:
@@ -93,8 +94,9 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
     resumed = launch_smoke(records, *longer, "--backend", "ray", "--workers", "2", "--json")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     summary = launch_json(resumed)
-    assert summary["done"] == 2
+    assert summary["done"] == 3  # the parent stage and two runs
     assert {r["run_id"]: r["result"] for r in summary["runs"]}[victim.name] == "done"
     assert status(victim)["attempt"] == 2  # resumed from scratch, by the plain relaunch
     check = ablate("check", "--sweeps-dir", tmp_path, "--records", records)
-    assert check.returncode == 0 and "2/2 run directories verify" in check.stdout, check.stdout
+    verified = re.search(r"(\d+)/(\d+) run directories verify", check.stdout)
+    assert check.returncode == 0 and verified and verified[1] == verified[2], check.stdout

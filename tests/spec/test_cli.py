@@ -139,8 +139,10 @@ def test_paper_diff_cli_names_the_confounds(g1_mjcf: Path) -> None:
 def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
+    shutil.copytree(REPO / "sweeps" / "parents", tmp_path / "parents")
     ok = ablate("check", "--sweeps-dir", str(tmp_path))
-    assert ok.returncode == 0 and ok.stdout.startswith("ok: 42/42 locked runs match")
+    # the runs and the parent stage of each of the 3 plans (no budget, smoke, quick)
+    assert ok.returncode == 0 and ok.stdout.startswith("ok: 45/45 locked runs match")
     text = (
         (tmp_path / "critic_only.yaml")
         .read_text()
@@ -161,6 +163,7 @@ def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
 
 def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
+    shutil.copytree(REPO / "sweeps" / "parents", tmp_path / "parents")
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
     text = (tmp_path / "critic_only.yaml").read_text().replace("alpha: 0.05", "alpha: 0.1")
     (tmp_path / "critic_only.yaml").write_text(text)
@@ -168,7 +171,7 @@ def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
     assert drift.returncode == 1
     assert "analysis.alpha: locked 0.05, current 0.1" in drift.stdout
     assert (
-        "42/42 locked runs match" in drift.stdout
+        "45/45 locked runs match" in drift.stdout
         and "analysis of 1 sweep(s) drifted" in drift.stdout
     )
 
