@@ -26,11 +26,12 @@ parent:
       ppo.minibatch_size: 64
       ppo.epochs: 2
     quick:
-      budget.n_envs: 64
+      # the parent spec's own budget (sweeps/parents/loco_humanoid.yaml: 128 envs x 60 its)
+      budget.n_envs: 128
       budget.rollout_steps: 24
-      budget.iterations: 250
-      budget.checkpoint_every: 50
-      ppo.minibatch_size: 512
+      budget.iterations: 60
+      budget.checkpoint_every: 20
+      ppo.minibatch_size: 768
       ppo.epochs: 5
 vary:
   critic.topology: [multi_head, per_branch]
@@ -85,11 +86,14 @@ budgets:
     ppo.minibatch_size: 512
     ppo.epochs: 5
     rewards.scale_by_dt: true
+    # the children train and are evaluated at the support the parent ends on and holds
+    # (sweeps/parents/loco_humanoid.yaml)
     evaluation.modes: [standing]
+    evaluation.support: 0.45
     curriculum.schedule: custom
     curriculum.levels:
-      - {min_steps: 20000}
-      - {target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
-      - {target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
-      - {target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
-      - {target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
+      - {support: 0.45, min_steps: 20000}
+      - {support: 0.45, target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
+      - {support: 0.45, target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
+      - {support: 0.45, target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
+      - {support: 0.45, target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
