@@ -64,10 +64,10 @@ def audit(
         None, "--seed", help="with a sweep: the seed whose arms are audited"
     ),
     budget: str | None = typer.Option(
-        None, "--budget", help="with a sweep: a named budget (smoke, quick, ...)"
+        None, "--budget", metavar="NAME", help="with a sweep: a named budget (smoke, quick, ...)"
     ),
     sets: list[str] = typer.Option(
-        [], "--set", help="with a sweep: PATH=VALUE override, repeatable"
+        [], "--set", metavar="PATH=VALUE", help="with a sweep: PATH=VALUE override, repeatable"
     ),
     envs: int | None = typer.Option(
         None,

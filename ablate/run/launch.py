@@ -298,7 +298,7 @@ def prepare(
         done = done_without_model(sweep, options)
         if done is None:
             raise
-        return sweep.name, done
+        return sweep.name, done, {}
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     refused = refused_records(plan, options.records)

@@ -71,7 +71,7 @@ def test_command_modules_import_nothing_from_the_cli_package() -> None:
     """No import loop: the composition imports the modules, never the other way round."""
     cli_dir = Path(ablate.cli.__file__).parent
     modules = sorted(cli_dir.glob("*_cmds.py"))
-    assert len(modules) == 6
+    assert len(modules) == 7
     for path in modules:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module == "ablate.cli":

@@ -78,18 +78,19 @@ def test_plain_output_prints_each_state_change_once_and_running_for_short_runs(
     log.update(sweep_progress("critic_only", runs))
     lines = out.getvalue().splitlines()
     assert lines == ["ablate: sweep critic_only: 0/2 done, ETA ?"], lines
-    # the first run went planned -> done between two looks; the second failed likewise
-    runs[0].write_status("done", iteration=3, iterations=3, fps=900.0, level=0)
-    runs[1].write_status("failed", reason="boom")
+    # both runs went planned -> failed between two looks (a done run needs real artifacts:
+    # the launch test below has those)
+    runs[0].write_status("failed", reason="boom")
+    runs[1].write_status("failed", reason="bang")
     log.update(sweep_progress("critic_only", runs))
     log.update(sweep_progress("critic_only", runs))
     lines = out.getvalue().splitlines()[1:]
     first, second = (r.path.name for r in runs)
     assert lines == [
         f"ablate: {first} running",
-        f"ablate: {first} done iteration 3/3 fps 900 level 0",
+        f"ablate: {first} failed iteration 0/3: boom",
         f"ablate: {second} running",
-        f"ablate: {second} failed iteration 0/3: boom",
+        f"ablate: {second} failed iteration 0/3: bang",
     ], lines
 
 
