@@ -94,6 +94,9 @@ def launch(
             typer.echo("launching anyway: the sweep's journal marks it exploratory")
 
     def before_start(plan: object) -> None:
+        import time
+
+        from ablate import STARTED
         from ablate.run.estimate import plan_estimate
 
         estimate = plan_estimate(
@@ -102,6 +105,7 @@ def launch(
             workers=workers or default_workers(),
             backend=backend.value,
             retry_failed=retry_failed,
+            planning_s=time.monotonic() - STARTED,  # already spent, part of the launch
         )
         typer.echo(estimate.text(), err=as_json)
         if not estimate.needs_confirmation or yes:

@@ -83,9 +83,14 @@ def plan(
     feas, left_out = plan_design(p, pilot=pilot)
     estimate = None
     if not no_estimate:
+        import time
+
+        from ablate import STARTED
         from ablate.run.estimate import cores, plan_estimate
 
-        estimate = plan_estimate(p, records or RECORDS_DEFAULT, workers=cores())
+        estimate = plan_estimate(
+            p, records or RECORDS_DEFAULT, workers=cores(), planning_s=time.monotonic() - STARTED
+        )
     dirs: list[Path] = []
     before: set[Path] = set()
     if records is not None:

@@ -287,8 +287,12 @@ def estimate(
     workers: int,
     backend: str = "local",
     seconds: float = CALIBRATION_SECONDS,
+    planning_s: float = 0.0,
 ) -> Estimate:
-    """The wall time of training ``configs`` (resolved config JSON, the runs still to do)."""
+    """The wall time of training ``configs`` (resolved config JSON, the runs still to do).
+
+    ``planning_s``: what planning the sweep took in this process (a launch plans it too).
+    """
     todo = list(configs)
     n_cores = cores()
     by_key = {shape_key(c): c for c in todo}
@@ -316,7 +320,7 @@ def estimate(
         if label not in sources:
             sources.append(label)
     return Estimate(
-        wall_s=schedule_wall(run_seconds, workers, import_s),
+        wall_s=planning_s + schedule_wall(run_seconds, workers, import_s),
         **shape,
         backend=backend,
         sources=tuple(sorted(sources)),
@@ -324,7 +328,13 @@ def estimate(
 
 
 def plan_estimate(
-    plan: Any, records: Path, *, workers: int, backend: str = "local", retry_failed: bool = False
+    plan: Any,
+    records: Path,
+    *,
+    workers: int,
+    backend: str = "local",
+    retry_failed: bool = False,
+    planning_s: float = 0.0,
 ) -> Estimate:
     """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``."""
     settled = {"done"} if retry_failed else {"done", "failed"}
@@ -337,4 +347,11 @@ def plan_estimate(
             state = None
         if state not in settled:
             todo.append(run.record.config.model_dump(mode="json"))
-    return estimate(todo, total=len(plan.runs), records=records, workers=workers, backend=backend)
+    return estimate(
+        todo,
+        total=len(plan.runs),
+        records=records,
+        workers=workers,
+        backend=backend,
+        planning_s=planning_s,
+    )
