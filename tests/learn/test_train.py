@@ -76,8 +76,8 @@ def test_smoke_training_humanoid_both_topologies(tmp_path: Path) -> None:
     from ablate.spec.diff import compare_init_weights, diff_records
 
     w = compare_init_weights(runs["unified"], runs["per_branch"])
-    assert w is not None and w.identical == ["actor.loco", "actor.arm"] and not w.different
-    assert w.only_a == ["critic.trunk.unified", "critic.head.unified"]
+    assert w is not None and set(w.identical) == {"actor.loco", "actor.arm"} and not w.different
+    assert set(w.only_a) == {"critic.trunk.unified", "critic.head.unified"}
     result = diff_records(read_record(runs["unified"]), read_record(runs["per_branch"]))
     assert result.comparable
 
