@@ -341,7 +341,8 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         done = done_without_model(sweep, options)
         if done is None:
             raise
-        return sweep.name, done, {}
+        # every run is done: no parent stage to run, no plan to bind children with
+        return Prepared(sweep.name, None, None, done, {})
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     refused = refused_records(plan, options.records)

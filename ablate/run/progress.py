@@ -346,8 +346,9 @@ class PlainLog:
             return
         for r in progress.runs:
             before = self._last.get(r.run_id)
-            if before != r.state:
-                if r.state in ("done", "failed") and before in ("planned", "interrupted"):
+            # a child whose parent finished goes waiting -> planned: nothing ran yet
+            if before != r.state and r.state != "planned":
+                if r.state in ("done", "failed") and before in ("planned", "interrupted", "waiting"):
                     self._line(r, state="running", iteration=False)
                 self._line(r)
             elif periodic and r.state == "running":

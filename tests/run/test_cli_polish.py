@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import typer
+import yaml
 
 from ablate.cli import app
 from ablate.io import RunDir
@@ -51,26 +52,40 @@ def test_flags_are_flags_and_every_option_says_what_it_takes() -> None:
     assert wrong.returncode == 2 and "true" in wrong.stderr
 
 
+def _unstaged(tmp_path: Path) -> Path:
+    """critic_only without its parent stage: these tests are about the CLI, not stages,
+    and a waiting child has no record to order or to log yet."""
+    data = yaml.safe_load(SWEEP.read_text())
+    data.pop("parent", None)
+    path = tmp_path / "sweeps" / "critic_only.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
 def test_status_lists_runs_in_plan_order(tmp_path: Path) -> None:
-    plan = plan_sweep(load_sweep(SWEEP), seeds=2, budget="smoke")
+    sweep = _unstaged(tmp_path)
+    plan = plan_sweep(load_sweep(sweep), seeds=2, budget="smoke")
     materialize(plan, tmp_path)
     expected = [r.run_id for r in plan.runs]
     assert expected != sorted(expected), "the check needs an order other than the names'"
-    for target in (str(SWEEP), "critic_only"):
+    # the parent stage leads (its children wait on it), then the arms in plan order
+    stages = [plan.parent.rel_dir] if plan.parent is not None else []
+    for target in (str(sweep), "critic_only"):
         shown = launch_json(ablate("status", target, "--records", tmp_path, "--json"))
-        assert [r["run_id"] for r in shown["runs"]] == expected, target
-    table = ablate("status", SWEEP, "--records", tmp_path).stdout
+        assert [r["run_id"] for r in shown["runs"]] == stages + expected, target
+    table = ablate("status", sweep, "--records", tmp_path).stdout
     assert [table.index(run_id) for run_id in expected] == sorted(
         table.index(run_id) for run_id in expected
     )
-    values = load_sweep(SWEEP).values
+    values = load_sweep(sweep).values
     assert [r.path.name for r in runs_in(tmp_path, "critic_only", values)] == expected
 
 
 def test_plain_output_prints_each_state_change_once_and_running_for_short_runs(
     tmp_path: Path,
 ) -> None:
-    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke")
+    plan = plan_sweep(load_sweep(_unstaged(tmp_path)), seeds=1, budget="smoke")
     runs = [RunDir(p) for p in materialize(plan, tmp_path)]
     out = io.StringIO()
     log = PlainLog(out)
@@ -112,7 +127,8 @@ def test_a_finished_sweep_relaunches_without_its_robot_model(tmp_path: Path) -> 
     shutil.copy(Path(gymnasium.__file__).parent / "envs/mujoco/assets/humanoid.xml", model)
     records = tmp_path / "records"
     sets = ("--set", f"robot.mjcf={model}", "--set", "budget.iterations=1")
-    args = ("launch", SWEEP, *SMOKE, *sets, "--records", records, "--allow-dirty", "--json")
+    sweep = _unstaged(tmp_path)
+    args = ("launch", sweep, *SMOKE, *sets, "--records", records, "--allow-dirty", "--json")
     first = ablate(*args)
     assert first.returncode == 0, first.stderr
     assert launch_json(first)["done"] == 2
