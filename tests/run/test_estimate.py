@@ -59,7 +59,7 @@ def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
     )
     measured = time.monotonic() - started
     assert launched.returncode == 0, launched.stderr
-    assert launch_json(launched)["done"] == 6
+    assert launch_json(launched)["done"] == 7  # the parent stage and the six runs
     line = next(x for x in launched.stderr.splitlines() if x.startswith(ESTIMATE))
     estimated = _seconds(line)
     assert measured / 2 <= estimated <= 2 * measured, (planned, estimated, measured)
@@ -168,7 +168,7 @@ def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
     result = ablate(*args, "--allow-dirty", "--json", env=env)
     assert result.returncode == 0, result.stderr
     assert "not a terminal, so not asking: launching" in result.stderr
-    assert launch_json(result)["done"] == 2
+    assert launch_json(result)["done"] == 3  # the parent stage and the two runs
     quiet = ablate(*args, "--allow-dirty", "--yes", env=env)
     assert "not asking" not in quiet.stderr and "0 s (all 2 runs done)" in quiet.stdout
 
