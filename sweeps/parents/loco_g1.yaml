@@ -19,7 +19,9 @@
 # - no walking commands: walking did not come out of any budget that fits this machine
 #   (tracking error stayed that of standing still); children evaluate standing only.
 seed: 1
-robot: {name: unitree_g1_23dof}
+# the mesh-free G1 shipped with ablate, named (not left to $ABLATE_G1_MJCF), so the parent
+# resolves to the same model as the children of critic_only_g1.yaml on every machine
+robot: {name: unitree_g1_23dof, mjcf: ../../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml}
 control: {kp: {loco: 300.0, arm: 40.0, held: 40.0}}
 actions: {arm: {zeroed: true}}
 rewards: {scale_by_dt: true}
