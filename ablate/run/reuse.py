@@ -20,10 +20,10 @@ import shutil
 from pathlib import Path
 
 from ablate.errors import UserError
-from ablate.io import RunDir
+from ablate.io import RunDir, sha256_file
 from ablate.run.journal import hold_run_lock
 from ablate.spec.record import RunRecord, read_record
-from ablate.spec.stage import sha256_file, stage_transfer_of
+from ablate.spec.stage import stage_transfer_of
 
 # What is the run's own and never taken from a donor: its identity, its journal, its lock,
 # its evaluation (bound to its run id), and the logs of its own attempts.

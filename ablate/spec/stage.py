@@ -25,7 +25,6 @@ No torch: imported by plan, lock and check.
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,7 @@ from typing import Any
 from pydantic import Field
 
 from ablate.errors import UserError
-from ablate.io import RunDir
+from ablate.io import RunDir, sha256_file
 from ablate.spec.loading import load_spec, validate_model, with_file
 from ablate.spec.record import Provenance, RunInfo, RunRecord, make_record
 from ablate.spec.resolve import resolve
@@ -362,12 +361,6 @@ def _short(value: Any) -> str:
 # --------------------------------------------------------------------------- after training
 
 
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @dataclass(frozen=True)
