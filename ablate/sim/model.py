@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from ablate.errors import UserError
-from ablate.spec import contacts
+from ablate.spec import contacts, robots
 from ablate.spec.schema import RunConfig
 
 EE_SITE = "ablate_end_effector"
@@ -145,6 +145,41 @@ def apply_contacts(spec: mujoco.MjSpec, config: RunConfig) -> None:
         g.contype, g.conaffinity = contype, conaffinity
 
 
+def apply_physics(spec: mujoco.MjSpec, config: RunConfig) -> None:
+    """Set the record's physics options (``control.timestep``, ``.solver``, ``.iterations``,
+    ``.ls_iterations``, ``.cone``, ``task.integrator``) on the spec, whatever its MJCF says."""
+    control = config.control
+    if None in (control.solver, control.iterations, control.ls_iterations, control.cone):
+        raise UserError(
+            "the physics options are not resolved (a record made before control.solver existed: "
+            "plan it again)",
+            field="control.solver",
+        )
+    assert control.timestep is not None and control.solver is not None and control.cone is not None
+    spec.option.timestep = control.timestep
+    spec.option.integrator = INTEGRATORS[config.task.integrator]
+    spec.option.solver = robots.SOLVERS.index(control.solver)
+    spec.option.iterations = control.iterations
+    spec.option.ls_iterations = control.ls_iterations
+    spec.option.cone = robots.CONES.index(control.cone)
+
+
+def apply_armature(spec: mujoco.MjSpec, config: RunConfig) -> None:
+    """Set each controlled and held joint's armature to ``robot.armature``'s."""
+    armature = config.robot.armature
+    if armature is None:
+        raise UserError(
+            "the armature is not resolved (a record made before robot.armature existed: "
+            "plan it again)",
+            field="robot.armature",
+        )
+    for name, value in armature.items():
+        joint = spec.joint(name)
+        if joint is None:
+            raise UserError(f"joint {name!r} is not in the MJCF", field=f"robot.armature.{name}")
+        joint.armature = value
+
+
 def build_spec(config: RunConfig) -> mujoco.MjSpec:
     """The edited MjSpec of the task (not compiled)."""
     robot, control = config.robot, config.control
@@ -160,6 +195,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
     for act in list(spec.actuators):
         spec.delete(act)
     joint_names = {j.name for j in spec.joints}
+    apply_armature(spec, config)
     groups = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
     for group, names in groups.items():
         kp, kd = getattr(control.kp, group), getattr(control.kd, group)
@@ -204,8 +240,7 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
     for body_name, field in bodies:
         if body_name is None or spec.body(body_name) is None:
             raise UserError(f"body {body_name!r} is not in the MJCF", field=field)
-    spec.option.timestep = control.timestep
-    spec.option.integrator = INTEGRATORS[config.task.integrator]
+    apply_physics(spec, config)
     return spec
 
 

@@ -46,6 +46,11 @@ class MjcfInfo:
     hinge_joints: tuple[str, ...]
     bodies: tuple[str, ...]
     timestep: float
+    solver: str  # the MJCF's <option>: "newton" | "cg" | "pgs"
+    iterations: int
+    ls_iterations: int
+    cone: str  # "pyramidal" | "elliptic"
+    armature: dict[str, float]  # hinge joint -> the MJCF's armature, kg m^2
     geoms: tuple[contacts.GeomBits, ...]  # every geom, body by body in model order
     parents: dict[str, str]  # body -> parent body
 
@@ -91,6 +96,13 @@ def read_mjcf(path: Path, *, field: str = "robot.mjcf") -> MjcfInfo:
         hinge_joints=hinges,
         bodies=bodies,
         timestep=float(mj.option.timestep),
+        solver=robots.SOLVERS[int(mj.option.solver)],
+        iterations=int(mj.option.iterations),
+        ls_iterations=int(mj.option.ls_iterations),
+        cone=robots.CONES[int(mj.option.cone)],
+        armature={
+            j.name: float(j.armature) for j in mj.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE
+        },
         geoms=geoms,
         parents=parents,
     )
@@ -143,6 +155,32 @@ def _resolve_nominal_qpos(
                 field=f"robot.nominal_qpos.{name}",
             )
     return {name: float(given.get(name, preset_pose.get(name, 0.0))) for name in joints}
+
+
+def _resolve_armature(
+    given: dict[str, float] | None,
+    preset_armature: dict[str, float],
+    joints: Sequence[str],
+    mjcf: MjcfInfo,
+) -> dict[str, float]:
+    """Every controlled and held joint's armature: given, else the preset's, else the MJCF's."""
+    given = given or {}
+    for name, value in given.items():
+        if name not in joints:
+            raise UserError(
+                f"'{name}' is not a controlled or held joint of {mjcf.path.name}; "
+                f"allowed: {_allowed(joints)}",
+                field=f"robot.armature.{name}",
+            )
+        if not (math.isfinite(value) and value >= 0.0):
+            raise UserError(
+                f"armature {value} is not a finite value >= 0; give kg m^2",
+                field=f"robot.armature.{name}",
+            )
+    return {
+        name: float(given.get(name, preset_armature.get(name, mjcf.armature[name])))
+        for name in joints
+    }
 
 
 def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, MjcfInfo]:
@@ -236,17 +274,28 @@ def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, M
             if spec.nominal_height is not None
             else preset.nominal_height,
             "nominal_qpos": nominal,
+            "armature": _resolve_armature(
+                spec.armature, preset.armature, (*loco, *arm, *held), mjcf
+            ),
             **resolved,
         }
     )
     return robot, mjcf
 
 
+def _first_given(*values: object) -> object:
+    return next(v for v in values if v is not None)
+
+
 def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> ControlSpec:
     preset = robots.PRESETS[robot_name]
     return spec.model_copy(
         update={
-            "timestep": spec.timestep if spec.timestep is not None else mjcf.timestep,
+            # each physics field: the spec's, else the preset's, else the MJCF's own
+            **{
+                name: _first_given(getattr(spec, name), getattr(preset, name), getattr(mjcf, name))
+                for name in ("timestep", "solver", "iterations", "ls_iterations", "cone")
+            },
             "decimation": spec.decimation if spec.decimation is not None else preset.decimation,
             "kp": spec.kp
             if spec.kp is not None

@@ -10,10 +10,14 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 from ablate.spec.contacts import ContactMode
 
 G1_MJCF_ENV = "ABLATE_G1_MJCF"
+# mjOption's enums in MuJoCo's order (mjtSolver, mjtCone), as the record spells them
+SOLVERS = ("pgs", "cg", "newton")
+CONES = ("pyramidal", "elliptic")
 # the mesh-free G1 derived from Unitree's MJCF by scripts/derive_g1.py, shipped with the package
 BUNDLED_G1 = (
     Path(__file__).resolve().parents[1] / "robots" / "unitree_g1_23dof" / "g1_23dof_nomesh.xml"
@@ -34,6 +38,15 @@ class RobotPreset:
     nominal_height: float
     nominal_qpos: dict[str, float] = field(default_factory=dict)  # joint -> rad; absent joints: 0
     decimation: int = 5
+    # joint -> armature (reflected rotor inertia), kg m^2; absent joints keep the MJCF's
+    armature: dict[str, float] = field(default_factory=dict)
+    # physics (control.timestep, .solver, .iterations, .ls_iterations, .cone): None keeps the
+    # MJCF's own <option>; a value is chosen by measurement (docs/task.md, "Physics")
+    timestep: float | None = None
+    solver: Literal["newton", "cg", "pgs"] | None = None
+    iterations: int | None = None
+    ls_iterations: int | None = None
+    cone: Literal["pyramidal", "elliptic"] | None = None
     kp: tuple[float, float, float] = (100.0, 40.0, 40.0)  # loco, arm, held
     kd: tuple[float, float, float] = (5.0, 2.0, 2.0)
     action_scale: float = 0.25
@@ -70,6 +83,35 @@ HUMANOID = RobotPreset(
     kd=(5.0, 2.0, 2.0),
     action_scale=0.4,
 )
+
+# Unitree's G1 motors' reflected rotor inertia, kg m^2: rotor inertias and two-stage planetary
+# gears as Unitree gives them (and mjlab's G1 lists them): sum of stage inertia x (gear ratio
+# after it)^2. Unitree's g1_23dof.xml has no armature; without it the light ankle and wrist
+# links make the PD unstable at a 5 ms timestep (docs/task.md, "Physics").
+ARMATURE_5020 = 0.003609725  # shoulders, elbows, wrist roll
+ARMATURE_7520_14 = 0.01017752  # hip pitch, hip yaw, waist yaw
+ARMATURE_7520_22 = 0.025101925  # hip roll, knee
+ARMATURE_ANKLE = 2 * ARMATURE_5020  # each ankle joint: a linkage driven by two 5020s
+G1_ARMATURE = {
+    **{
+        f"{side}_{joint}_joint": value
+        for side in ("left", "right")
+        for joint, value in (
+            ("hip_pitch", ARMATURE_7520_14),
+            ("hip_roll", ARMATURE_7520_22),
+            ("hip_yaw", ARMATURE_7520_14),
+            ("knee", ARMATURE_7520_22),
+            ("ankle_pitch", ARMATURE_ANKLE),
+            ("ankle_roll", ARMATURE_ANKLE),
+            ("shoulder_pitch", ARMATURE_5020),
+            ("shoulder_roll", ARMATURE_5020),
+            ("shoulder_yaw", ARMATURE_5020),
+            ("elbow", ARMATURE_5020),
+            ("wrist_roll", ARMATURE_5020),
+        )
+    },
+    "waist_yaw_joint": ARMATURE_7520_14,
+}
 
 G1_23DOF = RobotPreset(
     name="unitree_g1_23dof",
@@ -120,7 +162,15 @@ G1_23DOF = RobotPreset(
         "left_elbow_joint": 0.9,
         "right_elbow_joint": 0.9,
     },
-    decimation=10,
+    # 50 Hz control as 4 substeps of 5 ms, the solver capped at 10 / 20 iterations (as
+    # unitree_rl_gym and mjlab train the G1); chosen by measurement, docs/task.md "Physics"
+    decimation=4,
+    timestep=0.005,
+    solver="newton",
+    iterations=10,
+    ls_iterations=20,
+    cone="pyramidal",
+    armature=G1_ARMATURE,
     kp=(100.0, 40.0, 40.0),
     kd=(2.5, 1.0, 1.0),
     action_scale=0.25,

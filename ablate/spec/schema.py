@@ -128,6 +128,12 @@ class RobotSpec(Frozen):
         "stay at it (resolved: every controlled and held joint; a joint not given takes the "
         "preset's angle, 0 where the preset has none)",
     )
+    armature: dict[str, float] | None = Field(
+        None,
+        description="reflected rotor inertia per joint, joint -> kg m^2, set on the MjSpec "
+        "(resolved: every controlled and held joint; a joint not given takes the preset's value, "
+        "else the MJCF's own)",
+    )
     foot_bodies: tuple[str, str] | None = Field(
         None, description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding"
     )
@@ -151,8 +157,22 @@ class BranchGains(Frozen):
 class ControlSpec(Frozen):
     """PD position control around the nominal pose; MuJoCo position actuators do the PD."""
 
-    timestep: PositiveFloat | None = Field(None, le=1.0, description="physics timestep, s (resolved from the MJCF)")
+    timestep: PositiveFloat | None = Field(None, le=1.0, description="physics timestep, s (resolved: the robot's preset, else the MJCF's)")
     decimation: PositiveInt | None = Field(None, le=1000, description="physics substeps per policy step (resolved)")
+    # MuJoCo's constraint solver (mjOption), set on the MjSpec at build time whatever the MJCF says;
+    # resolved from the robot's preset where it has one, else from the MJCF's <option>
+    solver: Literal["newton", "cg", "pgs"] | None = Field(
+        None, description="MuJoCo constraint solver (resolved: the robot's preset, else the MJCF's)"
+    )
+    iterations: PositiveInt | None = Field(
+        None, le=10000, description="solver iterations per physics step, at most (resolved likewise)"
+    )
+    ls_iterations: PositiveInt | None = Field(
+        None, le=10000, description="line-search iterations per solver iteration, at most (resolved likewise)"
+    )
+    cone: Literal["pyramidal", "elliptic"] | None = Field(
+        None, description="friction cone of the contacts (resolved likewise)"
+    )
     kp: BranchGains | None = Field(None, description="position gains per joint group, N m/rad (resolved)")
     kd: BranchGains | None = Field(None, description="damping per joint group, N m s/rad (resolved)")
     action_scale: float | None = Field(None, gt=0.0, description="rad per unit action, residual on nominal (resolved)")

@@ -42,7 +42,8 @@ def test_g1_dims_match_the_paper(g1_env: Path) -> None:
     assert d.loco.action == 12 and d.loco.action_applied == 12
     assert d.arm.action == 5 and d.arm.action_applied == 5
     assert len(c.robot.held_joints or ()) == 6 and "waist_yaw_joint" in (c.robot.held_joints or ())
-    assert c.control.timestep == 0.002
+    # the preset's 5 ms x 4 (50 Hz), not the MJCF's 2 ms (docs/task.md, "Physics")
+    assert c.control.timestep == 0.005 and c.control.decimation == 4
     # the G1's loco obs: 3+3+3+3+2 + 12 pos + 12 vel + 12 last action
     assert d.loco.obs == 14 + 36
     assert d.arm.obs_terms["loco_joint_pos"] == 12 and d.arm.obs_terms["last_action"] == 5
