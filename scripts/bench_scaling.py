@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from ablate.sim.vec_env import LocoManipVecEnv  # noqa: E402
+from ablate.sim.batch_env import LocoManipBatchEnv  # noqa: E402
 from ablate.spec.resolve import resolve  # noqa: E402
 from ablate.spec.schema import RunSpec  # noqa: E402
 
@@ -46,7 +46,7 @@ def main() -> None:
         )
         config = resolve(spec)
         for t in args.threads:
-            env = LocoManipVecEnv(config, seed=0, n_envs=n, n_threads=t)
+            env = LocoManipBatchEnv(config, seed=0, n_envs=n, n_threads=t)
             env.reset()
             envs[(n, t)] = env
     rng = np.random.default_rng(0)

@@ -3,7 +3,7 @@ docs/task.md's choice of defaults.
 
     python scripts/contact_consequences.py [--robot humanoid|unitree_g1_23dof] [--mjcf PATH]
 
-Per mode, on the task env (``LocoManipVecEnv``), seeds fixed:
+Per mode, on the task env (``LocoManipBatchEnv``), seeds fixed:
 
 - unsupported stand: support 0, zero actions, 16 envs, 5 s: falls, and the mean step of the
   first fall;
@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from ablate.sim.vec_env import LocoManipVecEnv  # noqa: E402
+from ablate.sim.batch_env import LocoManipBatchEnv  # noqa: E402
 from ablate.spec.contacts import CONTACT_MODES  # noqa: E402
 from ablate.spec.resolve import resolve  # noqa: E402
 from ablate.spec.schema import RunSpec  # noqa: E402
@@ -60,7 +60,7 @@ def _level(support: float):
 
 
 def unsupported_stand(robot: str, mode: str, mjcf: str | None) -> dict:
-    env = LocoManipVecEnv(
+    env = LocoManipBatchEnv(
         _config(robot, mode, mjcf, curriculum=_level(0.0)), seed=0, n_envs=16, n_threads=1
     )
     env.reset()
@@ -72,7 +72,7 @@ def unsupported_stand(robot: str, mode: str, mjcf: str | None) -> dict:
 
 
 def random_actions(robot: str, mode: str, mjcf: str | None) -> dict:
-    env = LocoManipVecEnv(_config(robot, mode, mjcf), seed=0, n_envs=16, n_threads=1)
+    env = LocoManipBatchEnv(_config(robot, mode, mjcf), seed=0, n_envs=16, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
     m = env.sim.model
@@ -105,9 +105,9 @@ def _geoms_of(m: mujoco.MjModel, bodies: tuple[str, ...], full: np.ndarray) -> l
 
 def arm_into_torso(robot: str, mode: str, mjcf: str | None) -> dict:
     # which geoms collide in full mode: the arm's and torso's collision geometry
-    full_model = LocoManipVecEnv(_config(robot, "full", mjcf), seed=0, n_envs=1).sim.model
+    full_model = LocoManipBatchEnv(_config(robot, "full", mjcf), seed=0, n_envs=1).sim.model
     collides = (full_model.geom_contype != 0) | (full_model.geom_conaffinity != 0)
-    env = LocoManipVecEnv(
+    env = LocoManipBatchEnv(
         _config(robot, mode, mjcf, curriculum=_level(1.0)), seed=0, n_envs=16, n_threads=1
     )
     m = env.sim.model

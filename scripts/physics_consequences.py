@@ -5,7 +5,7 @@ choice of the G1's defaults ("Physics").
     python scripts/physics_consequences.py [--mjcf PATH] [--rounds K] [--n-threads T]
 
 Per candidate (each keeps the 50 Hz control: timestep x decimation = 0.02 s), on the task
-env (``LocoManipVecEnv``), the G1 on the bundled model, ``feet_only``, seeds fixed:
+env (``LocoManipBatchEnv``), the G1 on the bundled model, ``feet_only``, seeds fixed:
 
 - speed: env and physics-only env steps/s, 64 envs, all candidates interleaved in rounds
   of 20 control steps (as ``ablate bench env`` times one);
@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from ablate.sim.batch_env import LocoManipBatchEnv  # noqa: E402
 from ablate.sim.bench import _time_env, _time_physics  # noqa: E402
-from ablate.sim.vec_env import LocoManipVecEnv  # noqa: E402
 from ablate.spec.contacts import CONTACT_MODES  # noqa: E402
 from ablate.spec.resolve import resolve  # noqa: E402
 from ablate.spec.schema import RunSpec  # noqa: E402
@@ -115,7 +115,7 @@ def _level(support: float):
 def speed(mjcf: str, rounds: int, n_threads: int) -> dict[str, dict]:
     envs = {}
     for name, control in CANDIDATES.items():
-        env = LocoManipVecEnv(_config(control, mjcf), seed=0, n_envs=64, n_threads=n_threads)
+        env = LocoManipBatchEnv(_config(control, mjcf), seed=0, n_envs=64, n_threads=n_threads)
         env.reset()
         envs[name] = env
     rng = np.random.default_rng(0)
@@ -135,7 +135,7 @@ def speed(mjcf: str, rounds: int, n_threads: int) -> dict[str, dict]:
 
 def protocol_stand(control: dict, mjcf: str, n_envs: int) -> int:
     config = _config(control, mjcf, control={"kp": PARENT_KP}, actions={"arm": {"zeroed": True}})
-    env = LocoManipVecEnv(
+    env = LocoManipBatchEnv(
         config, seed=config.evaluation.seed, protocol_mode="standing", n_envs=n_envs
     )
     env.reset()
@@ -147,7 +147,7 @@ def protocol_stand(control: dict, mjcf: str, n_envs: int) -> int:
 
 
 def supported_stand(control: dict, mjcf: str, mode: str) -> dict:
-    env = LocoManipVecEnv(
+    env = LocoManipBatchEnv(
         _config(control, mjcf, mode, curriculum=_level(1.0)), seed=0, n_envs=16, n_threads=1
     )
     env.reset()
@@ -165,7 +165,7 @@ def supported_stand(control: dict, mjcf: str, mode: str) -> dict:
 
 
 def random_actions(control: dict, mjcf: str) -> dict:
-    env = LocoManipVecEnv(_config(control, mjcf), seed=0, n_envs=16, n_threads=1)
+    env = LocoManipBatchEnv(_config(control, mjcf), seed=0, n_envs=16, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
     finite, h = True, 0.0

@@ -1,7 +1,7 @@
 """The standardized evaluation of one trained run: eval.json and eval.mcap.
 
 ``evaluate_run(run_dir, modes)`` loads the run's final policy, builds the task from the
-record's evaluation protocol (``LocoManipVecEnv(..., protocol_mode=mode)``: the
+record's evaluation protocol (``LocoManipBatchEnv(..., protocol_mode=mode)``: the
 protocol's seed, support and target rules, no curriculum), steps it
 ``protocol.steps_per_mode`` times with deterministic actions, and accounts every step
 with :class:`ablate.evaluate.metrics.ModeAccumulator`.
@@ -136,11 +136,11 @@ def evaluate_mode(
     ``log`` receives every step (eval.mcap); ``frames``, when given, receives ``n_frames``
     rendered images of env 0, evenly spread over the mode.
     """
+    from ablate.sim.batch_env import LocoManipBatchEnv
     from ablate.sim.frame import gather
-    from ablate.sim.vec_env import LocoManipVecEnv
 
     protocol = config.evaluation
-    env = LocoManipVecEnv(config, seed=protocol.seed, protocol_mode=mode)
+    env = LocoManipBatchEnv(config, seed=protocol.seed, protocol_mode=mode)
     n = env.num_envs
     steps = protocol.steps_per_mode
     candidates = candidate_targets(env, steps * n + n)

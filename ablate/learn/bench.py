@@ -75,7 +75,7 @@ class _EnvOnly:
     """The record's env alone, stepped with fixed random actions."""
 
     def __init__(self, config: Any, sim_threads: int) -> None:
-        from ablate.sim.vec_env import LocoManipVecEnv
+        from ablate.learn.sb3_env import LocoManipVecEnv
 
         self.env = LocoManipVecEnv(config, seed=1, n_threads=sim_threads)
         self.env.reset()

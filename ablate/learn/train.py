@@ -29,7 +29,7 @@ from ablate.learn.ppo import MultiCriticPPO, UpdateStats
 from ablate.learn.seeding import initial_weights
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.learn.tensorboard import ScalarWriter
-from ablate.sim.vec_env import COUNTERS
+from ablate.sim.step_report import COUNTERS
 from ablate.spec.record import read_record
 from ablate.spec.schema import BranchTransfer, RunConfig
 
@@ -182,7 +182,7 @@ def build_learner(
     ``sim_threads`` sizes the physics thread pool; mujoco.batch is bit-identical at any
     count, so it changes speed only. Torch stays on one thread either way.
     """
-    from ablate.sim.vec_env import LocoManipVecEnv
+    from ablate.learn.sb3_env import LocoManipVecEnv
 
     env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=sim_threads)
     return MultiCriticPPO(env, learner_config_from_run(config), seed=seed)

@@ -3,7 +3,7 @@
 All three are measured in one process, interleaved in short rounds, so that their
 ratios hold on a loaded machine even where the absolute numbers do not.
 
-- env: ``LocoManipVecEnv.step`` with uniform random actions (physics, support,
+- env: ``LocoManipBatchEnv.step`` with uniform random actions (physics, support,
   observations, rewards, resets);
 - physics only: the env's recorded controls, support wrenches and initial states
   replayed through the same ``mujoco.batch.Batch``, one ``step(nstep=decimation)``
@@ -117,9 +117,9 @@ def bench_env(
     steps over its total time. Rounds of a fraction of a second spread a loaded machine's
     bursts over all three alike, so the ratios hold where the absolute numbers do not.
     """
-    from ablate.sim.vec_env import LocoManipVecEnv
+    from ablate.sim.batch_env import LocoManipBatchEnv
 
-    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
+    env = LocoManipBatchEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
     env.reset()
     peer = _make_peer(n_envs, seed)
     rng = np.random.default_rng(seed)

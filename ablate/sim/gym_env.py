@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ablate.sim.vec_env import LocoManipVecEnv
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.spec.schema import BRANCHES, RunConfig
 
 
@@ -27,7 +27,7 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
         seed: int = 0,
         protocol_mode: Literal["standing", "walking"] | None = None,
     ) -> None:
-        self._vec = LocoManipVecEnv(
+        self._vec = LocoManipBatchEnv(
             config, seed=seed, n_envs=1, protocol_mode=protocol_mode, n_threads=1
         )
         d = sum(self._vec.obs_dims.values())
@@ -36,7 +36,7 @@ class LocoManipEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = self._vec.action_space
 
     @property
-    def vec_env(self) -> LocoManipVecEnv:
+    def batch_env(self) -> LocoManipBatchEnv:
         return self._vec
 
     @staticmethod

@@ -74,9 +74,9 @@ def test_every_policy_meets_the_same_target_sequence(config):
 
 def test_spawned_targets_are_the_candidates(config):
     """The env's targets are the candidate sequence, pushed only where one lies too near the hand."""
-    from ablate.sim.vec_env import LocoManipVecEnv
+    from ablate.sim.batch_env import LocoManipBatchEnv
 
-    env = LocoManipVecEnv(config, seed=config.evaluation.seed, protocol_mode="standing")
+    env = LocoManipBatchEnv(config, seed=config.evaluation.seed, protocol_mode="standing")
     cand = candidate_targets(env, 50)
     still, _ = _policies(config)
     obs = env.reset()

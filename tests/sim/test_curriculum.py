@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.curriculum import Curriculum
-from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.schema import CurriculumLevel
 from tests.sim.configs import make_config
 
@@ -53,7 +53,7 @@ def test_the_window_forgets_old_targets() -> None:
 
 def test_env_reports_its_level_and_starts_where_the_record_says() -> None:
     config = make_config("humanoid", **{"curriculum.start_level": 5})
-    env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
     env.reset()
     assert env.level == 5
     level = config.curriculum.levels[5]  # type: ignore[index]
@@ -71,7 +71,7 @@ def test_env_advances_when_its_targets_are_validated() -> None:
         "humanoid",
         **{"curriculum.schedule": "custom", "curriculum.levels": levels, "curriculum.window": 4},
     )
-    env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
     env.reset()
     zero = np.zeros((4, env.n_actions))
     for _ in range(3):
@@ -132,7 +132,7 @@ def test_env_advances_a_fall_rate_level_by_its_falls() -> None:
                 "curriculum.fall_window": 800,
             },
         )
-        env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+        env = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
         env.reset()
         zero = np.zeros((4, env.n_actions))
         falls = 0

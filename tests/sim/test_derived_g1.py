@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ablate.sim.vec_env import LocoManipVecEnv
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.spec.contacts import CONTACT_MODES
 from ablate.spec.robots import BUNDLED_G1
 from tests.helpers import REPO
@@ -83,7 +83,7 @@ def test_the_bundled_g1_stands_on_a_fresh_clone(monkeypatch: pytest.MonkeyPatch)
     monkeypatch.delenv("ABLATE_G1_MJCF", raising=False)
     config = make_config("unitree_g1_23dof", **{"robot.mjcf": None})
     assert config.robot.mjcf == str(BUNDLED_G1)
-    env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=2, n_threads=1)
     env.reset()
     for _ in range(50):  # 1 s under the first level's full support
         env.step(np.zeros((2, env.n_actions)))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.model import EE_SITE, TARGET_BODY, build_model
-from ablate.sim.vec_env import LocoManipVecEnv
 from tests.sim.configs import custom_levels, make_config
 
 
@@ -60,7 +60,7 @@ def _hold_still(
     if mjcf is not None:
         overrides["robot.mjcf"] = mjcf
     config = make_config(robot, **overrides)
-    env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=2, n_threads=1)
     env.reset()
     zero = np.zeros((2, env.n_actions))
     min_height = np.inf

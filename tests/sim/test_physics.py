@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from ablate.errors import UserError
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.model import build_model
-from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.diff import diff_records
 from ablate.spec.record import make_record
 from ablate.spec.resolve import read_mjcf
@@ -116,7 +116,7 @@ def test_the_g1_stands_unsupported_at_the_parents_gains_under_its_defaults() -> 
             "actions.arm.zeroed": True,
         },
     )
-    env = LocoManipVecEnv(config, seed=config.evaluation.seed, protocol_mode="standing", n_envs=1)
+    env = LocoManipBatchEnv(config, seed=config.evaluation.seed, protocol_mode="standing", n_envs=1)
     env.reset()
     env.reset_counters()
     zero = np.zeros((1, env.n_actions))
@@ -127,7 +127,7 @@ def test_the_g1_stands_unsupported_at_the_parents_gains_under_its_defaults() -> 
 
 def test_random_actions_do_not_diverge_under_the_g1_defaults() -> None:
     config = make_config("unitree_g1_23dof", **{"robot.mjcf": str(BUNDLED_G1)})
-    env = LocoManipVecEnv(config, seed=0, n_envs=8, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=8, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
     for _ in range(250):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.frame import gather
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_targets
-from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.schema import EvalProtocol, TargetSampling, TaskSpec
 from tests.sim.configs import custom_levels, make_config
 
@@ -89,13 +89,13 @@ def test_sampled_targets_keep_their_distance_and_stay_in_the_workspace() -> None
             assert ((r >= 0.18 - 1e-9) & (r <= 0.40 + 1e-9) | pushed).all()
 
 
-def _env(robot: str, **overrides: object) -> LocoManipVecEnv:
+def _env(robot: str, **overrides: object) -> LocoManipBatchEnv:
     fields = {
         "curriculum.schedule": "custom",
         "curriculum.levels": custom_levels(pos_threshold=0.06),
     }
     fields.update(overrides)  # type: ignore[arg-type]
-    env = LocoManipVecEnv(make_config(robot, **fields), seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(make_config(robot, **fields), seed=0, n_envs=4, n_threads=1)
     env.reset()
     return env
 
@@ -172,7 +172,7 @@ def _spawn_distances(min_distance: float | None) -> np.ndarray:
             "curriculum.levels": custom_levels(pos_threshold=0.12, target=target),
         }
     )
-    env = LocoManipVecEnv(config, seed=5)
+    env = LocoManipBatchEnv(config, seed=5)
     try:
         env.reset()
         return np.linalg.norm(env.target_body - env.ee_at_spawn, axis=1)

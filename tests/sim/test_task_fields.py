@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.model import build_model
-from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.schema import RewardKernels, TaskSpec
 from tests.sim.configs import custom_levels, make_config
 
@@ -62,7 +62,7 @@ CONTEXT: dict[str, dict[str, Any]] = {
 def _rollout(overrides: dict[str, Any], steps: int = 40) -> str:
     fields = {"curriculum.schedule": "custom", "curriculum.levels": custom_levels(**LEVEL)}
     config = make_config("humanoid", **{**fields, **overrides})
-    env = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
     h = hashlib.sha256()
     obs: Any = env.reset()
     rng = np.random.default_rng(0)
@@ -123,7 +123,7 @@ def _timeouts(**level: Any) -> int:
         "humanoid",
         **{"curriculum.schedule": "custom", "curriculum.levels": custom_levels(**level)},
     )
-    env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=2, n_threads=1)
     for name, value in level.items():
         assert getattr(env.task_level, name) == value
     env.reset()
@@ -166,7 +166,7 @@ def test_staggered_episodes_spread_the_first_timeouts(stagger: bool) -> None:
         "humanoid",
         **{"budget.episode_length_s": 0.3, "task.stagger_episodes": stagger},
     )
-    env = LocoManipVecEnv(config, seed=0, n_envs=16, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=16, n_threads=1)
     env.reset()
     first_end = np.full(16, -1)
     for t in range(env.episode_steps_limit):
@@ -181,7 +181,7 @@ def test_staggered_episodes_spread_the_first_timeouts(stagger: bool) -> None:
 
 def test_protocol_mode_never_staggers() -> None:
     config = make_config("humanoid", **{"task.stagger_episodes": True})
-    env = LocoManipVecEnv(config, seed=0, protocol_mode="standing", n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, protocol_mode="standing", n_threads=1)
     env.reset()
     assert (env.episode_step == 0).all()
 
@@ -189,7 +189,7 @@ def test_protocol_mode_never_staggers() -> None:
 def test_a_zeroed_arm_holds_its_joints_whatever_its_actor_says() -> None:
     def arm_joints_after(zeroed: bool, arm_action: float) -> np.ndarray:
         config = make_config("humanoid", **{"actions.arm.zeroed": zeroed})
-        env = LocoManipVecEnv(config, seed=0, n_envs=2, n_threads=1)
+        env = LocoManipBatchEnv(config, seed=0, n_envs=2, n_threads=1)
         env.reset()
         actions = np.zeros((2, env.n_actions))
         actions[:, env.action_dims["loco"] :] = arm_action

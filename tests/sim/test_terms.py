@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.frame import Frame, gather
 from ablate.sim.observations import OBS_TERMS
 from ablate.sim.reaching import TaskLevel
 from ablate.sim.rewards import REWARDS
 from ablate.sim.terms import TermInputs
-from ablate.sim.vec_env import LocoManipVecEnv
 from ablate.spec.schema import CurriculumLevel, TaskSpec
 from ablate.spec.terms import OBS_TERM_SIZES, REWARD_TERMS, BranchCounts
 from tests.sim.configs import make_config
@@ -33,7 +33,7 @@ def test_every_observation_term_has_its_catalogue_size(robot: str) -> None:
             "actions.arm.extra_unapplied": 7,
         },
     )
-    env = LocoManipVecEnv(config, seed=0, n_envs=3, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=3, n_threads=1)
     obs = env.reset()
     obs, _, _, _ = env.step(np.zeros((3, env.n_actions)))
     # the env's own term inputs after a step
@@ -189,7 +189,7 @@ def test_env_rewards_are_the_weighted_sums_of_the_record_terms(
             "rewards.scale_by_dt": scale_by_dt,
         },
     )
-    env = LocoManipVecEnv(config, seed=1, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(config, seed=1, n_envs=4, n_threads=1)
     env.reset()
     rng = np.random.default_rng(0)
     for _ in range(5):

@@ -1,4 +1,4 @@
-"""The loco-manipulation task as a stable-baselines3 ``VecEnv`` over ``mujoco.batch``.
+"""The loco-manipulation task as a batch of simulations over ``mujoco.batch`` (torch-free).
 
 One model, ``n_envs`` simulations on a thread pool; a control step is one
 ``Batch.step(nstep=decimation)`` and everything else (support, reaching,
@@ -6,20 +6,20 @@ observations, rewards, terminations, resets) is numpy over all envs at once.
 
 Observations are ``{"loco": (n, d_loco), "arm": (n, d_arm)}`` float32; actions are
 ``(n, a_loco + a_arm)``, loco first, each branch's block its applied joints then its
-unapplied extras; rewards are ``(n, 2)`` float32, columns ``[loco, arm]``.
+unapplied extras; rewards are ``(n, 2)`` float32, columns ``[loco, arm]``. ``step``
+returns SB3's ``(obs, rewards, dones, infos)``; the rest of what a step produced is its
+``StepReport`` (``ablate.sim.step_report``), ``report``. The stable-baselines3 ``VecEnv``
+over this class is ``ablate.learn.sb3_env.LocoManipVecEnv``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any, Literal
 
-import gymnasium as gym
 import mujoco
 import mujoco.batch
 import numpy as np
 from gymnasium import spaces
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from ablate.errors import UserError
 from ablate.sim.curriculum import Curriculum
@@ -28,6 +28,7 @@ from ablate.sim.model import SimModel, build_model
 from ablate.sim.observations import OBS_TERMS, observe
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
 from ablate.sim.rewards import REWARDS
+from ablate.sim.step_report import COUNTERS, StepCounts, StepReport
 from ablate.sim.support import PelvisSupport
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, RunConfig
@@ -38,16 +39,21 @@ from ablate.spec.schema import BRANCHES, RunConfig
 # at any n_envs here (34 kB each) and for the G1 (855 kB each) up to ~600 envs.
 PERSISTENT_MEMORY_BYTES = 512 * 2**20
 
-COUNTERS = ("targets", "validated", "position_only", "timeouts", "falls", "diverged", "env_steps")
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 
 
-class LocoManipVecEnv(VecEnv):
+# SB3's VecEnvStepReturn: obs (branch -> (n, d) float32), rewards (n, 2) float32, dones (n,),
+# infos (one dict per env: terminal_observation, TimeLimit.truncated, diverged where done)
+StepReturn = tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, list[dict[str, Any]]]
+
+
+class LocoManipBatchEnv:
     """n_envs copies of the task of one resolved record (see the module docstring).
 
-    After each step, besides SB3's return values: ``reward_terms`` ("loco/vx", ...:
-    (n,) weighted values), ``truncated`` (n,), ``terminal_obs`` (dict of (n, d), valid
-    where done), ``counters`` (cumulative since ``reset_counters``), ``level``,
+    After each step, besides the returned values: ``report`` (a ``StepReport``: reward
+    terms, falls, truncations, divergences, terminal observations, this step's counts;
+    ``reward_terms``, ``truncated``, ``terminal_obs`` read it), ``counters`` (``COUNTERS``
+    -> cumulative since ``reset_counters``), ``level``,
     ``reach_rate``, ``ee_pos_body`` (n, 3: where the hand ended the step, also in the envs
     that were then reset), ``target_body`` (n, 3: the target the next step aims at, new
     where one was respawned or the env reset), ``last_applied_actions``
@@ -103,7 +109,9 @@ class LocoManipVecEnv(VecEnv):
         )
         a_clip = config.control.action_clip
         action_space = spaces.Box(-a_clip, a_clip, (self.n_actions,), np.float32)
-        super().__init__(n_envs, observation_space, action_space)
+        self.num_envs = n_envs
+        self.observation_space = observation_space
+        self.action_space = action_space
 
         self._levels: dict[int, TaskLevel] = {}
         if protocol_mode is None:
@@ -160,12 +168,15 @@ class LocoManipVecEnv(VecEnv):
         self.last_applied_actions = np.zeros(
             (n, self.applied_dims["loco"] + self.applied_dims["arm"])
         )
-        self.truncated = np.zeros(n, dtype=bool)
-        self.terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
-        self.reward_terms: dict[str, np.ndarray] = {}
+        self._terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self.report = StepReport(
+            fell=np.zeros(n, dtype=bool),
+            truncated=np.zeros(n, dtype=bool),
+            diverged=np.zeros(n, dtype=bool),
+            terminal_obs=self._terminal_obs,
+        )
         self.counters = dict.fromkeys(COUNTERS, 0)
         self._obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
-        self._pending: np.ndarray | None = None
         # when a list, each physics call appends the (n, nstate) state it starts from (benchmarks)
         self.physics_log: list[np.ndarray] | None = None
 
@@ -198,6 +209,21 @@ class LocoManipVecEnv(VecEnv):
         return self._levels[index]
 
     @property
+    def reward_terms(self) -> dict[str, np.ndarray]:
+        """The last step's weighted reward terms, "loco/vx" -> (n,)."""
+        return self.report.reward_terms
+
+    @property
+    def truncated(self) -> np.ndarray:
+        """(n,) bool: the envs whose episode hit its time limit in the last step."""
+        return self.report.truncated
+
+    @property
+    def terminal_obs(self) -> dict[str, np.ndarray]:
+        """branch -> (n, d) float32, valid where the env ended in the last step."""
+        return self.report.terminal_obs
+
+    @property
     def level(self) -> int:
         """The curriculum level of the whole batch; -1 in protocol mode (the protocol's task)."""
         return -1 if self.curriculum is None else self.curriculum.level
@@ -222,7 +248,7 @@ class LocoManipVecEnv(VecEnv):
     def reset_counters(self) -> None:
         self.counters = dict.fromkeys(COUNTERS, 0)
 
-    # ------------------------------------------------------------------ SB3 VecEnv
+    # ------------------------------------------------------------------ reset and step
 
     def reset(self) -> dict[str, np.ndarray]:
         everyone = np.arange(self.num_envs)
@@ -236,53 +262,16 @@ class LocoManipVecEnv(VecEnv):
         self.ee_pos_body[:] = frame.ee
         self._obs_rows(everyone, frame)
         self._place_target_markers()
-        self.truncated[:] = False
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self.report.truncated = np.zeros(self.num_envs, dtype=bool)
+        self.reset_infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         return {br: self._obs[br].copy() for br in BRANCHES}
 
-    def step_async(self, actions: np.ndarray) -> None:
-        self._pending = self._validate_actions(actions)
-
-    def step_wait(self) -> VecEnvStepReturn:
-        if self._pending is None:
-            raise RuntimeError("step_wait called without step_async")
-        actions, self._pending = self._pending, None
-        return self._step(actions)
+    def step(self, actions: np.ndarray) -> StepReturn:
+        """One control step of every env: ``(obs, rewards, dones, infos)``, and ``report``."""
+        return self._step(self._validate_actions(actions))
 
     def close(self) -> None:
         pass
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(self, attr_name) for _ in self._indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        setattr(self, attr_name, value)
-
-    def env_method(
-        self,
-        method_name: str,
-        *method_args: Any,
-        indices: VecEnvIndices = None,
-        **method_kwargs: Any,
-    ) -> list[Any]:
-        result = getattr(self, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._indices(indices)]
-
-    def env_is_wrapped(
-        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
-    ) -> list[bool]:
-        return [False for _ in self._indices(indices)]
-
-    def seed(self, seed: int | None = None) -> Sequence[None | int]:
-        # all randomness is fixed by the constructor's seed (or the protocol's)
-        return [None] * self.num_envs
-
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
 
     # ------------------------------------------------------------------ the step
 
@@ -383,7 +372,7 @@ class LocoManipVecEnv(VecEnv):
             standing_command=self.task.standing_command,
         )
 
-    def _step(self, actions: np.ndarray) -> VecEnvStepReturn:
+    def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
         level = self.task_level
         self._apply_actions(actions)
@@ -412,12 +401,12 @@ class LocoManipVecEnv(VecEnv):
         inputs = self._inputs(frame, everyone, dist)
 
         rewards = np.zeros((n, 2))
-        self.reward_terms = {}
+        reward_terms: dict[str, np.ndarray] = {}
         for col, br in enumerate(BRANCHES):
             terms = REWARDS[br]
             for name, weight in self.weights[br].items():
                 value = weight * self.reward_scale * terms[name](inputs)
-                self.reward_terms[f"{br}/{name}"] = value
+                reward_terms[f"{br}/{name}"] = value
                 rewards[:, col] += value
 
         up_z = -frame.gravity[:, 2]
@@ -429,21 +418,24 @@ class LocoManipVecEnv(VecEnv):
         dones = fell | truncated | diverged
         if diverged.any():
             rewards[diverged] = 0.0
-            for value in self.reward_terms.values():
+            for value in reward_terms.values():
                 value[diverged] = 0.0
 
         # every target that ends this step, by an outcome or with its episode
         ended = outcomes.any | dones
-        c = self.counters
-        c["env_steps"] += n
-        c["targets"] += int(ended.sum())
-        c["validated"] += int(outcomes.validated.sum())
-        c["position_only"] += int(outcomes.position_only.sum())
-        c["timeouts"] += int(outcomes.timeout.sum())
-        c["falls"] += int(fell.sum())
-        c["diverged"] += int(diverged.sum())
+        counts = StepCounts(
+            targets=int(ended.sum()),
+            validated=int(outcomes.validated.sum()),
+            position_only=int(outcomes.position_only.sum()),
+            timeouts=int(outcomes.timeout.sum()),
+            falls=int(fell.sum()),
+            diverged=int(diverged.sum()),
+            env_steps=n,
+        )
+        for name in COUNTERS:
+            self.counters[name] += getattr(counts, name)
         if self.curriculum is not None:
-            self.curriculum.record(outcomes.validated[ended], n, int(fell.sum()))
+            self.curriculum.record(outcomes.validated[ended], n, counts.falls)
 
         self.ee_pos_body = frame.ee.copy()
         self.prev_dist = dist
@@ -457,17 +449,24 @@ class LocoManipVecEnv(VecEnv):
         # observations of the post-step state; for done envs these are the terminal ones
         for br in BRANCHES:
             observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
-        self.truncated = truncated
+        self.report = StepReport(
+            reward_terms=reward_terms,
+            fell=fell,
+            truncated=truncated,
+            diverged=diverged,
+            terminal_obs=self._terminal_obs,
+            counts=counts,
+        )
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         done_ids = np.flatnonzero(dones)
         if done_ids.size:
             for br in BRANCHES:
                 terminal = np.nan_to_num(self._obs[br][done_ids], nan=0.0, posinf=0.0, neginf=0.0)
-                self.terminal_obs[br][done_ids] = terminal
+                self._terminal_obs[br][done_ids] = terminal
             for i in done_ids:
                 infos[i] = {
                     "terminal_observation": {
-                        br: self.terminal_obs[br][i].copy() for br in BRANCHES
+                        br: self._terminal_obs[br][i].copy() for br in BRANCHES
                     },
                     "TimeLimit.truncated": bool(truncated[i]),
                 }

@@ -1,21 +1,18 @@
-"""The VecEnv contract: determinism across runs and threads, faults, protocol mode, the gym view."""
+"""The batch env contract: determinism across runs and threads, faults, protocol mode, the gym view."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from stable_baselines3.common.vec_env import VecEnv
 
+from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.gym_env import LocoManipEnv
-from ablate.sim.vec_env import COUNTERS, LocoManipVecEnv
 from tests.sim.configs import make_config
 
 
 def _rollout(config, seed: int, n_threads: int, steps: int = 40, n_envs: int = 4):
-    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
+    env = LocoManipBatchEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
     obs = env.reset()
     rng = np.random.default_rng(123)
     trace = [obs["loco"].copy(), obs["arm"].copy()]
@@ -51,25 +48,6 @@ def test_the_two_arms_of_a_seed_see_the_same_states_and_targets() -> None:
         assert a.tobytes() == b.tobytes()
 
 
-def test_is_an_sb3_vec_env_with_the_record_dims(g1_mjcf: Path) -> None:
-    config = make_config("unitree_g1_23dof", **{"actions.arm.extra_unapplied": 7})
-    env = LocoManipVecEnv(config, seed=0)
-    assert isinstance(env, VecEnv)
-    assert env.num_envs == config.budget.n_envs
-    assert env.action_space.shape == (12 + 5 + 7,)
-    obs = env.reset()
-    assert {k: v.shape for k, v in obs.items()} == {
-        "loco": (env.num_envs, config.derived.loco.obs),
-        "arm": (env.num_envs, config.derived.arm.obs),
-    }
-    actions = np.zeros((env.num_envs, 24))
-    actions[:, 17:] = 5.0  # the unapplied extras never reach the robot
-    env.step(actions)
-    assert env.last_applied_actions.shape == (env.num_envs, 17)
-    assert np.abs(env.last_applied_actions).max() == 0.0
-    assert set(env.counters) == set(COUNTERS) and env.counters["env_steps"] == env.num_envs
-
-
 @pytest.mark.parametrize(
     "bad, message",
     [
@@ -78,14 +56,14 @@ def test_is_an_sb3_vec_env_with_the_record_dims(g1_mjcf: Path) -> None:
     ],
 )
 def test_wrong_shape_actions_raise(bad, message) -> None:
-    env = LocoManipVecEnv(make_config("humanoid"), seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(make_config("humanoid"), seed=0, n_envs=4, n_threads=1)
     env.reset()
     with pytest.raises(ValueError, match=message):
         env.step(bad(np.zeros((4, env.n_actions))))
 
 
 def test_non_finite_actions_raise_naming_the_envs() -> None:
-    env = LocoManipVecEnv(make_config("humanoid"), seed=0, n_envs=4, n_threads=1)
+    env = LocoManipBatchEnv(make_config("humanoid"), seed=0, n_envs=4, n_threads=1)
     env.reset()
     actions = np.zeros((4, env.n_actions))
     actions[1, 0] = np.nan
@@ -96,8 +74,8 @@ def test_non_finite_actions_raise_naming_the_envs() -> None:
 
 def test_a_diverged_simulation_is_reset_counted_and_reported_without_poisoning_the_batch() -> None:
     config = make_config("humanoid")
-    clean = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
-    faulty = LocoManipVecEnv(config, seed=0, n_envs=4, n_threads=1)
+    clean = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
+    faulty = LocoManipBatchEnv(config, seed=0, n_envs=4, n_threads=1)
     zero = np.zeros((4, clean.n_actions))
     for env in (clean, faulty):
         env.reset()
@@ -125,8 +103,8 @@ def test_a_diverged_simulation_is_reset_counted_and_reported_without_poisoning_t
 @pytest.mark.parametrize("mode", ["standing", "walking"])
 def test_protocol_mode_uses_the_evaluation_task_and_its_own_seed(mode: str) -> None:
     config = make_config("humanoid", **{"evaluation.support": 0.0, "evaluation.n_envs": 3})
-    a = LocoManipVecEnv(config, seed=1, protocol_mode=mode, n_threads=1)
-    b = LocoManipVecEnv(config, seed=99, protocol_mode=mode, n_threads=1)
+    a = LocoManipBatchEnv(config, seed=1, protocol_mode=mode, n_threads=1)
+    b = LocoManipBatchEnv(config, seed=99, protocol_mode=mode, n_threads=1)
     assert a.num_envs == 3 and a.level == -1
     a.reset()
     b.reset()
@@ -157,7 +135,7 @@ def test_gym_view_passes_check_env(robot: str) -> None:
 
 
 def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
-    env = LocoManipVecEnv(make_config("humanoid"), seed=0, n_envs=2, n_threads=1)
+    env = LocoManipBatchEnv(make_config("humanoid"), seed=0, n_envs=2, n_threads=1)
     env.reset()
     env.step(np.zeros((2, env.n_actions)))
     rot = env.b.xmat[:, env.sim.base_body].reshape(-1, 3, 3)
@@ -169,12 +147,12 @@ def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
 
 
 def test_persistent_and_shared_batches_give_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:
-    import ablate.sim.vec_env as vec_env
+    import ablate.sim.batch_env as batch_env
 
     config = make_config("humanoid", **{"budget.episode_length_s": 0.3})
-    monkeypatch.setattr(vec_env, "PERSISTENT_MEMORY_BYTES", 1 << 40)
+    monkeypatch.setattr(batch_env, "PERSISTENT_MEMORY_BYTES", 1 << 40)
     persistent = _rollout(config, seed=2, n_threads=1)
-    monkeypatch.setattr(vec_env, "PERSISTENT_MEMORY_BYTES", 0)
+    monkeypatch.setattr(batch_env, "PERSISTENT_MEMORY_BYTES", 0)
     shared = _rollout(config, seed=2, n_threads=1)
     for a, b in zip(persistent, shared, strict=True):
         assert a.tobytes() == b.tobytes()
