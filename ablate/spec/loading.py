@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 from pydantic import BaseModel, ValidationError
+from pydantic_core import PydanticCustomError
 
 from ablate.errors import UserError
 from ablate.spec.schema import RunSpec
@@ -228,13 +229,30 @@ def _short(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+#: the error type of :func:`field_error`
+FIELD_ERROR = "ablate_field"
+
+
+def field_error(field: str, message: str) -> PydanticCustomError:
+    """A model validator's error about ``field`` (dotted, from that model), to raise.
+
+    Carries the field and the message as data: :func:`validation_message` reports them as
+    they are, where pydantic's own location would name the validator, not the field.
+    """
+    return PydanticCustomError(FIELD_ERROR, "{message}", {"field": field, "message": message})
+
+
 def validation_message(err: ValidationError, model: type[BaseModel]) -> tuple[str, str]:
     """(dotted field path, one-line message) for the first error of ``err``."""
     first = err.errors()[0]
     loc = _clean_loc(tuple(first["loc"]))
     path = dotted(loc) or "(top level)"
     kind = first["type"]
-    if kind == "extra_forbidden":
+    if kind == FIELD_ERROR:
+        ctx = first["ctx"]  # the field is relative to the model that raised it, at ``loc``
+        path = f"{dotted(loc)}.{ctx['field']}" if loc else ctx["field"]
+        msg = ctx["message"]
+    elif kind == "extra_forbidden":
         parent = _model_at(model, loc[:-1])
         allowed = ", ".join(parent.model_fields) if parent else "see the schema"
         msg = f"unknown field '{loc[-1]}'; allowed: {allowed}"

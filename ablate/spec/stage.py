@@ -35,6 +35,7 @@ from pydantic import Field
 from ablate.errors import UserError
 from ablate.io import RunDir, sha256_file
 from ablate.spec.loading import load_spec, validate_model, with_file
+from ablate.spec.overrides import canonical, deep_merge, override, relocate, validated
 from ablate.spec.record import Provenance, RunInfo, RunRecord, make_record
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import BranchName, Frozen, RunConfig, RunSpec
@@ -148,8 +149,6 @@ def load_parent(
     raw: Any, *, sweep_path: Path, sweep_budgets: dict[str, dict[str, Any]]
 ) -> ParentStage:
     """Validate a sweep's ``parent:`` section (the parent spec is resolved per plan)."""
-    from ablate.spec.sweep import _deep_merge, _relocate, _validated
-
     file = str(sweep_path)
     pf: ParentFile = validate_model(ParentFile, raw, file=file, prefix="parent")
     if pf.run is not None and (pf.spec is not None or pf.base):
@@ -184,11 +183,11 @@ def load_parent(
         if not spec_path.is_absolute():
             spec_path = sweep_path.parent / spec_path
         extended = load_spec(spec_path).model_dump(mode="json")
-        extended = _relocate(extended, spec_path.parent)
-        base = _validated(_deep_merge(extended, pf.base), file=file, field_prefix="parent.base")
+        extended = relocate(extended, spec_path.parent)
+        base = validated(deep_merge(extended, pf.base), file=file, field_prefix="parent.base")
         source = str(pf.spec) + (" + parent.base" if pf.base else "")
     else:
-        base = _validated(pf.base, file=file, field_prefix="parent.base")
+        base = validated(pf.base, file=file, field_prefix="parent.base")
         source = "parent.base (inline)"
     if base is not None:
         if base.get("seed") is None:
@@ -230,15 +229,11 @@ def load_parent(
 def _parent_override(
     data: dict[str, Any], path: str, value: Any, *, file: str, label: str
 ) -> dict[str, Any]:
-    from ablate.spec.sweep import _override
-
-    return _override(data, path, value, file=file, field_prefix="", label=label)
+    return override(data, path, value, file=file, field_prefix="", label=label)
 
 
 def with_stage(data: dict[str, Any], transfer: dict[str, Any]) -> dict[str, Any]:
     """``data`` (a child spec mapping) with the stage transfer appended, validated."""
-    from ablate.spec.sweep import _validated
-
     out = copy.deepcopy(data)
     existing = out.get("transfer") or []
     if any(t.get("branch") == transfer["branch"] for t in existing):
@@ -248,7 +243,7 @@ def with_stage(data: dict[str, Any], transfer: dict[str, Any]) -> dict[str, Any]
             field="base.transfer",
         )
     out["transfer"] = [*existing, transfer]
-    return _validated(out, file="", field_prefix="")
+    return validated(out, file="", field_prefix="")
 
 
 def placeholder_transfer(stage: ParentStage) -> dict[str, Any]:
@@ -293,7 +288,7 @@ def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> 
 
 
 def _referenced_config(stage: ParentStage, *, budget: str | None, prov: Provenance) -> RunConfig:
-    from ablate.spec.sweep import _canonical, load_sweep, plan_sweep
+    from ablate.spec.sweep import load_sweep, plan_sweep
 
     ref = stage.run
     assert ref is not None and stage.run_base_dir is not None
@@ -317,9 +312,9 @@ def _referenced_config(stage: ParentStage, *, budget: str | None, prov: Provenan
         )
     plan = plan_sweep(other, budget=name or "none", prov=prov)
     for r in plan.runs:
-        if r.seed == ref.seed and _canonical(r.value) == _canonical(ref.value):
+        if r.seed == ref.seed and canonical(r.value) == canonical(ref.value):
             return r.record.config
-    values = ", ".join(_canonical(v) for v in plan.values)
+    values = ", ".join(canonical(v) for v in plan.values)
     raise UserError(
         f"{path} has no run with value {ref.value!r} and seed {ref.seed}; values: {values}; "
         f"seeds: {', '.join(map(str, plan.seeds))}",
@@ -359,8 +354,6 @@ def _short(value: Any) -> str:
 
 
 # --------------------------------------------------------------------------- after training
-
-
 
 
 @dataclass(frozen=True)

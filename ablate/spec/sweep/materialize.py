@@ -1,0 +1,89 @@
+"""Run directories from a plan: ``record.json`` and a ``planned`` status.json per run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.spec.record import RunRecord, read_record, write_record
+from ablate.spec.sweep.plan import Plan
+
+
+def materialize(plan: Plan, records_dir: Path) -> list[Path]:
+    """Write ``<records>/<sweep>/<run_id>/record.json`` and a ``planned`` status.json per run.
+
+    Idempotent: a run whose record already exists (and verifies) is left untouched, so a
+    second call changes no byte, and a run already running or done is never touched.
+    Returns the run directories, in plan order.
+
+    With a parent stage, its record goes to ``<records>/_parents/<id>/``; a child's record
+    is written once the parent's final checkpoint exists and verifies (its sha256 is then
+    bound into the child's stage transfer); until then the child's run dir holds only its
+    status.json (``planned``, ``parent: _parents/<id>``), and a later call writes the record.
+    """
+    from ablate.spec.stage import bind_parent_checkpoint, parent_checkpoint, stage_transfer_of
+
+    records_dir = Path(records_dir)
+    dirs: list[Path] = []
+    pending: list[tuple[RunDir, RunRecord | None, int, str | None]] = []
+    sha256: str | None = None
+    if plan.parent is not None:
+        prd = plan.parent.run_dir(records_dir)
+        if _check_existing(prd, plan.parent.config_hash):
+            pending.append(
+                (prd, plan.parent.record, plan.parent.record.config.budget.iterations, None)
+            )
+        sha256 = parent_checkpoint(records_dir, plan.parent).sha256
+    run_steps = {r.run_id: r.record.config.derived.total_env_steps for r in plan.runs}
+    for run in plan.runs:
+        rd = RunDir(records_dir / plan.sweep.name / run.run_id)
+        dirs.append(rd.path)
+        record: RunRecord | None = run.record
+        parent_dir = None
+        if plan.parent is not None:
+            parent_dir = plan.parent.rel_dir
+            record = (
+                None if sha256 is None else bind_parent_checkpoint(run.record, plan.parent, sha256)
+            )
+        if rd.record.exists() and plan.parent is not None and sha256 is not None:
+            existing = read_record(rd.path)
+            pinned = stage_transfer_of(existing.config)
+            if pinned is not None and pinned.checkpoint_sha256 not in (None, sha256):
+                raise UserError(
+                    f"pins the parent checkpoint sha256 {pinned.checkpoint_sha256[:12]}, but "
+                    f"{parent_dir} now holds {sha256[:12]} (the parent was trained again, "
+                    "elsewhere?); remove this run dir to plan it from the parent as it is",
+                    file=str(rd.record),
+                )
+        if not _check_existing(rd, run.config_hash):
+            continue
+        pending.append((rd, record, run.record.config.budget.iterations, parent_dir))
+    # Checked everything first: a refusal above leaves nothing half-materialised.
+    for rd, record, iterations, parent_dir in pending:
+        if record is not None:
+            write_record(rd.path, record)
+        if rd.read_status() is None:
+            extra = {}
+            if parent_dir is not None:  # a child: its size, for progress before its record exists
+                steps = run_steps.get(rd.path.name)
+                extra = {"parent": parent_dir, "env_steps_total": steps}
+            rd.write_status("planned", iteration=0, iterations=iterations, reason=None, **extra)
+    return dirs
+
+
+def _check_existing(rd: RunDir, config_hash: str) -> bool:
+    """Whether ``rd`` still needs its record: refuses a record of another config there."""
+    if rd.record.exists():
+        existing = read_record(rd.path)
+        if existing.config_hash != config_hash:
+            raise UserError(
+                f"holds a record of another config (hash {existing.config_hash[:12]}, planned "
+                f"{config_hash[:12]}); refusing to overwrite it",
+                file=str(rd.record),
+            )
+        return False
+    status = rd.read_status()
+    # a run that started elsewhere without its record here is left alone; a waiting child
+    # (planned, no record yet) gets its record once its parent has trained
+    return status is None or status.get("state") == "planned"
