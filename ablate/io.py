@@ -17,12 +17,14 @@ for status writes; ``<boundary>#k`` stops at the k-th crossing instead of the fi
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
 import signal
 import tempfile
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -189,35 +191,78 @@ def read_small_json(path: Path, *, limit: int, what: str) -> Any:
         raise BrokenFile(f"is not a readable {what} ({why})", file=str(path)) from None
 
 
-def check_status(data: Any, file: str) -> dict[str, Any]:
-    """``data`` if it has the shape of a status.json, else BrokenFile naming the field."""
-    if not isinstance(data, dict):
-        raise BrokenFile(f"is not a JSON object (got {type(data).__name__})", file=file)
-    state = data.get("state", "planned")
-    if state not in RUN_STATES:
-        raise BrokenFile(
-            f"is {state!r}; allowed: {', '.join(RUN_STATES)}", file=file, field="state"
-        )
-    for key in ("iteration", "iterations", "attempt"):
-        value = data.get(key)
-        if value is not None and (type(value) is not int or value < 0):
+_STATUS_INTS = ("iteration", "iterations", "attempt", "level", "pid", "env_steps_total")
+_STATUS_NUMBERS = ("fps", "updated_unix", "started_unix", "setup_s", "train_s")
+_STATUS_TEXTS = ("reason", "host", "parent", "config_hash", "checkpoint_sha256", "reused_from")
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """A run's status.json, read: what the launcher, the trainer and reuse wrote of its state.
+
+    Every field but ``state`` is None where the file does not say it. ``state`` is None only
+    in :meth:`RunDir.read_status_lenient`'s answer for a status.json absent or unreadable.
+    Keys ablate does not know are kept on disk (:meth:`RunDir.write_status` rewrites the
+    file's own mapping) and not read here.
+    """
+
+    state: RunState | None
+    reason: str | None = None
+    iteration: int | None = None  # iterations trained so far
+    iterations: int | None = None  # the budget's
+    fps: float | None = None
+    level: int | None = None  # curriculum level
+    attempt: int | None = None  # launches that have started it, this one included
+    host: str | None = None  # where the running attempt runs
+    pid: int | None = None
+    started_unix: float | None = None
+    updated_unix: float | None = None
+    #: a child of a parent stage: the parent's run dir, relative to the records dir
+    parent: str | None = None
+    #: a child waiting for its parent: its size, for progress before its record exists
+    env_steps_total: int | None = None
+    #: done: the manifest, the record's hash and each artifact's sha256 by relative path
+    config_hash: str | None = None
+    artifacts: Mapping[str, str] | None = None
+    checkpoint_sha256: str | None = None
+    #: done: seconds to the first update and in all; what the wall-time estimate reads
+    setup_s: float | None = None
+    train_s: float | None = None
+    #: done by reuse: the donor's run dir, relative to the records dir
+    reused_from: str | None = None
+
+    @classmethod
+    def from_json(cls, data: Any, *, file: str) -> RunStatus:
+        """The status that ``data`` (a parsed status.json) says; BrokenFile naming the field."""
+        if not isinstance(data, dict):
+            raise BrokenFile(f"is not a JSON object (got {type(data).__name__})", file=file)
+        state = data.get("state", "planned")
+        if state not in RUN_STATES:
             raise BrokenFile(
-                f"is {value!r}; allowed: an integer >= 0 or absent", file=file, field=key
+                f"is {state!r}; allowed: {', '.join(RUN_STATES)}", file=file, field="state"
             )
-    for key in ("fps", "updated_unix", "started_unix"):
-        value = data.get(key)
-        if value is not None and (type(value) not in (int, float)):
-            raise BrokenFile(f"is {value!r}; allowed: a number", file=file, field=key)
-    reason = data.get("reason")
-    if reason is not None and not isinstance(reason, str):
-        raise BrokenFile(f"is {reason!r}; allowed: text", file=file, field="reason")
-    artifacts = data.get("artifacts")
-    if artifacts is not None and not (
-        isinstance(artifacts, dict)
-        and all(isinstance(k, str) and isinstance(v, str) for k, v in artifacts.items())
-    ):
-        raise BrokenFile("is not a mapping of file -> sha256", file=file, field="artifacts")
-    return data
+        for key in _STATUS_INTS:
+            value = data.get(key)
+            if value is not None and (type(value) is not int or value < 0):
+                raise BrokenFile(
+                    f"is {value!r}; allowed: an integer >= 0 or absent", file=file, field=key
+                )
+        for key in _STATUS_NUMBERS:
+            value = data.get(key)
+            if value is not None and (type(value) not in (int, float)):
+                raise BrokenFile(f"is {value!r}; allowed: a number", file=file, field=key)
+        for key in _STATUS_TEXTS:
+            value = data.get(key)
+            if value is not None and not isinstance(value, str):
+                raise BrokenFile(f"is {value!r}; allowed: text", file=file, field=key)
+        artifacts = data.get("artifacts")
+        if artifacts is not None and not (
+            isinstance(artifacts, dict)
+            and all(isinstance(k, str) and isinstance(v, str) for k, v in artifacts.items())
+        ):
+            raise BrokenFile("is not a mapping of file -> sha256", file=file, field="artifacts")
+        known = {f.name for f in dataclasses.fields(cls)} - {"state"}
+        return cls(state=state, **{k: v for k, v in data.items() if k in known})
 
 
 @dataclass(frozen=True)
@@ -298,24 +343,42 @@ class RunDir:
         """``target`` (a path in this run directory) if ablate may write it; see :func:`confined`."""
         return confined(self.path, target)
 
-    def read_status(self) -> dict[str, Any] | None:
+    def read_status(self) -> RunStatus | None:
         """status.json, checked for shape; None when absent; BrokenFile when unreadable."""
+        data = self._status_json()
+        return None if data is None else RunStatus.from_json(data, file=str(self.status))
+
+    def read_state(self) -> RunState | None:
+        """The run's state; None when status.json is absent; BrokenFile when unreadable."""
+        status = self.read_status()
+        return None if status is None else status.state
+
+    def read_status_lenient(self) -> RunStatus:
+        """status.json as far as it can be read: state None when absent or broken (to be rewritten)."""
         try:
-            data = read_small_json(self.status, limit=STATUS_MAX_BYTES, what="status.json")
+            return self.read_status() or RunStatus(state=None)
+        except BrokenFile:
+            return RunStatus(state=None)
+
+    def _status_json(self) -> Any:
+        try:
+            return read_small_json(self.status, limit=STATUS_MAX_BYTES, what="status.json")
         except FileNotFoundError:
             return None
-        return check_status(data, str(self.status))
-
-    def read_status_lenient(self) -> dict[str, Any]:
-        """status.json as far as it can be read: ``{}`` when absent or broken (to be rewritten)."""
-        try:
-            return self.read_status() or {}
-        except BrokenFile:
-            return {}
 
     def write_status(self, state: RunState, **fields: Any) -> None:
-        """Replace status.json atomically; ``fields`` add progress (iteration, fps, level, reason, ...)."""
-        current = self.read_status_lenient()
+        """Replace status.json atomically; ``fields`` are :class:`RunStatus` fields to set.
+
+        The file's other keys stay as they were (an absent or broken file starts afresh).
+        """
+        unknown = set(fields) - {f.name for f in dataclasses.fields(RunStatus)}
+        if unknown:
+            raise TypeError(f"not RunStatus fields: {', '.join(sorted(unknown))}")
+        current = self._status_json()
+        try:
+            RunStatus.from_json(current, file=str(self.status))
+        except BrokenFile:  # absent or broken: written afresh
+            current = {}
         if state != "done":  # a manifest describes a done run's files, nothing else
             current.pop("artifacts", None)
             current.pop("config_hash", None)

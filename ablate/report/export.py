@@ -37,7 +37,7 @@ def telemetry_csv(runs: list[RunDir]) -> str:
         if not run.telemetry.is_file():
             continue
         value, seed = _identity(run)
-        state = (run.read_status() or {}).get("state")
+        state = run.read_state()
         for message in read_telemetry(run.telemetry):
             keys.update(message)
             text = value if isinstance(value, str) else json.dumps(value)

@@ -58,7 +58,7 @@ def pilot_noise(pilot: Path, analysis: Analysis, arms: list[str]) -> Noise:
     values: dict[str, dict[str, list[float]]] = {}
     for d in sorted(p for p in pilot.iterdir() if (p / "record.json").is_file()):
         rd = RunDir(d)
-        if (rd.read_status() or {}).get("state") != "done" or not (d / "eval.json").is_file():
+        if rd.read_state() != "done" or not (d / "eval.json").is_file():
             continue
         rec = read_record(d)
         if rec.run is None or rec.run.varied is None:
@@ -166,10 +166,7 @@ def record_analysis(
 ) -> dict[str, Any]:
     """Append the analysis to the journal unless its last entry for these runs has the same hash."""
     run_ids = sorted(Path(d).name for d in run_dirs)
-    started = sum(
-        (RunDir(Path(d)).read_status() or {}).get("state") not in (None, "planned")
-        for d in run_dirs
-    )
+    started = sum(RunDir(Path(d)).read_state() not in (None, "planned") for d in run_dirs)
     h = analysis_hash(analysis)
     entries = read_journal(sweep_dir)
     same_runs = [e for e in entries if e.get("run_ids") == run_ids]

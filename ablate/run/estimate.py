@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from ablate.io import atomic_write_json
+from ablate.io import RunDir, atomic_write_json
 
 # A launch whose estimate exceeds this asks for confirmation on a terminal.
 CONFIRM_ABOVE_S = 3 * 3600.0
@@ -133,19 +133,19 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
         return {}
     for status_file in records.glob("*/*/status.json"):
         try:
-            status = json.loads(status_file.read_text())
-            if status.get("state") != "done":
+            status = RunDir(status_file.parent).read_status_lenient()
+            if status.state != "done":
                 continue
             config = json.loads((status_file.parent / "record.json").read_text())["config"]
             key = shape_key(config)
             if key not in keys:
                 continue
             steps = config["derived"]["total_env_steps"]
-            if status.get("train_s") is not None and status.get("setup_s") is not None:
-                setup = float(status["setup_s"])
-                rate = max(float(status["train_s"]) - setup, 0.0) / steps
-            elif status.get("fps"):
-                setup, rate = DEFAULT_SETUP_S, 1.0 / float(status["fps"])
+            if status.train_s is not None and status.setup_s is not None:
+                setup = float(status.setup_s)
+                rate = max(float(status.train_s) - setup, 0.0) / steps
+            elif status.fps:
+                setup, rate = DEFAULT_SETUP_S, 1.0 / status.fps
             else:
                 continue
         except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
@@ -340,11 +340,7 @@ def plan_estimate(
     settled = {"done"} if retry_failed else {"done", "failed"}
     todo = []
     for run in plan.runs:
-        status_file = records / plan.sweep.name / run.run_id / "status.json"
-        try:
-            state = json.loads(status_file.read_text()).get("state")
-        except (OSError, ValueError):
-            state = None
+        state = RunDir(records / plan.sweep.name / run.run_id).read_status_lenient().state
         if state not in settled:
             todo.append(run.record.config.model_dump(mode="json"))
     return estimate(

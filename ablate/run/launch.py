@@ -358,7 +358,7 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         dirs = [RunDir(root / r.run_id) for r in plan.runs]
         if plan.parent is not None:
             dirs.append(plan.parent.run_dir(options.records))
-        states = [d.read_status_lenient().get("state") for d in dirs]
+        states = [d.read_status_lenient().state for d in dirs]
         planned(sum(state not in settled for state in states) - len(refused))
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.

@@ -191,10 +191,10 @@ def journal_lost_worker(run: RunDir, how: str, log_tail: str) -> RunOutcome:
         if verify_done(run).ok:  # died after journalling done (while writing its outcome)
             return RunOutcome(run_id, "done")
         status = run.read_status_lenient()
-        state = status.get("state", "planned")
+        state = status.state or "planned"
         where = ""
-        if state == "running" and status.get("iteration") is not None:
-            where = f" at iteration {status.get('iteration')}/{status.get('iterations', '?')}"
+        if state == "running" and status.iteration is not None:
+            where = f" at iteration {status.iteration}/{status.iterations or '?'}"
         elif state == "planned":
             where = " before it started training"
         reason = f"{how}{where}"
@@ -206,5 +206,5 @@ def journal_lost_worker(run: RunDir, how: str, log_tail: str) -> RunOutcome:
                 f"last output of the worker:\n{log_tail}",
             )
         else:
-            reason = status.get("reason") or reason
+            reason = status.reason or reason
         return RunOutcome(run_id, "failed", reason=reason)

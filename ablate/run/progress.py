@@ -97,21 +97,21 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
         except (OSError, ValueError, KeyError, TypeError):
             # a child waiting for its parent has no record yet; its status says its size
             status = run.read_status_lenient()
-            return (status.get("iterations"), status.get("env_steps_total"))
+            return (status.iterations, status.env_steps_total)
     return _TOTALS_CACHE[run.path]
 
 
 def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
     status = run.read_status_lenient()
-    if status.get("state") == "planned" and status.get("parent") and not run.record.exists():
+    if status.state == "planned" and status.parent and not run.record.exists():
         state, why = "waiting", None  # a child whose record waits for its parent's checkpoint
     else:
         state, why = display(run, cached=True)
-    if state == "done" and (status.get("reused_from") or reused_parent):
+    if state == "done" and (status.reused_from or reused_parent):
         state = "reused"
     iterations, total = _totals(run)
-    iterations = status.get("iterations") or iterations
-    iteration = int(status.get("iteration") or 0)
+    iterations = status.iterations or iterations
+    iteration = status.iteration or 0
     if state == "done" and iterations is not None:
         iteration = iterations
     steps = 0
@@ -128,12 +128,12 @@ def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
         state=state,
         iteration=iteration,
         iterations=iterations,
-        fps=status.get("fps"),
-        level=status.get("level"),
+        fps=status.fps,
+        level=status.level,
         env_steps=steps,
         env_steps_total=total,
         reason=one_line(why) if state in ("failed", "corrupt") else None,
-        attempt=status.get("attempt"),
+        attempt=status.attempt,
     )
 
 
@@ -246,8 +246,8 @@ def parents_of(records: Path, runs: list[RunDir]) -> list[RunDir]:
     """The parent stages the runs name (``status.json`` ``parent``), each once, in order."""
     seen: list[str] = []
     for r in runs:
-        parent = r.read_status_lenient().get("parent")
-        if isinstance(parent, str) and parent not in seen:
+        parent = r.read_status_lenient().parent
+        if parent is not None and parent not in seen:
             seen.append(parent)
     return [RunDir(records / p) for p in seen if (records / p / "status.json").exists()]
 
@@ -348,7 +348,11 @@ class PlainLog:
             before = self._last.get(r.run_id)
             # a child whose parent finished goes waiting -> planned: nothing ran yet
             if before != r.state and r.state != "planned":
-                if r.state in ("done", "failed") and before in ("planned", "interrupted", "waiting"):
+                if r.state in ("done", "failed") and before in (
+                    "planned",
+                    "interrupted",
+                    "waiting",
+                ):
                     self._line(r, state="running", iteration=False)
                 self._line(r)
             elif periodic and r.state == "running":

@@ -43,9 +43,9 @@ OWN_FILES = frozenset(
 def verified_done(run: RunDir) -> str | None:
     """Why ``run`` is not a usable done run (None: it is): done, record verifies, checkpoint intact."""
     status = run.read_status_lenient()
-    if status.get("state") != "done":
-        return f"is {status.get('state', 'missing')}, not done"
-    if status.get("reused_from") is not None and not run.final_checkpoint.is_file():
+    if status.state != "done":
+        return f"is {status.state or 'missing'}, not done"
+    if status.reused_from is not None and not run.final_checkpoint.is_file():
         return "is reused but lost its files"
     try:
         read_record(run.path)
@@ -53,7 +53,7 @@ def verified_done(run: RunDir) -> str | None:
         return str(err)
     if not run.final_checkpoint.is_file():
         return "is done but has no checkpoints/final.safetensors"
-    recorded = status.get("checkpoint_sha256") or (status.get("artifacts") or {}).get(
+    recorded = status.checkpoint_sha256 or (status.artifacts or {}).get(
         "checkpoints/final.safetensors"
     )
     if recorded is not None and sha256_file(run.final_checkpoint) != recorded:
@@ -105,15 +105,13 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
     """
     if not run.record.is_file():
         return None
-    status = run.read_status_lenient()
-    if status.get("state") == "done":
+    if run.read_status_lenient().state == "done":
         return None
     donor = find_donor(records, run, read_record(run.path))
     if donor is None:
         return None
     with hold_run_lock(run) as claimed:
-        status = run.read_status_lenient()
-        if not claimed or status.get("state") == "done":
+        if not claimed or run.read_status_lenient().state == "done":
             return None
         for name in ("telemetry.mcap", "checkpoints", "traceback.txt"):
             target = run.path / name
@@ -128,7 +126,7 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
         donor_status = donor.read_status_lenient()
         # the donor's done status, manifest included (the linked files are the same bytes)
         carried = {
-            k: donor_status[k]
+            k: getattr(donor_status, k)
             for k in (
                 "iteration",
                 "iterations",
@@ -138,7 +136,7 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
                 "artifacts",
                 "config_hash",
             )
-            if k in donor_status
+            if getattr(donor_status, k) is not None
         }
         rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
         run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)

@@ -21,12 +21,13 @@ loads no model).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from ablate.errors import UserError
-from ablate.io import BrokenFile, RunDir, link_in, sha256_file
+from ablate.io import BrokenFile, RunDir, RunStatus, link_in, sha256_file
 
 #: What a reader sees of a run directory, before the lock decides running vs interrupted.
 #: ``corrupt``: its files fail verification (the reason says which and why); not done.
@@ -42,7 +43,7 @@ class Verdict:
 
     state: Verified
     problem: str | None = None
-    status: dict[str, Any] | None = None
+    status: RunStatus | None = None
     config_hash: str | None = None
 
     @property
@@ -51,8 +52,9 @@ class Verdict:
 
     @property
     def final_checkpoint_sha256(self) -> str | None:
-        artifacts = (self.status or {}).get("artifacts") or {}
-        return artifacts.get(FINAL) if self.ok else None
+        if not self.ok or self.status is None:
+            return None
+        return (self.status.artifacts or {}).get(FINAL)
 
 
 def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
@@ -81,15 +83,15 @@ def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
     return None, record.config_hash
 
 
-def artifact_problem(run: RunDir, status: dict[str, Any], config_hash: str | None) -> str | None:
+def artifact_problem(run: RunDir, status: RunStatus, config_hash: str | None) -> str | None:
     """Why a ``done`` status does not prove its files (None: it does). Hashes every artifact."""
     where = str(run.status)
-    artifacts = status.get("artifacts")
+    artifacts = status.artifacts
     if not artifacts:
         return f"{where}: says done but holds no artifact manifest (artifacts); the run is not done"
-    if config_hash is not None and status.get("config_hash") != config_hash:
+    if config_hash is not None and status.config_hash != config_hash:
         return (
-            f"{where}: config_hash: is {str(status.get('config_hash'))[:12]}, the record's is "
+            f"{where}: config_hash: is {str(status.config_hash)[:12]}, the record's is "
             f"{config_hash[:12]}: these files are not this record's run"
         )
     for required in (FINAL, TELEMETRY):
@@ -117,9 +119,9 @@ _CACHE: dict[Path, tuple[tuple[Any, ...], Verdict]] = {}
 _RECORD_CACHE: dict[Path, tuple[tuple[Any, ...], str | None]] = {}
 
 
-def _signature(run: RunDir, status: dict[str, Any]) -> tuple[Any, ...]:
+def _signature(run: RunDir, artifacts: Mapping[str, str] | None) -> tuple[Any, ...]:
     """What a verdict depends on, as file identities (inode, size, mtime)."""
-    paths = [run.status, run.record] + [run.path / rel for rel in status.get("artifacts") or {}]
+    paths = [run.status, run.record] + [run.path / rel for rel in artifacts or {}]
     out: list[Any] = []
     for p in paths:
         try:
@@ -143,10 +145,9 @@ def verify_done(run_dir: Path | RunDir, *, cached: bool = False) -> Verdict:
         return Verdict("corrupt", str(err))
     if status is None:
         return Verdict("missing", f"{run.status}: is missing")
-    state = status.get("state", "planned")
-    if state != "done":
-        return Verdict(state, status.get("reason"), status)
-    signature = _signature(run, status) if cached else ()
+    if status.state != "done":
+        return Verdict(status.state or "planned", status.reason, status)
+    signature = _signature(run, status.artifacts) if cached else ()
     if cached and run.path in _CACHE and _CACHE[run.path][0] == signature:
         return _CACHE[run.path][1]
     problem, config_hash = _record_problem(run)
@@ -167,7 +168,7 @@ def state_of(run: RunDir, *, cached: bool = False) -> Verdict:
     verdict = verify_done(run, cached=cached)
     if verdict.state in ("planned", "running", "failed"):
         if cached:
-            signature = _signature(run, {})[1:]
+            signature = _signature(run, None)[1:]
             hit = _RECORD_CACHE.get(run.path)
             if hit is None or hit[0] != signature:
                 hit = (signature, _record_problem(run)[0])

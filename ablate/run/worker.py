@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ablate.errors import UserError
-from ablate.io import FAULT_ALSO_KILL, RunDir, atomic_write_json, atomic_write_text
+from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, atomic_write_text
 from ablate.run.journal import clear_attempt, hold_run_lock, write_failure
 from ablate.run.verify import state_of, verify_done
 
@@ -93,17 +93,18 @@ def execute_run(
         if verdict.state == "failed" and not retry_failed:
             return RunOutcome(run_id, "already_failed", reason=verdict.problem, host=host, pid=pid)
         with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
-            return _attempt(run, verdict.status or {}, host, pid)
+            return _attempt(run, verdict.status, host, pid)
 
 
-def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOutcome:
+def _attempt(run: RunDir, status: RunStatus | None, host: str, pid: int) -> RunOutcome:
     """One attempt at a claimed run, from scratch; the caller holds the run's lock."""
     run_id = run.path.name
     clear_attempt(run, overwrite_done=True)  # the caller found it not verified done
     started = time.time()
+    previous = status.attempt if status is not None else None
     run.write_status(
         "running",
-        attempt=int(status.get("attempt", 0)) + 1,
+        attempt=(previous or 0) + 1,
         host=host,
         pid=pid,
         started_unix=started,
@@ -121,7 +122,7 @@ def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOut
     if verdict.ok:
         return RunOutcome(run_id, "done", train_seconds=seconds, host=host, pid=pid)
     final = run.read_status_lenient()
-    if final.get("state") != "failed":
+    if final.state != "failed":
         write_failure(
             run,
             "the trainer returned without a verified done run: "
@@ -130,14 +131,13 @@ def _attempt(run: RunDir, status: dict[str, Any], host: str, pid: int) -> RunOut
         )
         final = run.read_status_lenient()
     return RunOutcome(
-        run_id, "failed", reason=final.get("reason"), train_seconds=seconds, host=host, pid=pid
+        run_id, "failed", reason=final.reason, train_seconds=seconds, host=host, pid=pid
     )
 
 
 def _journal_exception(run: RunDir, err: Exception) -> None:
     text = traceback.format_exc()
-    status = run.read_status_lenient()
-    if status.get("state") == "failed":  # the trainer journalled it; keep its reason
+    if run.read_status_lenient().state == "failed":  # the trainer journalled it; keep its reason
         if not run.traceback.exists():
             atomic_write_text(run.output(run.traceback), text)
         return

@@ -372,19 +372,16 @@ def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
     """Done, and its final checkpoint has the sha256 its trainer recorded: ready. stdlib only."""
     run = parent.run_dir(records)
     status = run.read_status_lenient()
-    state = status.get("state")
-    if state == "failed":
-        return ParentCheckpoint(problem=f"failed: {status.get('reason') or 'no reason recorded'}")
-    if state != "done":
+    if status.state == "failed":
+        return ParentCheckpoint(problem=f"failed: {status.reason or 'no reason recorded'}")
+    if status.state != "done":
         return ParentCheckpoint()
     ckpt = run.final_checkpoint
     if not ckpt.is_file():
         return ParentCheckpoint(problem=f"is done but has no {FINAL_CHECKPOINT}")
     digest = sha256_file(ckpt)
     # the trainer's own record of it (issue 14's manifest, where there is one)
-    recorded = status.get("checkpoint_sha256") or (status.get("artifacts") or {}).get(
-        FINAL_CHECKPOINT
-    )
+    recorded = status.checkpoint_sha256 or (status.artifacts or {}).get(FINAL_CHECKPOINT)
     if recorded is not None and recorded != digest:
         return ParentCheckpoint(
             problem=f"{FINAL_CHECKPOINT} has sha256 {digest[:12]}, its trainer recorded "

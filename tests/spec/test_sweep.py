@@ -205,7 +205,7 @@ def test_materialize_is_idempotent(tmp_path: Path) -> None:
     assert [d.name for d in dirs] == [r.run_id for r in plan.runs]
     for d, r in zip(dirs, plan.runs, strict=True):
         assert read_record(d) == r.record
-        assert RunDir(d).read_status()["state"] == "planned"  # type: ignore[index]
+        assert RunDir(d).read_status_lenient().state == "planned"
     snapshot = {p: p.read_bytes() for p in records.rglob("*") if p.is_file()}
     # a second plan (new provenance time) materialised again changes no byte
     materialize(plan_sweep(load_sweep(sweep_file(tmp_path))), records)

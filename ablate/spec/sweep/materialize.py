@@ -86,4 +86,4 @@ def _check_existing(rd: RunDir, config_hash: str) -> bool:
     status = rd.read_status()
     # a run that started elsewhere without its record here is left alone; a waiting child
     # (planned, no record yet) gets its record once its parent has trained
-    return status is None or status.get("state") == "planned"
+    return status is None or status.state == "planned"
