@@ -24,7 +24,7 @@ def export_csv_cmd(
 ) -> None:
     """Every run's per-iteration telemetry as one CSV: run_id, value, seed, state, then every key."""
     from ablate.report.export import export_csv
-    from ablate.run.launch import sweep_runs
+    from ablate.run.lookup import sweep_runs
 
     name, runs = sweep_runs(sweep, records)
     target = out or records / name / "telemetry.csv"

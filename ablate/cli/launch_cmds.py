@@ -75,8 +75,10 @@ def launch(
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
     from ablate.errors import UserError
-    from ablate.run.launch import MODEL_FIELDS, LaunchOptions, default_workers
+    from ablate.run.finished import MODEL_FIELDS
+    from ablate.run.launch import LaunchOptions
     from ablate.run.launch import launch as run_launch
+    from ablate.run.pools import default_workers
 
     try:
         feas, left_out = _design(sweep, seeds, budget, sets)
@@ -169,7 +171,7 @@ def status(
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
     """Print the progress table of a sweep from its run directories."""
-    from ablate.run.launch import status_of
+    from ablate.run.lookup import status_of
 
     progress = status_of(sweep, records)
     if as_json:

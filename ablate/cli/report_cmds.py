@@ -5,11 +5,8 @@ from __future__ import annotations
 import json
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
 
 import typer
-
-from ablate.errors import UserError
 
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
@@ -19,62 +16,6 @@ class EvalMode(StrEnum):
     standing = "standing"
     walking = "walking"
     both = "both"
-
-
-def _sweep_name_and_baseline(target: str) -> tuple[str, str | None]:
-    """A sweep name or YAML -> (name, baseline): the first varied value of the sweep file, if found."""
-    path = Path(target)
-    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{target}.yaml").is_file():
-        path = Path("sweeps") / f"{target}.yaml"  # a sweep name: its shipped file gives the order
-    if path.suffix in (".yaml", ".yml") and path.is_file():
-        from ablate.spec.sweep import load_sweep
-
-        sweep = load_sweep(path)
-        first = sweep.values[0]
-        return sweep.name, first if isinstance(first, str) else json.dumps(first, sort_keys=True)
-    return target, None
-
-
-def _sweep_analysis(target: str) -> Any:
-    """The pre-registered analysis of the sweep file ``target`` names, if it names one."""
-    path = Path(target)
-    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{target}.yaml").is_file():
-        path = Path("sweeps") / f"{target}.yaml"
-    if path.suffix in (".yaml", ".yml") and path.is_file():
-        from ablate.spec.sweep import load_sweep
-
-        return load_sweep(path).analysis
-    return None
-
-
-def _run_dirs(target: str, records: Path) -> list[Path]:
-    """RUN (a run directory or a run id) or SWEEP (a name, a sweep YAML or a sweep folder) -> run dirs."""
-    path = Path(target)
-    if ".." in path.parts:
-        raise UserError(
-            "contains '..'; ablate writes only inside its records dir, give the run directory itself",
-            file=target,
-        )
-    if path.is_dir() and (path / "record.json").is_file():
-        return [path]
-    if path.is_dir():
-        runs = sorted(p for p in path.iterdir() if (p / "record.json").is_file())
-        if runs:
-            return runs
-    name, _ = _sweep_name_and_baseline(target)
-    sweep_dir = records / name
-    if sweep_dir.is_dir():
-        runs = sorted(p for p in sweep_dir.iterdir() if (p / "record.json").is_file())
-        if runs:
-            return runs
-    if records.is_dir():
-        hits = sorted(p for p in records.glob(f"*/{target}") if (p / "record.json").is_file())
-        if hits:
-            return hits[:1]
-    raise UserError(
-        f"{target!r} is neither a run directory, a run id nor a sweep under {records} with run records",
-        file=target,
-    )
 
 
 @app.command("eval")
@@ -104,20 +45,14 @@ def eval_cmd(
         # No display: MuJoCo's offscreen renderer through OSMesa (Debian: libosmesa6).
         os.environ["MUJOCO_GL"] = "osmesa"
     from ablate.evaluate.harness import evaluate_run
+    from ablate.run.lookup import run_dirs_for, split_done
 
-    dirs = _run_dirs(target, records)
+    dirs = run_dirs_for(target, records)
     modes = ("standing", "walking") if mode == EvalMode.both else (mode.value,)
     if len(dirs) > 1:
-        from ablate.io import RunDir
-        from ablate.run.verify import verify_done
-
-        done = [d for d in dirs if verify_done(RunDir(d)).ok]
-        if not done:
-            raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
-        for d in dirs:
-            if d not in done:
-                typer.echo(f"{d.name}: not verified done, skipped", err=True)
-        dirs = done
+        dirs, skipped = split_done(dirs, target=target)
+        for d in skipped:
+            typer.echo(f"{d.name}: not verified done, skipped", err=True)
     results = {}
     for d in dirs:
         out = evaluate_run(d, modes, render=render)
@@ -159,17 +94,9 @@ def report_cmd(
     as_json: bool = typer.Option(False, "--json", help="print report.json"),
 ) -> None:
     """Compare the arms of an evaluated sweep: report.md, report.json and figures in <records>/<sweep>/report/."""
-    from ablate.report.build import make_report
+    from ablate.report.build import report_sweep
 
-    name, first_value = _sweep_name_and_baseline(sweep)
-    analysis = _sweep_analysis(sweep)
-    report = make_report(
-        records,
-        name,
-        list(metric) or None,
-        baseline=baseline or (None if analysis else first_value),
-        analysis=analysis,
-    )
+    report = report_sweep(records, sweep, list(metric) or None, baseline=baseline)
     if as_json:
         typer.echo(json.dumps(report, indent=2, sort_keys=True))
         return

@@ -75,6 +75,21 @@ def _constant_reason(sweep: SweepData, name: str, values: list[float]) -> str | 
     return f"every run of every arm gave {v:g}: no spread the arms could differ in"
 
 
+def report_sweep(
+    records: Path, target: str, metrics: list[str] | None = None, *, baseline: str | None = None
+) -> dict[str, Any]:
+    """:func:`make_report` for a sweep named by its name or its YAML (``ablate report SWEEP``).
+
+    Where the sweep file is found, its pre-registered analysis is the one applied (its
+    baseline resolved: the first varied value unless it names one); else the journal's.
+    """
+    from ablate.spec.sweep import named_sweep
+
+    name, sweep = named_sweep(target)
+    analysis = sweep.analysis if sweep is not None else None
+    return make_report(records, name, metrics, baseline=baseline, analysis=analysis)
+
+
 def make_report(
     records: Path,
     sweep_name: str,

@@ -28,40 +28,31 @@ the sha256 its trainer recorded, stops the children with one line naming it.
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any
 
 from filelock import FileLock
 
 from ablate.errors import UserError
 from ablate.io import RunDir
+from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import lock_is_held
+from ablate.run.pools import Backend, Pool, default_workers, open_pool
 from ablate.run.progress import (
     PARENTS_NOTE,
     LiveView,
-    SweepProgress,
     one_line,
     sweep_progress,
 )
+from ablate.run.refusals import refuse_dirty, refuse_drift, refused_records
 from ablate.run.reuse import reuse
-from ablate.run.verify import state_of, verify_done
+from ablate.run.verify import state_of
 from ablate.run.worker import RunOutcome
 from ablate.spec.stage import PARENTS_DIR
-
-Backend = Literal["local", "ray"]
-
-
-class Pool(Protocol):
-    def capacity(self) -> int: ...
-    def in_flight(self) -> int: ...
-    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None: ...
-    def poll(self) -> list[tuple[RunDir, RunOutcome]]: ...
-    def shutdown(self) -> None: ...
 
 
 @dataclass
@@ -168,111 +159,7 @@ class LaunchSummary:
 # --------------------------------------------------------------------------- refusals
 
 
-def refuse_drift(sweep_path: Path) -> None:
-    """Exit 2 with the field diff when the sweep no longer resolves as its lock says.
-
-    A sweep without a lock has nothing to drift from and launches (``ablate lock`` makes one).
-    """
-    from ablate.spec.lock import check_locks, lock_path_for
-
-    if not lock_path_for(sweep_path).exists():
-        return
-    report = check_locks([sweep_path])
-    lines = [
-        f"{r.run_id}: {d.path}: locked {_show(d.a)}, current {_show(d.b)}"
-        for r in report.runs + report.analysis
-        for d in r.differences
-    ]
-    if not lines:
-        return
-    shown = "; ".join(lines[:12]) + (f"; ... {len(lines) - 12} more" if len(lines) > 12 else "")
-    raise UserError(
-        f"drifted from its lock {lock_path_for(sweep_path)} in {len(lines)} field(s): {shown}; "
-        f"nothing was launched; if the change is meant, relock with `ablate lock {sweep_path}`",
-        file=str(sweep_path),
-    )
-
-
-def _show(value: Any) -> str:
-    from ablate.spec.paths import ABSENT
-
-    return "<absent>" if value is ABSENT else repr(value)
-
-
-def refuse_dirty(allow_dirty: bool) -> None:
-    """Exit 2 on a dirty ablate checkout, unless the user says so (then provenance records it)."""
-    from ablate.spec.record import provenance
-
-    git = provenance().git
-    if git.dirty and not allow_dirty:
-        raise UserError(
-            f"the ablate checkout has uncommitted changes (HEAD {str(git.commit)[:12]}): the runs could not be "
-            "reproduced from a commit; commit them, or pass --allow-dirty (the records then say dirty)"
-        )
-
-
 # --------------------------------------------------------------------------- the launch
-
-
-def default_workers() -> int:
-    """The cores this process may run on (a container or taskset may allow fewer than exist)."""
-    try:
-        return len(os.sched_getaffinity(0)) or 1
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
-class LazyPool:
-    """Opens the real pool at the first submit: a launch with nothing to run starts no Ray."""
-
-    def __init__(self, open_: Callable[[], Pool], workers: int) -> None:
-        self._open = open_
-        self._pool: Pool | None = None
-        self._workers = workers
-
-    def capacity(self) -> int:
-        return self._workers if self._pool is None else self._pool.capacity()
-
-    def in_flight(self) -> int:
-        return 0 if self._pool is None else self._pool.in_flight()
-
-    def open_if(self, runs_to_do: int) -> None:
-        if runs_to_do > 0 and self._pool is None:
-            self._pool = self._open()
-
-    def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
-        self.open_if(1)
-        assert self._pool is not None
-        self._pool.submit(run, retry_failed=retry_failed)
-
-    def poll(self) -> list[tuple[RunDir, RunOutcome]]:
-        return [] if self._pool is None else self._pool.poll()
-
-    def shutdown(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown()
-
-
-def require_backend(backend: Backend) -> None:
-    """Refuse an unknown or uninstalled backend (one line saying how to install it)."""
-    if backend == "ray":
-        from ablate.run.ray_backend import require_ray
-
-        require_ray()
-    elif backend != "local":
-        raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
-
-
-def open_pool(backend: Backend, workers: int, address: str | None) -> Pool:
-    if backend == "local":
-        from ablate.run.local import LocalPool
-
-        return LocalPool(workers)
-    if backend == "ray":
-        from ablate.run.ray_backend import RayPool
-
-        return RayPool(workers, address=address)
-    raise UserError(f"--backend {backend!r} is unknown; allowed: local, ray")
 
 
 @dataclass
@@ -288,35 +175,6 @@ class Prepared:
     @property
     def shown(self) -> list[RunDir]:
         return ([self.parent] if self.parent else []) + self.runs
-
-
-def refused_records(plan: Any, records: Path) -> dict[str, str]:
-    """Run id -> why, for each planned run whose files on disk cannot be trusted to run it.
-
-    A record that does not verify or is of another config, a symbolic link among the run's
-    files, an unreadable status beside a missing record: that run fails alone.
-    """
-    from ablate.io import BrokenFile
-    from ablate.spec.record import read_record
-
-    refused: dict[str, str] = {}
-    for r in plan.runs:
-        run = RunDir(records / plan.sweep.name / r.run_id)
-        try:
-            run.check_links()
-            if run.record.exists():
-                existing = read_record(run.record)
-                if existing.config_hash != r.config_hash:
-                    raise UserError(
-                        f"holds a record of another config (hash {existing.config_hash[:12]}, "
-                        f"planned {r.config_hash[:12]}); refusing to overwrite it",
-                        file=str(run.record),
-                    )
-            else:
-                run.read_status()
-        except (UserError, BrokenFile) as err:
-            refused[r.run_id] = str(err)
-    return refused
 
 
 def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = None) -> Prepared:
@@ -338,7 +196,13 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         if err.field not in MODEL_FIELDS:
             raise
         # Resolving needs the robot model; a sweep with nothing left to do does not.
-        done = done_without_model(sweep, options)
+        done = done_without_model(
+            sweep,
+            records=options.records,
+            seeds=options.seeds,
+            budget=options.budget,
+            sets=options.sets,
+        )
         if done is None:
             raise
         # every run is done: no parent stage to run, no plan to bind children with
@@ -414,93 +278,15 @@ def _note_parent_use(records: Path, sweep: str, parent_id: str, trained_here: bo
             atomic_write_json(path, note)
 
 
-# Resolution errors that only say the robot model is not at hand.
-MODEL_FIELDS = frozenset({"robot.mjcf", "robot.mjcf_sha256"})
-
-
-def _agrees(written: Any, resolved: Any) -> bool:
-    """A spec value (None: left to resolution) agrees with a resolved config value."""
-    if written is None:
-        return True
-    if isinstance(written, dict):
-        return isinstance(resolved, dict) and all(
-            k in resolved and _agrees(v, resolved[k]) for k, v in written.items()
-        )
-    if isinstance(written, list | tuple):
-        return (
-            isinstance(resolved, list | tuple)
-            and len(written) == len(resolved)
-            and all(_agrees(a, b) for a, b in zip(written, resolved, strict=True))
-        )
-    return bool(written == resolved)
-
-
-def done_without_model(sweep: Any, options: LaunchOptions) -> list[RunDir] | None:
-    """The run directories of the plan when every one is done on disk, else None.
-
-    Matched without resolving (no robot model): per varied value and seed, a done
-    record of this sweep whose config agrees with every field the spec writes (budget and
-    ``--set`` overrides included; what the spec leaves to resolution is not compared).
-    """
-    import json
-
-    from ablate.spec import sweep as sweep_mod
-
-    _, matrix = sweep_mod.unresolved_specs(
-        sweep, seeds=options.seeds, budget=options.budget, sets=options.sets
-    )
-    done: list[tuple[Any, int, dict[str, Any], RunDir]] = []
-    root = options.records / sweep.name
-    for path in sorted(root.glob("*/record.json")) if root.is_dir() else []:
-        run = RunDir(path.parent)
-        if not verify_done(run).ok:  # reused only when its files prove it done
-            continue
-        try:
-            record = json.loads(path.read_text())
-            value = record["run"]["varied"]["value"]
-            config = record["config"]
-        except (OSError, ValueError, KeyError, TypeError):
-            continue
-        done.append((value, config.get("seed"), config, run))
-    found: list[RunDir] = []
-    for value, seed, spec in matrix:
-        match = next(
-            (
-                run
-                for v, s, config, run in done
-                if v == value and s == seed and _agrees(spec, config)
-            ),
-            None,
-        )
-        if match is None:
-            return None
-        found.append(match)
-    return found
-
-
 def launch(options: LaunchOptions) -> LaunchSummary:
     """Run every planned run of ``options.sweep`` that is not done; see the module docstring."""
     if options.workers is not None and options.workers < 1:
         raise UserError(f"--workers {options.workers}: must be at least 1")
-    require_backend(options.backend)  # before anything is written
     workers = options.workers or default_workers()
     started = time.monotonic()
-    pool: Pool
-    warm: Callable[[int], None]
-    if options.backend == "local":
-        from ablate.run.local import LocalPool
-
-        pool = local = LocalPool(workers)
-        # Workers import torch and MuJoCo (seconds) while the records are written.
-        warm = local.warm
-    else:
-        pool = lazy = LazyPool(
-            lambda: open_pool(options.backend, workers, options.address), workers
-        )
-        # Join the cluster before writing records: a wrong --address writes nothing.
-        warm = lazy.open_if
+    pool = open_pool(options.backend, workers, options.address)  # refuses before any write
     try:
-        prepared = prepare(options, planned=warm)
+        prepared = prepare(options, planned=pool.warm)
     except BaseException:
         pool.shutdown()
         raise
@@ -658,38 +444,3 @@ def schedule(
         time.sleep(tick_s)
     view.update(sweep_progress(sweep_name, shown or runs, workers=workers))
     return outcomes
-
-
-def sweep_runs(sweep: Path | str, records: Path) -> tuple[str, list[RunDir]]:
-    """(sweep name, its run directories on disk in plan order); ``sweep`` is a file or a name.
-
-    The runs of the sweep's own arms only: a parent stage is not an arm (see ``status_of``).
-    """
-    from ablate.run.progress import runs_in
-
-    name = str(sweep)
-    path = Path(sweep)
-    if path.suffix not in (".yaml", ".yml") and (Path("sweeps") / f"{name}.yaml").is_file():
-        path = Path("sweeps") / f"{name}.yaml"  # a sweep name: its shipped file gives the order
-    values = None
-    if path.suffix in (".yaml", ".yml") or path.exists():
-        from ablate.spec import sweep as sweep_mod
-
-        loaded = sweep_mod.load_sweep(path)
-        if loaded.name == name or path == Path(sweep):
-            name, values = loaded.name, loaded.values
-    runs = runs_in(records, name, values)
-    if not runs:
-        raise UserError(
-            f"no runs of sweep {name!r} under {records}; launch it (or plan it with --records) first"
-        )
-    return name, runs
-
-
-def status_of(sweep: Path | str, records: Path) -> SweepProgress:
-    """The progress of a sweep from disk, in plan order, its parent stages first; ``sweep``
-    is a sweep file or a name."""
-    from ablate.run.progress import parents_of
-
-    name, runs = sweep_runs(sweep, records)
-    return sweep_progress(name, parents_of(records, runs) + runs)

@@ -90,9 +90,9 @@ class LocalPool:
         self._workers.append(worker)
         return worker
 
-    def warm(self, n: int) -> None:
-        """Start up to ``n`` idle workers now, so their imports overlap the launcher's planning."""
-        while len(self._workers) < min(n, self.workers):
+    def warm(self, runs_to_do: int) -> None:
+        """Start up to ``runs_to_do`` idle workers now, so their imports overlap the launcher's planning."""
+        while len(self._workers) < min(runs_to_do, self.workers):
             self._spawn()
 
     def _retire(self, worker: _Worker) -> None:

@@ -91,6 +91,9 @@ class RayPool:
     def in_flight(self) -> int:
         return len(self._in_flight)
 
+    def warm(self, runs_to_do: int) -> None:
+        """Nothing to start ahead: Ray starts a worker per task."""
+
     def submit(self, run: RunDir, *, retry_failed: bool | None = None) -> None:
         retry = self.retry_failed if retry_failed is None else retry_failed
         self._in_flight[self._task.remote(str(run.path), retry)] = run

@@ -7,7 +7,14 @@ Three jobs, a module each: :mod:`.load` reads and validates a sweep file (``load
 
 from ablate.spec.loading import dotted
 from ablate.spec.overrides import parse_set
-from ablate.spec.sweep.load import NO_BUDGET, Sweep, SweepFile, load_sweep
+from ablate.spec.sweep.load import (
+    NO_BUDGET,
+    Sweep,
+    SweepFile,
+    load_sweep,
+    named_sweep,
+    sweep_file_for,
+)
 from ablate.spec.sweep.materialize import materialize
 from ablate.spec.sweep.plan import Plan, PlannedRun, plan_sweep, run_id_for, unresolved_specs
 
@@ -17,6 +24,8 @@ __all__ = [
     "PlannedRun",
     "Plan",
     "load_sweep",
+    "named_sweep",
+    "sweep_file_for",
     "plan_sweep",
     "materialize",
     "unresolved_specs",

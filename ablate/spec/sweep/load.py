@@ -52,6 +52,9 @@ MAX_NAME = 100
 MAX_DESCRIPTION = 4000
 MAX_VALUES = 100  # varied values of one sweep
 MAX_SEEDS = 1000
+#: where a sweep named without its file is looked for (relative: run from the repository root)
+SWEEPS_DIR = Path("sweeps")
+YAML_SUFFIXES = (".yaml", ".yml")
 
 
 class SweepFile(Frozen):
@@ -196,6 +199,26 @@ class Sweep:
     @property
     def base_dir(self) -> Path | None:
         return self.path.parent if self.path else None
+
+
+def sweep_file_for(target: str | Path, sweeps_dir: Path = SWEEPS_DIR) -> Path:
+    """The file a sweep argument names: a shipped sweep's name (``critic_only``) is
+    ``sweeps/critic_only.yaml``; anything else is the path it says."""
+    path = Path(target)
+    shipped = sweeps_dir / f"{target}.yaml"
+    if path.suffix not in YAML_SUFFIXES and shipped.is_file():
+        return shipped
+    return path
+
+
+def named_sweep(target: str) -> tuple[str, Sweep | None]:
+    """(sweep name, its loaded file) for a sweep name or YAML; (``target``, None) where no file
+    is found: records on disk may outlive their sweep file."""
+    path = sweep_file_for(target)
+    if path.suffix in YAML_SUFFIXES and path.is_file():
+        sweep = load_sweep(path)
+        return sweep.name, sweep
+    return target, None
 
 
 def load_sweep(path: Path) -> Sweep:

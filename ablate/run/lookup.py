@@ -1,0 +1,80 @@
+"""Which run directories a command's argument names: a run, a sweep by name or file, a folder.
+
+stdlib + the spec layer: ``status``, ``eval`` and ``report`` find their runs here before
+anything heavy is imported.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ablate.errors import UserError
+from ablate.io import RunDir
+from ablate.run.progress import SweepProgress, parents_of, runs_in, sweep_progress
+from ablate.run.verify import verify_done
+from ablate.spec.sweep.load import YAML_SUFFIXES, load_sweep, named_sweep, sweep_file_for
+
+
+def sweep_runs(sweep: Path | str, records: Path) -> tuple[str, list[RunDir]]:
+    """(sweep name, its run directories on disk in plan order); ``sweep`` is a file or a name.
+
+    The runs of the sweep's own arms only: a parent stage is not an arm (see ``status_of``).
+    """
+    name = str(sweep)
+    path = sweep_file_for(sweep)  # a sweep name: its shipped file gives the order
+    values = None
+    if path.suffix in YAML_SUFFIXES or path.exists():
+        loaded = load_sweep(path)
+        if loaded.name == name or path == Path(sweep):
+            name, values = loaded.name, loaded.values
+    runs = runs_in(records, name, values)
+    if not runs:
+        raise UserError(
+            f"no runs of sweep {name!r} under {records}; launch it (or plan it with --records) first"
+        )
+    return name, runs
+
+
+def status_of(sweep: Path | str, records: Path) -> SweepProgress:
+    """The progress of a sweep from disk, in plan order, its parent stages first; ``sweep``
+    is a sweep file or a name."""
+    name, runs = sweep_runs(sweep, records)
+    return sweep_progress(name, parents_of(records, runs) + runs)
+
+
+def run_dirs_for(target: str, records: Path) -> list[Path]:
+    """RUN (a run directory or a run id) or SWEEP (a name, a sweep YAML or a sweep folder) -> run dirs."""
+    path = Path(target)
+    if ".." in path.parts:
+        raise UserError(
+            "contains '..'; ablate writes only inside its records dir, give the run directory itself",
+            file=target,
+        )
+    if path.is_dir() and (path / "record.json").is_file():
+        return [path]
+    if path.is_dir():
+        runs = sorted(p for p in path.iterdir() if (p / "record.json").is_file())
+        if runs:
+            return runs
+    name, _ = named_sweep(target)
+    sweep_dir = records / name
+    if sweep_dir.is_dir():
+        runs = sorted(p for p in sweep_dir.iterdir() if (p / "record.json").is_file())
+        if runs:
+            return runs
+    if records.is_dir():
+        hits = sorted(p for p in records.glob(f"*/{target}") if (p / "record.json").is_file())
+        if hits:
+            return hits[:1]
+    raise UserError(
+        f"{target!r} is neither a run directory, a run id nor a sweep under {records} with run records",
+        file=target,
+    )
+
+
+def split_done(dirs: list[Path], *, target: str) -> tuple[list[Path], list[Path]]:
+    """(verified done, the others) of a sweep's run dirs; UserError naming ``target`` when none is done."""
+    done = [d for d in dirs if verify_done(RunDir(d)).ok]
+    if not done:
+        raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
+    return done, [d for d in dirs if d not in done]
