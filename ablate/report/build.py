@@ -21,6 +21,7 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.io import atomic_write_json, atomic_write_text
 from ablate.report import stats
+from ablate.report.compare import Comparison, compare
 from ablate.report.load import SweepData, read_sweep
 from ablate.report.metrics import (
     METRIC_BY_KEY,
@@ -30,7 +31,7 @@ from ablate.report.metrics import (
 )
 from ablate.spec.analysis import Analysis, analysis_hash
 
-__all__ = ["make_report", "render_markdown", "METRIC_BY_KEY", "MetricDef", "all_metric_names"]
+__all__ = ["make_report", "report_sweep", "render_markdown"]
 
 
 def _metric_def(name: str) -> tuple[str, MetricDef]:
@@ -325,9 +326,9 @@ def _compare(
     *,
     adjusted_p: float | None,
     n_tests: int,
-) -> stats.Comparison:
+) -> Comparison:
     _, mdef = _metric_def(name)
-    return stats.compare(
+    return compare(
         name,
         values[name][base],
         values[name][arm],

@@ -1,7 +1,7 @@
 """What a design can show before any compute is spent: attainable p, power and seeds needed.
 
 The decision rule these numbers are about is the one the report applies (see
-:func:`ablate.report.stats.compare`): a difference is *established* when the exact
+:func:`ablate.report.compare.compare`): a difference is *established* when the exact
 permutation p of ``mean(y) - mean(x)`` is at most the family's Holm-adjusted alpha and
 Welch's interval (two-sided ``1 - alpha``, or its one-sided bound for a one-sided
 alternative) excludes 0 on the same side.

@@ -9,6 +9,7 @@ import numpy as np
 
 from ablate.report.curves import CURVE_RANGE, CURVES, band, read_curves
 from ablate.report.load import SweepData
+from ablate.report.metrics import METRIC_BY_KEY
 
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 
@@ -69,8 +70,6 @@ def benchmark_dots(report: dict[str, Any]) -> bytes:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ablate.report.build import METRIC_BY_KEY
 
     rows = [r for r in report["table"] if any(r["arms"].get(a) for a in report["arms"])]
     ncol = 4

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from ablate.report import design, stats
+from ablate.report import compare, design, stats
 
 TOL = 0.05
 CHECK_DRAWS = 4000
@@ -66,7 +66,7 @@ def test_rule_decisions_equal_the_reports_verdict_draw_by_draw(n, alternative):
     y = rng.normal(0.12, 0.1, (25, n))
     ours = design.rule_decisions(x, y, alpha=0.05, n_tests=1, alternative=alternative, sign=1.0)
     theirs = [
-        stats.compare("m", x[i], y[i], alternative=alternative).established for i in range(25)
+        compare.compare("m", x[i], y[i], alternative=alternative).established for i in range(25)
     ]
     assert ours.tolist() == theirs
     if n >= 5:

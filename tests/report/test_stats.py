@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from ablate.report import stats
+from ablate.report import compare, stats
 
 
 def test_summary_t_interval():
@@ -109,7 +109,7 @@ def test_holm():
 
 
 def test_verdict_3v3_cannot_be_established():
-    c = stats.compare(
+    c = compare.compare(
         "validated_reach_rate",
         [0.1, 0.2, 0.3],
         [0.7, 0.8, 0.9],
@@ -125,7 +125,7 @@ def test_verdict_3v3_cannot_be_established():
 
 
 def test_verdict_established_at_5v5():
-    c = stats.compare(
+    c = compare.compare(
         "m", [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95], arm_x="a", arm_y="b"
     )
     assert c.permutation_p == pytest.approx(2 / 252)
@@ -138,7 +138,7 @@ def test_verdict_established_at_5v5():
 
 
 def test_verdict_not_established_gives_the_difference_and_interval():
-    c = stats.compare("m", [1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0])
+    c = compare.compare("m", [1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0])
     assert not c.established
     assert "no difference" not in c.verdict.lower()
     assert "observed difference 0.3" in c.verdict and "Welch 95% CI" in c.verdict
@@ -146,9 +146,9 @@ def test_verdict_not_established_gives_the_difference_and_interval():
 
 def test_one_sided_rule_establishes_only_its_direction():
     x, y = [1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95]
-    greater = stats.compare("m", x, y, alternative="greater")
+    greater = compare.compare("m", x, y, alternative="greater")
     assert greater.established and greater.decision_p == pytest.approx(1 / 252)
-    less = stats.compare("m", x, y, alternative="less")
+    less = compare.compare("m", x, y, alternative="less")
     assert not less.established and less.decision_p == pytest.approx(1.0)
 
 
@@ -157,14 +157,14 @@ def test_rate_intervals_stay_in_the_unit_interval():
     assert s.clipped and s.ci_low == 0.0 and s.ci_high < 1.0
     raw = stats.summarize([0.0, 0.02, 0.12])
     assert raw.ci_low < 0 and not raw.clipped
-    c = stats.compare("rate", [0.0, 0.01, 0.9], [0.98, 1.0, 0.99], bounds=(0.0, 1.0))
+    c = compare.compare("rate", [0.0, 0.01, 0.9], [0.98, 1.0, 0.99], bounds=(0.0, 1.0))
     for lo, hi in ((c.x.ci_low, c.x.ci_high), (c.y.ci_low, c.y.ci_high)):
         assert 0.0 <= lo <= hi <= 1.0
     assert -1.0 <= c.welch.ci_low <= c.welch.ci_high <= 1.0
 
 
 def test_lower_is_better_flips_probability_of_improvement():
-    c = stats.compare("time", [20.0, 22.0, 24.0], [6.0, 7.0, 8.0], higher_is_better=False)
+    c = compare.compare("time", [20.0, 22.0, 24.0], [6.0, 7.0, 8.0], higher_is_better=False)
     assert c.probability_of_improvement == 1.0
 
 
@@ -173,7 +173,7 @@ def test_compare_many_holm_corrects_and_says_so():
         "a": ([1.0, 1.1, 0.9, 1.05, 0.95], [2.0, 2.1, 1.9, 2.05, 1.95]),
         "b": ([1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 2.5, 3.0, 4.5, 5.0]),
     }
-    a, b = stats.compare_many(values)
+    a, b = compare.compare_many(values)
     assert a.permutation_p_adjusted == pytest.approx(2 * a.permutation_p)
     assert "Holm-corrected over 2 tests" in a.verdict
     assert a.to_dict()["x"]["n"] == 5
