@@ -9,6 +9,8 @@ from pathlib import Path
 
 import typer
 
+from ablate.cli.options import budget_option, seeds_option, sets_option
+
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
 bench_app = typer.Typer()
@@ -22,22 +24,9 @@ class BackendName(StrEnum):
 @app.command()
 def launch(
     sweep: Path = typer.Argument(Path("sweeps/critic_only.yaml"), help="sweep file"),
-    seeds: int | None = typer.Option(
-        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
-    ),
-    budget: str | None = typer.Option(
-        None,
-        "--budget",
-        metavar="NAME",
-        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
-    ),
-    sets: list[str] = typer.Option(
-        [],
-        "--set",
-        metavar="PATH=VALUE",
-        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
-        "not the varied field",
-    ),
+    seeds: int | None = seeds_option(),
+    budget: str | None = budget_option(),
+    sets: list[str] = sets_option(),
     backend: BackendName = typer.Option(
         BackendName.local, "--backend", help="local process pool or a Ray cluster"
     ),
@@ -89,9 +78,10 @@ def launch(
         # none, and the launch says which it is (done, or this same error).
         feas, left_out = None, []
     if feas is not None and not as_json:
-        from ablate.cli.spec_cmds import echo_design
+        from ablate.report.preregistration import design_lines
 
-        echo_design(feas, left_out)
+        for line in design_lines(feas, left_out):
+            typer.echo(line)
         if feas.exploratory:
             typer.echo("launching anyway: the sweep's journal marks it exploratory")
 

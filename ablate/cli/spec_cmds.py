@@ -12,6 +12,8 @@ from typing import Any
 
 import typer
 
+from ablate.cli.options import budget_option, seeds_option, sets_option
+
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
 
@@ -29,32 +31,12 @@ def _value(v: Any) -> str:
     return format_value(v)
 
 
-def _field_value(config: Any, dotted: str) -> Any:
-    node = config
-    for part in dotted.split("."):
-        node = getattr(node, part)
-    return node
-
-
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
-    seeds: int | None = typer.Option(
-        None, "--seeds", min=1, metavar="N", help="seeds 1..N (default: the sweep's seeds)"
-    ),
-    budget: str | None = typer.Option(
-        None,
-        "--budget",
-        metavar="NAME",
-        help="a budget named in the sweep file's budgets: (the shipped sweeps: smoke, quick), or none for the schema's own (the paper's); default: the sweep's default_budget; `ablate plan SWEEP --json` shows the one planned",
-    ),
-    sets: list[str] = typer.Option(
-        [],
-        "--set",
-        metavar="PATH=VALUE",
-        help="override a dotted field (value read as YAML, e.g. ppo.gamma=0.98), repeatable; "
-        "not the varied field",
-    ),
+    seeds: int | None = seeds_option(),
+    budget: str | None = budget_option(),
+    sets: list[str] = sets_option(),
     records: Path | None = typer.Option(
         None,
         "--records",
@@ -76,7 +58,7 @@ def plan(
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
-    from ablate.report.preregistration import plan_design
+    from ablate.report.preregistration import design_lines, plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
@@ -132,7 +114,8 @@ def plan(
         typer.echo(f"1 parent + {len(p.runs)} runs, {steps:,} env steps in total")
     else:
         typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
-    echo_design(feas, left_out)
+    for line in design_lines(feas, left_out):
+        typer.echo(line)
     if estimate is not None:
         typer.echo(estimate.text())
     if records is not None:
@@ -145,14 +128,6 @@ def plan(
         )
         if p.parent is not None:
             typer.echo(f"parent record under {records / p.parent.rel_dir}")
-
-
-def echo_design(feas: Any, left_out: dict[str, str]) -> None:
-    """The design's feasibility lines (shared by plan and launch)."""
-    for line in feas.lines():
-        typer.echo(line)
-    for metric, why in left_out.items():
-        typer.echo(f"left out of the confirmatory family: {metric}: {why}")
 
 
 @app.command()
@@ -357,62 +332,12 @@ def show(
     as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
 ) -> None:
     """Print a run record, readable: identity, provenance, dims, then the full config."""
-    import yaml
-
     from ablate.spec.diff import load_comparable
     from ablate.spec.record import record_dict
+    from ablate.spec.show import record_text
 
     rec = load_comparable(run, records_dir=records)
     if as_json:
         _echo_json(record_dict(rec))
         return
-    c, p = rec.config, rec.provenance
-    if rec.run is not None:
-        varied = (
-            f", {rec.run.varied.path} = {_value(rec.run.varied.value)}" if rec.run.varied else ""
-        )
-        typer.echo(f"run {rec.run.run_id} (sweep {rec.run.sweep}{varied})")
-    typer.echo(f"config_hash {rec.config_hash}")
-    dirty = " (dirty, diff " + (p.git.diff_sha256 or "")[:12] + ")" if p.git.dirty else ""
-    typer.echo(f"git {p.git.commit or 'unknown'}{dirty}; created {p.created_utc} on {p.host}")
-    typer.echo("versions " + ", ".join(f"{k} {v}" for k, v in p.versions.items()))
-    d = c.derived
-    typer.echo(
-        f"robot {c.robot.name} ({c.robot.mjcf}); seed {c.seed}; critic {c.critic.topology} "
-        f"({d.n_critics} critic{'s' if d.n_critics > 1 else ''})"
-    )
-    typer.echo(f"{'branch':<6}  joints  obs  action (applied)  actor params  critic params")
-    for name, b in (("loco", d.loco), ("arm", d.arm)):
-        typer.echo(
-            f"{name:<6}  {len(b.joints):>6}  {b.obs:>3}  {b.action:>6} ({b.action_applied:>2})     "
-            f"{b.actor_params:>12,}  {b.critic_params:>13,}"
-        )
-    if d.unified_critic_params:
-        typer.echo(
-            f"unified critic: {d.unified_critic_obs} obs, {d.unified_critic_params:,} params"
-        )
-    from ablate.spec.diff import STRUCTURE_FIELDS, structure_aspects
-
-    set_by = ", ".join(
-        f"{f}={_value(_field_value(c, f))}"
-        for f in STRUCTURE_FIELDS
-        if f in ("critic.topology", "critic.reward_routing", "optimizer.split")
-        or (rec.run is not None and rec.run.varied is not None and rec.run.varied.path == f)
-    )
-    typer.echo(f"learner structure (derived.learner, from {set_by}):")
-    for what, text in structure_aspects(d.learner).items():
-        typer.echo(f"  {what}: {text}")
-    if rec.run is not None and rec.run.varied is not None:
-        typer.echo(
-            f"  (the sweep varies {rec.run.varied.path}; `ablate diff` lists what of this it changes)"
-        )
-    typer.echo(
-        f"budget {c.budget.n_envs} envs x {c.budget.rollout_steps} steps x {c.budget.iterations} iterations "
-        f"= {d.total_env_steps:,} env steps; policy dt {d.policy_dt} s, episode {d.episode_steps} steps"
-    )
-    assert c.curriculum.levels is not None
-    typer.echo(f"curriculum {c.curriculum.schedule}: {len(c.curriculum.levels)} levels")
-    typer.echo("--- config")
-    config = c.model_dump(mode="json")
-    config.pop("derived")
-    typer.echo(yaml.safe_dump(config, sort_keys=False, width=120).rstrip())
+    typer.echo(record_text(rec))

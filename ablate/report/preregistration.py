@@ -116,6 +116,14 @@ def sweep_design(
     )
 
 
+def design_lines(feas: design.Feasibility, left_out: dict[str, str]) -> list[str]:
+    """What ``plan`` and ``launch`` say of a design: its feasibility, then what the family leaves out."""
+    return [
+        *feas.lines(),
+        *(f"left out of the confirmatory family: {m}: {why}" for m, why in left_out.items()),
+    ]
+
+
 def plan_design(
     plan: Any, *, pilot: Path | None = None
 ) -> tuple[design.Feasibility, dict[str, str]]:
