@@ -82,7 +82,11 @@ def eval_cmd(
     target: str = typer.Argument(
         ..., metavar="RUN|SWEEP", help="run dir or id, or sweep name / YAML"
     ),
-    mode: EvalMode = typer.Option(EvalMode.both, "--mode", help="protocol modes to run"),
+    mode: EvalMode | None = typer.Option(
+        None,
+        "--mode",
+        help="protocol modes to run (default: the record's evaluation.modes)",
+    ),
     records: Path = typer.Option(
         Path("run_records"), "--records", metavar="DIR", help="records directory"
     ),
@@ -106,7 +110,13 @@ def eval_cmd(
     from ablate.evaluate.harness import evaluate_run
 
     dirs = _run_dirs(target, records)
-    modes = ("standing", "walking") if mode == EvalMode.both else (mode.value,)
+    modes: tuple[str, ...] | None = (
+        None
+        if mode is None
+        else ("standing", "walking")
+        if mode == EvalMode.both
+        else (mode.value,)
+    )
     if len(dirs) > 1:
         from ablate.io import RunDir
         from ablate.run.verify import verify_done
@@ -124,7 +134,7 @@ def eval_cmd(
         results[d.name] = out
         if not as_json:
             parts = []
-            for m in modes:
+            for m in out["modes"]:
                 r = out[m]
                 vrr = r["validated_reach_rate"]
                 parts.append(

@@ -126,3 +126,40 @@ def test_g1_protocol_evaluation_accounts_like_the_env(g1_mjcf):
     env = r["env_counters"]
     assert r["steps"] == 160 and r["timeouts"] == env["timeouts"] and r["falls"] == env["falls"]
     assert r["targets"] + r["targets_cut_by_episode_end"] == env["targets"] >= 1
+
+
+def test_cli_eval_runs_the_modes_the_record_names(tmp_path):
+    """`ablate eval RUN` evaluates `evaluation.modes` (here standing only); `--mode` overrides."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from tests.helpers import REPO
+
+    spec = tmp_path / "standing_only.yaml"
+    spec.write_text(
+        "seed: 0\n"
+        "budget: {n_envs: 8, rollout_steps: 16, iterations: 2, checkpoint_every: 2}\n"
+        "ppo: {minibatch_size: 64, epochs: 1}\n"
+        "evaluation: {modes: [standing], steps_per_mode: 40}\n"
+    )
+    run = tmp_path / "run"
+
+    def ablate(*args):
+        res = subprocess.run(
+            [sys.executable, "-m", "ablate", *args],
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+            env={**os.environ},
+            timeout=300,
+        )
+        assert res.returncode == 0, res.stderr
+        return json.loads((run / "eval.json").read_text()) if args[0] == "eval" else None
+
+    ablate("train", str(spec), "--out", str(run))
+    out = ablate("eval", str(run))
+    assert out["modes"] == ["standing"] and "walking" not in out
+    out = ablate("eval", str(run), "--mode", "both")
+    assert out["modes"] == ["standing", "walking"] and out["walking"]["steps"] == 40
