@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.io import atomic_write_json, atomic_write_text
+from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.report import stats
 from ablate.report.load import SweepData, read_sweep
 from ablate.report.metrics import (
@@ -29,6 +29,7 @@ from ablate.report.metrics import (
     all_metric_names,
 )
 from ablate.spec.analysis import Analysis, analysis_hash
+from ablate.spec.record import read_record
 
 __all__ = ["make_report", "render_markdown", "METRIC_BY_KEY", "MetricDef", "all_metric_names"]
 
@@ -117,12 +118,24 @@ def make_report(
     base = sweep.arms[0]
     analysis = analysis.model_copy(update={"baseline": base, "primary": family})
     seeds = [r.seed for r in sweep.arm_runs(base)]
-    modes_evaluated = [m for m in MODES if all(m in (r.eval or {}) for r in sweep.runs)]
+    # the record's protocol names its modes; an eval.json section of another mode (an
+    # explicit `ablate eval --mode`) is not the study's and is not reported
+    protocol_modes = tuple(first.config["evaluation"]["modes"])
+    modes_evaluated = [
+        m for m in MODES if m in protocol_modes and all(m in (r.eval or {}) for r in sweep.runs)
+    ]
     for name in family:
-        if name.partition(".")[0] not in modes_evaluated:
+        mode = name.partition(".")[0]
+        if mode not in protocol_modes:
             raise UserError(
-                f"metric {name} needs the {name.partition('.')[0]} evaluation, which not every run has; "
-                f"run `ablate eval {sweep_name} --mode both`",
+                f"metric {name} needs the {mode} mode, which the runs' protocol does not evaluate "
+                f"(evaluation.modes: {', '.join(protocol_modes)})",
+                field="--metric",
+            )
+        if mode not in modes_evaluated:
+            raise UserError(
+                f"metric {name} needs the {mode} evaluation, which not every run has; "
+                f"run `ablate eval {sweep_name}`",
                 field="--metric",
             )
 
@@ -132,13 +145,18 @@ def make_report(
     for r in sweep.runs:
         final = curves[r.run_id].final("curriculum_level")
         levels.append(RunLevels(r.arm, r.config, None if final is None else int(final)))
-    conditions = compare_conditions(levels, tuple(modes_evaluated))
+    conditions = compare_conditions(
+        levels, tuple(modes_evaluated), _parent_conditions(Path(records), first.config)
+    )
     untrained = {c.mode: c.why_untrained for c in conditions if not c.trained}
     excluded: dict[str, str] = {}
     undefined: dict[str, str] = {}
     values: dict[str, dict[str, list[float]]] = {}
     for name in (*family, *secondary):
         mode = name.partition(".")[0]
+        if mode not in protocol_modes:
+            undefined[name] = f"not in the protocol (evaluation.modes: {', '.join(protocol_modes)})"
+            continue
         if mode not in modes_evaluated:
             undefined[name] = f"not evaluated (no {mode} section in every eval.json)"
             continue
@@ -419,6 +437,33 @@ def _sided(alternative: str, base: str, other: str) -> str:
     return f"one-sided ({other} - {base} {'>' if alternative == 'greater' else '<'} 0)"
 
 
+def _parent_conditions(records: Path, config: dict[str, Any]) -> Any:
+    """The parent stage's conditions (its record and telemetry under ``records``), or None."""
+    from ablate.report.conditions import parent_conditions
+    from ablate.report.curves import read_curves
+
+    stage = [t for t in config.get("transfer") or [] if t.get("parent")]
+    if not stage:
+        return None
+    run = RunDir(Path(records) / Path(stage[0]["checkpoint"]).parent.parent)
+    try:
+        parent = read_record(run.record)
+    except UserError:
+        return None  # not under this records dir: the differences say where its record is
+    if parent.config_hash != stage[0]["parent"]:
+        return None  # another parent in its place: not the one the children name
+    final = (
+        read_curves(run.telemetry).final("curriculum_level") if run.telemetry.is_file() else None
+    )
+    return parent_conditions(
+        f"{run.path.parent.name}/{run.path.name}",
+        parent.config.model_dump(mode="json"),
+        None if final is None else int(final),
+        branch=stage[0]["branch"],
+        frozen=bool(stage[0]["frozen"]),
+    )
+
+
 def _conditions_lines(r: dict[str, Any]) -> list[str]:
     lines = [
         "## Training conditions against the protocol",
@@ -449,6 +494,10 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
         )
         if c["mode"] == r["conditions"][0]["mode"]:
             lines.append(f"- Final levels per run: {levels}.")
+        if c["mode"] == r["conditions"][0]["mode"] and c.get("parent"):
+            from ablate.report.conditions import ParentConditions
+
+            lines.append(f"- Parent stage: {ParentConditions(**c['parent']).line()}.")
         state = "trained" if c["trained"] else f"not trained: {c['why_untrained']}"
         diffs = "; ".join(c["differences"]) if c["differences"] else "none"
         lines.append(f"- {c['mode']}: {state}. Differences from the protocol: {diffs}.")

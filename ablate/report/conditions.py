@@ -5,9 +5,14 @@ last level it reached (the final ``curriculum_level`` of its telemetry; without
 telemetry, the last configured level), against ``config.evaluation``. A mode whose
 condition no run trained on, the walking mode of runs that never saw a velocity
 command, measures something the arms were not built for; its metrics are reported with
-that reason and left out of the confirmatory family. Other differences (a support the
-training never went down to, a looser reach threshold) are stated beside the verdict:
-they change what a number means, not whether it can differ between the arms.
+that reason and left out of the confirmatory family. A mode counts as trained only where
+the runs' own curricula covered it: a frozen parent branch that saw velocity commands does
+not make the children's walking trained (the children's arms never moved under them).
+The parent's own conditions (its supports, whether it saw commands, the level it ended on)
+are shown beside the children's, as the parent's (:class:`ParentConditions`). Other
+differences (a support the training never went down to, a looser reach threshold) are
+stated beside the verdict: they change what a number means, not whether it can differ
+between the arms.
 
 Plain dicts in, plain dicts out (JSON of the record's config), no numpy.
 """
@@ -29,6 +34,46 @@ class RunLevels:
 
 
 @dataclass(frozen=True)
+class ParentConditions:
+    """What a sweep's parent stage trained on, from its own record and telemetry."""
+
+    run_id: str
+    branch: str
+    frozen: bool
+    supports: tuple[float, ...]  # the supports of the levels it trained on, in order
+    commanded: bool  # whether any of those levels drew a velocity command
+    final_level: int | None  # None: no telemetry
+    levels: int  # how many levels it has configured
+
+    def line(self) -> str:
+        """One sentence for the report."""
+        how = "frozen" if self.frozen else "fine-tuned"
+        ended = "?" if self.final_level is None else f"L{self.final_level}"
+        support = ", ".join(f"{s:g}" for s in self.supports)
+        return (
+            f"parent {self.run_id} ({self.branch} branch, {how} in the children): trained at "
+            f"support {support} with {'velocity commands' if self.commanded else 'commands 0'}, "
+            f"ended on {ended} of L0-L{self.levels - 1}"
+        )
+
+
+def parent_conditions(
+    run_id: str, config: dict[str, Any], final_level: int | None, *, branch: str, frozen: bool
+) -> ParentConditions:
+    """The parent's conditions from its config JSON and its final curriculum level."""
+    trained = _trained_levels(RunLevels("parent", config, final_level))
+    return ParentConditions(
+        run_id=run_id,
+        branch=branch,
+        frozen=frozen,
+        supports=tuple(float(lv["support"]) for lv in trained),
+        commanded=any(_moves(_conditions(lv)["commands"]) for lv in trained),
+        final_level=final_level,
+        levels=len(config["curriculum"]["levels"]),
+    )
+
+
+@dataclass(frozen=True)
 class ModeConditions:
     mode: str
     protocol: dict[str, Any]
@@ -40,6 +85,7 @@ class ModeConditions:
     trained: bool  # whether some run trained on this mode's condition
     why_untrained: str | None
     differences: tuple[str, ...]  # protocol vs the last level reached (or configured)
+    parent: ParentConditions | None = None  # the parent stage's own conditions, if any
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -98,9 +144,14 @@ def show_condition(v: Any) -> str:
 
 
 def compare_conditions(
-    runs: list[RunLevels], modes: tuple[str, ...] = MODES
+    runs: list[RunLevels],
+    modes: tuple[str, ...] = MODES,
+    parent: ParentConditions | None = None,
 ) -> list[ModeConditions]:
-    """Per evaluated mode: the protocol's conditions against the last level configured and reached."""
+    """Per evaluated mode: the protocol's conditions against the last level configured and reached.
+
+    ``parent``: the sweep's parent stage, shown beside each mode; it never makes a mode trained.
+    """
     first = runs[0].config
     protocol = first["evaluation"]
     levels = first["curriculum"]["levels"]
@@ -120,22 +171,22 @@ def compare_conditions(
         trained = True
         if mode == "walking" and _moves(proto["commands"]):
             trained = any(_moves(_conditions(lv)["commands"]) for lv in trained_levels)
-            if not trained and "loco" in transfers:
-                trained = True  # the parent may have: its conditions are in its own record
             if not trained:
                 span = "the configured levels" if top is None else f"levels up to L{top} reached"
                 why = (
                     "no run trained with a velocity command (commands 0 in all "
                     f"{span}); the walking mode measures a condition the arms never trained on"
                 )
+                if parent is not None and parent.commanded:
+                    why += " (only the parent stage saw commands, before the arm was trained)"
         diffs = _differences(proto, at_top if at_top is not None else last)
         supports = [_conditions(lv)["support"] for lv in trained_levels]
-        if supports and proto["support"] < min(supports) and "loco" not in transfers:
+        if supports and proto["support"] < min(supports):
             diffs.append(
                 f"no run trained at the protocol's support {proto['support']:g} "
                 f"(lowest trained: {min(supports):g})"
             )
-        if transfers:
+        if transfers and parent is None:
             diffs.append(
                 f"branch(es) {', '.join(transfers)} start from a parent checkpoint; the parent's "
                 "training conditions are in its own record"
@@ -152,6 +203,7 @@ def compare_conditions(
                 trained=trained,
                 why_untrained=why,
                 differences=tuple(diffs),
+                parent=parent,
             )
         )
     return out

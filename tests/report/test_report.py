@@ -252,3 +252,73 @@ def test_refuses_different_target_sequences(make_sweep, tmp_path):
     data["target_sequence_sha256"] = "cd" * 32
     atomic_write_json(run / "eval.json", seal(data))  # a sealed eval of another sequence
     _refused(records, r"runs met 2 different target sequences under one protocol")
+
+
+def test_a_mode_outside_the_records_protocol_is_not_reported(make_sweep):
+    # the records' protocol evaluates standing only; each eval.json still holds a walking
+    # section (as an explicit `ablate eval --mode both` would write): it is not the study's
+    standing_only = {"evaluation": {"modes": ["standing"]}}
+    records = make_sweep(
+        {"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]},
+        spec_changes=standing_only,
+    )
+    r = make_report(records, SWEEP, baseline="unified", figures=False)
+    assert [c["mode"] for c in r["conditions"]] == ["standing"]
+    assert not any(row["metric"].startswith("walking.") for row in r["table"])
+    walking = [m for m in r["untested"] if m.startswith("walking.")]
+    assert walking and all("not in the protocol" in r["untested"][m] for m in walking)
+    with pytest.raises(UserError, match="the runs' protocol does not evaluate"):
+        make_report(records, SWEEP, ["walking.validated_reach_rate"], figures=False)
+
+
+def test_walking_is_trained_only_where_the_runs_own_curriculum_commanded_it(make_sweep):
+    """A frozen parent that saw velocity commands does not make the children's walking trained."""
+    from ablate.spec.record import make_record, write_record
+    from ablate.spec.resolve import resolve
+    from ablate.spec.schema import RunSpec
+    from tests.report.helpers import write_telemetry
+
+    commanded = {"vx": [0.0, 0.5], "vy": [0.0, 0.0], "vyaw": [0.0, 0.0]}
+    parent = resolve(
+        RunSpec.model_validate(
+            {
+                "seed": 1,
+                "budget": {"n_envs": 8, "iterations": 4},
+                "ppo": {"minibatch_size": 64},
+                "curriculum": {
+                    "schedule": "custom",
+                    "levels": [
+                        {"support": 0.5, "commands": commanded, "success_rate": 0.3},
+                        {"support": 0.0, "commands": commanded, "success_rate": None},
+                    ],
+                },
+            }
+        )
+    )
+    rec = make_record(parent)
+    parent_dir = "_parents/humanoid-" + rec.config_hash[:16]
+    stage = {
+        "branch": "loco",
+        "checkpoint": f"{parent_dir}/checkpoints/final.safetensors",
+        "parent": rec.config_hash,
+        "frozen": True,
+    }
+    records = make_sweep(
+        {"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]},
+        spec_changes={"transfer": [stage]},
+    )
+    write_record(records / parent_dir, rec)
+    write_telemetry(records / parent_dir / "telemetry.mcap", [{"curriculum_level": 1}])
+
+    r = make_report(records, SWEEP, baseline="unified", figures=False)
+    walking = next(c for c in r["conditions"] if c["mode"] == "walking")
+    # the children stayed on Table I's stand+reach levels (commands 0): walking is untrained
+    assert not walking["trained"]
+    assert "only the parent stage saw commands" in walking["why_untrained"]
+    assert "walking.validated_reach_rate" in r["excluded"]
+    # the parent's conditions are shown as the parent's
+    assert walking["parent"]["run_id"] == parent_dir
+    assert list(walking["parent"]["supports"]) == [0.5, 0.0] and walking["parent"]["commanded"]
+    md = (records / SWEEP / "report" / "report.md").read_text()
+    assert f"- Parent stage: parent {parent_dir} (loco branch, frozen in the children)" in md
+    assert "ended on L1 of L0-L1" in md
