@@ -14,7 +14,9 @@ comes from, in order:
 The sweep's wall time is then a list schedule of the runs still to do over ``workers``
 slots in plan order: every worker pays ``import_s`` once (in parallel), every run
 ``setup_s + env_steps * s_per_env_step``, slowed by ``workers / cores`` where more
-workers than cores share them. Evaluation is not included.
+workers than cores share them. A parent stage still to do runs first and alone (its
+children wait for its checkpoint), so its time adds to the children's schedule.
+Evaluation is not included.
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ class Estimate:
     backend: str
     sources: tuple[str, ...]
     unknown: str | None = None
+    first: int = 0  # of ``todo``, how many run as a stage of their own before the rest
 
     @property
     def needs_confirmation(self) -> bool:
@@ -89,9 +92,10 @@ class Estimate:
             if self.backend == "local"
             else f"{self.workers} Ray workers, each assumed as fast as a core here"
         )
+        stage = " (the parent stage first, alone)" if self.first else ""
         return (
             f"estimated wall time: {format_duration(self.wall_s)} to train {self.todo} "
-            f"run{'s' if self.todo != 1 else ''}"
+            f"run{'s' if self.todo != 1 else ''}{stage}"
             f"{done} ({where}; throughput from {', '.join(self.sources)}; evaluation not included)"
         )
 
@@ -288,17 +292,21 @@ def estimate(
     backend: str = "local",
     seconds: float = CALIBRATION_SECONDS,
     planning_s: float = 0.0,
+    first: Sequence[dict[str, Any]] = (),
 ) -> Estimate:
     """The wall time of training ``configs`` (resolved config JSON, the runs still to do).
 
+    ``first``: runs of a stage before them (a sweep's parent, when it is still to do),
+    scheduled over the same workers and finished before any of ``configs`` starts.
     ``planning_s``: what planning the sweep took in this process (a launch plans it too).
     """
-    todo = list(configs)
+    stages = [list(first), list(configs)]
+    todo = [c for stage in stages for c in stage]
     n_cores = cores()
     by_key = {shape_key(c): c for c in todo}
     keys = set(by_key)
     found = from_history(records, keys)
-    found.update({k: t for k, t in from_cache(keys - set(found)).items()})
+    found.update(from_cache(keys - set(found)))
     missing = {k: by_key[k] for k in keys - set(found)}
     shape = {"total": total, "todo": len(todo), "workers": workers, "cores": n_cores}
     try:
@@ -306,24 +314,29 @@ def estimate(
     except (CalibrationFailed, subprocess.TimeoutExpired, ValueError) as exc:
         # the run itself will say what is wrong with its config; a plan is not refused for it
         return Estimate(None, **shape, backend=backend, sources=(), unknown=str(exc))
-    slots = max(1, min(workers, len(todo)))
-    contention = max(1.0, slots / n_cores) if backend == "local" else 1.0
-    run_seconds = [
-        found[shape_key(c)].setup_s
-        + c["derived"]["total_env_steps"] * found[shape_key(c)].s_per_env_step * contention
-        for c in todo
-    ]
     import_s = max((t.import_s for t in found.values()), default=0.0)
-    sources = []
-    for t in found.values():
-        label = f"{t.runs} earlier runs" if t.source == "history" else t.source
-        if label not in sources:
-            sources.append(label)
+    wall = planning_s
+    for stage in (s for s in stages if s):
+        slots = max(1, min(workers, len(stage)))
+        contention = max(1.0, slots / n_cores) if backend == "local" else 1.0
+        run_seconds = []
+        for c in stage:
+            t = found[shape_key(c)]
+            run_seconds.append(
+                t.setup_s + c["derived"]["total_env_steps"] * t.s_per_env_step * contention
+            )
+        # workers start (imports) once; a later stage reuses them
+        wall += schedule_wall(run_seconds, workers, import_s)
+        import_s = 0.0
+    labels = {
+        f"{t.runs} earlier runs" if t.source == "history" else t.source for t in found.values()
+    }
     return Estimate(
-        wall_s=planning_s + schedule_wall(run_seconds, workers, import_s),
+        wall_s=wall,
         **shape,
         backend=backend,
-        sources=tuple(sorted(sources)),
+        sources=tuple(sorted(labels)),
+        first=len(stages[0]),
     )
 
 
@@ -336,22 +349,31 @@ def plan_estimate(
     retry_failed: bool = False,
     planning_s: float = 0.0,
 ) -> Estimate:
-    """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``."""
+    """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``,
+    the parent stage (when it is to do) first and alone, as launch runs it."""
     settled = {"done"} if retry_failed else {"done", "failed"}
-    todo = []
-    for run in plan.runs:
-        status_file = records / plan.sweep.name / run.run_id / "status.json"
+
+    def to_do(status_file: Path) -> bool:
         try:
-            state = json.loads(status_file.read_text()).get("state")
+            return json.loads(status_file.read_text()).get("state") not in settled
         except (OSError, ValueError):
-            state = None
-        if state not in settled:
-            todo.append(run.record.config.model_dump(mode="json"))
+            return True
+
+    todo = [
+        run.record.config.model_dump(mode="json")
+        for run in plan.runs
+        if to_do(records / plan.sweep.name / run.run_id / "status.json")
+    ]
+    parent = getattr(plan, "parent", None)
+    first = []
+    if parent is not None and to_do(parent.run_dir(records).status):
+        first.append(parent.record.config.model_dump(mode="json"))
     return estimate(
         todo,
-        total=len(plan.runs),
+        total=len(plan.runs) + (parent is not None),
         records=records,
         workers=workers,
         backend=backend,
         planning_s=planning_s,
+        first=first,
     )

@@ -187,11 +187,18 @@ def _eta(views: tuple[RunProgress, ...], workers: int | None) -> float | None:
     running = [v for v in views if v.state == "running" and v.fps]
     if not running:
         return None
-    remaining = sum((v.env_steps_total or 0) - v.env_steps for v in todo)
     # The running runs' summed fps is the sweep's throughput while every worker is busy.
     per_run = sum(v.fps or 0.0 for v in running) / len(running)
-    slots = min(workers or len(running), len(todo))
-    return remaining / (per_run * max(slots, 1))
+
+    def left(rows: list[RunProgress]) -> float:
+        return sum((v.env_steps_total or 0) - v.env_steps for v in rows)
+
+    # A parent stage runs alone (its children wait for its checkpoint): its steps take one
+    # slot's time, and only then do the children share the workers.
+    parent = [v for v in todo if v.run_id.startswith(PARENTS_DIR + "/")]
+    children = [v for v in todo if v not in parent]
+    slots = min(workers or len(running), len(children)) if children else 1
+    return left(parent) / per_run + left(children) / (per_run * max(slots, 1))
 
 
 def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) -> list[RunDir]:
@@ -348,7 +355,11 @@ class PlainLog:
             before = self._last.get(r.run_id)
             # a child whose parent finished goes waiting -> planned: nothing ran yet
             if before != r.state and r.state != "planned":
-                if r.state in ("done", "failed") and before in ("planned", "interrupted", "waiting"):
+                if r.state in ("done", "failed") and before in (
+                    "planned",
+                    "interrupted",
+                    "waiting",
+                ):
                     self._line(r, state="running", iteration=False)
                 self._line(r)
             elif periodic and r.state == "running":

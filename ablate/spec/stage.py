@@ -361,8 +361,6 @@ def _short(value: Any) -> str:
 # --------------------------------------------------------------------------- after training
 
 
-
-
 @dataclass(frozen=True)
 class ParentCheckpoint:
     """The parent's trained checkpoint, or why the children cannot start from it."""

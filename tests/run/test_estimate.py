@@ -48,10 +48,11 @@ def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
     plan = ablate("plan", SWEEP, *smoke, env=env)
     assert plan.returncode == 0, plan.stderr
     line = next(x for x in plan.stdout.splitlines() if x.startswith(ESTIMATE))
-    assert "to train 6 runs" in line and "calibration" in line, line
+    assert "to train 7 runs (the parent stage first, alone)" in line, line
+    assert "calibration" in line, line
     planned = _seconds(line)
     as_json = json.loads(ablate("plan", SWEEP, *smoke, "--json", env=env).stdout)
-    assert as_json["estimate"]["todo"] == 6 and "cache" in as_json["estimate"]["sources"]
+    assert as_json["estimate"]["todo"] == 7 and "cache" in as_json["estimate"]["sources"]
 
     started = time.monotonic()
     launched = ablate(
@@ -69,7 +70,7 @@ def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
     # count estimates the new runs from them (no calibration)
     again = ablate("plan", SWEEP, "--budget", "smoke", "--seeds", "4", "--records", records)
     line = next(x for x in again.stdout.splitlines() if x.startswith(ESTIMATE))
-    assert "to train 2 runs, 6 already done" in line and "earlier runs" in line, line
+    assert "to train 2 runs, 7 already done" in line and "earlier runs" in line, line
 
 
 def test_launch_without_budget_uses_the_sweeps_default_budget(tmp_path: Path) -> None:
@@ -154,7 +155,8 @@ def test_a_long_launch_asks_on_a_terminal_and_writes_nothing_when_declined(
     code = process.wait(timeout=10)
     text = seen.decode("utf-8", "replace")
     assert answered, text
-    assert ESTIMATE in text and "6.0 h to train 2 runs" in text, text
+    # the parent stage (same smoke shape, so the same slow cache entry) alone, then the two runs
+    assert ESTIMATE in text and "12.0 h to train 3 runs (the parent stage first" in text, text
     assert code == 1 and "not launched; nothing was written" in text, text
     assert not (records / "critic_only").exists() or not any((records / "critic_only").iterdir())
 
@@ -170,7 +172,7 @@ def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
     assert "not a terminal, so not asking: launching" in result.stderr
     assert launch_json(result)["done"] == 3  # the parent stage and the two runs
     quiet = ablate(*args, "--allow-dirty", "--yes", env=env)
-    assert "not asking" not in quiet.stderr and "0 s (all 2 runs done)" in quiet.stdout
+    assert "not asking" not in quiet.stderr and "0 s (all 3 runs done)" in quiet.stdout
 
 
 def test_a_failed_calibration_leaves_the_estimate_unknown_not_the_plan_refused(
@@ -185,3 +187,47 @@ def test_a_failed_calibration_leaves_the_estimate_unknown_not_the_plan_refused(
     result = estimate([broken], total=1, records=tmp_path, workers=2)
     assert result.wall_s is None and not result.needs_confirmation
     assert result.text().startswith("estimated wall time: unknown (calibration failed: ")
+
+
+def test_a_parent_stage_still_to_do_runs_first_and_alone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ablate.run.estimate import cores, plan_estimate
+
+    monkeypatch.setenv("ABLATE_CACHE_DIR", str(tmp_path / "cache"))
+    plan = plan_sweep(load_sweep(SWEEP), seeds=3, budget="smoke")
+    children = [r.record.config.model_dump(mode="json") for r in plan.runs]
+    parent = plan.parent.record.config.model_dump(mode="json")
+    rate = {"import_s": 2.0, "setup_s": 1.0, "s_per_env_step": 0.01}
+    cache_file().parent.mkdir(parents=True, exist_ok=True)
+    cache_file().write_text(
+        json.dumps(
+            {
+                _cache_key(shape_key(c)): {**rate, "measured_unix": time.time()}
+                for c in [parent, *children]
+            }
+        )
+    )
+    records = tmp_path / "records"
+
+    def seconds(configs: list[dict], slots: int) -> list[float]:
+        contention = max(1.0, slots / cores())
+        return [1.0 + c["derived"]["total_env_steps"] * 0.01 * contention for c in configs]
+
+    staged = plan_estimate(plan, records, workers=2)
+    # the parent alone (one slot, the workers' imports), then the six children two at a time
+    expected = schedule_wall(seconds([parent], 1), 2, 2.0) + schedule_wall(
+        seconds(children, 2), 2, 0.0
+    )
+    assert staged.todo == 7 and staged.total == 7 and staged.first == 1
+    assert staged.wall_s == pytest.approx(expected)
+    assert "to train 7 runs (the parent stage first, alone)" in staged.text()
+
+    # a done parent costs nothing: only the children are scheduled
+    parent_dir = plan.parent.run_dir(records).path
+    parent_dir.mkdir(parents=True)
+    (parent_dir / "status.json").write_text(json.dumps({"state": "done"}))
+    after = plan_estimate(plan, records, workers=2)
+    assert after.todo == 6 and after.total == 7 and after.first == 0
+    assert after.wall_s == pytest.approx(schedule_wall(seconds(children, 2), 2, 2.0))
+    assert "6 runs, 1 already done" in after.text()

@@ -104,3 +104,12 @@ def test_eta_comes_from_the_running_runs_fps(tmp_path: Path) -> None:
         assert summary_line(progress) == "1/3 done, 1 running, ETA 0m15s"
     # With nothing running there is no measured fps, so no ETA.
     assert sweep_progress("s", [done, running, planned]).eta_s is None
+
+
+def test_eta_counts_a_running_parent_stage_alone_before_its_children(tmp_path: Path) -> None:
+    parent = _run(tmp_path, "_parents/p", state="running", iteration=5, fps=100.0)
+    children = [_run(tmp_path / "s", f"c{i}", state="planned") for i in (1, 2)]
+    with hold_run_lock(parent):
+        progress = sweep_progress("s", [parent, *children], workers=2)
+    # 500 steps of the parent on one slot (5 s), then 2 x 1000 steps on two slots (10 s)
+    assert progress.eta_s == pytest.approx(15.0)
