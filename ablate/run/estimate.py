@@ -34,7 +34,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from ablate.io import atomic_write_json
+from ablate.io import RunDir, atomic_write_json
 
 # A launch whose estimate exceeds this asks for confirmation on a terminal.
 CONFIRM_ABOVE_S = 3 * 3600.0
@@ -137,19 +137,19 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
         return {}
     for status_file in records.glob("*/*/status.json"):
         try:
-            status = json.loads(status_file.read_text())
-            if status.get("state") != "done":
+            status = RunDir(status_file.parent).read_status_lenient()
+            if status.state != "done":
                 continue
             config = json.loads((status_file.parent / "record.json").read_text())["config"]
             key = shape_key(config)
             if key not in keys:
                 continue
             steps = config["derived"]["total_env_steps"]
-            if status.get("train_s") is not None and status.get("setup_s") is not None:
-                setup = float(status["setup_s"])
-                rate = max(float(status["train_s"]) - setup, 0.0) / steps
-            elif status.get("fps"):
-                setup, rate = DEFAULT_SETUP_S, 1.0 / float(status["fps"])
+            if status.train_s is not None and status.setup_s is not None:
+                setup = float(status.setup_s)
+                rate = max(float(status.train_s) - setup, 0.0) / steps
+            elif status.fps:
+                setup, rate = DEFAULT_SETUP_S, 1.0 / status.fps
             else:
                 continue
         except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
@@ -352,21 +352,17 @@ def plan_estimate(
     """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``,
     the parent stage (when it is to do) first and alone, as launch runs it."""
     settled = {"done"} if retry_failed else {"done", "failed"}
-
-    def to_do(status_file: Path) -> bool:
-        try:
-            return json.loads(status_file.read_text()).get("state") not in settled
-        except (OSError, ValueError):
-            return True
+    def to_do(run_dir: RunDir) -> bool:
+        return run_dir.read_status_lenient().state not in settled
 
     todo = [
         run.record.config.model_dump(mode="json")
         for run in plan.runs
-        if to_do(records / plan.sweep.name / run.run_id / "status.json")
+        if to_do(RunDir(records / plan.sweep.name / run.run_id))
     ]
     parent = getattr(plan, "parent", None)
     first = []
-    if parent is not None and to_do(parent.run_dir(records).status):
+    if parent is not None and to_do(parent.run_dir(records)):
         first.append(parent.record.config.model_dump(mode="json"))
     return estimate(
         todo,
