@@ -23,7 +23,11 @@ def eval_cmd(
     target: str = typer.Argument(
         ..., metavar="RUN|SWEEP", help="run dir or id, or sweep name / YAML"
     ),
-    mode: EvalMode = typer.Option(EvalMode.both, "--mode", help="protocol modes to run"),
+    mode: EvalMode | None = typer.Option(
+        None,
+        "--mode",
+        help="protocol modes to run (default: the record's evaluation.modes)",
+    ),
     records: Path = typer.Option(
         Path("run_records"), "--records", metavar="DIR", help="records directory"
     ),
@@ -48,7 +52,13 @@ def eval_cmd(
     from ablate.run.lookup import run_dirs_for, split_done
 
     dirs = run_dirs_for(target, records)
-    modes = ("standing", "walking") if mode == EvalMode.both else (mode.value,)
+    modes: tuple[str, ...] | None = (
+        None
+        if mode is None
+        else ("standing", "walking")
+        if mode == EvalMode.both
+        else (mode.value,)
+    )
     if len(dirs) > 1:
         dirs, skipped = split_done(dirs, target=target)
         for d in skipped:
@@ -59,7 +69,7 @@ def eval_cmd(
         results[d.name] = out
         if not as_json:
             parts = []
-            for m in modes:
+            for m in out["modes"]:
                 r = out[m]
                 vrr = r["validated_reach_rate"]
                 parts.append(
