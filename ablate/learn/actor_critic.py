@@ -46,7 +46,7 @@ def mlp(in_dim: int, hidden: tuple[int, ...], activation: str) -> nn.Sequential:
 
 
 class MultiBranchActorCritic(nn.Module):
-    """Actors per branch, critics per ``config.topology``.
+    """Actors per branch, critics per ``config.critic.topology``.
 
     Shapes (n = batch): ``obs[b]`` (n, obs_dims[b]); actions (n, sum(action_dims))
     with branches concatenated in ``config.branches`` order; values (n, n_critics);
@@ -58,17 +58,18 @@ class MultiBranchActorCritic(nn.Module):
         self.config = config
         self.branches = config.branches
         self.critics = config.critics
-        last_actor = config.actor_hidden[-1] if config.actor_hidden else None
-        last_critic = config.critic_hidden[-1] if config.critic_hidden else None
+        actor_net, critic_net = config.actor.network, config.critic.network
+        last_actor = actor_net.hidden[-1] if actor_net.hidden else None
+        last_critic = critic_net.hidden[-1] if critic_net.hidden else None
         self.actor_trunks = nn.ModuleDict(
             {
-                b: mlp(config.obs_dims[b], config.actor_hidden, config.actor_activation)
+                b: mlp(config.obs_dims[b], actor_net.hidden, actor_net.activation)
                 for b in self.branches
             }
         )
         self.critic_trunks = nn.ModuleDict(
             {
-                n: mlp(self.network_obs_dim(n), config.critic_hidden, config.critic_activation)
+                n: mlp(self.network_obs_dim(n), critic_net.hidden, critic_net.activation)
                 for n in config.critic_networks
             }
         )
@@ -76,12 +77,12 @@ class MultiBranchActorCritic(nn.Module):
             b: DiagGaussianDistribution(config.action_dims[b]) for b in self.branches
         }
         heads, log_stds = {}, {}
-        log_std_init = math.log(config.std_init)
+        log_std_init = math.log(config.actor.std.init)
         for b in self.branches:
             heads[b], log_stds[b] = self.distributions[b].proba_distribution_net(
                 last_actor or config.obs_dims[b], log_std_init=log_std_init
             )
-            log_stds[b].requires_grad_(config.std_mode == "learned")
+            log_stds[b].requires_grad_(config.actor.std.mode == "learned")
         self.actor_heads = nn.ModuleDict(heads)
         for b in self.branches:  # direct parameters come first in parameters(), as SB3's log_std
             self.register_parameter(f"log_std_{b}", log_stds[b])

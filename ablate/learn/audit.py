@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.learn import seeding
 from ablate.spec.schema import RunConfig
@@ -62,18 +61,6 @@ class AuditResult:
         }
 
 
-class _Targets(BaseCallback):
-    """Each step's (n_envs, 3) targets, as the env holds them after the step."""
-
-    def __init__(self) -> None:
-        super().__init__(verbose=0)
-        self.seen: list[np.ndarray] = []
-
-    def _on_step(self) -> bool:
-        self.seen.append(np.array(self.training_env.target_body, copy=True))  # type: ignore[attr-defined]
-        return True
-
-
 @dataclass
 class _FirstSteps:
     reset_obs: dict[str, np.ndarray]
@@ -85,32 +72,30 @@ class _FirstSteps:
 
 def first_steps(config: RunConfig, *, n_envs: int | None = None) -> _FirstSteps:
     """Build the record's learner (its seed) and collect its first rollout, nothing trained."""
-    from ablate.learn.train import build_learner
+    from ablate.learn.runner import build_runner
 
     assert config.seed is not None, "an audit needs seeded records"
     th.set_num_threads(1)
-    algo = build_learner(config, seed=config.seed, n_envs=n_envs)
+    runner = build_runner(config, seed=config.seed, n_envs=n_envs)
+    env = runner.task
+    assert env is not None
     try:
-        digests = seeding.module_digests(algo.policy.named_modules_params())
-        callback = _Targets()
-        sb3_callback = algo.setup_learn(config.derived.total_env_steps, callback=callback)
-        env = algo.env
-        assert env is not None
-        reset_obs = {k: np.array(v, copy=True) for k, v in algo._last_obs.items()}  # type: ignore[union-attr]
-        start_targets = np.array(env.target_body, copy=True)  # type: ignore[attr-defined]
-        algo.apply_schedules(0)
-        algo.collect_rollouts(env, sb3_callback, algo.rollout_buffer, algo.n_steps)
-        buf = algo.rollout_buffer
+        digests = seeding.module_digests(runner.algorithm.policy.named_modules_params())
+        reset_obs = {k: np.array(v, copy=True) for k, v in runner.reset().items()}
+        # each step's (n_envs, 3) targets, as the env holds them after the reset and each step
+        targets = [np.array(env.target_body, copy=True)]
+        runner.algorithm.apply_schedules(0)
+        runner.collect_rollout(on_step=lambda: targets.append(np.array(env.target_body, copy=True)))
+        buf = runner.algorithm.buffer
         return _FirstSteps(
             reset_obs=reset_obs,
-            targets=np.stack([start_targets, *callback.seen]),
+            targets=np.stack(targets),
             digests=digests,
             actions=np.array(buf.actions, copy=True),
             values=np.array(buf.values, copy=True),
         )
     finally:
-        if algo.env is not None:
-            algo.env.close()
+        env.close()
 
 
 def _first_step_differing(a: np.ndarray, b: np.ndarray) -> str:

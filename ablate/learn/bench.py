@@ -39,36 +39,37 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
 
 
 class _Ours:
-    """One learner on the record's env, stepped one PPO iteration at a time."""
+    """One learner on the record's env, run one PPO iteration at a time by its runner."""
 
     def __init__(self, config: Any, sim_threads: int) -> None:
-        from ablate.learn.train import build_learner
+        from ablate.learn.runner import build_runner
 
-        self.algo = build_learner(config, seed=1, sim_threads=sim_threads)
-        self.callback = self.algo.setup_learn(config.derived.total_env_steps)
+        self.runner = build_runner(config, seed=1, sim_threads=sim_threads)
+        self.runner.reset()
         self.i = 0
         self.wall = 0.0
         self.steps = 0
 
     def iteration(self, timed: bool = True) -> None:
-        algo = self.algo
-        t0 = time.perf_counter()
-        algo.apply_schedules(self.i)
-        algo.collect_rollouts(algo.env, self.callback, algo.rollout_buffer, algo.n_steps)  # type: ignore[arg-type]
-        algo.train()
+        result = self.runner.iteration(self.i)
         self.i += 1
         if timed:
-            self.wall += time.perf_counter() - t0
-            self.steps += algo.n_steps * algo.n_envs
+            self.wall += result.seconds
+            self.steps += result.rollout.steps * result.n_envs
         else:  # warm-up: first-touch allocations, lazy imports
-            algo.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
+            self.runner.timings.reset()
 
     def result(self) -> dict[str, float]:
+        timings = self.runner.timings
+        parts = {"env": timings.env, "inference": timings.inference, "update": timings.update}
         out = {"fps": self.steps / self.wall}
-        for k, v in self.algo.timings.items():
+        for k, v in parts.items():
             out[f"frac_{k}"] = v / self.wall
-        out["frac_other"] = max(0.0, 1.0 - sum(self.algo.timings.values()) / self.wall)
+        out["frac_other"] = max(0.0, 1.0 - sum(parts.values()) / self.wall)
         return out
+
+    def close(self) -> None:
+        self.runner.env.close()
 
 
 class _EnvOnly:

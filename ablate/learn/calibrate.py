@@ -55,7 +55,7 @@ def measure(config: Any, *, seconds: float, import_s: float) -> dict[str, float 
     most = max(2, config.budget.iterations)
     while learner.steps == 0 or (learner.wall < seconds and learner.i < most):
         learner.iteration()
-    learner.algo.env.close()
+    learner.close()
     return {
         "import_s": import_s,
         "setup_s": setup_s,

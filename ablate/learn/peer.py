@@ -24,7 +24,9 @@ class SingleBranchVecEnv(VecEnvWrapper):
         super().__init__(venv, observation_space=spaces.Dict({branch: venv.observation_space}))
 
     def reset(self) -> dict[str, np.ndarray]:
-        return {self.branch: self.venv.reset()}  # type: ignore[dict-item]
+        obs = self.venv.reset()
+        assert isinstance(obs, np.ndarray)  # a Box observation space
+        return {self.branch: obs}
 
     def step_wait(self) -> tuple[Any, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         obs, rewards, dones, infos = self.venv.step_wait()

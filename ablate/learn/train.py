@@ -15,55 +15,19 @@ from __future__ import annotations
 import time
 import traceback
 from pathlib import Path
-from typing import Any
 
-import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
 
 from ablate.errors import UserError
 from ablate.io import RunDir, atomic_write_json, atomic_write_text
-from ablate.learn.checkpoint import branch_keys, load_checkpoint, save_checkpoint, sha256_file
-from ablate.learn.config import learner_config_from_run
-from ablate.learn.ppo import MultiCriticPPO, UpdateStats
+from ablate.learn.actor_critic import MultiBranchActorCritic
+from ablate.learn.checkpoint import branch_keys, load_checkpoint, sha256_file
+from ablate.learn.runner import Runner, RunOutputs, TrainingFailed, build_runner
 from ablate.learn.seeding import initial_weights
-from ablate.learn.telemetry import TelemetryWriter
-from ablate.learn.tensorboard import ScalarWriter
-from ablate.sim.vec_env import COUNTERS
 from ablate.spec.record import read_record
 from ablate.spec.schema import BranchTransfer, RunConfig
 
-STATUS_EVERY = 5  # iterations between status.json updates
-
-
-class TrainingFailed(RuntimeError):
-    """The run stopped; status.json says ``failed`` with this message as the reason."""
-
-
-class RolloutStats(BaseCallback):
-    """Per-step sums over one rollout: branch rewards and every weighted reward term."""
-
-    def __init__(self) -> None:
-        super().__init__(verbose=0)
-        self.reset()
-
-    def reset(self) -> None:
-        self.steps = 0
-        self.reward = np.zeros(2, dtype=np.float64)
-        self.terms: dict[str, float] = {}
-
-    def _on_step(self) -> bool:
-        rewards = np.asarray(self.locals["rewards"], dtype=np.float64).reshape(-1, 2)
-        self.reward += rewards.mean(axis=0)
-        for key, values in getattr(self.training_env, "reward_terms", {}).items():
-            self.terms[key] = self.terms.get(key, 0.0) + float(np.mean(values))
-        self.steps += 1
-        return True
-
-
-def _counters(env: Any) -> dict[str, int]:
-    counters = getattr(env, "counters", {})
-    return {k: int(counters.get(k, 0)) for k in COUNTERS}
+__all__ = ["TrainingFailed", "train_run", "transfer_checkpoint"]
 
 
 def _check_seed(config: RunConfig, record_file: Path) -> int:
@@ -110,12 +74,12 @@ def _verify_transfers(config: RunConfig, record_file: Path) -> None:
             )
 
 
-def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path) -> None:
+def _apply_transfers(policy: MultiBranchActorCritic, config: RunConfig, record_file: Path) -> None:
     """Initialise branches from parent checkpoints (verified by ``_verify_transfers``)."""
     for i, t in enumerate(config.transfer):
         path = transfer_checkpoint(t, record_file.parent)
         parent = branch_keys(load_checkpoint(path), t.branch)
-        own = branch_keys(algo.policy.state_dict(), t.branch)
+        own = branch_keys(policy.state_dict(), t.branch)
         bad = sorted(k for k in own if k not in parent or parent[k].shape != own[k].shape)
         if bad:
             raise UserError(
@@ -123,69 +87,7 @@ def _apply_transfers(algo: MultiCriticPPO, config: RunConfig, record_file: Path)
                 file=str(record_file),
                 field=f"config.transfer[{i}].checkpoint",
             )
-        algo.policy.load_state_dict(parent, strict=False)
-
-
-def _message(
-    iteration: int,
-    algo: MultiCriticPPO,
-    update: UpdateStats,
-    rollout: RolloutStats,
-    delta: dict[str, int],
-    env: Any,
-    fps: float,
-    wall: float,
-) -> dict[str, float | int | None]:
-    steps = max(rollout.steps, 1)
-    msg: dict[str, float | int | None] = {
-        "iteration": iteration,
-        "env_steps": int(algo.num_timesteps),
-        "fps": fps,
-        "wall_time_s": wall,
-        "learning_rate": update.learning_rate,
-        "reward/loco": float(rollout.reward[0] / steps),
-        "reward/arm": float(rollout.reward[1] / steps),
-        "approx_kl": update.approx_kl,
-        "clip_fraction": update.clip_fraction,
-        "entropy": update.entropy,
-        "action_std": update.action_std,
-        "curriculum_level": int(getattr(env, "level", 0)),
-        "curriculum_reach_rate": float(getattr(env, "reach_rate", 0.0)),
-        "targets": delta["targets"],
-        "validated_reaches": delta["validated"],
-        "position_only_reaches": delta["position_only"],
-        "timeouts": delta["timeouts"],
-        "falls": delta["falls"],
-        "diverged": delta["diverged"],
-        "validated_reach_rate": delta["validated"] / delta["targets"] if delta["targets"] else 0.0,
-        "falls_per_1k_steps": 1000.0 * delta["falls"] / max(delta["env_steps"], 1),
-    }
-    for key, total in sorted(rollout.terms.items()):
-        msg[f"reward_terms/{key}"] = total / steps
-    for name, v in update.value_loss.items():
-        msg[f"value_loss/{name}"] = v
-    for name, v in update.policy_loss.items():
-        msg[f"policy_loss/{name}"] = v
-    for name, v in update.explained_variance.items():
-        # undefined (NaN) where the rollout's returns are constant: null, not a number
-        msg[f"explained_variance/{name}"] = v if np.isfinite(v) else None
-    for name, v in update.value_clip_fraction.items():
-        msg[f"value_clip_fraction/{name}"] = v
-    return msg
-
-
-def build_learner(
-    config: RunConfig, *, seed: int, n_envs: int | None = None, sim_threads: int = 1
-) -> MultiCriticPPO:
-    """The env of the record and the learner on it, seeded (same seed: same initial env states).
-
-    ``sim_threads`` sizes the physics thread pool; mujoco.batch is bit-identical at any
-    count, so it changes speed only. Torch stays on one thread either way.
-    """
-    from ablate.sim.vec_env import LocoManipVecEnv
-
-    env = LocoManipVecEnv(config, seed=seed, n_envs=n_envs, n_threads=sim_threads)
-    return MultiCriticPPO(env, learner_config_from_run(config), seed=seed)
+        policy.load_state_dict(parent, strict=False)
 
 
 def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
@@ -205,78 +107,23 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     # torch's argument validation would raise from inside a distribution instead (and costs time)
     validate_before = th.distributions.Distribution._validate_args
     th.distributions.Distribution.set_default_validate_args(False)
-    iterations = config.budget.iterations
     began = time.perf_counter()
-    run.write_status("running", iteration=0, iterations=iterations, fps=0.0, level=0, reason=None)
-    run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
-    telemetry = TelemetryWriter(run.output(run.telemetry))
-    scalars = ScalarWriter(run.path)  # the same messages for TensorBoard
-    algo: MultiCriticPPO | None = None
-    iteration = -1
+    outputs = RunOutputs(run, config, record.config_hash)
+    runner: Runner | None = None
     try:
-        algo = build_learner(config, seed=seed, sim_threads=sim_threads)
-        _apply_transfers(algo, config, run.record)
+        runner = build_runner(config, seed=seed, sim_threads=sim_threads)
+        policy = runner.algorithm.policy
+        _apply_transfers(policy, config, run.record)
         # what each module starts from (transfers applied), so diff can say which shared
         # modules of two runs started identical
-        atomic_write_json(
-            run.init_weights,
-            initial_weights(algo.policy.named_modules_params(), seed),
-        )
-        env = algo.env
-        stats = RolloutStats()
-        callback = algo.setup_learn(config.derived.total_env_steps, callback=stats)
-        before = _counters(env)
-        start = time.perf_counter()
-        setup_s = start - began
-        for iteration in range(iterations):
-            t0 = time.perf_counter()
-            stats.reset()
-            algo.apply_schedules(iteration)
-            algo.collect_rollouts(env, callback, algo.rollout_buffer, algo.n_steps)  # type: ignore[arg-type]
-            algo._update_current_progress_remaining(algo.num_timesteps, algo._total_timesteps)
-            algo.train()
-            update = algo.last_update
-            if not update.finite:
-                raise TrainingFailed(f"non-finite loss or parameters at iteration {iteration}")
-            now = _counters(env)
-            delta = {k: now[k] - before[k] for k in COUNTERS}
-            before = now
-            fps = algo.n_steps * algo.n_envs / max(time.perf_counter() - t0, 1e-9)
-            msg = _message(
-                iteration, algo, update, stats, delta, env, fps, time.perf_counter() - start
-            )
-            sim_seconds = (iteration + 1) * algo.n_steps * config.derived.policy_dt
-            telemetry.write(msg, sim_seconds)
-            scalars.write(iteration, msg)
-            done_iters = iteration + 1
-            if done_iters % config.budget.checkpoint_every == 0 and done_iters < iterations:
-                save_checkpoint(
-                    run.checkpoints / f"iter_{done_iters:06d}.safetensors",
-                    algo.policy.state_dict(),
-                    iteration=done_iters,
-                    env_steps=algo.num_timesteps,
-                    config_hash=record.config_hash,
-                )
-            if done_iters % STATUS_EVERY == 0 or done_iters == iterations:
-                run.write_status(
-                    "running",
-                    iteration=done_iters,
-                    iterations=iterations,
-                    fps=round(fps, 1),
-                    level=int(msg["curriculum_level"]),
-                )
-        save_checkpoint(
-            run.final_checkpoint,
-            algo.policy.state_dict(),
-            iteration=iterations,
-            env_steps=algo.num_timesteps,
-            config_hash=record.config_hash,
-        )
+        atomic_write_json(run.init_weights, initial_weights(policy.named_modules_params(), seed))
+        runner.reset()
+        setup_s = time.perf_counter() - began
+        runner.learn(outputs)
         # done is written last: after the telemetry is closed and fsynced, with the sha256
         # of every artifact, so a done run's files are complete whenever it says done.
-        telemetry.close()
-        scalars.close()
         # setup_s and train_s let `ablate plan` estimate the next sweep of this shape
+        iterations = config.budget.iterations
         run.write_done(
             record.config_hash,
             iteration=iterations,
@@ -296,8 +143,8 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
         else:  # one short line; the whole story is in traceback.txt
             first = (str(exc).splitlines() or [""])[0][:200]
             reason = f"{type(exc).__name__}: {first}"
-            if iteration >= 0:
-                reason = f"at iteration {iteration}: {reason}"
+            if runner is not None and runner.current_iteration >= 0:
+                reason = f"at iteration {runner.current_iteration}: {reason}"
         atomic_write_text(run.output(run.traceback), traceback.format_exc())
         run.write_status("failed", reason=reason)
         if isinstance(exc, UserError):
@@ -305,7 +152,6 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
         raise TrainingFailed(reason) from exc
     finally:
         th.distributions.Distribution.set_default_validate_args(validate_before)
-        telemetry.close()
-        scalars.close()
-        if algo is not None and algo.env is not None:
-            algo.env.close()
+        outputs.close()
+        if runner is not None:
+            runner.env.close()

@@ -14,6 +14,7 @@ import pytest
 
 from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.config import learner_config_from_run
+from ablate.learn.ppo import optimizer_groups
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
 
@@ -57,6 +58,11 @@ def _check(spec: dict[str, Any]) -> None:
     # nothing trainable in the module is left out of the record's counts
     counted = sum(b.actor_params + b.critic_params for b in (d.loco, d.arm))
     assert _trainable(policy.parameters()) == counted + d.unified_critic_params
+    # and the optimisers the learner builds train exactly those parameters, each once
+    groups = optimizer_groups(policy, learner_config_from_run(config))
+    in_groups = [p for params in groups.values() for p in params]
+    assert len({id(p) for p in in_groups}) == len(in_groups)
+    assert sum(p.numel() for p in in_groups) == counted + d.unified_critic_params
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

@@ -19,8 +19,16 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from ablate.learn.config import LearnerConfig
 from ablate.learn.peer import SingleBranchVecEnv
-from ablate.learn.ppo import MultiCriticPPO
+from ablate.learn.runner import Runner
 from ablate.learn.seeding import ROLLOUT_STREAM, init_module, module_seed
+from ablate.spec.schema import (
+    ActorSpec,
+    CriticSpec,
+    LogStdSpec,
+    NetworkSpec,
+    OptimizerSpec,
+    PPOSpec,
+)
 from ablate.spec.structure import INIT_GAINS
 
 N_ENVS, N_STEPS, BATCH, EPOCHS, HIDDEN, SEED = 2, 32, 16, 2, (32, 32), 3
@@ -72,36 +80,41 @@ def _seed_peer_by_name(peer: PPO) -> None:
     th.manual_seed(module_seed(SEED, ROLLOUT_STREAM))
 
 
-def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> MultiCriticPPO:
+def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> Runner:
+    """Our runner on the same env as one branch, configured by schema sections as SB3's PPO."""
     env = SingleBranchVecEnv(_vec_env(name))
+    net = NetworkSpec(hidden=HIDDEN, activation="tanh")
     config = LearnerConfig(
         branches=("loco",),
-        obs_dims={"loco": env.observation_space["loco"].shape[0]},  # type: ignore[index]
-        action_dims={"loco": env.action_space.shape[0]},  # type: ignore[index]
-        actor_hidden=HIDDEN,
-        actor_activation="tanh",
-        critic_hidden=HIDDEN,
-        critic_activation="tanh",
-        topology="per_branch",
-        std_mode="learned",
-        std_init=1.0,
-        optimizer="adam",
-        optimizer_split="shared",
-        learning_rate=3e-4,
-        weight_decay=0.0,
-        lr_schedule="constant",
-        eps=1e-5,
-        value_clip=0.2,
-        max_grad_norm=0.5,
-        epochs=EPOCHS,
-        minibatch_size=BATCH,
-        ratio=ratio,  # type: ignore[arg-type]
-        advantage_normalization="per_minibatch",
-        timeouts=timeouts,  # type: ignore[arg-type]
-        n_steps=N_STEPS,
+        obs_dims={"loco": env.observation_space["loco"].shape[0]},
+        action_dims={"loco": env.action_space.shape[0]},
+        actor=ActorSpec(network=net, std=LogStdSpec(mode="learned", init=1.0)),
+        critic=CriticSpec(topology="per_branch", network=net),
+        optimizer=OptimizerSpec(
+            name="adam",
+            split="shared",
+            learning_rate=3e-4,
+            weight_decay=0.0,
+            schedule="constant",
+            eps=1e-5,
+        ),
+        ppo=PPOSpec.model_validate(
+            {
+                "value_clip": 0.2,
+                "max_grad_norm": 0.5,
+                "epochs": EPOCHS,
+                "minibatch_size": BATCH,
+                "ratio": ratio,
+                "advantage_normalization": "per_minibatch",
+                "timeouts": timeouts,
+            }
+        ),
+        rollout_steps=N_STEPS,
         iterations=1,
     )
-    return MultiCriticPPO(env, config, seed=SEED)
+    runner = Runner(env, config, seed=SEED)
+    runner.reset()
+    return runner
 
 
 @pytest.mark.parametrize(
@@ -116,20 +129,19 @@ def test_first_rollout_and_update_match_sb3(env_name: str, ratio: str) -> None:
     peer.learn(total_timesteps=N_STEPS * N_ENVS)
 
     ours = _ours(env_name, ratio)
-    ours_init = [p.detach().clone() for p in ours.policy.parameters()]
-    callback = ours.setup_learn(N_STEPS * N_ENVS)
-    ours.apply_schedules(0)
-    ours.collect_rollouts(ours.env, callback, ours.rollout_buffer, N_STEPS)  # type: ignore[arg-type]
-    ours.train()
+    policy = ours.algorithm.policy
+    ours_init = [p.detach().clone() for p in policy.parameters()]
+    result = ours.iteration(0)
+    assert result.update.finite
 
     assert [p.shape for p in ours_init] == [p.shape for p in peer_init]
     for a, b in zip(ours_init, peer_init, strict=True):
         assert th.equal(a, b)
-    np.testing.assert_array_equal(
-        ours.rollout_buffer.returns.reshape(-1), peer.rollout_buffer.returns.reshape(-1)
-    )
+    # the update cleared the buffer for the next rollout; its arrays still hold this one
+    returns = ours.algorithm.buffer.returns[..., 0].swapaxes(0, 1).reshape(-1)  # env-major
+    np.testing.assert_array_equal(returns, peer.rollout_buffer.returns.reshape(-1))
     moved = 0
-    for a, b, a0 in zip(ours.policy.parameters(), peer.policy.parameters(), ours_init, strict=True):
+    for a, b, a0 in zip(policy.parameters(), peer.policy.parameters(), ours_init, strict=True):
         assert th.equal(a, b)  # bit-identical, not merely close
         moved += int(not th.equal(a, a0))
     assert moved == len(ours_init)  # the update changed every tensor, so equality is not vacuous
@@ -139,11 +151,10 @@ def test_terminal_timeouts_differ_from_bootstrap_exactly_at_truncations() -> Non
     th.set_num_threads(1)
     returns, rewards = {}, {}
     for mode in ("bootstrap", "terminal"):
-        algo = _ours("pendulum_short", "per_branch", timeouts=mode)
-        callback = algo.setup_learn(N_STEPS * N_ENVS)
-        algo.collect_rollouts(algo.env, callback, algo.rollout_buffer, N_STEPS)  # type: ignore[arg-type]
-        rewards[mode] = algo.rollout_buffer.rewards[..., 0].copy()
-        returns[mode] = algo.rollout_buffer.returns[..., 0].copy()
+        runner = _ours("pendulum_short", "per_branch", timeouts=mode)
+        runner.collect_rollout()
+        rewards[mode] = runner.algorithm.buffer.rewards[..., 0].copy()
+        returns[mode] = runner.algorithm.buffer.returns[..., 0].copy()
     truncated = np.zeros((N_STEPS, N_ENVS), dtype=bool)
     truncated[6::7] = True  # steps 7, 14, ... end an episode by the time limit
     assert (rewards["bootstrap"][truncated] != rewards["terminal"][truncated]).all()

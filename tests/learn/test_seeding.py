@@ -2,21 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
 from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.config import LearnerConfig
 from ablate.learn.seeding import module_digests
+from tests.learn.helpers import small_learner, with_fields
 
-BASE = LearnerConfig(
-    branches=("loco", "arm"),
-    obs_dims={"loco": 7, "arm": 5},
-    action_dims={"loco": 4, "arm": 3},
-    actor_hidden=(16, 16),
-    critic_hidden=(16, 16),
-)
+BASE = small_learner(hidden=(16, 16), std_mode="scheduled")
 
 
 def _digests(config: LearnerConfig, seed: int = 1) -> dict[str, str]:
@@ -26,14 +19,14 @@ def _digests(config: LearnerConfig, seed: int = 1) -> dict[str, str]:
 @pytest.mark.parametrize("topology", ["unified", "multi_head"])
 def test_actors_start_identical_whatever_the_critic(topology: str) -> None:
     per_branch = _digests(BASE)
-    other = _digests(dataclasses.replace(BASE, topology=topology, critic_hidden=(64,)))
+    other = _digests(with_fields(BASE, topology=topology, critic_hidden=(64,)))
     for actor in ("actor.loco", "actor.arm"):
         assert other[actor] == per_branch[actor]
 
 
 def test_a_module_does_not_depend_on_the_modules_built_before_it() -> None:
     # a bigger loco actor is built before the arm actor and every critic
-    wider = _digests(dataclasses.replace(BASE, obs_dims={"loco": 30, "arm": 5}))
+    wider = _digests(with_fields(BASE, obs_dims={"loco": 30, "arm": 5}))
     base = _digests(BASE)
     assert wider["actor.loco"] != base["actor.loco"]
     assert wider["actor.arm"] == base["actor.arm"]
@@ -42,8 +35,8 @@ def test_a_module_does_not_depend_on_the_modules_built_before_it() -> None:
 
 
 def test_shared_trunk_is_the_same_module_under_unified_and_multi_head() -> None:
-    unified = _digests(dataclasses.replace(BASE, topology="unified"))
-    multi = _digests(dataclasses.replace(BASE, topology="multi_head"))
+    unified = _digests(with_fields(BASE, topology="unified"))
+    multi = _digests(with_fields(BASE, topology="multi_head"))
     assert unified["critic.trunk.unified"] == multi["critic.trunk.unified"]
     assert "critic.head.unified" in unified and "critic.head.loco" in multi
 

@@ -13,8 +13,9 @@ from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.learn.checkpoint import branch_keys
 from ablate.learn.policy import load_policy
+from ablate.learn.runner import build_runner
 from ablate.learn.telemetry import NONDETERMINISTIC_KEYS, read_telemetry
-from ablate.learn.train import TrainingFailed, build_learner, train_run
+from ablate.learn.train import TrainingFailed, train_run
 from ablate.spec.record import make_record, read_record, write_record
 from tests.learn.helpers import g1_sets, smoke_runs
 
@@ -105,9 +106,7 @@ def test_arms_of_one_seed_start_from_the_same_env_states(tmp_path: Path) -> None
     runs = smoke_runs(tmp_path)
     first = {}
     for topology, run_dir in runs.items():
-        algo = build_learner(read_record(run_dir).config, seed=1)
-        algo.setup_learn(100)
-        first[topology] = algo._last_obs
+        first[topology] = build_runner(read_record(run_dir).config, seed=1).reset()
     for key in ("loco", "arm"):
         assert (first["unified"][key] == first["per_branch"][key]).all()
 
