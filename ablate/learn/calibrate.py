@@ -45,21 +45,26 @@ def _scaled(config: Any) -> Any:
 
 def measure(config: Any, *, seconds: float, import_s: float) -> dict[str, float | int]:
     """Time PPO iterations of ``config`` (one untimed warm-up first) for about ``seconds``."""
-    from ablate.learn.bench import _Ours
+    from ablate.learn.runner import build_runner
 
     scaled = _scaled(config)
     t0 = time.perf_counter()
-    learner = _Ours(scaled, sim_threads=1)
+    runner = build_runner(scaled, seed=1, sim_threads=1)
+    runner.reset()
     setup_s = time.perf_counter() - t0
-    learner.iteration(timed=False)
+    runner.iteration(0)  # warm-up: first-touch allocations, lazy imports
     most = max(2, config.budget.iterations)
-    while learner.steps == 0 or (learner.wall < seconds and learner.i < most):
-        learner.iteration()
-    learner.close()
+    wall, steps, i = 0.0, 0, 1
+    while steps == 0 or (wall < seconds and i < most):
+        result = runner.iteration(i)
+        wall += result.seconds
+        steps += result.rollout.steps * result.n_envs
+        i += 1
+    runner.env.close()
     return {
         "import_s": import_s,
         "setup_s": setup_s,
-        "s_per_env_step": learner.wall / learner.steps,
+        "s_per_env_step": wall / steps,
         "n_envs": config.budget.n_envs,
         "calibrated_n_envs": scaled.budget.n_envs,
     }

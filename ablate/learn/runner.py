@@ -117,10 +117,6 @@ class Runner:
         self.current_iteration = -1
         self._counted = dict.fromkeys(COUNTERS, 0)
 
-    @property
-    def steps_per_iteration(self) -> int:
-        return self.algorithm.config.rollout_steps * self.env.num_envs
-
     def reset(self) -> ObsDict:
         """Seed and reset the env; every env starts an episode. Returns the observations."""
         self.env.seed(self.seed)
@@ -154,7 +150,9 @@ class Runner:
             algorithm.process_env_step(rewards, dones, infos)
             obs = _dict_obs(new_obs)
             step_means = np.asarray(rewards, dtype=np.float64).reshape(env.num_envs, -1).mean(0)
-            reward_sum = step_means if reward_sum is None else reward_sum + step_means
+            if reward_sum is None:
+                reward_sum = np.zeros_like(step_means)
+            reward_sum += step_means
             if self.task is not None:
                 for key, values in self.task.reward_terms.items():
                     term_sums[key] = term_sums.get(key, 0.0) + float(np.mean(values))

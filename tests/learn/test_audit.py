@@ -5,18 +5,18 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from ablate.learn.audit import STAGES, audit_pair
+from ablate.spec.schema import RunConfig
 from ablate.spec.sweep import load_sweep, plan_sweep
+from tests.helpers import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 SHIPPED = ("critic_only", "network_only", "credit_only")
 
 
-def _arms(sweep: str, seed: int = 1):  # type: ignore[no-untyped-def]
+def _arms(sweep: str, seed: int = 1) -> list[RunConfig]:
     plan = plan_sweep(load_sweep(REPO / "sweeps" / f"{sweep}.yaml"), budget="smoke")
     return [r.record.config for r in plan.runs if r.seed == seed]
 

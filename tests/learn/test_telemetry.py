@@ -14,6 +14,7 @@ from ablate.learn.telemetry import SIM_EPOCH_NS, read_telemetry
 from ablate.learn.tensorboard import read_scalars
 from ablate.learn.train import train_run
 from ablate.spec.record import read_record
+from tests.helpers import REPO
 from tests.learn.helpers import smoke_runs
 
 
@@ -70,7 +71,7 @@ def test_export_csv_holds_every_key_of_every_iteration_of_every_run(
         + ["--records", str(records), "--out", str(out)],
         capture_output=True,
         text=True,
-        cwd=Path(__file__).resolve().parents[2],
+        cwd=REPO,
     )
     assert done.returncode == 0, done.stderr
     with open(out, newline="") as f:
