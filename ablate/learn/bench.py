@@ -9,16 +9,19 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
+
+if TYPE_CHECKING:
+    from ablate.spec.schema import RunConfig
 
 SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "critic_only.yaml"
 ROBOT_SETS = {"humanoid": [], "unitree_g1_23dof": ["robot.name=unitree_g1_23dof"]}
 
 
-def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
+def quick_configs(robot: str, n_envs: int | None) -> dict[str, RunConfig]:
     """The quick budget's resolved config per topology (seed 1)."""
     from ablate.errors import UserError
     from ablate.spec.sweep import load_sweep, plan_sweep
@@ -41,7 +44,7 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
 class _Ours:
     """One learner on the record's env, run one PPO iteration at a time by its runner."""
 
-    def __init__(self, config: Any, sim_threads: int) -> None:
+    def __init__(self, config: RunConfig, sim_threads: int) -> None:
         from ablate.learn.runner import build_runner
 
         self.runner = build_runner(config, seed=1, sim_threads=sim_threads)
@@ -75,7 +78,7 @@ class _Ours:
 class _EnvOnly:
     """The record's env alone, stepped with fixed random actions."""
 
-    def __init__(self, config: Any, sim_threads: int) -> None:
+    def __init__(self, config: RunConfig, sim_threads: int) -> None:
         from ablate.sim.vec_env import LocoManipVecEnv
 
         self.env = LocoManipVecEnv(config, seed=1, n_threads=sim_threads)
@@ -98,7 +101,7 @@ class _EnvOnly:
 class _Peer:
     """SB3's PPO MlpPolicy on gymnasium Humanoid-v5 under DummyVecEnv, same sizes."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: RunConfig) -> None:
         import gymnasium as gym
         from stable_baselines3 import PPO
         from stable_baselines3.common.vec_env import DummyVecEnv

@@ -24,12 +24,15 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+from typing import TYPE_CHECKING  # noqa: E402
+
+if TYPE_CHECKING:
+    from ablate.spec.schema import RunConfig
 
 MAX_ENVS = 64
 
 
-def _scaled(config: Any) -> Any:
+def _scaled(config: RunConfig) -> RunConfig:
     """The config at most ``MAX_ENVS`` envs wide, minibatches per epoch unchanged."""
     n = config.budget.n_envs
     if n <= MAX_ENVS:
@@ -43,7 +46,7 @@ def _scaled(config: Any) -> Any:
     )
 
 
-def measure(config: Any, *, seconds: float, import_s: float) -> dict[str, float | int]:
+def measure(config: RunConfig, *, seconds: float, import_s: float) -> dict[str, float | int]:
     """Time PPO iterations of ``config`` (one untimed warm-up first) for about ``seconds``."""
     from ablate.learn.runner import build_runner
 

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
+from torch import nn
 
 from ablate.io import RunDir
 from ablate.learn.checkpoint import save_checkpoint
@@ -218,8 +218,8 @@ class Runner:
             result = self.iteration(iteration)
             if not result.update.finite:
                 raise TrainingFailed(f"non-finite loss or parameters at iteration {iteration}")
-            outputs.write(result, time.perf_counter() - start, self.algorithm.policy.state_dict())
-        outputs.finish(self.algorithm.policy.state_dict(), env_steps=self.env_steps)
+            outputs.write(result, time.perf_counter() - start, self.algorithm.policy)
+        outputs.finish(self.algorithm.policy, env_steps=self.env_steps)
 
 
 def build_runner(
@@ -307,16 +307,17 @@ class RunOutputs:
         self.telemetry = TelemetryWriter(run.output(run.telemetry))
         self.scalars = ScalarWriter(run.path)  # the same messages for TensorBoard
 
-    def _checkpoint(
-        self, path: Path, state: dict[str, th.Tensor], iteration: int, env_steps: int
-    ) -> None:
+    def _checkpoint(self, path: Path, policy: nn.Module, iteration: int, env_steps: int) -> None:
         save_checkpoint(
-            path, state, iteration=iteration, env_steps=env_steps, config_hash=self.config_hash
+            path,
+            policy.state_dict(),
+            iteration=iteration,
+            env_steps=env_steps,
+            config_hash=self.config_hash,
         )
 
-    def write(
-        self, result: IterationResult, wall_time_s: float, state: dict[str, th.Tensor]
-    ) -> None:
+    def write(self, result: IterationResult, wall_time_s: float, policy: nn.Module) -> None:
+        """One iteration's telemetry and scalars; ``policy``'s checkpoint when one is due."""
         msg = telemetry_message(result, wall_time_s)
         # logged on the simulation clock: the simulated seconds each env has run
         self.telemetry.write(msg, (result.iteration + 1) * self.rollout_steps * self.policy_dt)
@@ -324,7 +325,10 @@ class RunOutputs:
         done = result.iteration + 1
         if done % self.checkpoint_every == 0 and done < self.iterations:
             self._checkpoint(
-                self.run.checkpoints / f"iter_{done:06d}.safetensors", state, done, result.env_steps
+                self.run.checkpoints / f"iter_{done:06d}.safetensors",
+                policy,
+                done,
+                result.env_steps,
             )
         if done % STATUS_EVERY == 0 or done == self.iterations:
             assert result.task is not None  # telemetry_message has refused otherwise
@@ -336,9 +340,9 @@ class RunOutputs:
                 level=result.task.level,
             )
 
-    def finish(self, state: dict[str, th.Tensor], *, env_steps: int) -> None:
+    def finish(self, policy: nn.Module, *, env_steps: int) -> None:
         """The final checkpoint, then the telemetry closed and fsynced."""
-        self._checkpoint(self.run.final_checkpoint, state, self.iterations, env_steps)
+        self._checkpoint(self.run.final_checkpoint, policy, self.iterations, env_steps)
         self.close()
 
     def close(self) -> None:
