@@ -9,16 +9,19 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
+
+if TYPE_CHECKING:
+    from ablate.spec.schema import RunConfig
 
 SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "critic_only.yaml"
 ROBOT_SETS = {"humanoid": [], "unitree_g1_23dof": ["robot.name=unitree_g1_23dof"]}
 
 
-def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
+def quick_configs(robot: str, n_envs: int | None) -> dict[str, RunConfig]:
     """The quick budget's resolved config per topology (seed 1)."""
     from ablate.errors import UserError
     from ablate.spec.sweep import load_sweep, plan_sweep
@@ -39,42 +42,43 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, Any]:
 
 
 class _Ours:
-    """One learner on the record's env, stepped one PPO iteration at a time."""
+    """One learner on the record's env, run one PPO iteration at a time by its runner."""
 
-    def __init__(self, config: Any, sim_threads: int) -> None:
-        from ablate.learn.train import build_learner
+    def __init__(self, config: RunConfig, sim_threads: int) -> None:
+        from ablate.learn.runner import build_runner
 
-        self.algo = build_learner(config, seed=1, sim_threads=sim_threads)
-        self.callback = self.algo.setup_learn(config.derived.total_env_steps)
+        self.runner = build_runner(config, seed=1, sim_threads=sim_threads)
+        self.runner.reset()
         self.i = 0
         self.wall = 0.0
         self.steps = 0
 
     def iteration(self, timed: bool = True) -> None:
-        algo = self.algo
-        t0 = time.perf_counter()
-        algo.apply_schedules(self.i)
-        algo.collect_rollouts(algo.env, self.callback, algo.rollout_buffer, algo.n_steps)  # type: ignore[arg-type]
-        algo.train()
+        result = self.runner.iteration(self.i)
         self.i += 1
         if timed:
-            self.wall += time.perf_counter() - t0
-            self.steps += algo.n_steps * algo.n_envs
+            self.wall += result.seconds
+            self.steps += result.rollout.steps * result.n_envs
         else:  # warm-up: first-touch allocations, lazy imports
-            algo.timings = {"env": 0.0, "inference": 0.0, "update": 0.0}
+            self.runner.timings.reset()
 
     def result(self) -> dict[str, float]:
+        timings = self.runner.timings
+        parts = {"env": timings.env, "inference": timings.inference, "update": timings.update}
         out = {"fps": self.steps / self.wall}
-        for k, v in self.algo.timings.items():
+        for k, v in parts.items():
             out[f"frac_{k}"] = v / self.wall
-        out["frac_other"] = max(0.0, 1.0 - sum(self.algo.timings.values()) / self.wall)
+        out["frac_other"] = max(0.0, 1.0 - sum(parts.values()) / self.wall)
         return out
+
+    def close(self) -> None:
+        self.runner.env.close()
 
 
 class _EnvOnly:
     """The record's env alone, stepped with fixed random actions."""
 
-    def __init__(self, config: Any, sim_threads: int) -> None:
+    def __init__(self, config: RunConfig, sim_threads: int) -> None:
         from ablate.sim.vec_env import LocoManipVecEnv
 
         self.env = LocoManipVecEnv(config, seed=1, n_threads=sim_threads)
@@ -97,7 +101,7 @@ class _EnvOnly:
 class _Peer:
     """SB3's PPO MlpPolicy on gymnasium Humanoid-v5 under DummyVecEnv, same sizes."""
 
-    def __init__(self, config: Any) -> None:
+    def __init__(self, config: RunConfig) -> None:
         import gymnasium as gym
         from stable_baselines3 import PPO
         from stable_baselines3.common.vec_env import DummyVecEnv
