@@ -36,10 +36,18 @@ def bench_env_cmd(
         Literal["full", "floor_only", "feet_only"] | None,
         typer.Option(help="robot.contacts; default: the robot's"),
     ] = None,
+    baseline: Annotated[
+        bool,
+        typer.Option(
+            "--baseline",
+            help="also time the robot under its MJCF's own physics (its <option> and armature, "
+            "same policy dt) in the same rounds, and report env_over_baseline",
+        ),
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Env steps/s of the task, of its physics alone and of Humanoid-v5 under DummyVecEnv, in one run."""
-    from ablate.sim.bench import bench_env
+    from ablate.sim.bench import bench_env, mjcf_physics
     from ablate.spec.resolve import resolve
     from ablate.spec.schema import RunSpec
 
@@ -52,7 +60,12 @@ def bench_env_cmd(
         }
     )
     result = bench_env(
-        resolve(spec), n_envs=n_envs, steps=steps, rounds=rounds, n_threads=threads or None
+        resolve(spec),
+        n_envs=n_envs,
+        steps=steps,
+        rounds=rounds,
+        n_threads=threads or None,
+        baseline=resolve(mjcf_physics(spec)) if baseline else None,
     )
     out = result.as_dict()
     if as_json:
@@ -63,6 +76,7 @@ def bench_env_cmd(
         "contacts",
         "contact_geoms",
         "mjcf_sha256",
+        "physics",
         "n_envs",
         "n_threads",
         "steps",
@@ -72,6 +86,12 @@ def bench_env_cmd(
         "peer_steps_per_s",
         "env_over_physics",
         "env_over_peer",
+        "baseline_physics",
+        "baseline_env_steps_per_s",
+        "baseline_physics_only_steps_per_s",
+        "env_over_baseline",
     ):
+        if key not in out:
+            continue
         value = out[key]
-        typer.echo(f"{key:26s} {value:.3f}" if isinstance(value, float) else f"{key:26s} {value}")
+        typer.echo(f"{key:34s} {value:.3f}" if isinstance(value, float) else f"{key:34s} {value}")

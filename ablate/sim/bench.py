@@ -9,17 +9,21 @@ ratios hold on a loaded machine even where the absolute numbers do not.
   replayed through the same ``mujoco.batch.Batch``, one ``step(nstep=decimation)``
   per control step and nothing else;
 - peer: gymnasium's ``Humanoid-v5`` under stable-baselines3's ``DummyVecEnv``, the
-  same number of envs, random actions.
+  same number of envs, random actions;
+- baseline (``baseline=``, optional): the env of another record, timed like the env, so
+  that a before/after ratio is measured in the same run (``mjcf_physics``: the same robot
+  under its MJCF's own physics, what the robot preset's physics fields replace).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
-from ablate.spec.schema import RunConfig
+from ablate.spec.schema import RunConfig, RunSpec
 
 
 @dataclass(frozen=True)
@@ -28,6 +32,7 @@ class EnvBench:
     contacts: str  # robot.contacts of the benchmarked record
     contact_geoms: int  # derived.contacts.contact_geoms: robot geoms that can collide
     mjcf_sha256: str  # which model: the bundled mesh-free G1 or a given MJCF
+    physics: str  # control.timestep x decimation, solver iterations / ls_iterations, cone
     n_envs: int
     n_threads: int
     steps: int
@@ -35,6 +40,10 @@ class EnvBench:
     env_steps_per_s: float
     physics_only_steps_per_s: float
     peer_steps_per_s: float
+    # the baseline record's env, timed in the same rounds; None without a baseline
+    baseline_physics: str | None = None
+    baseline_env_steps_per_s: float | None = None
+    baseline_physics_only_steps_per_s: float | None = None
 
     @property
     def env_over_physics(self) -> float:
@@ -44,11 +53,60 @@ class EnvBench:
     def env_over_peer(self) -> float:
         return self.env_steps_per_s / self.peer_steps_per_s
 
-    def as_dict(self) -> dict[str, float | int | str]:
-        out: dict[str, float | int | str] = asdict(self)
+    @property
+    def env_over_baseline(self) -> float | None:
+        if self.baseline_env_steps_per_s is None:
+            return None
+        return self.env_steps_per_s / self.baseline_env_steps_per_s
+
+    def as_dict(self) -> dict[str, float | int | str | None]:
+        out: dict[str, float | int | str | None] = asdict(self)
         out["env_over_physics"] = self.env_over_physics
         out["env_over_peer"] = self.env_over_peer
+        if self.baseline_env_steps_per_s is None:
+            for key in (
+                "baseline_physics",
+                "baseline_env_steps_per_s",
+                "baseline_physics_only_steps_per_s",
+            ):
+                del out[key]
+        else:
+            out["env_over_baseline"] = self.env_over_baseline
         return out
+
+
+def physics_of(config: RunConfig) -> str:
+    """``"5ms x4, newton 10/20, pyramidal"``: the record's physics fields in one line."""
+    c = config.control
+    assert c.timestep is not None
+    return (
+        f"{c.timestep * 1000:g}ms x{c.decimation}, {c.solver} {c.iterations}/{c.ls_iterations}, "
+        f"{c.cone}"
+    )
+
+
+def mjcf_physics(spec: RunSpec) -> RunSpec:
+    """``spec`` under its MJCF's own physics: the MJCF's ``<option>`` (timestep, solver,
+    iterations, ls_iterations, cone) and joint armature, at the decimation that keeps the
+    policy dt, i.e. what the robot preset's physics fields replace (for the G1: 2 ms x 10,
+    Newton 100 / 50, no armature)."""
+    from ablate.spec.resolve import read_mjcf, resolve
+
+    config = resolve(spec)
+    assert config.robot.mjcf is not None
+    mjcf = read_mjcf(Path(config.robot.mjcf))
+    joints = tuple(config.robot.armature or {})
+    data = spec.model_dump()
+    data["control"].update(
+        timestep=mjcf.timestep,
+        decimation=max(1, round(config.derived.policy_dt / mjcf.timestep)),
+        solver=mjcf.solver,
+        iterations=mjcf.iterations,
+        ls_iterations=mjcf.ls_iterations,
+        cone=mjcf.cone,
+    )
+    data["robot"]["armature"] = {j: mjcf.armature[j] for j in joints}
+    return RunSpec.model_validate(data)
 
 
 def _time_env(env, actions: np.ndarray) -> float:
@@ -109,18 +167,25 @@ def bench_env(
     rounds: int = 25,
     n_threads: int | None = None,
     seed: int = 0,
+    baseline: RunConfig | None = None,
 ) -> EnvBench:
     """Env, physics-only and peer throughput in env steps/s, finely interleaved.
 
     Each of ``rounds`` rounds times ``steps`` control steps of the env, then the replay of
-    exactly those steps' physics, then ``steps`` steps of the peer; each rate is its total
-    steps over its total time. Rounds of a fraction of a second spread a loaded machine's
-    bursts over all three alike, so the ratios hold where the absolute numbers do not.
+    exactly those steps' physics, then ``steps`` steps of the peer, then (with a
+    ``baseline`` record) the same for the baseline's env and its physics; each rate is its
+    total steps over its total time. Rounds of a fraction of a second spread a loaded
+    machine's bursts over all of them alike, so the ratios hold where the absolute numbers
+    do not.
     """
     from ablate.sim.batch_env import LocoManipBatchEnv
 
     env = LocoManipBatchEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
     env.reset()
+    base = None
+    if baseline is not None:
+        base = LocoManipBatchEnv(baseline, seed=seed, n_envs=n_envs, n_threads=n_threads)
+        base.reset()
     peer = _make_peer(n_envs, seed)
     rng = np.random.default_rng(seed)
     peer_low, peer_high = peer.action_space.low, peer.action_space.high
@@ -131,17 +196,20 @@ def bench_env(
     def peer_actions() -> np.ndarray:
         return rng.uniform(peer_low, peer_high, (steps, n_envs, peer_low.size)).astype(np.float32)
 
-    # warm up caches and lazily bound fields
-    _time_env(env, env_actions())
-    _time_physics(env, env.physics_log or [])
-    _time_peer(peer, peer_actions())
-    total = {"env": 0.0, "physics": 0.0, "peer": 0.0}
-    for _ in range(rounds):
-        total["env"] += _time_env(env, env_actions())
-        assert env.physics_log is not None
-        total["physics"] += _time_physics(env, env.physics_log)
-        env.physics_log = None
-        total["peer"] += _time_peer(peer, peer_actions())
+    envs = {"": env} if base is None else {"": env, "baseline_": base}
+    total = {"peer": 0.0}
+    for r in range(rounds + 1):  # the first round warms up caches and lazily bound fields
+        for prefix, e in envs.items():
+            t_env = _time_env(e, env_actions())
+            assert e.physics_log is not None
+            t_physics = _time_physics(e, e.physics_log)
+            e.physics_log = None
+            if r:
+                total[f"{prefix}env"] = total.get(f"{prefix}env", 0.0) + t_env
+                total[f"{prefix}physics"] = total.get(f"{prefix}physics", 0.0) + t_physics
+        t_peer = _time_peer(peer, peer_actions())
+        if r:
+            total["peer"] += t_peer
     peer.close()
     per_s = {k: n_envs * steps * rounds / v for k, v in total.items()}
     return EnvBench(
@@ -149,6 +217,7 @@ def bench_env(
         contacts=str(config.robot.contacts),
         contact_geoms=config.derived.contacts.contact_geoms,
         mjcf_sha256=str(config.robot.mjcf_sha256),
+        physics=physics_of(config),
         n_envs=n_envs,
         n_threads=env.batch.nthread,
         steps=steps,
@@ -156,4 +225,7 @@ def bench_env(
         env_steps_per_s=per_s["env"],
         physics_only_steps_per_s=per_s["physics"],
         peer_steps_per_s=per_s["peer"],
+        baseline_physics=None if baseline is None else physics_of(baseline),
+        baseline_env_steps_per_s=per_s.get("baseline_env"),
+        baseline_physics_only_steps_per_s=per_s.get("baseline_physics"),
     )

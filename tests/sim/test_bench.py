@@ -86,3 +86,31 @@ def test_bench_env_cli_names_a_missing_mjcf_in_one_line(tmp_path) -> None:
     )
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"ablate: error: robot.mjcf: MJCF file {missing} does not exist"
+
+
+def test_bench_env_times_a_baseline_in_the_same_run() -> None:
+    from ablate.sim.bench import mjcf_physics, physics_of
+    from ablate.spec.resolve import resolve
+    from ablate.spec.robots import BUNDLED_G1
+    from ablate.spec.schema import RunSpec
+
+    spec = RunSpec.model_validate(
+        {
+            "robot": {"name": "unitree_g1_23dof", "mjcf": str(BUNDLED_G1)},
+            "budget": {"n_envs": 2},
+            "ppo": {"minibatch_size": 48},
+        }
+    )
+    config, before = resolve(spec), resolve(mjcf_physics(spec))
+    # the MJCF's own physics at the same policy dt: what the G1 preset's fields replace
+    assert physics_of(config) == "5ms x4, newton 10/20, pyramidal"
+    assert physics_of(before) == "2ms x10, newton 100/50, pyramidal"
+    assert before.derived.policy_dt == config.derived.policy_dt
+    assert set((before.robot.armature or {}).values()) == {0.0}
+    out = bench_env(config, n_envs=2, steps=5, rounds=1, n_threads=1, baseline=before).as_dict()
+    assert out["baseline_physics"] == physics_of(before) and out["physics"] == physics_of(config)
+    assert out["env_over_baseline"] == out["env_steps_per_s"] / out["baseline_env_steps_per_s"]
+    assert (
+        "baseline_env_steps_per_s"
+        not in bench_env(config, n_envs=2, steps=5, rounds=1, n_threads=1).as_dict()
+    )
