@@ -7,12 +7,33 @@ helpers (a subprocess's ``cwd`` default, a config builder) import them from here
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+from collections.abc import Mapping
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_G1_MJCF = REPO.parent / "shared" / "robots" / "unitree_g1_23dof" / "g1_23dof.xml"
+
+
+def ablate(
+    *args: str | Path,
+    cwd: Path = REPO,
+    env: Mapping[str, str] | None = None,
+    timeout: float = 300,
+) -> subprocess.CompletedProcess[str]:
+    """``python -m ablate ARGS`` run to completion, as a user runs it: its exit code, stdout
+    and stderr as text. ``env``: variables set over this process's environment."""
+    return subprocess.run(
+        [sys.executable, "-m", "ablate", *map(str, args)],
+        cwd=cwd,
+        env={**os.environ, **(env or {})},
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def g1_mjcf_path() -> Path:

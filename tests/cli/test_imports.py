@@ -1,6 +1,6 @@
 """What each command imports, measured with ``python -X importtime`` in a fresh process.
 
-plan/diff/lock/check/show import neither torch nor ray, and no command's ``--help``
+plan/diff/lock/check/show (and status) import neither torch nor ray, and no command's ``--help``
 imports torch, ray or mujoco: heavy imports stay inside the command bodies.
 """
 
@@ -59,16 +59,20 @@ def heavy(modules: set[str], roots: tuple[str, ...]) -> list[str]:
     return sorted(m for m in modules if m.split(".")[0] in roots)[:5]
 
 
-def test_plan_diff_lock_check_show_never_import_torch_or_ray(tmp_path: Path, g1_mjcf: Path) -> None:
+def test_plan_diff_lock_check_show_status_never_import_torch_or_ray(
+    tmp_path: Path, g1_mjcf: Path
+) -> None:
     env = dict(os.environ, ABLATE_G1_MJCF=str(g1_mjcf))  # the paper's sweeps are on the G1
     sweep = write(tmp_path / "tiny.yaml", SMALL_SWEEP)
     records = tmp_path / "records"
     modules, planned = imports("plan", str(sweep), "--records", str(records), "--json", env=env)
-    run_id = json.loads(planned)["runs"][0]["run_id"]
+    plan = json.loads(planned)
+    run_id = plan["runs"][0]["run_id"]
     runs = [  # (arguments, exit code): the paper's two sweeps differ in many fields, so refused
         (("lock", str(sweep)), 0),
         (("check", str(sweep), "--records", str(records)), 0),
         (("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml"), 1),
+        (("status", plan["sweep"], "--records", str(records), "--json"), 0),
         (("show", run_id, "--records", str(records)), 0),
     ]
     assert "ablate.spec.schema" in modules and not heavy(modules, ("torch", "ray")), "plan"

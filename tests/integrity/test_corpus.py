@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +16,7 @@ from typing import Any
 import pytest
 import yaml
 
+from tests.helpers import ablate
 from tests.integrity.helpers import fabricated_records, run_cli, tree
 
 HERE = Path(__file__).resolve().parent
@@ -188,13 +187,7 @@ def test_a_corpus_case_through_the_real_entry_point(tmp_path: Path) -> None:
     """The in-process runner above maps errors as ``python -m ablate`` does: check one for real."""
     sweep = tmp_path / "sweep.yaml"
     sweep.write_text(yaml.safe_dump(BASE_SWEEP))
-    result = subprocess.run(
-        [sys.executable, "-m", "ablate", "plan", str(sweep), "--set", "budget.iterations=1e29"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    result = ablate("plan", sweep, "--set", "budget.iterations=1e29", timeout=120)
     assert result.returncode == 2 and result.stdout == ""
     assert result.stderr.startswith("ablate: error: --set: budget.iterations: input should be")
     assert result.stderr.count("\n") == 1

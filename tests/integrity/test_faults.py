@@ -16,9 +16,7 @@ Real launches, real workers, real SIGKILLs, the smoke budget.
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -27,7 +25,6 @@ from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
 from ablate.run.verify import verify_done
 from tests.run.helpers import (
-    REPO,
     SMOKE,
     SWEEP,
     ablate,
@@ -53,11 +50,9 @@ BOUNDARIES = [
 
 
 def _launch_with_fault(records: Path, boundary: str) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "ABLATE_FAULT": boundary}
-    return subprocess.run(
-        [sys.executable, "-m", "ablate", "launch", str(SWEEP), *SMOKE, "--records", str(records),
-         "--allow-dirty", "--workers", "2", "--json"],
-        cwd=REPO, env=env, capture_output=True, text=True, timeout=300,
+    return ablate(
+        "launch", SWEEP, *SMOKE, "--records", records, "--allow-dirty", "--workers", "2", "--json",
+        env={"ABLATE_FAULT": boundary},
     )  # fmt: skip
 
 
@@ -127,11 +122,7 @@ def test_a_cut_during_eval_accepts_no_half_evaluation(reference, tmp_path: Path)
     empty = tmp_path / "no-sweeps"
     empty.mkdir()
     for boundary in ("eval.mcap", "eval.json"):
-        env = {**os.environ, "ABLATE_FAULT": boundary}
-        cut = subprocess.run(
-            [sys.executable, "-m", "ablate", "eval", str(run.path), "--mode", "standing"],
-            cwd=REPO, env=env, capture_output=True, text=True, timeout=300,
-        )  # fmt: skip
+        cut = ablate("eval", run.path, "--mode", "standing", env={"ABLATE_FAULT": boundary})
         assert cut.returncode == -9, cut.stderr[-2000:]
         check = ablate("check", "--sweeps-dir", empty, "--records", records)
         assert check.returncode == 0, check.stdout

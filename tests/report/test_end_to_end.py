@@ -8,28 +8,15 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 
 import pytest
 
 from ablate.evaluate.harness import evaluate_run
 from ablate.report.build import make_report
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.helpers import REPO
+from tests.helpers import REPO, ablate
 
 SWEEP_FILE = REPO / "sweeps" / "critic_only.yaml"
-
-
-def _ablate(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "ablate", *args],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        env={**os.environ, **(env or {})},
-        timeout=300,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -134,11 +121,11 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
 
 def test_cli_report_and_refusal(smoke_sweep):
     records, name, _ = smoke_sweep
-    res = _ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
+    res = ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["baseline"] == "unified"  # the sweep file's first value
 
-    res = _ablate("report", name, "--records", str(records), "--metric", "standing.bogus")
+    res = ablate("report", name, "--records", str(records), "--metric", "standing.bogus")
     assert res.returncode == 2
     assert res.stderr.startswith("ablate: error: ") and res.stderr.count("\n") == 1
     assert "Traceback" not in res.stderr
@@ -160,7 +147,7 @@ def _gl_backend_absent() -> str | None:
 def test_cli_eval_render_writes_an_image_strip(smoke_sweep):
     _, _, dirs = smoke_sweep
     # both modes, so the run keeps a complete eval.json for the other tests of this module
-    res = _ablate("eval", str(dirs[0]), "--mode", "both", "--render")
+    res = ablate("eval", str(dirs[0]), "--mode", "both", "--render")
     assert res.returncode == 0, res.stderr
     png = dirs[0] / "eval_render.png"
     assert png.read_bytes()[:4] == b"\x89PNG"

@@ -19,24 +19,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from tests.helpers import REPO
+from tests.helpers import REPO, ablate
 
 SWEEP = REPO / "sweeps" / "critic_only.yaml"
 SMOKE = ["--budget", "smoke", "--seeds", "1"]  # the parent stage and 2 runs
-
-
-def ablate(
-    *args: str | Path, cwd: Path = REPO, env: dict[str, str] | None = None, timeout: float = 300
-) -> subprocess.CompletedProcess[str]:
-    """``python -m ablate ARGS`` to completion."""
-    return subprocess.run(
-        [sys.executable, "-m", "ablate", *map(str, args)],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
 
 
 def start_ablate(*args: str | Path, log: Path) -> subprocess.Popen[bytes]:

@@ -3,28 +3,19 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests import helpers
 from tests.helpers import REPO, g1_mjcf_path
 from tests.spec.helpers import SMALL_SWEEP, write
 
 
 def ablate(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, ABLATE_G1_MJCF=str(g1_mjcf_path()))
-    return subprocess.run(
-        [sys.executable, "-m", "ablate", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    return helpers.ablate(*args, cwd=cwd, env={"ABLATE_G1_MJCF": str(g1_mjcf_path())}, timeout=120)
 
 
 def test_plan_text_json_and_records(tmp_path: Path) -> None:

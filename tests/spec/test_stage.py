@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,15 +14,9 @@ from ablate.spec.lock import check_locks, lock_sweep
 from ablate.spec.record import config_hash
 from ablate.spec.stage import bind_parent_checkpoint, stage_transfer_of
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.helpers import REPO
+from tests.helpers import REPO, ablate
 
 SWEEPS = REPO / "sweeps"
-
-
-def ablate(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "ablate", *args], cwd=REPO, capture_output=True, text=True
-    )
 
 
 def staged_copy(tmp: Path, name: str = "staged", **parent: object) -> Path:
