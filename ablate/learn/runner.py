@@ -59,7 +59,7 @@ class RolloutStats:
 
     steps: int
     reward: tuple[float, ...]  # per branch, in the env's reward-column order
-    reward_terms: dict[str, float]  # "<branch>/<term>" -> weighted term (the task env's)
+    reward_terms: dict[str, float]  # "<branch>/<term>" -> weighted term (the task's StepReport)
 
 
 @dataclass(frozen=True)
@@ -155,7 +155,7 @@ class Runner:
                 reward_sum = np.zeros_like(step_means)
             reward_sum += step_means
             if self.task is not None:
-                for key, values in self.task.reward_terms.items():
+                for key, values in self.task.report.reward_terms.items():
                     term_sums[key] = term_sums.get(key, 0.0) + float(np.mean(values))
             if on_step is not None:
                 on_step()
