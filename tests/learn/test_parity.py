@@ -21,14 +21,7 @@ from ablate.learn.config import LearnerConfig
 from ablate.learn.peer import SingleBranchVecEnv
 from ablate.learn.runner import Runner
 from ablate.learn.seeding import ROLLOUT_STREAM, init_module, module_seed
-from ablate.spec.schema import (
-    ActorSpec,
-    CriticSpec,
-    LogStdSpec,
-    NetworkSpec,
-    OptimizerSpec,
-    PPOSpec,
-)
+from ablate.spec import schema
 from ablate.spec.structure import INIT_GAINS
 
 N_ENVS, N_STEPS, BATCH, EPOCHS, HIDDEN, SEED = 2, 32, 16, 2, (32, 32), 3
@@ -83,14 +76,14 @@ def _seed_peer_by_name(peer: PPO) -> None:
 def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> Runner:
     """Our runner on the same env as one branch, configured by schema sections as SB3's PPO."""
     env = SingleBranchVecEnv(_vec_env(name))
-    net = NetworkSpec(hidden=HIDDEN, activation="tanh")
+    net = schema.NetworkSpec(hidden=HIDDEN, activation="tanh")
     config = LearnerConfig(
         branches=("loco",),
         obs_dims={"loco": env.observation_space["loco"].shape[0]},
         action_dims={"loco": env.action_space.shape[0]},
-        actor=ActorSpec(network=net, std=LogStdSpec(mode="learned", init=1.0)),
-        critic=CriticSpec(topology="per_branch", network=net),
-        optimizer=OptimizerSpec(
+        actor=schema.ActorSpec(network=net, std=schema.LogStdSpec(mode="learned", init=1.0)),
+        critic=schema.CriticSpec(topology="per_branch", network=net),
+        optimizer=schema.OptimizerSpec(
             name="adam",
             split="shared",
             learning_rate=3e-4,
@@ -98,7 +91,7 @@ def _ours(name: str, ratio: str, timeouts: str = "bootstrap") -> Runner:
             schedule="constant",
             eps=1e-5,
         ),
-        ppo=PPOSpec.model_validate(
+        ppo=schema.PPOSpec.model_validate(
             {
                 "value_clip": 0.2,
                 "max_grad_norm": 0.5,
