@@ -162,6 +162,10 @@ def apply_physics(spec: mujoco.MjSpec, config: RunConfig) -> None:
     spec.option.iterations = control.iterations
     spec.option.ls_iterations = control.ls_iterations
     spec.option.cone = robots.CONES.index(control.cone)
+    # The task reads no MuJoCo sensor; the G1's IMU accelerometers alone cost a
+    # post-constraint pass (mj_rnePostConstraint) in every substep, ~4% of its physics.
+    # Sensors never feed back into the dynamics, so every state is bit-identical (tested).
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
 
 
 def apply_armature(spec: mujoco.MjSpec, config: RunConfig) -> None:

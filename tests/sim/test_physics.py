@@ -164,3 +164,22 @@ def test_each_physics_field_changes_the_rollout(path: str) -> None:
 
     value, context = PHYSICS_CHANGES[path]
     assert _rollout({**context, path: value}) != _rollout(context), f"{path} does not reach the sim"
+
+
+def test_sensors_are_off_and_that_changes_no_state(robot: str) -> None:
+    # the task reads no MuJoCo sensor; disabling them (the G1's IMUs) must leave every state as is
+    sim = build_model(make_config(robot))
+    off = sim.model
+    assert off.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+    on = build_model(make_config(robot)).model
+    on.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    states = []
+    for m in (off, on):
+        d = mujoco.MjData(m)
+        d.qpos[:] = sim.init_qpos
+        rng = np.random.default_rng(0)
+        for _ in range(200):
+            d.ctrl[:] = rng.uniform(-0.3, 0.3, m.nu)
+            mujoco.mj_step(m, d)
+        states.append(d.qpos.tobytes() + d.qvel.tobytes())
+    assert states[0] == states[1]
