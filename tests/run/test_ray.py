@@ -62,8 +62,9 @@ def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resum
     )
 
     records = tmp_path / "records"
-    # 40 iterations, not the smoke 3: the kill must land while the run trains, under load too
-    longer = ("--set", "budget.iterations=40")
+    # 200 iterations, not the smoke 3: the kill must land while the run trains (40 took the
+    # runner ~2.5 s, and a loaded machine's kill once came after the run had finished)
+    longer = ("--set", "budget.iterations=200")
     driver = start_ablate(
         "launch",
         SWEEP,
