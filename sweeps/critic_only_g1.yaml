@@ -3,9 +3,16 @@
 # critic ablation of critic_only.yaml (only critic.topology swapped, 3 seeds) on top of its
 # frozen loco branch. The model is the mesh-free G1 that ships with ablate, named here (not
 # left to $ABLATE_G1_MJCF), so every machine resolves, locks and checks the same model.
-# PROVISIONAL: the parent spec (sweeps/parents/loco_g1.yaml) and the quick budget are
-# critic_only's; the G1's own budget is to be chosen by measurement (docs/training.md: at
-# this budget both arms reach level 2 and the reach rate then decays).
+# The quick budget was chosen by measurement (docs/training.md, "The G1 study", attempts
+# g1s-0..3): 300 iterations of 64 envs x 24 steps at the protocol's support 0, with the
+# reach-rate thresholds lowered to 0.25 / 0.25 / 0.28 / 0.30 (before issue 12, critic_only's 0.30-0.36 held
+# the unified arm at L0-L1). Measured (seeds 1-3, one run at a time on the shared 2-core
+# machine): 5 of 6 runs pass level 2 by iteration 70 (unified s1 stops at L1); per_branch
+# keeps a curriculum reach rate of 0.06-0.3 to the end (L4 / L2 / L3), unified's decays to 0
+# within ~50 iterations (L1 / L2 / L2). Launch 1,893 s (parent 55 s), eval 50 s, report 10 s.
+# Protocol (standing, support 0, 3,000 steps): falls per_branch 4 / 0 / 0, unified 0 / 0 / 0;
+# validated reach rate per_branch 0.12 / 0 / 0, unified 0 / 0 / 0: the study does not yet
+# separate the arms on the benchmark (3 seeds: exploratory in any case).
 name: critic_only_g1
 description: G1, staged - a locomotion parent, then only critic.topology swapped, 3 seeds
 parent:
@@ -37,6 +44,7 @@ base:
 vary:
   critic.topology: [unified, per_branch]
 seeds: 3
+default_budget: quick
 budgets:
   smoke:
     budget.n_envs: 8
@@ -48,8 +56,8 @@ budgets:
   quick:
     budget.n_envs: 64
     budget.rollout_steps: 24
-    budget.iterations: 250
-    budget.checkpoint_every: 50
+    budget.iterations: 300
+    budget.checkpoint_every: 100
     ppo.minibatch_size: 512
     ppo.epochs: 5
     rewards.scale_by_dt: true
@@ -59,8 +67,8 @@ budgets:
     evaluation.support: 0.0
     curriculum.schedule: custom
     curriculum.levels:
-      - {support: 0.0, min_steps: 20000}
-      - {support: 0.0, target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.32, min_steps: 20000}
-      - {support: 0.0, target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.34, min_steps: 20000}
-      - {support: 0.0, target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.36, min_steps: 20000}
+      - {support: 0.0, success_rate: 0.25, min_steps: 20000}
+      - {support: 0.0, target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.25, min_steps: 20000}
+      - {support: 0.0, target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.28, min_steps: 20000}
+      - {support: 0.0, target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.30, min_steps: 20000}
       - {support: 0.0, target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}

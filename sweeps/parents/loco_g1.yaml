@@ -3,11 +3,12 @@
 #
 # What it reaches, measured (docs/training.md, "Locomotion parents"): in the protocol's own
 # evaluation (`ablate eval`: support 0, seed 42, 3,000 steps per mode, zero arm actions)
-# standing 1 fall, walking 1 fall; walking tracking error 0.272 m/s xy / 0.233 rad/s yaw
-# against 0.263 / 0.092 of a standing-still policy (zero actions at the same gains): it
-# stands unsupported, it does not walk. Cost: 92,160 env steps, 368 s on the shared 2-core
-# machine (load ~14, ~380 env steps/s); eval 164 s there (code at e473e68, after issue 12's
-# G1 contact model; before it the same protocol result in 342 s).
+# standing 0 falls, walking 0 falls; walking tracking error 0.271 m/s xy / 0.091 rad/s yaw
+# against 0.263 / 0.091 of a standing-still policy (zero actions at the same gains): it
+# stands unsupported, it does not walk. Cost on issue 12's physics (5 ms x 4 substeps,
+# rotor armature; parent 3b7e9baa): 92,160 env steps, 55 s training on the shared 2-core
+# machine (load ~5, ~1,700 env steps/s), eval 28 s. (Before issue 12, 2 ms x 10: 1 / 1
+# falls, 0.272 / 0.233, 368 s.)
 #
 # Why it is built so:
 # - control.kp.loco 300 (the preset's 100, x3): at 100 the G1 at its nominal pose tips forward
