@@ -352,6 +352,7 @@ def plan_estimate(
     """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``,
     the parent stage (when it is to do) first and alone, as launch runs it."""
     settled = {"done"} if retry_failed else {"done", "failed"}
+
     def to_do(run_dir: RunDir) -> bool:
         return run_dir.read_status_lenient().state not in settled
 
