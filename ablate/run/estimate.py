@@ -32,9 +32,12 @@ import time
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ablate.io import RunDir, atomic_write_json
+
+if TYPE_CHECKING:
+    from ablate.spec.sweep import Plan
 
 # A launch whose estimate exceeds this asks for confirmation on a terminal.
 CONFIRM_ABOVE_S = 3 * 3600.0
@@ -341,7 +344,7 @@ def estimate(
 
 
 def plan_estimate(
-    plan: Any,
+    plan: Plan,
     records: Path,
     *,
     workers: int,
@@ -349,7 +352,7 @@ def plan_estimate(
     retry_failed: bool = False,
     planning_s: float = 0.0,
 ) -> Estimate:
-    """The estimate of a :class:`ablate.spec.sweep.Plan`: its runs not done under ``records``,
+    """The estimate of ``plan``: its runs not done under ``records``,
     the parent stage (when it is to do) first and alone, as launch runs it."""
     settled = {"done"} if retry_failed else {"done", "failed"}
 
@@ -361,7 +364,7 @@ def plan_estimate(
         for run in plan.runs
         if to_do(RunDir(records / plan.sweep.name / run.run_id))
     ]
-    parent = getattr(plan, "parent", None)
+    parent = plan.parent
     first = []
     if parent is not None and to_do(parent.run_dir(records)):
         first.append(parent.record.config.model_dump(mode="json"))
