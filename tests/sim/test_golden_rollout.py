@@ -1,0 +1,121 @@
+"""Pinned bytes of a short rollout on each robot: a speed cut must leave every bit as it was.
+
+The digests were recorded on the project's machine with the code before the step's speed
+cuts (issue 12); the determinism guarantee is per machine, so where the platform differs
+(CPU flags, numpy or MuJoCo version) the test skips with the platform it was recorded on.
+A digest that changes on the recording platform is a change of what the env computes:
+either a bug, or an intended drift that a record field must carry (then re-record here).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import platform
+from typing import Any
+
+import mujoco
+import numpy as np
+import pytest
+
+from ablate.sim.batch_env import LocoManipBatchEnv
+from tests.sim.configs import custom_levels, make_config
+
+# "reaching": an unsupported, walking, oriented level whose wide reach radius and short timeout
+# make targets end by every outcome within the rollout (respawns, timeouts), and whose small
+# fall tilt makes envs fall
+TASKS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "reaching": {
+        "task.fall_tilt": 0.15,
+        "curriculum.schedule": "custom",
+        "curriculum.levels": custom_levels(
+            support=0.0,
+            commands={"vx": [0.0, 0.5], "vy": [-0.1, 0.1], "vyaw": [-0.2, 0.2]},
+            pos_threshold=0.3,
+            displacement_threshold=0.02,
+            timeout_steps=6,
+            use_orientation=True,
+            orientation_threshold=2.0,
+            orientation_cone=0.5,
+        ),
+    },
+}
+
+
+def platform_key() -> str:
+    """What the bits of a rollout depend on besides the code: CPU features and the numerics."""
+    flags = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line for line in f if line.startswith("flags")), "")
+    except OSError:
+        pass
+    cpu = hashlib.sha256(flags.encode()).hexdigest()[:12]
+    return f"{platform.machine()} cpu {cpu} numpy {np.__version__} mujoco {mujoco.__version__}"
+
+
+RECORDED_ON = "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1"
+DIGESTS = {
+    ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
+    (
+        "unitree_g1_23dof",
+        "default",
+    ): "ed748568e5203991642dcf6bf11ef37a24778168d378a51902a6a33adbde2742",
+    ("humanoid", "reaching"): "87d42eb5229adc24d96f8040085c67f07de565c0c4f43d919ac2726c4574d34e",
+    (
+        "unitree_g1_23dof",
+        "reaching",
+    ): "4a76170ad72bdf4af20f5d2a553c250420b5909b673fc81807a4438662a9995e",
+}
+
+
+def rollout_digest(
+    robot: str, task: str = "default", n_threads: int = 2, steps: int = 60, n_envs: int = 8
+) -> str:
+    """sha256 over everything a step returns or keeps: observations, rewards, dones, infos,
+    reward terms, counters, targets, the hand, applied actions and the simulation state."""
+    config = make_config(
+        robot,
+        **{
+            "robot.mjcf": None,  # the G1: the bundled mesh-free model, present on any clone
+            "budget.episode_length_s": 0.5,  # resets and terminal observations in the rollout
+            "task.stagger_episodes": True,
+            **TASKS[task],
+        },
+    )
+    env = LocoManipBatchEnv(config, seed=3, n_envs=n_envs, n_threads=n_threads)
+    h = hashlib.sha256()
+    obs: Any = env.reset()
+    rng = np.random.default_rng(11)
+    for _ in range(steps):
+        for br in ("loco", "arm"):
+            h.update(obs[br].tobytes())
+        obs, rewards, dones, infos = env.step(rng.uniform(-1.0, 1.0, (n_envs, env.n_actions)))
+        h.update(rewards.tobytes() + dones.tobytes())
+        for name in sorted(env.reward_terms):
+            h.update(name.encode() + np.ascontiguousarray(env.reward_terms[name]).tobytes())
+        for i, info in enumerate(infos):
+            if "terminal_observation" in info:
+                h.update(str((i, info["TimeLimit.truncated"], info.get("diverged"))).encode())
+                for br in ("loco", "arm"):
+                    h.update(info["terminal_observation"][br].tobytes())
+        h.update(str(sorted(env.counters.items())).encode())
+        for array in (
+            env.target_body,
+            env.palm_cmd,
+            env.ee_pos_body,
+            env.last_applied_actions,
+            env.b.qpos,
+            env.b.qvel,
+            env.b.ctrl,
+            env.b.xfrc_applied,
+        ):
+            h.update(np.ascontiguousarray(array).tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("robot, task", sorted(DIGESTS))
+def test_a_short_rollout_keeps_its_recorded_bytes(robot: str, task: str) -> None:
+    if platform_key() != RECORDED_ON:
+        pytest.skip(f"digests recorded on {RECORDED_ON!r}, this is {platform_key()!r}")
+    assert rollout_digest(robot, task) == DIGESTS[(robot, task)]
