@@ -261,7 +261,6 @@ class LocoManipBatchEnv:
             )
         self.ee_pos_body[:] = frame.ee
         self._obs_rows(everyone, frame)
-        self._place_target_markers()
         self.report.truncated = np.zeros(self.num_envs, dtype=bool)
         self.reset_infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         return {br: self._obs[br].copy() for br in BRANCHES}
@@ -474,12 +473,17 @@ class LocoManipBatchEnv:
                     infos[i]["diverged"] = True
             # ee_pos_body keeps where the hand ended the step, also for the envs reset here
             self._obs_rows(done_ids, self._reset_envs(done_ids))
-        self._place_target_markers()
         obs = {br: self._obs[br].copy() for br in BRANCHES}
         return obs, rewards.astype(np.float32), dones, infos  # type: ignore[return-value]
 
-    def _place_target_markers(self) -> None:
-        """Move each env's mocap marker to its target, in the world (for rendering and logs)."""
+    def place_target_markers(self) -> None:
+        """Move each env's mocap marker to its target, in the world, for rendering a batch state.
+
+        Not part of the step: the marker has no physics, but a write to ``mocap_pos`` makes
+        the persistent batch's next step recompute the position and velocity stages that it
+        otherwise continues from (a tenth of the G1's physics); the evaluation's renderer
+        places its own marker in its copy of the data.
+        """
         rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
         shoulder = self.b.xpos[:, self.sim.shoulder_body]
         self.b.mocap_pos[:, self.sim.target_mocap] = shoulder + to_world(rot, self.target_body)

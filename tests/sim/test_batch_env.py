@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -138,12 +139,34 @@ def test_the_mocap_marker_sits_on_the_target_in_the_world() -> None:
     env = LocoManipBatchEnv(make_config("humanoid"), seed=0, n_envs=2, n_threads=1)
     env.reset()
     env.step(np.zeros((2, env.n_actions)))
+    env.place_target_markers()
     rot = env.b.xmat[:, env.sim.base_body].reshape(-1, 3, 3)
     shoulder = env.b.xpos[:, env.sim.shoulder_body]
     marker = env.b.mocap_pos[:, env.sim.target_mocap]
     np.testing.assert_allclose(
         np.einsum("nji,nj->ni", rot, marker - shoulder), env.target_body, atol=1e-12
     )
+
+
+def test_a_persistent_batch_continues_each_step_from_the_stages_of_the_last(robot: str) -> None:
+    # the step computes positions and velocities at the new state for the observations; the
+    # next step continues from them unless something outside the controls and applied forces
+    # (a mocap marker, say) was written in between: decimation position passes per step
+    env = LocoManipBatchEnv(make_config(robot), seed=0, n_envs=2, n_threads=1)
+    assert env.batch.persistent
+    env.reset()
+
+    def position_passes() -> int:
+        return int(env.batch.get_data(0).timer[int(mujoco.mjtTimer.mjTIMER_POSITION)].number)
+
+    before = position_passes()
+    for _ in range(5):
+        env.step(np.zeros((2, env.n_actions)))
+    assert position_passes() - before == 5 * env.decimation
+    env.place_target_markers()  # a write to the state outside the inputs: the next step redoes them
+    before = position_passes()
+    env.step(np.zeros((2, env.n_actions)))
+    assert position_passes() - before == env.decimation + 1
 
 
 def test_persistent_and_shared_batches_give_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:
