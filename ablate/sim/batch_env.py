@@ -39,7 +39,9 @@ from ablate.spec.schema import BRANCHES, RunConfig
 # at any n_envs here (34 kB each) and for the G1 (855 kB each) up to ~600 envs.
 PERSISTENT_MEMORY_BYTES = 512 * 2**20
 
-_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+# the stages each step computes at its new state (positions and velocities: what the
+# observations read); a persistent batch's next step continues from them
+STEP_STAGE = int(mujoco.mjtStage.mjSTAGE_VEL)
 
 
 # SB3's VecEnvStepReturn: obs (branch -> (n, d) float32), rewards (n, 2) float32, dones (n,),
@@ -183,7 +185,7 @@ class LocoManipBatchEnv:
         self.batch.reset()
         self.b.qpos[:] = self.sim.init_qpos
         self.b.ctrl[:] = self.nominal_ctrl
-        self.batch.forward(stage=_STAGE_VEL)
+        self.batch.forward(stage=STEP_STAGE)
         self._init_state = self.batch.state[0].copy()
         self.feet_z0 = self.b.xpos[0, self.sim.foot_bodies, 2].copy()
         self._warnings = self._warning_counts()
@@ -337,7 +339,7 @@ class LocoManipBatchEnv:
         if self.physics_log is not None:
             self.physics_log.append(self.batch.state.copy())
         try:
-            self.batch.step(nstep=self.decimation, stage=_STAGE_VEL)
+            self.batch.step(nstep=self.decimation, stage=STEP_STAGE)
         except mujoco.batch.SimulationError as err:
             failed[err.ids] = True
         warnings = self._warning_counts()
@@ -509,7 +511,7 @@ class LocoManipBatchEnv:
         qpos = self.b.qpos[ids]
         qpos[:, self.joint_qadr] += noise
         self.b.qpos[ids] = qpos
-        self.batch.forward(ids.astype(np.int32), stage=_STAGE_VEL)
+        self.batch.forward(ids.astype(np.int32), stage=STEP_STAGE)
         self._warnings[ids] = self._warning_counts()[ids]
 
         level = self.task_level

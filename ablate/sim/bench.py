@@ -6,8 +6,10 @@ ratios hold on a loaded machine even where the absolute numbers do not.
 - env: ``LocoManipBatchEnv.step`` with uniform random actions (physics, support,
   observations, rewards, resets);
 - physics only: the env's recorded controls, support wrenches and initial states
-  replayed through the same ``mujoco.batch.Batch``, one ``step(nstep=decimation)``
-  per control step and nothing else;
+  replayed through the same ``mujoco.batch.Batch`` with the env's own call, one
+  ``step(nstep=decimation, stage=STEP_STAGE)`` per control step (the same bound fields
+  copied out, the same stages at the new state, continued from in a persistent batch) and
+  nothing else;
 - peer: gymnasium's ``Humanoid-v5`` under stable-baselines3's ``DummyVecEnv``, the
   same number of envs, random actions;
 - baseline (``baseline=``, optional): the env of another record, timed like the env, so
@@ -121,25 +123,24 @@ def _time_env(env, actions: np.ndarray) -> float:
 def _time_physics(env, states: list[np.ndarray]) -> float:
     """Seconds to replay the logged states through the env's batch: physics and nothing else.
 
-    Each logged state holds that step's controls and support wrench; the env's own state
-    is restored afterwards so that it continues where it was.
+    Each logged state holds that step's controls and support wrench; each call is the env's
+    (``LocoManipBatchEnv._physics``). Rows that a step left unchanged but for those inputs
+    continue from the stages of the last call, as in the env; a row the env reset in between
+    does not (in the env its reset paid that pass). The env's own state is restored
+    afterwards so that it continues where it was.
     """
+    from ablate.sim.batch_env import STEP_STAGE
+
     batch, decimation, state = env.batch, env.decimation, env.batch.state
     saved = state.copy()
     start = time.perf_counter()
     for row in states:
         state[:] = row
-        batch.step(nstep=decimation)
+        batch.step(nstep=decimation, stage=STEP_STAGE)
     elapsed = time.perf_counter() - start
     state[:] = saved
-    batch.forward(stage=int(mujoco_stage_vel()))
+    batch.forward(stage=STEP_STAGE)
     return elapsed
-
-
-def mujoco_stage_vel() -> int:
-    import mujoco
-
-    return int(mujoco.mjtStage.mjSTAGE_VEL)
 
 
 def _make_peer(n_envs: int, seed: int):

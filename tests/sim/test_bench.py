@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ablate.sim.bench import bench_env
 from tests.helpers import REPO
 from tests.sim.configs import make_config
@@ -114,3 +116,29 @@ def test_bench_env_times_a_baseline_in_the_same_run() -> None:
         "baseline_env_steps_per_s"
         not in bench_env(config, n_envs=2, steps=5, rounds=1, n_threads=1).as_dict()
     )
+
+
+def test_the_physics_only_replay_makes_the_envs_own_calls() -> None:
+    # the floor is honest only if it is the env's physics: the same stages at the new state,
+    # continued from as in the env. Five steps of the env make 5 x decimation position passes;
+    # the replay of them makes the same, plus one where its first row follows the env's last
+    # state rather than its own, plus the restoring forward
+    import mujoco
+
+    from ablate.sim.batch_env import LocoManipBatchEnv
+    from ablate.sim.bench import _time_env, _time_physics
+
+    env = LocoManipBatchEnv(make_config("humanoid"), seed=0, n_envs=2, n_threads=1)
+    assert env.batch.persistent
+    env.reset()
+
+    def position_passes() -> int:
+        return int(env.batch.get_data(0).timer[int(mujoco.mjtTimer.mjTIMER_POSITION)].number)
+
+    start = position_passes()
+    _time_env(env, np.zeros((5, 2, env.n_actions)))
+    stepped = position_passes()
+    assert stepped - start == 5 * env.decimation
+    assert env.physics_log is not None and len(env.physics_log) == 5
+    _time_physics(env, env.physics_log)
+    assert position_passes() - stepped == 5 * env.decimation + 2
