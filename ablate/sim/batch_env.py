@@ -24,6 +24,7 @@ from gymnasium import spaces
 from ablate.errors import UserError
 from ablate.sim.curriculum import Curriculum
 from ablate.sim.frame import Bindings, Frame, gather, to_world
+from ablate.sim.linalg import norm
 from ablate.sim.model import SimModel, build_model
 from ablate.sim.observations import OBS_TERMS, observe
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
@@ -351,7 +352,7 @@ class LocoManipBatchEnv:
     def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
         feet = frame.feet_world
         contact = feet[:, :, 2] < self.feet_z0 + self.task.contact_margin
-        speed = np.linalg.norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
+        speed = norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
         return TermInputs(
             frame=frame,
             level=self.task_level,
@@ -499,7 +500,7 @@ class LocoManipBatchEnv:
         self.palm_cmd[ids] = sample_palm_dirs(self._rng_target, ids.size, level)
         self.ee_at_spawn[ids] = ee
         self.steps_since_spawn[ids] = 0
-        self.prev_dist[ids] = np.linalg.norm(ee - target, axis=1)
+        self.prev_dist[ids] = norm(ee - target, axis=1)
 
     def _reset_envs(self, ids: np.ndarray) -> Frame:
         """Put ``ids`` back at the nominal standing state with fresh commands and targets."""
@@ -532,7 +533,7 @@ class LocoManipBatchEnv:
 
     def _obs_rows(self, ids: np.ndarray, frame: Frame) -> None:
         """Observations of ``ids`` from their (post-reset) ``frame``."""
-        dist = np.linalg.norm(frame.ee - self.target_body[ids], axis=1)
+        dist = norm(frame.ee - self.target_body[ids], axis=1)
         inputs = self._inputs(frame, ids, dist)
         for br in BRANCHES:
             out = np.empty((ids.size, self.obs_dims[br]), np.float32)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ablate.sim.linalg import norm
 from ablate.spec.schema import (
     CommandRanges,
     CurriculumLevel,
@@ -115,19 +116,19 @@ def sample_targets(
     assert min_distance is not None, "TaskLevel.from_level sets the level's derived distance"
     absolute = sample_absolute(rng, m, target, azimuth)
     direction = rng.normal(size=(m, 3))
-    direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
+    direction /= np.maximum(norm(direction, axis=1, keepdims=True), 1e-9)
     span = max(target.radius[1] - target.radius[0], min_distance)
     length = np.asarray(rng.uniform(min_distance, span, m))
     relative = ee + direction * length[:, None]
     share = {"relative": 1.0, "mixed": 0.5, "absolute": 0.0}[target.mode]
     use_relative = np.asarray(rng.uniform(size=m)) < share
     out = np.where(use_relative[:, None], relative, absolute)
-    r = np.linalg.norm(out, axis=1, keepdims=True)
+    r = norm(out, axis=1, keepdims=True)
     out = np.where(
         r > target.workspace_radius, out * (target.workspace_radius / np.maximum(r, 1e-9)), out
     )
     delta = out - ee
-    d = np.linalg.norm(delta, axis=1, keepdims=True)
+    d = norm(delta, axis=1, keepdims=True)
     away = np.where(d > 1e-9, delta / np.maximum(d, 1e-9), direction)
     return np.where(d < min_distance, ee + away * min_distance, out)
 
@@ -167,12 +168,12 @@ def reach_outcomes(
     palm_cmd: np.ndarray,
 ) -> tuple[Outcomes, np.ndarray]:
     """Eq. (1) for (m, 3) positions and (m,) step counts; returns outcomes and (m,) distances."""
-    dist = np.linalg.norm(ee - target, axis=1)
+    dist = norm(ee - target, axis=1)
     within = dist < level.pos_threshold
     if level.use_orientation and level.orientation_threshold is not None:
         cos = np.clip((palm_dir * palm_cmd).sum(axis=1), -1.0, 1.0)
         within &= np.arccos(cos) < level.orientation_threshold
-    displaced = np.linalg.norm(ee - ee_at_spawn, axis=1) >= level.displacement_threshold
+    displaced = norm(ee - ee_at_spawn, axis=1) >= level.displacement_threshold
     in_time = steps_since_spawn <= level.timeout_steps
     validated = within & displaced & in_time
     position_only = within & ~validated

@@ -14,13 +14,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ablate.sim.linalg import norm
 from ablate.sim.terms import TermInputs
 
 RewardTerm = Callable[[TermInputs], np.ndarray]
 
 
 def _standing(t: TermInputs) -> np.ndarray:
-    return np.linalg.norm(t.commands, axis=1) < t.standing_command
+    return norm(t.commands, axis=1) < t.standing_command
 
 
 def _stance_wanted(t: TermInputs) -> np.ndarray:
@@ -114,9 +115,9 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     ),
     "action_rate": lambda t: _rate(t, "arm"),
     "jerk": lambda t: _jerk(t, "arm"),
-    "workspace_violation": lambda t: (
-        np.linalg.norm(t.frame.ee, axis=1) > t.workspace_radius
-    ).astype(np.float64),
+    "workspace_violation": lambda t: (norm(t.frame.ee, axis=1) > t.workspace_radius).astype(
+        np.float64
+    ),
     "alive": lambda t: np.ones(t.dist.shape[0]),
     # neither robot has fingers: the term exists so that S6u's reward set is expressible
     "gripper": lambda t: np.zeros(t.dist.shape[0]),
