@@ -146,6 +146,17 @@ class LocoManipBatchEnv:
         self.action_scale = float(config.control.action_scale or 1.0)
         self.weights = {br: dict(getattr(config.rewards, br)) for br in BRANCHES}
         self.reward_scale = self.dt if config.rewards.scale_by_dt else 1.0
+        # the fall rule's thresholds: base height, and the body z axis's world z (cos of tilt)
+        self._fall_height = self.task.fall_height_fraction * self.sim.nominal_height
+        self._fall_up_z = float(np.cos(self.task.fall_tilt))
+        # per branch, in the record's order: the report's keys, the terms, and each term's
+        # weight x scale, a (terms, 1) column (the product the record's weight and scale give)
+        self._reward_keys = {br: [f"{br}/{name}" for name in self.weights[br]] for br in BRANCHES}
+        self._reward_fns = {br: [REWARDS[br][name] for name in self.weights[br]] for br in BRANCHES}
+        self._reward_coefs = {
+            br: np.array([[w * self.reward_scale] for w in self.weights[br].values()])
+            for br in BRANCHES
+        }
         free = self.sim.model.body_jntadr[self.sim.base_body]
         self.free_qadr = int(self.sim.model.jnt_qposadr[free])
         self.free_dadr = int(self.sim.model.jnt_dofadr[free])
@@ -284,11 +295,15 @@ class LocoManipBatchEnv:
             raise ValueError(
                 f"actions must have shape {expected} (loco then arm), got {actions.shape}"
             )
-        if not np.issubdtype(actions.dtype, np.number):
+        if actions.dtype.kind not in "iufc":  # np.number
             raise ValueError(f"actions must be numeric, got {actions.dtype}")
         actions = actions.astype(np.float64)
-        bad = ~np.isfinite(actions).all(axis=1)
-        if bad.any():
+        # a finite sum proves every action finite; only a non-finite one (or an overflow)
+        # needs the per-env look
+        if not np.isfinite(np.add.reduce(actions, axis=None)):
+            bad = ~np.isfinite(actions).all(axis=1)
+            if not bad.any():
+                return actions
             envs = np.flatnonzero(bad)
             shown = ", ".join(map(str, envs[:10])) + (", ..." if len(envs) > 10 else "")
             raise ValueError(f"non-finite (NaN or inf) actions in envs {shown}")
@@ -296,7 +311,7 @@ class LocoManipBatchEnv:
 
     def _apply_actions(self, actions: np.ndarray) -> None:
         clip = self.config.control.action_clip
-        actions = np.clip(actions, -clip, clip)
+        actions = actions.clip(-clip, clip)  # np.clip's ufunc, without its dispatch
         split = self.action_dims["loco"]
         blocks = {"loco": actions[:, :split], "arm": actions[:, split:]}
         for br in BRANCHES:
@@ -346,7 +361,10 @@ class LocoManipBatchEnv:
         warnings = self._warning_counts()
         diverged = failed | (warnings > self._warnings)
         self._warnings = warnings
-        diverged |= ~np.isfinite(self.b.qpos).all(axis=1) | ~np.isfinite(self.b.qvel).all(axis=1)
+        qpos, qvel = self.b.qpos, self.b.qvel
+        # a finite sum proves the whole state finite; only otherwise look env by env
+        if not np.isfinite(np.add.reduce(qpos, axis=None) + np.add.reduce(qvel, axis=None)):
+            diverged |= ~np.isfinite(qpos).all(axis=1) | ~np.isfinite(qvel).all(axis=1)
         return diverged
 
     def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
@@ -374,12 +392,40 @@ class LocoManipBatchEnv:
             standing_command=self.task.standing_command,
         )
 
+    def _rewards(
+        self, inputs: TermInputs
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], list[np.ndarray]]:
+        """(n, 2) rewards, the weighted terms ("loco/vx" -> (n,)), and per branch its
+        (1 + terms, n) matrix: a zero row, then the weighted terms, which the terms view.
+
+        Each branch's reward is its weighted terms summed in the record's order from zero,
+        ``((0 + w1 v1) + w2 v2) + ...``: ``add.accumulate`` down the matrix adds row after
+        row, one ufunc call for what was a strided add per term, the same bits.
+        """
+        n = self.num_envs
+        rewards = np.empty((n, 2))
+        reward_terms: dict[str, np.ndarray] = {}
+        matrices = []
+        for col, br in enumerate(BRANCHES):
+            fns = self._reward_fns[br]
+            values = np.empty((1 + len(fns), n))
+            values[0] = 0.0
+            for k, fn in enumerate(fns, start=1):
+                values[k] = fn(inputs)
+            weighted = values[1:]
+            weighted *= self._reward_coefs[br]
+            rewards[:, col] = np.add.accumulate(values, axis=0)[-1]
+            reward_terms.update(zip(self._reward_keys[br], weighted, strict=True))
+            matrices.append(weighted)
+        return rewards, reward_terms, matrices
+
     def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
         level = self.task_level
         self._apply_actions(actions)
         self._apply_support(level.support)
         diverged = self._physics()
+        any_diverged = bool(diverged.any())
 
         everyone = slice(None)
         frame = gather(self.sim, self.b, everyone, self.free_qadr, self.free_dadr)
@@ -394,7 +440,7 @@ class LocoManipBatchEnv:
             frame.palm_dir,
             self.palm_cmd,
         )
-        if diverged.any():
+        if any_diverged:
             # a diverged simulation's hand is wherever MuJoCo's reset left it: no outcome
             for name in ("validated", "position_only", "timeout"):
                 getattr(outcomes, name)[diverged] = False
@@ -402,36 +448,27 @@ class LocoManipBatchEnv:
         # see the targets respawned after the rewards
         inputs = self._inputs(frame, everyone, dist)
 
-        rewards = np.zeros((n, 2))
-        reward_terms: dict[str, np.ndarray] = {}
-        for col, br in enumerate(BRANCHES):
-            terms = REWARDS[br]
-            for name, weight in self.weights[br].items():
-                value = weight * self.reward_scale * terms[name](inputs)
-                reward_terms[f"{br}/{name}"] = value
-                rewards[:, col] += value
+        rewards, reward_terms, term_values = self._rewards(inputs)
 
         up_z = -frame.gravity[:, 2]
-        fell = (frame.height < self.task.fall_height_fraction * self.sim.nominal_height) | (
-            up_z < np.cos(self.task.fall_tilt)
-        )
+        fell = (frame.height < self._fall_height) | (up_z < self._fall_up_z)
         fell &= ~diverged
         truncated = (self.episode_step >= self.episode_steps_limit) & ~fell & ~diverged
         dones = fell | truncated | diverged
-        if diverged.any():
+        if any_diverged:
             rewards[diverged] = 0.0
-            for value in reward_terms.values():
-                value[diverged] = 0.0
+            for values in term_values:
+                values[:, diverged] = 0.0
 
         # every target that ends this step, by an outcome or with its episode
         ended = outcomes.any | dones
         counts = StepCounts(
-            targets=int(ended.sum()),
-            validated=int(outcomes.validated.sum()),
-            position_only=int(outcomes.position_only.sum()),
-            timeouts=int(outcomes.timeout.sum()),
-            falls=int(fell.sum()),
-            diverged=int(diverged.sum()),
+            targets=int(np.count_nonzero(ended)),
+            validated=int(np.count_nonzero(outcomes.validated)),
+            position_only=int(np.count_nonzero(outcomes.position_only)),
+            timeouts=int(np.count_nonzero(outcomes.timeout)),
+            falls=int(np.count_nonzero(fell)),
+            diverged=int(np.count_nonzero(diverged)),
             env_steps=n,
         )
         for name in COUNTERS:

@@ -16,8 +16,10 @@ ObsTerm = Callable[[TermInputs, str], np.ndarray]
 
 
 def _gait(t: TermInputs, b: str) -> np.ndarray:
-    angle = 2.0 * np.pi * t.gait_phase
-    return np.stack([np.sin(angle), np.cos(angle)], axis=1)
+    sin, cos = t.gait_sin_cos  # of 2 pi gait_phase
+    out = np.empty((sin.shape[0], 2))
+    out[:, 0], out[:, 1] = sin, cos
+    return out
 
 
 OBS_TERMS: dict[str, ObsTerm] = {
@@ -52,4 +54,4 @@ def observe(
         width = value.shape[1]
         out[:, col : col + width] = value
         col += width
-    np.clip(out, -clip, clip, out=out)
+    out.clip(-clip, clip, out=out)  # np.clip's ufunc, without its dispatch

@@ -21,12 +21,12 @@ RewardTerm = Callable[[TermInputs], np.ndarray]
 
 
 def _standing(t: TermInputs) -> np.ndarray:
-    return norm(t.commands, axis=1) < t.standing_command
+    return t.standing  # |command| < standing_command, shared by the terms that read it
 
 
 def _stance_wanted(t: TermInputs) -> np.ndarray:
     """(m, 2) whether each foot should be on the ground: both when standing, alternating when walking."""
-    left_stance = np.sin(2.0 * np.pi * t.gait_phase) >= 0.0
+    left_stance = t.gait_sin_cos[0] >= 0.0  # sin(2 pi phase)
     wanted = np.empty((left_stance.size, 2), dtype=bool)
     wanted[:, 0], wanted[:, 1] = left_stance, ~left_stance
     wanted[_standing(t)] = True

@@ -48,7 +48,10 @@ class PelvisSupport:
         )
         up = rot[:, :, 2]  # body z axis in the world
         # torque along up x ez rotates up towards ez (magnitude sin(tilt))
-        tilt_axis = np.stack([up[:, 1], -up[:, 0], np.zeros(m)], axis=1)
+        tilt_axis = np.empty((m, 3))
+        tilt_axis[:, 0] = up[:, 1]
+        np.negative(up[:, 0], out=tilt_axis[:, 1])
+        tilt_axis[:, 2] = 0.0
         omega_world = np.matmul(rot, ang_vel_body[:, :, None])[:, :, 0]
         omega_world[:, 2] = 0.0  # yaw is the robot's own business
         out[:, 3:] = self.k_upright * tilt_axis - self.d_upright * omega_world

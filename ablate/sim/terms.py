@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ablate.sim.frame import Frame
+from ablate.sim.linalg import norm
 from ablate.sim.reaching import TaskLevel
 from ablate.spec.schema import RewardKernels
 
@@ -14,6 +16,18 @@ from ablate.spec.schema import RewardKernels
 @dataclass
 class TermInputs:
     """(m, ...) arrays of the selected envs; ``actions`` are the actor outputs after clipping."""
+
+    # what several terms read, computed once per step on first use
+    @cached_property
+    def standing(self) -> np.ndarray:
+        """(m,) bool: the command is a stand-still one (``|command| < standing_command``)."""
+        return norm(self.commands, axis=1) < self.standing_command
+
+    @cached_property
+    def gait_sin_cos(self) -> tuple[np.ndarray, np.ndarray]:
+        """(m,) each: sin and cos of the gait phase angle, ``2 pi gait_phase``."""
+        angle = 2.0 * np.pi * self.gait_phase
+        return np.sin(angle), np.cos(angle)
 
     frame: Frame
     level: TaskLevel
