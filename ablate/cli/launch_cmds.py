@@ -160,18 +160,24 @@ def status(
     ),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
-    """Print the progress table of a sweep from its run directories."""
+    """Print the progress table of a sweep from its run directories.
+
+    Exit code 0 while every run is planned, waiting, running, interrupted (a relaunch
+    resumes it), done or reused; 1 when any is failed, corrupt or blocked (it needs you).
+    """
     from ablate.run.lookup import status_of
 
     progress = status_of(sweep, records)
     if as_json:
         typer.echo(json.dumps(progress.to_json(), indent=2))
-        return
-    from rich.console import Console
+    else:
+        from rich.console import Console
 
-    from ablate.run.progress import render_table
+        from ablate.run.progress import render_table
 
-    Console().print(render_table(progress))
+        Console().print(render_table(progress))
+    if progress.unhealthy:
+        raise typer.Exit(1)
 
 
 @bench_app.command("launch")

@@ -20,6 +20,9 @@ from ablate.run.journal import display
 #: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
 PARENTS_NOTE = "parents.json"
 PARENTS_DIR = "_parents"  # = ablate.spec.stage.PARENTS_DIR (not imported: no pydantic here)
+#: states after which a run needs a user (retry, relaunch, a fixed parent): ``ablate status``
+#: exits 1 when any run is in one, so a script or CI job that polls it notices
+UNHEALTHY = ("failed", "corrupt", "blocked")
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,11 @@ class SweepProgress:
 
     def count(self, state: str) -> int:
         return sum(r.state == state for r in self.runs)
+
+    @property
+    def unhealthy(self) -> tuple[RunProgress, ...]:
+        """Runs that will not finish without a user's action: failed, corrupt, blocked."""
+        return tuple(r for r in self.runs if r.state in UNHEALTHY)
 
     def to_json(self) -> dict[str, Any]:
         states = (

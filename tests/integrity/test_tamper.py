@@ -133,6 +133,7 @@ def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
     rows = [r for r in json.loads(out)["runs"] if not r["run_id"].startswith("_parents/")]
     states = {r["run_id"]: r["state"] for r in rows}
     assert states == {victim.name: "corrupt", other.name: "done"}
+    assert code == 1  # a corrupt run needs a relaunch: status says so in its exit code too
     other_before = tree(other)
     result = launch_smoke(records, "--workers", "1", "--json")
     assert result.returncode == 0, result.stdout + result.stderr

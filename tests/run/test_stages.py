@@ -177,8 +177,9 @@ def test_a_failed_parent_stops_the_children_with_one_line(tmp_path: Path) -> Non
     assert len(blocked) == 1 and blocked[0].startswith("  blocked: parent _parents/humanoid-")
     assert "failed: non-finite loss or parameters at iteration 0" in blocked[0]
     assert blocked[0].endswith("traceback.txt); its 2 children were not started")
-    table = launch_json(ablate("status", "stage_d", "--records", records, "--json"))
-    assert [r["state"] for r in table["runs"]] == ["failed", "blocked", "blocked"]
+    shown = ablate("status", "stage_d", "--records", records, "--json")
+    assert [r["state"] for r in launch_json(shown)["runs"]] == ["failed", "blocked", "blocked"]
+    assert shown.returncode == 1, shown.stderr
 
 
 def _sha(path: Path) -> str:
