@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ablate.evaluate.protocol import protocol_hash
-from ablate.io import BrokenFile, RunDir, read_small_json
+from ablate.io import BrokenFile, RunDir, read_small_json, sha256_file
 from ablate.run.verify import Verdict
 from ablate.spec.record import canonical_json, read_record
 
@@ -69,7 +69,8 @@ def check_eval(run: RunDir, data: dict[str, Any], verdict: Verdict) -> None:
     ``verdict`` is the run's own (:func:`ablate.run.verify.verify_done`); it must be done.
     Checked in order: every metric a number, the content hash (a hand edit), run id and
     config hash (copied from another run), the checkpoint sha256 (another policy), the
-    protocol hash (another protocol).
+    protocol hash (another protocol), and eval.mcap's sha256 (the per-step log the metrics
+    were computed from: truncated, replaced or lost after `ablate eval` wrote it).
     """
     file = str(run.eval_json)
     if not verdict.ok:
@@ -108,6 +109,31 @@ def check_eval(run: RunDir, data: dict[str, Any], verdict: Verdict) -> None:
                 file=file,
                 field=key,
             )
+    _check_eval_mcap(run, data, file)
+
+
+def _check_eval_mcap(run: RunDir, data: dict[str, Any], file: str) -> None:
+    recorded = data.get("eval_mcap_sha256")
+    if not isinstance(recorded, str):
+        raise BrokenFile(
+            "is missing: this eval.json does not bind its eval.mcap; rerun `ablate eval`",
+            file=file,
+            field="eval_mcap_sha256",
+        )
+    mcap = run.eval_mcap
+    if mcap.is_symlink() or not mcap.is_file():
+        raise BrokenFile(
+            "is missing: eval.json's per-step log is gone (eval_mcap_sha256 names it); "
+            "rerun `ablate eval`",
+            file=str(mcap),
+        )
+    got = sha256_file(mcap)
+    if got != recorded:
+        raise BrokenFile(
+            f"has sha256 {got[:12]}, eval.json's eval_mcap_sha256 is {recorded[:12]}: it is not "
+            "the log this evaluation wrote; rerun `ablate eval`",
+            file=str(mcap),
+        )
 
 
 def verified_eval(run: RunDir, verdict: Verdict) -> dict[str, Any] | None:

@@ -49,7 +49,7 @@ cases:
 
   # ---------------------------------------------------------------- broken status.json / eval.json
   - {name: truncated status.json (report), setup: truncate_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a readable status.json"}
-  - {name: truncated status.json (status), setup: truncate_status, args: [status, critic_only, --records, $RECORDS], exit: 0, message: "corrupt"}
+  - {name: truncated status.json (status), setup: truncate_status, args: [status, critic_only, --records, $RECORDS], exit: 1, message: "corrupt"}
   - {name: non-object status.json, setup: list_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a JSON object (got list)"}
   - {name: string iteration in status.json, setup: string_iteration, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: iteration: is 'three'"}
   - {name: NaN in status.json, setup: nan_status, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "status.json: is not a readable status.json (NaN is not a number JSON allows)"}

@@ -37,6 +37,12 @@ def _reseal(run: Path, **changes: object) -> None:
     _write(run / "eval.json", seal(data | changes))
 
 
+def _edit_sealed(run: Path, drop: str) -> None:
+    """eval.json without ``drop``, resealed: a binding removed by someone who knows the seal."""
+    data = {k: v for k, v in _json(run / "eval.json").items() if k not in ("content_sha256", drop)}
+    _write(run / "eval.json", seal(data))
+
+
 def _flip_byte(path: Path) -> None:
     data = bytearray(path.read_bytes())
     data[len(data) // 2] ^= 1
@@ -87,6 +93,10 @@ TAMPERS: list[tuple[str, Callable[[Path, Path], None], str, bool]] = [
     ("eval of another config", lambda r, o: _reseal(r, config_hash="cd" * 32), "eval.json: config_hash: is", False),
     ("eval under another protocol", lambda r, o: _reseal(r, protocol_hash="ef" * 32), "eval.json: protocol_hash: is", False),
     ("eval naming another run", lambda r, o: _reseal(r, run_id="critic_only-x-s0-00000000"), "eval.json: run_id: is", False),
+    ("eval log replaced", lambda r, o: shutil.copy(o / "eval.mcap", r / "eval.mcap"), "eval.mcap: has sha256", False),
+    ("eval log removed", lambda r, o: (r / "eval.mcap").unlink(), "eval.mcap: is missing", False),
+    ("eval unbound from its log", lambda r, o: _edit_sealed(r, "eval_mcap_sha256"),
+     "eval.json: eval_mcap_sha256: is missing", False),
 ]  # fmt: skip
 
 

@@ -117,7 +117,10 @@ def make_run(
         run.write_status(state, iteration=4, iterations=4)
     if evaluated:
         payload = eval_payload(config, standing or {})
+        # a fabricated per-step log, bound like the one `ablate eval` writes
+        atomic_write_bytes(run.eval_mcap, f"per-step log of {rid}".encode())
         payload |= {
+            "eval_mcap_sha256": sha256_file(run.eval_mcap),
             "run_id": rid,
             "config_hash": rec.config_hash,
             "checkpoint_sha256": sha256_file(run.final_checkpoint)
