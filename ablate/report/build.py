@@ -563,7 +563,11 @@ def render_markdown(r: dict[str, Any]) -> str:
     lines += [
         f"- {m}: left out, the study cannot measure it: {why}." for m, why in r["excluded"].items()
     ]
-    lines += [f"- {m}: {why}." for m, why in r["untested"].items()]
+    # one line per reason: a protocol without walking leaves out every walking metric alike
+    by_reason: dict[str, list[str]] = {}
+    for m, why in r["untested"].items():
+        by_reason.setdefault(why, []).append(m)
+    lines += [f"- {', '.join(ms)}: {why}." for why, ms in by_reason.items()]
     lines += [
         "",
         f"Tests: {r['multiple_testing']}; secondary metrics are not corrected and get no verdict. "

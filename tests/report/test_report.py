@@ -267,6 +267,10 @@ def test_a_mode_outside_the_records_protocol_is_not_reported(make_sweep):
     assert not any(row["metric"].startswith("walking.") for row in r["table"])
     walking = [m for m in r["untested"] if m.startswith("walking.")]
     assert walking and all("not in the protocol" in r["untested"][m] for m in walking)
+    from ablate.report.build import render_markdown
+
+    said = [line for line in render_markdown(r).splitlines() if "not in the protocol" in line]
+    assert len(said) == 1 and all(m in said[0] for m in walking)  # one line, every metric named
     with pytest.raises(UserError, match="the runs' protocol does not evaluate"):
         make_report(records, SWEEP, ["walking.validated_reach_rate"], figures=False)
 
