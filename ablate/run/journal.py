@@ -56,6 +56,58 @@ def hold_run_lock(run: RunDir) -> Iterator[bool]:
         lock.release()
 
 
+#: ``<records>/.claims/<config_hash>.lock``: held while a run of that config hash trains, so
+#: that two launches (two sweeps sharing a run, on one machine or a cluster) whose run
+#: directories differ but whose records are the same train it once, and the second reuses it
+CLAIMS_DIR = ".claims"
+
+
+def claim_path(run: RunDir, config_hash: str) -> Path:
+    """The config hash's claim file in ``run``'s records dir (``<records>/<sweep>/<run>``)."""
+    return run.path.parent.parent / CLAIMS_DIR / f"{config_hash}.lock"
+
+
+@contextmanager
+def hold_claim(run: RunDir, config_hash: str) -> Iterator[bool]:
+    """Try to take the claim on ``config_hash`` without waiting; yields whether it is held now."""
+    path = claim_path(run, config_hash)
+    path.parent.mkdir(exist_ok=True)
+    lock = _file_lock(path)
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        lock.release()
+
+
+def _record_hash(run: RunDir) -> str | None:
+    import json
+
+    try:
+        value = json.loads(run.record.read_text())["config_hash"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return value if isinstance(value, str) else None
+
+
+def claim_is_held(run: RunDir) -> bool:
+    """Whether a live process (maybe another sweep's run) trains ``run``'s config hash now."""
+    config_hash = _record_hash(run)
+    if config_hash is None or not claim_path(run, config_hash).exists():
+        return False
+    with hold_claim(run, config_hash) as got:
+        return not got
+
+
+def busy_elsewhere(run: RunDir) -> bool:
+    """Whether ``run``, or another run with its config hash, is being trained by a live process."""
+    return lock_is_held(run) or claim_is_held(run)
+
+
 def lock_is_held(run: RunDir) -> bool:
     """Whether some live process holds ``run``'s lock (probes by trying to take it)."""
     if not run.lock.exists():

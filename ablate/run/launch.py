@@ -40,7 +40,7 @@ from filelock import FileLock
 from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.run.finished import MODEL_FIELDS, done_without_model
-from ablate.run.journal import lock_is_held
+from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
 from ablate.run.progress import (
     PARENTS_NOTE,
@@ -421,7 +421,7 @@ def schedule(
     while pending or waiting or pool.in_flight():
         while pending and pool.capacity() > 0:
             run = pending.popleft()
-            if lock_is_held(run):
+            if busy_elsewhere(run):
                 waiting.append(run)
                 continue
             pool.submit(run, retry_failed=run.path.name in retry)
@@ -434,7 +434,7 @@ def schedule(
         now = time.monotonic()
         if waiting and now - last_wait_check >= wait_check_s:
             # Whoever held it finished or died; a fresh worker finds out which and acts.
-            freed = [r for r in waiting if not lock_is_held(r)]
+            freed = [r for r in waiting if not busy_elsewhere(r)]
             waiting = [r for r in waiting if r not in freed]
             pending.extend(freed)
             last_wait_check = now

@@ -113,31 +113,36 @@ def reuse(records: Path, run: RunDir) -> RunDir | None:
     with hold_run_lock(run) as claimed:
         if not claimed or run.read_status_lenient().state == "done":
             return None
-        for name in ("telemetry.mcap", "checkpoints", "traceback.txt"):
-            target = run.path / name
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
-        for src in sorted(donor.path.rglob("*")):
-            rel = src.relative_to(donor.path)
-            if src.is_file() and rel.parts[0] not in OWN_FILES and not rel.name.startswith("."):
-                _link_or_copy(src, run.path / rel)
-        donor_status = donor.read_status_lenient()
-        # the donor's done status, manifest included (the linked files are the same bytes)
-        carried = {
-            k: getattr(donor_status, k)
-            for k in (
-                "iteration",
-                "iterations",
-                "fps",
-                "level",
-                "checkpoint_sha256",
-                "artifacts",
-                "config_hash",
-            )
-            if getattr(donor_status, k) is not None
-        }
-        rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
-        run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)
+        take_from(records, run, donor)
     return donor
+
+
+def take_from(records: Path, run: RunDir, donor: RunDir) -> None:
+    """Make ``run`` done with ``donor``'s training outputs; the caller holds ``run``'s lock."""
+    for name in ("telemetry.mcap", "checkpoints", "traceback.txt"):
+        target = run.path / name
+        if target.is_dir():
+            shutil.rmtree(target)
+        elif target.exists():
+            target.unlink()
+    for src in sorted(donor.path.rglob("*")):
+        rel = src.relative_to(donor.path)
+        if src.is_file() and rel.parts[0] not in OWN_FILES and not rel.name.startswith("."):
+            _link_or_copy(src, run.path / rel)
+    donor_status = donor.read_status_lenient()
+    # the donor's done status, manifest included (the linked files are the same bytes)
+    carried = {
+        k: getattr(donor_status, k)
+        for k in (
+            "iteration",
+            "iterations",
+            "fps",
+            "level",
+            "checkpoint_sha256",
+            "artifacts",
+            "config_hash",
+        )
+        if getattr(donor_status, k) is not None
+    }
+    rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
+    run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)

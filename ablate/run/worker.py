@@ -22,13 +22,17 @@ from typing import Any, Literal
 
 from ablate.errors import UserError
 from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, atomic_write_text
-from ablate.run.journal import clear_attempt, hold_run_lock, write_failure
+from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_failure
+from ablate.run.reuse import find_donor, take_from
 from ablate.run.verify import state_of, verify_done
+from ablate.spec.record import read_record
 
-#: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock.
+#: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock, or
+#: trains its config hash in another run directory (the claim, ``ablate.run.journal``).
+#: ``reused``: once claimed, another run directory already held its config hash done.
 #: ``already_done``/``already_failed``: nothing to do (a failed run needs ``--retry-failed``).
 #: ``refused``: its files on disk cannot be trusted (a tampered record, a link); not run.
-Result = Literal["done", "failed", "busy", "already_done", "already_failed", "refused"]
+Result = Literal["done", "failed", "busy", "reused", "already_done", "already_failed", "refused"]
 
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -92,8 +96,23 @@ def execute_run(
             return RunOutcome(run_id, "already_done", host=host, pid=pid)
         if verdict.state == "failed" and not retry_failed:
             return RunOutcome(run_id, "already_failed", reason=verdict.problem, host=host, pid=pid)
-        with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
-            return _attempt(run, verdict.status, host, pid)
+        try:
+            record = read_record(run.path)
+        except UserError:  # the attempt journals why its record does not load
+            with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
+                return _attempt(run, verdict.status, host, pid)
+        # the same config may be another sweep's run too: one process trains it, the other
+        # waits (busy) and then takes the done one's outputs instead of training it again
+        with hold_claim(run, record.config_hash) as hash_claimed:
+            if not hash_claimed:
+                return RunOutcome(run_id, "busy", host=host, pid=pid)
+            records = run.path.parent.parent
+            donor = find_donor(records, run, record)
+            if donor is not None:
+                take_from(records, run, donor)
+                return RunOutcome(run_id, "reused", host=host, pid=pid)
+            with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
+                return _attempt(run, verdict.status, host, pid)
 
 
 def _attempt(run: RunDir, status: RunStatus | None, host: str, pid: int) -> RunOutcome:

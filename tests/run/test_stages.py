@@ -186,3 +186,52 @@ def _sha(path: Path) -> str:
     import hashlib
 
     return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_two_launches_sharing_a_run_train_it_once(reference, tmp_path: Path) -> None:
+    """Two sweeps whose runs have the same records, launched at once: each config trains once.
+
+    B starts while A trains its first child. B's copy of that child waits on A's claim on
+    its config hash and then takes A's outputs; B trains the second child meanwhile, and A,
+    reaching it, waits and takes B's. Without the claim both would train both.
+    """
+    from tests.run.helpers import read_json_log, start_ablate, wait_for
+
+    records = copy_records(reference[0], tmp_path)
+    changed = {"ppo": {"ent_coef": 0.03}}  # new children; the same (done) parent
+    sweeps = {
+        name: sweep_like_critic_only(tmp_path, name, **changed) for name in ("twin_a", "twin_b")
+    }
+    logs = {name: tmp_path / f"{name}.json" for name in sweeps}
+    # long enough (~10 s a child) that B's start-up (~4 s) lands inside A's first child
+    longer = ("--set", "budget.iterations=150")
+    args = (*SMOKE, *longer, "--records", records, "--allow-dirty", "--workers", "1", "--json")
+    first = start_ablate("launch", sweeps["twin_a"], *args, log=logs["twin_a"])
+
+    def a_is_training() -> bool:
+        assert first.poll() is None, logs["twin_a"].with_suffix(".err").read_text()
+        return any(
+            (run / "status.json").is_file() and status(run)["state"] == "running"
+            for run in (records / "twin_a").glob("twin_a-*")
+        )
+
+    wait_for(a_is_training, "twin_a to start training a child", timeout=120)
+    second = start_ablate("launch", sweeps["twin_b"], *args, log=logs["twin_b"])
+    assert first.wait(timeout=300) == 0 and second.wait(timeout=300) == 0
+    results = {
+        name: {r["run_id"]: r["result"] for r in read_json_log(log)["runs"]}
+        for name, log in logs.items()
+    }
+    children = {
+        name: sorted(v for k, v in rs.items() if not k.startswith("_parents/"))
+        for name, rs in results.items()
+    }
+    trained = sum(v == "done" for vs in children.values() for v in vs)
+    assert trained == 2, results  # two configs, each trained by exactly one of the launches
+    assert sorted(children["twin_a"] + children["twin_b"]) == ["done", "done", "reused", "reused"]
+    a_runs, b_runs = run_dirs(records, "twin_a"), run_dirs(records, "twin_b")
+    for name, run in b_runs.items():
+        twin = a_runs[name.replace("twin_b-", "twin_a-", 1)]
+        final = "checkpoints/final.safetensors"
+        assert (run / final).stat().st_ino == (twin / final).stat().st_ino  # one training, linked
+        assert_same_training(run, twin)
