@@ -154,7 +154,7 @@ class LocoManipBatchEnv:
         self._reward_keys = {br: [f"{br}/{name}" for name in self.weights[br]] for br in BRANCHES}
         self._reward_fns = {br: [REWARDS[br][name] for name in self.weights[br]] for br in BRANCHES}
         self._reward_coefs = {
-            br: np.array([[w * self.reward_scale] for w in self.weights[br].values()])
+            br: np.array([w * self.reward_scale for w in self.weights[br].values()]).reshape(-1, 1)
             for br in BRANCHES
         }
         free = self.sim.model.body_jntadr[self.sim.base_body]
@@ -521,7 +521,7 @@ class LocoManipBatchEnv:
 
         Not part of the step: the marker has no physics, but a write to ``mocap_pos`` makes
         the persistent batch's next step recompute the position and velocity stages that it
-        otherwise continues from (a tenth of the G1's physics); the evaluation's renderer
+        otherwise continues from (~8% of the G1's physics per step); the evaluation's renderer
         places its own marker in its copy of the data.
         """
         rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)

@@ -169,6 +169,14 @@ def test_a_persistent_batch_continues_each_step_from_the_stages_of_the_last(robo
     assert position_passes() - before == env.decimation + 1
 
 
+def test_a_branch_without_reward_terms_earns_zero() -> None:
+    env = LocoManipBatchEnv(make_config("humanoid", **{"rewards.arm": {}}), seed=0, n_envs=3)
+    env.reset()
+    _, rewards, _, _ = env.step(np.zeros((3, env.n_actions)))
+    assert (rewards[:, 1] == 0.0).all() and (rewards[:, 0] != 0.0).all()
+    assert env.reward_terms and not any(key.startswith("arm/") for key in env.reward_terms)
+
+
 def test_persistent_and_shared_batches_give_the_same_bytes(monkeypatch: pytest.MonkeyPatch) -> None:
     import ablate.sim.batch_env as batch_env
 
