@@ -225,6 +225,9 @@ class RunStatus:
     config_hash: str | None = None
     artifacts: Mapping[str, str] | None = None
     checkpoint_sha256: str | None = None
+    #: done: sha256 of record.json's bytes when the run finished, so that its provenance and
+    #: run section (which config_hash does not cover) cannot change unseen afterwards
+    record_sha256: str | None = None
     #: done: seconds to the first update and in all; what the wall-time estimate reads
     setup_s: float | None = None
     train_s: float | None = None
@@ -393,7 +396,8 @@ class RunDir:
         return [*checkpoints, self.telemetry]
 
     def write_done(self, config_hash: str, **fields: Any) -> None:
-        """Mark the run done, last: the manifest binds its record's hash and each artifact's sha256.
+        """Mark the run done, last: the manifest binds its record (config hash and the file's
+        sha256) and each artifact's sha256.
 
         The artifacts must be complete and closed (fsynced) before this is called.
         """
@@ -402,4 +406,10 @@ class RunDir:
         if not self.final_checkpoint.is_file():
             raise RuntimeError(f"{self.final_checkpoint} is missing; a run without it is not done")
         artifacts = {str(p.relative_to(self.path)): sha256_file(p) for p in self.artifact_paths()}
-        self.write_status("done", config_hash=config_hash, artifacts=artifacts, **fields)
+        self.write_status(
+            "done",
+            config_hash=config_hash,
+            artifacts=artifacts,
+            record_sha256=sha256_file(self.record),
+            **fields,
+        )

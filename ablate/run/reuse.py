@@ -145,4 +145,10 @@ def take_from(records: Path, run: RunDir, donor: RunDir) -> None:
         if getattr(donor_status, k) is not None
     }
     rel_donor = donor.path.resolve().relative_to(Path(records).resolve())
-    run.write_status("done", reason=None, reused_from=str(rel_donor), **carried)
+    run.write_status(
+        "done",
+        reason=None,
+        reused_from=str(rel_donor),
+        record_sha256=sha256_file(run.record),  # its own record (its sweep and run id)
+        **carried,
+    )

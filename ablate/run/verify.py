@@ -94,6 +94,13 @@ def artifact_problem(run: RunDir, status: RunStatus, config_hash: str | None) ->
             f"{where}: config_hash: is {str(status.config_hash)[:12]}, the record's is "
             f"{config_hash[:12]}: these files are not this record's run"
         )
+    if status.record_sha256 is not None:  # done runs before this field bind no record bytes
+        got = sha256_file(run.record)
+        if got != status.record_sha256:
+            return (
+                f"{run.record}: sha256 {got[:12]} differs from the {status.record_sha256[:12]} "
+                "recorded when the run finished: its provenance or run section was edited"
+            )
     for required in (FINAL, TELEMETRY):
         if required not in artifacts:
             return f"{where}: artifacts: names no {required}; a done run has one"

@@ -82,6 +82,9 @@ TAMPERS: list[tuple[str, Callable[[Path, Path], None], str, bool]] = [
     ("run sections swapped between runs", lambda r, o: _swap_run_sections(r, o), "run.varied.value", True),
     ("run id edited", lambda r, o: _edit(r / "record.json", lambda d: d["run"].update(run_id=d["run"]["run_id"] + "x")),
      "run.run_id: is", True),
+    ("record provenance edited", lambda r, o: _edit(
+        r / "record.json", lambda d: d["provenance"].update(host="elsewhere")),
+     "recorded when the run finished: its provenance or run section was edited", True),
     ("record copied from another run", lambda r, o: shutil.copy(o / "record.json", r / "record.json"),
      "record.json: run.run_id: is", True),
     ("eval metric hand-edited", lambda r, o: _edit(r / "eval.json", lambda d: d["standing"].update(validated_reach_rate=0.99)),
