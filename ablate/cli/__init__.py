@@ -33,7 +33,7 @@ def _flag_aware_display_type(self: TyperOption, ctx: typer.Context) -> str | Non
     return _display_type_rich(self, ctx)
 
 
-TyperOption.display_type_rich = _flag_aware_display_type  # type: ignore[method-assign]
+TyperOption.display_type_rich = _flag_aware_display_type  # type: ignore[method-assign,assignment]
 
 app = typer.Typer(
     name="ablate",

@@ -6,10 +6,14 @@ import json
 import sys
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from ablate.cli.options import budget_option, seeds_option, sets_option
+
+if TYPE_CHECKING:
+    from ablate.spec.sweep.plan import Plan
 
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
@@ -85,7 +89,7 @@ def launch(
         if feas.exploratory:
             typer.echo("launching anyway: the sweep's journal marks it exploratory")
 
-    def before_start(plan: object) -> None:
+    def before_start(plan: Plan) -> None:
         import time
 
         from ablate import STARTED

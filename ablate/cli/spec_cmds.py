@@ -184,12 +184,14 @@ def diff(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
         shared = [
-            t for t in rec_a.config.transfer if t.parent is not None and t in rec_b.config.transfer
+            (t, t.parent)
+            for t in rec_a.config.transfer
+            if t.parent is not None and t in rec_b.config.transfer
         ]
-        for t in shared:
+        for t, parent in shared:
             how = "frozen" if t.frozen else "fine-tuned"
             typer.echo(
-                f"shared parent: both start from parent {t.parent[:12]}'s {t.branch} branch ({how}), "
+                f"shared parent: both start from parent {parent[:12]}'s {t.branch} branch ({how}), "
                 f"checkpoint sha256 {(t.checkpoint_sha256 or 'unbound')[:12]}"
             )
         if result.implied:
@@ -197,8 +199,8 @@ def diff(
             typer.echo(
                 f"implied by {', '.join(causes)} (what it means for the learner, not counted):"
             )
-            for d in result.implied:
-                typer.echo(f"  {d.what}: {d.a}  vs  {d.b}")
+            for imp in result.implied:
+                typer.echo(f"  {imp.what}: {imp.a}  vs  {imp.b}")
         if result.init_weights is not None:
             w = result.init_weights
             typer.echo(

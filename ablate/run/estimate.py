@@ -316,7 +316,7 @@ def estimate(
         found.update(calibrate(missing, seconds))
     except (CalibrationFailed, subprocess.TimeoutExpired, ValueError) as exc:
         # the run itself will say what is wrong with its config; a plan is not refused for it
-        return Estimate(None, **shape, backend=backend, sources=(), unknown=str(exc))
+        return Estimate(None, **shape, backend=backend, sources=(), unknown=str(exc))  # type: ignore[arg-type]
     import_s = max((t.import_s for t in found.values()), default=0.0)
     wall = planning_s
     for stage in (s for s in stages if s):
@@ -336,7 +336,7 @@ def estimate(
     }
     return Estimate(
         wall_s=wall,
-        **shape,
+        **shape,  # type: ignore[arg-type]
         backend=backend,
         sources=tuple(sorted(labels)),
         first=len(stages[0]),

@@ -315,6 +315,12 @@ def check_labels(record: RunRecord, config: dict[str, Any], *, file: str) -> Non
         )
     from ablate.spec.sweep import run_id_for
 
+    if record.config.seed is None:
+        raise UserError(
+            "is null in a sweep's run; a planned run always has its seed",
+            file=file,
+            field="config.seed",
+        )
     expected = run_id_for(run.sweep, run.varied.value, record.config.seed, record.config_hash)
     if run.run_id != expected:
         raise UserError(

@@ -77,7 +77,7 @@ def optimizer_group_modules(
     if split == "shared":
         return {"all": (*actors, *trunks, *head_mods)}
     if split == "per_network":
-        groups = {actor_module(b): (actor_module(b),) for b in branches}
+        groups: dict[str, tuple[str, ...]] = {actor_module(b): (actor_module(b),) for b in branches}
         for n in networks:
             on_it = [head_module(h) for h in heads if head_network(topology, h) == n]
             groups[f"critic.{n}"] = (trunk_module(n), *on_it)
@@ -88,7 +88,7 @@ def optimizer_group_modules(
         served = set(head_serves(topology, h, branches))
         users.setdefault(head_module(h), set()).update(served)
         users.setdefault(trunk_module(head_network(topology, h)), set()).update(served)
-    groups = {}
+    groups = {}  # the same dict[str, tuple[str, ...]] as above
     for b in branches:
         own = [m for m in (*trunks, *head_mods) if users[m] == {b}]
         groups[b] = (actor_module(b), *own)
