@@ -89,6 +89,10 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "jerk": lambda t: _jerk(t, "loco"),
     "energy": lambda t: t.frame.power,
     "alive": lambda t: np.ones(t.dist.shape[0]),
+    # penalties of legged_gym's locomotion set (negative weights): the base bouncing and
+    # rocking that tracking alone leaves free; no width, so nothing to make a field
+    "lin_vel_z": lambda t: np.square(t.frame.lin_vel[:, 2]),
+    "ang_vel_xy": lambda t: np.square(t.frame.ang_vel[:, :2]).sum(axis=1),
 }
 
 ARM_REWARDS: dict[str, RewardTerm] = {

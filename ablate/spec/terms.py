@@ -58,6 +58,8 @@ LOCO_REWARD_TERMS: frozenset[str] = frozenset(
         "jerk",
         "energy",
         "alive",
+        "lin_vel_z",
+        "ang_vel_xy",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(

@@ -212,3 +212,15 @@ def test_env_rewards_are_the_weighted_sums_of_the_record_terms(
     np.testing.assert_allclose(rewards[:, 0], loco, rtol=1e-6)
     np.testing.assert_allclose(rewards[:, 1], arm, rtol=1e-6)
     assert rewards.dtype == np.float32 and rewards.shape == (4, 2)
+
+
+def test_base_motion_penalties_are_squared_base_frame_velocities() -> None:
+    loco = REWARDS["loco"]
+    still = _inputs()
+    assert (loco["lin_vel_z"](still) == 0.0).all() and (loco["ang_vel_xy"](still) == 0.0).all()
+    moving = _inputs(frame=_inputs().frame)
+    moving.frame.lin_vel[:] = [[0.5, 0.2, -0.3], [0.0, 0.0, 2.0]]
+    moving.frame.ang_vel[:] = [[0.1, -0.2, 5.0], [3.0, 0.0, 0.0]]
+    # only the vertical velocity and the roll/pitch rates count; yaw and forward motion do not
+    np.testing.assert_allclose(loco["lin_vel_z"](moving), [0.09, 4.0])
+    np.testing.assert_allclose(loco["ang_vel_xy"](moving), [0.05, 9.0])
