@@ -370,6 +370,7 @@ class LocoManipBatchEnv:
             workspace_radius=self.task_level.target.workspace_radius,
             kernels=self.task.reward_kernels,
             standing_command=self.task.standing_command,
+            policy_dt=self.dt,
         )
 
     def _step(self, actions: np.ndarray) -> StepReturn:

@@ -29,6 +29,9 @@ OBS_TERMS: dict[str, ObsTerm] = {
     "gait_phase": _gait,
     "joint_pos": lambda t, b: t.frame.joint_pos[b],
     "joint_vel": lambda t, b: t.frame.joint_vel[b],
+    # the joint velocity as the angle moved in one control step (rad, qdot x policy dt): the
+    # same unit and scale as joint_pos, where raw rad/s inputs are ~40x larger on the G1
+    "joint_vel_step": lambda t, b: t.frame.joint_vel[b] * t.policy_dt,
     "loco_joint_pos": lambda t, b: t.frame.joint_pos["loco"],
     "loco_joint_vel": lambda t, b: t.frame.joint_vel["loco"],
     "arm_joint_pos": lambda t, b: t.frame.joint_pos["arm"],

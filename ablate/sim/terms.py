@@ -33,3 +33,4 @@ class TermInputs:
     workspace_radius: float
     kernels: RewardKernels  # config.task.reward_kernels
     standing_command: float  # config.task.standing_command
+    policy_dt: float  # derived.policy_dt, s: one control step

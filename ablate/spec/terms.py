@@ -30,6 +30,7 @@ OBS_TERM_SIZES: dict[str, Callable[[BranchCounts], int]] = {
     "gait_phase": lambda c: 2,  # sin, cos
     "joint_pos": lambda c: c.joints,  # own branch, relative to nominal
     "joint_vel": lambda c: c.joints,
+    "joint_vel_step": lambda c: c.joints,  # joint_vel x derived.policy_dt, rad per control step
     "loco_joint_pos": lambda c: c.loco_joints,
     "loco_joint_vel": lambda c: c.loco_joints,
     "arm_joint_pos": lambda c: c.arm_joints,

@@ -98,6 +98,7 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         workspace_radius=0.4,
         kernels=TaskSpec().reward_kernels,
         standing_command=TaskSpec().standing_command,
+        policy_dt=0.02,
     )
     fields.update(changes)
     return TermInputs(**fields)  # type: ignore[arg-type]
@@ -224,3 +225,12 @@ def test_base_motion_penalties_are_squared_base_frame_velocities() -> None:
     # only the vertical velocity and the roll/pitch rates count; yaw and forward motion do not
     np.testing.assert_allclose(loco["lin_vel_z"](moving), [0.09, 4.0])
     np.testing.assert_allclose(loco["ang_vel_xy"](moving), [0.05, 9.0])
+
+
+def test_joint_vel_step_is_the_joint_velocity_times_the_policy_dt() -> None:
+    t = _inputs(policy_dt=0.025)
+    t.frame.joint_vel["loco"][:] = [[4.0, -2.0, 0.0, 1.0], [0.0, 0.0, 0.0, -8.0]]
+    np.testing.assert_allclose(
+        OBS_TERMS["joint_vel_step"](t, "loco"), [[0.1, -0.05, 0.0, 0.025], [0.0, 0.0, 0.0, -0.2]]
+    )
+    assert OBS_TERMS["joint_vel_step"](t, "arm").shape == (2, 2)  # the branch's own joints
