@@ -366,6 +366,8 @@ class LocoManipBatchEnv:
             prev_dist=self.prev_dist[rows],
             foot_contact=contact,
             foot_speed=speed,
+            foot_lift=feet[:, :, 2] - self.feet_z0,
+            contact_margin=self.task.contact_margin,
             nominal_height=self.sim.nominal_height,
             workspace_radius=self.task_level.target.workspace_radius,
             kernels=self.task.reward_kernels,

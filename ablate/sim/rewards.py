@@ -93,6 +93,11 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     # rocking that tracking alone leaves free; no width, so nothing to make a field
     "lin_vel_z": lambda t: np.square(t.frame.lin_vel[:, 2]),
     "ang_vel_xy": lambda t: np.square(t.frame.ang_vel[:, :2]).sum(axis=1),
+    # the swing foot's lift towards contact_margin, in [0, 1]: gait pays only once the foot is
+    # off the ground, this ramp gives the way there a slope; 0 when standing (no swing foot)
+    "swing_lift": lambda t: (
+        ~_stance_wanted(t) * np.clip(t.foot_lift / t.contact_margin, 0.0, 1.0)
+    ).sum(axis=1),
 }
 
 ARM_REWARDS: dict[str, RewardTerm] = {

@@ -29,6 +29,8 @@ class TermInputs:
     prev_dist: np.ndarray  # (m,) the distance one step before
     foot_contact: np.ndarray  # (m, 2) bool
     foot_speed: np.ndarray  # (m, 2) horizontal foot speed, m/s
+    foot_lift: np.ndarray  # (m, 2) foot body height above its standing height, m
+    contact_margin: float  # config.task.contact_margin, m: below this lift a foot is in contact
     nominal_height: float
     workspace_radius: float
     kernels: RewardKernels  # config.task.reward_kernels

@@ -61,6 +61,7 @@ LOCO_REWARD_TERMS: frozenset[str] = frozenset(
         "alive",
         "lin_vel_z",
         "ang_vel_xy",
+        "swing_lift",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(

@@ -94,6 +94,8 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         prev_dist=np.full(m, 0.1),
         foot_contact=np.ones((m, 2), dtype=bool),
         foot_speed=np.zeros((m, 2)),
+        foot_lift=np.zeros((m, 2)),
+        contact_margin=TaskSpec().contact_margin,
         nominal_height=1.0,
         workspace_radius=0.4,
         kernels=TaskSpec().reward_kernels,
@@ -234,3 +236,18 @@ def test_joint_vel_step_is_the_joint_velocity_times_the_policy_dt() -> None:
         OBS_TERMS["joint_vel_step"](t, "loco"), [[0.1, -0.05, 0.0, 0.025], [0.0, 0.0, 0.0, -0.2]]
     )
     assert OBS_TERMS["joint_vel_step"](t, "arm").shape == (2, 2)  # the branch's own joints
+
+
+def test_swing_lift_ramps_the_swing_foot_up_to_the_contact_margin() -> None:
+    walking = np.tile([0.5, 0.0, 0.0], (3, 1))
+    # gait phase 0.25: sin > 0, the left foot (0) in stance, the right (1) in swing
+    lift = np.array([[0.05, 0.0], [0.0, 0.015], [0.0, 0.2]])
+    t = _inputs(
+        m=3, commands=walking, gait_phase=np.full(3, 0.25), foot_lift=lift, contact_margin=0.03
+    )
+    # the stance foot's lift never counts; the swing foot's is lift / margin, capped at 1
+    np.testing.assert_allclose(REWARDS["loco"]["swing_lift"](t), [0.0, 0.5, 1.0])
+    swapped = _inputs(m=3, commands=walking, gait_phase=np.full(3, 0.75), foot_lift=lift)
+    np.testing.assert_allclose(REWARDS["loco"]["swing_lift"](swapped), [1.0, 0.0, 0.0])
+    standing = _inputs(m=3, gait_phase=np.full(3, 0.25), foot_lift=lift)
+    assert (REWARDS["loco"]["swing_lift"](standing) == 0.0).all()
