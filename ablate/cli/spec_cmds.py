@@ -92,6 +92,10 @@ def plan(
     if p.parent is not None:
         pp = p.parent
         how = "frozen" if pp.frozen else "fine-tuned"
+        if pp.frozen:
+            how += (
+                ", acting on its mean" if pp.frozen_actions == "mean" else ", sampling its actions"
+            )
         if p.varied.startswith("transfer["):
             how = f"frozen or fine-tuned as {p.varied} varies"
         typer.echo(
@@ -188,6 +192,8 @@ def diff(
         ]
         for t in shared:
             how = "frozen" if t.frozen else "fine-tuned"
+            if t.frozen and t.frozen_actions == "mean":
+                how += ", acting on its mean"
             typer.echo(
                 f"shared parent: both start from parent {t.parent[:12]}'s {t.branch} branch ({how}), "
                 f"checkpoint sha256 {(t.checkpoint_sha256 or 'unbound')[:12]}"

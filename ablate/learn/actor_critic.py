@@ -51,6 +51,12 @@ class MultiBranchActorCritic(nn.Module):
     Shapes (n = batch): ``obs[b]`` (n, obs_dims[b]); actions (n, sum(action_dims))
     with branches concatenated in ``config.branches`` order; values (n, n_critics);
     log-probs and entropies (n, n_branches).
+
+    A branch in ``config.mean_action_branches`` (frozen, ``frozen_actions: mean``) acts on
+    its mean in :meth:`forward` and draws nothing from torch's stream; its log-prob and
+    entropy columns are 0 there and in :meth:`evaluate_actions`, so it adds no factor to a
+    joint ratio and nothing to the entropy bonus: the rollout's policy is deterministic in
+    that branch, and the log-density of a point mass is no number PPO should see.
     """
 
     def __init__(self, config: LearnerConfig, seed: int) -> None:
@@ -113,6 +119,10 @@ class MultiBranchActorCritic(nn.Module):
         for b in config.frozen_branches:
             for p in self.actor_parameters(b):
                 p.requires_grad_(False)
+        self.mean_action_branches = frozenset(config.mean_action_branches)
+        assert self.mean_action_branches <= set(config.frozen_branches), (
+            "only a frozen branch acts on its mean"
+        )
 
     # ----------------------------------------------------------------- structure
 
@@ -190,11 +200,19 @@ class MultiBranchActorCritic(nn.Module):
     def forward(
         self, obs: ObsDict, deterministic: bool = False
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """Sample: actions (n, A), values (n, n_critics), log-probs (n, n_branches)."""
+        """Sample: actions (n, A), values (n, n_critics), log-probs (n, n_branches).
+
+        A mean-acting branch gives its mean and a log-prob of 0 (see the class docstring).
+        """
         values = self.predict_values(obs)
         actions, log_probs = [], []
         for b in self.branches:
             dist = self.branch_distribution(b, obs)
+            if b in self.mean_action_branches:
+                a = dist.mode()
+                actions.append(a)
+                log_probs.append(th.zeros(a.shape[0], dtype=a.dtype, device=a.device))
+                continue
             a = dist.get_actions(deterministic=deterministic)
             actions.append(a)
             log_probs.append(dist.log_prob(a))
@@ -210,10 +228,18 @@ class MultiBranchActorCritic(nn.Module):
     def evaluate_actions(
         self, obs: ObsDict, actions: th.Tensor
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """values (n, n_critics), log-probs (n, n_branches), entropies (n, n_branches)."""
+        """values (n, n_critics), log-probs (n, n_branches), entropies (n, n_branches).
+
+        A mean-acting branch's columns are 0, as :meth:`forward` stored them.
+        """
         values = self.predict_values(obs)
         log_probs, entropies = [], []
         for b, sl in self.action_slices().items():
+            if b in self.mean_action_branches:
+                zero = th.zeros(actions.shape[0], dtype=values.dtype, device=values.device)
+                log_probs.append(zero)
+                entropies.append(zero)
+                continue
             dist = self.branch_distribution(b, obs)
             log_probs.append(dist.log_prob(actions[:, sl]))
             entropy = dist.entropy()

@@ -4,7 +4,8 @@
 ``actor``, ``critic``, ``optimizer`` and ``ppo`` sections as they are (the pydantic models of
 ``ablate.spec.schema``, whose defaults and bounds are declared there once), the branch layout
 resolution derived (``derived.loco`` / ``derived.arm``: observation and action sizes), the
-rollout length and iteration count of ``budget``, and the branches a transfer froze.
+rollout length and iteration count of ``budget``, the branches a transfer froze, and which
+of them act on their mean (``transfer[i].frozen_actions``).
 :func:`learner_config_from_run` builds it from a resolved record; the SB3 parity test builds
 one with a single branch from the same schema sections.
 
@@ -39,6 +40,9 @@ class LearnerConfig:
     rollout_steps: int  # budget.rollout_steps: env steps per env per rollout
     iterations: int  # budget.iterations: the schedules' horizon
     frozen_branches: tuple[str, ...] = ()  # transferred actors kept out of training
+    # frozen actors that act on their mean while the others train (frozen_actions: mean):
+    # no sample, no log-prob ratio, no entropy
+    mean_action_branches: tuple[str, ...] = ()
 
     @property
     def critics(self) -> tuple[str, ...]:
@@ -91,4 +95,7 @@ def learner_config_from_run(config: RunConfig) -> LearnerConfig:
         rollout_steps=config.budget.rollout_steps,
         iterations=config.budget.iterations,
         frozen_branches=tuple(t.branch for t in config.transfer if t.frozen),
+        mean_action_branches=tuple(
+            t.branch for t in config.transfer if t.frozen and t.frozen_actions == "mean"
+        ),
     )

@@ -11,7 +11,10 @@ runner/algorithm split).
 
 Surrogates: with ``ratio="per_branch"`` each actor b has ratio r_b and the advantage of its
 critic (the one shared advantage under a unified critic); with ``ratio="joint"`` one ratio
-r = exp(sum_b log r_b) multiplies each critic's advantage in its own clipped surrogate.
+r = exp(sum_b log r_b) multiplies each critic's advantage in its own clipped surrogate. A
+frozen branch that acts on its mean (``frozen_actions: mean``) has no ratio: its log-prob
+columns are 0 on both sides, so it is no factor of the joint ratio, and under per-branch
+ratios it has no surrogate and no share of the clip fraction.
 Total loss = sum of surrogates + ent_coef * (-mean of summed branch entropies)
 + vf_coef * sum of critic MSEs (:func:`ppo_losses`, pure; its parts are :class:`LossParts`).
 
@@ -160,6 +163,8 @@ def ppo_losses(
     clip_fracs = []
     if ppo.ratio == "per_branch":
         for i, b in enumerate(c.branches):
+            if b in c.mean_action_branches:
+                continue
             ratio = th.exp(log_ratio[:, i])
             # a unified critic's one advantage serves every actor
             adv = advantages[:, c.advantage_column(b)]
@@ -201,13 +206,14 @@ def ppo_losses(
         value_clip_fraction={critic: clipped[j] for j, critic in enumerate(c.critics)},
         entropy=-entropy_loss,
         approx_kl=approx_kl,
-        clip_fraction=th.stack(clip_fracs).mean(),
+        # no ratio at all when every actor is frozen on its mean
+        clip_fraction=th.stack(clip_fracs).mean() if clip_fracs else th.zeros(()),
     )
 
 
 def _sum(terms: dict[str, th.Tensor]) -> th.Tensor:
     """The terms added left to right, as python's ``sum`` (``0 + t0 + t1 ...``) adds them."""
-    total: th.Tensor | int = 0
+    total: th.Tensor | int = 0 if terms else th.zeros(())
     for t in terms.values():
         total = total + t
     assert isinstance(total, th.Tensor)

@@ -387,6 +387,12 @@ def _check_terms(spec: RunSpec) -> None:
 def _resolve_transfer(spec: RunSpec, base_dir: Path | None) -> tuple[BranchTransfer, ...]:
     out = []
     for i, t in enumerate(spec.transfer):
+        if t.frozen_actions == "mean" and not t.frozen:
+            raise UserError(
+                "is mean, but the branch is fine-tuned (frozen: false), and a branch that "
+                "trains samples its actions; allowed: frozen: true, or frozen_actions: sample",
+                field=f"transfer[{i}].frozen_actions",
+            )
         if t.parent is not None:
             # a stage transfer: the parent may not have trained yet; launch binds the sha256
             out.append(t)

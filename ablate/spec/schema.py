@@ -493,6 +493,12 @@ class BranchTransfer(Frozen):
         None, description="stage transfer: config hash of the parent run that trains the checkpoint"
     )
     frozen: bool = True
+    frozen_actions: Literal["sample", "mean"] = Field(
+        "sample",
+        description="how a frozen branch acts while the children train: sample (from its "
+        "Gaussian, at the std the parent ended with) or mean (its mean action: no sampling "
+        "noise, no log-prob ratio, no entropy); evaluation always acts on the means",
+    )
 
 
 # --------------------------------------------------------------------------- evaluation

@@ -10,12 +10,14 @@ A sweep file may name one parent::
         smoke: {budget.iterations: 3}
       branch: loco                       # the branch the children take (default loco)
       frozen: true                       # frozen (default) or fine-tuned in the children
+      frozen_actions: sample             # a frozen branch samples (default) or acts on its mean
 
 Planning a sweep with budget B resolves the parent with ``parent.budgets[B]`` into a record
 of its own, stored content-addressed at ``<records>/_parents/<robot>-<hash16>/`` (two
 sweeps naming the same parent share it), and gives every child one more transfer, a
 *stage transfer*: ``{branch, parent: <parent config hash>, checkpoint:
-_parents/<id>/checkpoints/final.safetensors, checkpoint_sha256: null, frozen}``. The parent's
+_parents/<id>/checkpoints/final.safetensors, checkpoint_sha256: null, frozen,
+frozen_actions}``. The parent's
 hash is in each child's hash; the checkpoint's sha256 is bound once the parent has trained
 (``bind_parent_checkpoint``), outside the hash (docs/record.md says why).
 
@@ -28,7 +30,7 @@ import copy
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field
 
@@ -71,6 +73,9 @@ class ParentFile(Frozen):
     )
     branch: BranchName = "loco"
     frozen: bool = True
+    frozen_actions: Literal["sample", "mean"] = Field(
+        "sample", description="the stage transfer's frozen_actions (schema.BranchTransfer)"
+    )
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,7 @@ class ParentStage:
     budgets: dict[str, dict[str, Any]] | None
     branch: BranchName
     frozen: bool
+    frozen_actions: Literal["sample", "mean"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +102,7 @@ class PlannedParent:
     record: RunRecord
     branch: BranchName
     frozen: bool
+    frozen_actions: Literal["sample", "mean"]
     source: str
 
     @property
@@ -122,6 +129,7 @@ class PlannedParent:
             "checkpoint_sha256": checkpoint_sha256,
             "parent": self.config_hash,
             "frozen": self.frozen,
+            "frozen_actions": self.frozen_actions,
         }
 
     def summary(self) -> dict[str, Any]:
@@ -132,6 +140,7 @@ class PlannedParent:
             "source": self.source,
             "branch": self.branch,
             "frozen": self.frozen,
+            "frozen_actions": self.frozen_actions,
             "seed": self.record.config.seed,
             "env_steps": self.record.config.derived.total_env_steps,
         }
@@ -156,6 +165,13 @@ def load_parent(
             "names both a run of another sweep and a spec; give run, or spec and/or base",
             file=file,
             field="parent.run",
+        )
+    if pf.frozen_actions == "mean" and not pf.frozen:
+        raise UserError(
+            "is mean, but the branch is fine-tuned (frozen: false), and a branch that trains "
+            "samples its actions; allowed: frozen: true, or frozen_actions: sample",
+            file=file,
+            field="parent.frozen_actions",
         )
     if pf.run is None and pf.spec is None and not pf.base:
         raise UserError(
@@ -223,6 +239,7 @@ def load_parent(
         budgets=None if pf.budgets is None else {k: dict(v) for k, v in pf.budgets.items()},
         branch=pf.branch,
         frozen=pf.frozen,
+        frozen_actions=pf.frozen_actions,
     )
 
 
@@ -254,6 +271,7 @@ def placeholder_transfer(stage: ParentStage) -> dict[str, Any]:
         "checkpoint_sha256": None,
         "parent": PLACEHOLDER_HASH,
         "frozen": stage.frozen,
+        "frozen_actions": stage.frozen_actions,
     }
 
 
@@ -283,7 +301,12 @@ def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> 
     run_id = parent_run_id(config, record.config_hash)
     record = record.model_copy(update={"run": RunInfo(run_id=run_id, sweep=PARENTS_DIR)})
     return PlannedParent(
-        run_id=run_id, record=record, branch=stage.branch, frozen=stage.frozen, source=stage.source
+        run_id=run_id,
+        record=record,
+        branch=stage.branch,
+        frozen=stage.frozen,
+        frozen_actions=stage.frozen_actions,
+        source=stage.source,
     )
 
 

@@ -61,8 +61,8 @@ def small_learner(hidden: tuple[int, ...] = (16,), **fields: Any) -> LearnerConf
 def with_fields(base: LearnerConfig, **fields: Any) -> LearnerConfig:
     """``base`` with fields replaced, each in its section (validated by the schema):
     ``topology``, ``reward_routing``, ``critic_hidden`` (critic); ``actor_hidden``,
-    ``std_mode`` (actor); ``split`` (optimizer); ``obs_dims``, ``frozen_branches`` (the
-    learner's own); any other name a ``ppo`` field."""
+    ``std_mode`` (actor); ``split`` (optimizer); ``obs_dims``, ``frozen_branches``,
+    ``mean_action_branches`` (the learner's own); any other name a ``ppo`` field."""
 
     def section(model: Any, names: dict[str, str]) -> Any:
         update = {path: fields.pop(name) for name, path in names.items() if name in fields}
@@ -85,7 +85,11 @@ def with_fields(base: LearnerConfig, **fields: Any) -> LearnerConfig:
     )
     actor = section(base.actor, {"actor_hidden": "network.hidden", "std_mode": "std.mode"})
     optimizer = section(base.optimizer, {"split": "split"})
-    own = {k: fields.pop(k) for k in ("obs_dims", "frozen_branches") if k in fields}
+    own = {
+        k: fields.pop(k)
+        for k in ("obs_dims", "frozen_branches", "mean_action_branches")
+        if k in fields
+    }
     ppo = type(base.ppo).model_validate({**base.ppo.model_dump(), **fields})
     return dataclasses.replace(
         base, critic=critic, actor=actor, optimizer=optimizer, ppo=ppo, **own

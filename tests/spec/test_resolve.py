@@ -243,3 +243,15 @@ def test_task_constants_and_level_reach_limits_are_record_fields() -> None:
     assert {lv.timeout_steps for lv in levels} == {c.evaluation.timeout_steps}
     with pytest.raises(ValueError, match="target_azimuth"):
         spec(task={"target_azimuth": [1.0, -1.0]})
+
+
+def test_a_fine_tuned_branch_cannot_act_on_its_mean(tmp_path: Path) -> None:
+    checkpoint = tmp_path / "parent.safetensors"
+    checkpoint.write_bytes(b"weights")
+    frozen = resolve(spec(transfer=[{"branch": "loco", "checkpoint": str(checkpoint)}]))
+    assert frozen.transfer[0].frozen_actions == "sample"  # the default: today's behaviour
+    mean = {"branch": "loco", "checkpoint": str(checkpoint), "frozen_actions": "mean"}
+    assert resolve(spec(transfer=[mean])).transfer[0].frozen_actions == "mean"
+    with pytest.raises(UserError) as err:
+        resolve(spec(transfer=[{**mean, "frozen": False}]))
+    assert err.value.field == "transfer[0].frozen_actions" and "fine-tuned" in str(err.value)

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from ablate.errors import UserError
+from ablate.spec.diff import diff_records
 from ablate.spec.lock import check_locks, lock_sweep
 from ablate.spec.record import config_hash
 from ablate.spec.stage import bind_parent_checkpoint, stage_transfer_of
@@ -102,6 +103,8 @@ def test_materialize_writes_a_child_record_only_once_the_parent_has_trained(
             "actor.network",
         ),
         ({"run": {"sweep": "x.yaml", "value": 1, "seed": 1}}, "parent.run", "both"),
+        ({"frozen_actions": "noisy"}, "parent.frozen_actions", "'sample' or 'mean'"),
+        ({"frozen": False, "frozen_actions": "mean"}, "parent.frozen_actions", "fine-tuned"),
     ],
 )
 def test_bad_parents_are_one_line(
@@ -164,3 +167,23 @@ def test_the_g1_study_is_staged_on_a_g1_parent() -> None:
     model = REPO / "ablate" / "robots" / "unitree_g1_23dof" / "g1_23dof_nomesh.xml"
     for config in [plan.parent.record.config, *(r.record.config for r in plan.runs)]:
         assert Path(config.robot.mjcf) == model.resolve()
+
+
+def test_frozen_actions_default_to_sample_and_a_mean_parent_reaches_every_child(
+    tmp_path: Path,
+) -> None:
+    default = plan_sweep(load_sweep(staged_copy(tmp_path, "sampled")), budget="smoke", seeds=1)
+    mean = plan_sweep(
+        load_sweep(staged_copy(tmp_path, "meaned", frozen_actions="mean")), budget="smoke", seeds=1
+    )
+    assert {stage_transfer_of(r.record.config).frozen_actions for r in default.runs} == {"sample"}  # type: ignore[union-attr]
+    assert {stage_transfer_of(r.record.config).frozen_actions for r in mean.runs} == {"mean"}  # type: ignore[union-attr]
+    assert mean.parent is not None and default.parent is not None
+    assert mean.parent.config_hash == default.parent.config_hash  # the parent trains as before
+    # the children differ in exactly that field, and diff names it
+    result = diff_records(default.runs[0].record, mean.runs[0].record)
+    assert [d.path for d in result.differences] == ["transfer[0].frozen_actions"]
+    text = ablate(
+        "plan", str(staged_copy(tmp_path, "meaned", frozen_actions="mean")), "--budget", "smoke"
+    ).stdout
+    assert "start from its loco branch, frozen, acting on its mean" in text
