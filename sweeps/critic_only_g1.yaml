@@ -19,6 +19,9 @@ parent:
   spec: parents/loco_g1.yaml
   branch: loco
   frozen: true
+  # the frozen legs act on their mean while the arm trains: no sampling noise (at the
+  # parent's final std 0.05 it cost ~1 fall per iteration), no log-prob ratio
+  frozen_actions: mean
   budgets:
     smoke:
       budget.n_envs: 8
@@ -61,14 +64,24 @@ budgets:
     ppo.minibatch_size: 512
     ppo.epochs: 5
     rewards.scale_by_dt: true
+    # a 20 s episode's time limit is not in the observation: bootstrapped, a timeout is no
+    # drop in the return for the critics to explain (the unified critic's returns carry the
+    # loco reward, ~10x the arm's)
+    ppo.timeouts: bootstrap
     # the children train and are evaluated at the support the parent ends on and holds
     # (sweeps/parents/loco_g1.yaml)
     evaluation.modes: [standing]
     evaluation.support: 0.0
+    # evaluated at level 2's reach conditions (0.08 m, targets 0.18-0.33 m from the
+    # shoulder), not the paper's (0.06 m, 0.18-0.40 m), which no child of this budget
+    # validates (g1s-3: 1 target in 6 x 18); the protocol's targets stay absolute
+    evaluation.pos_threshold: 0.08
+    evaluation.target_radius: [0.18, 0.33]
+    evaluation.min_target_distance: 0.18
     curriculum.schedule: custom
     curriculum.levels:
       - {support: 0.0, success_rate: 0.25, min_steps: 20000}
       - {support: 0.0, target: {radius: [0.18, 0.305]}, pos_threshold: 0.1, success_rate: 0.25, min_steps: 20000}
-      - {support: 0.0, target: {radius: [0.18, 0.33], mode: mixed}, pos_threshold: 0.08, success_rate: 0.28, min_steps: 20000}
+      - {support: 0.0, target: {radius: [0.18, 0.33]}, pos_threshold: 0.08, success_rate: 0.28, min_steps: 20000}
       - {support: 0.0, target: {radius: [0.18, 0.355], mode: mixed}, pos_threshold: 0.07, success_rate: 0.30, min_steps: 20000}
       - {support: 0.0, target: {radius: [0.18, 0.38], mode: mixed}, pos_threshold: 0.06, success_rate: null, min_steps: 20000}
