@@ -4,15 +4,19 @@
 # frozen loco branch. The model is the mesh-free G1 that ships with ablate, named here (not
 # left to $ABLATE_G1_MJCF), so every machine resolves, locks and checks the same model.
 # The quick budget was chosen by measurement (docs/training.md, "The G1 study", attempts
-# g1s-0..3): 300 iterations of 64 envs x 24 steps at the protocol's support 0, with the
-# reach-rate thresholds lowered to 0.25 / 0.25 / 0.28 / 0.30 (before issue 12, critic_only's 0.30-0.36 held
-# the unified arm at L0-L1). Measured (seeds 1-3, one run at a time on the shared 2-core
-# machine): 5 of 6 runs pass level 2 by iteration 70 (unified s1 stops at L1); per_branch
-# keeps a curriculum reach rate of 0.06-0.3 to the end (L4 / L2 / L3), unified's decays to 0
-# within ~50 iterations (L1 / L2 / L2). Launch 1,893 s (parent 55 s), eval 50 s, report 10 s.
-# Protocol (standing, support 0, 3,000 steps): falls per_branch 4 / 0 / 0, unified 0 / 0 / 0;
-# validated reach rate per_branch 0.12 / 0 / 0, unified 0 / 0 / 0: the study does not yet
-# separate the arms on the benchmark (3 seeds: exploratory in any case).
+# g1s-0..8): 300 iterations of 64 envs x 24 steps at the protocol's support 0, reach-rate
+# thresholds 0.25 / 0.25 / 0.28 / 0.30 (critic_only's 0.30-0.36 held unified at L0-L1);
+# the frozen legs act on their mean (sampling at their std 0.05 cost ~1 fall per
+# iteration); timeouts bootstrapped; level 2 relative-only (targets half absolute from L3).
+# Measured (g1s-8, seeds 1-3, one run at a time on the shared 2-core machine, load 5-9):
+# every run passes level 2 (unified at it 258 / 138 / 78, per_branch 48 / 57 / 39);
+# per_branch keeps a curriculum reach rate of .06-.24 to the end (L3 / L4 / L3); unified
+# s3 loses its rate within ~40 iterations of L3, the first mixed level (s2 after ~50,
+# s1 reaches L3 only at 275): on the summed reward the base sway the reaching arm causes
+# costs the loco terms more than reaching earns. Launch 2,608 s (parent 178 s), eval 64 s,
+# report 9 s. Evaluated at level 2's reach conditions (below): standing falls per_branch
+# 0 / 1 / 0, unified 0 / 0 / 0; validated reach rate per_branch 5.3% / 5.0% / 10%, unified
+# 0 / 0 / 0; difference 0.068, exact p = 0.1: not established (3 seeds: exploratory).
 name: critic_only_g1
 description: G1, staged - a locomotion parent, then only critic.topology swapped, 3 seeds
 parent:
