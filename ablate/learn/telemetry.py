@@ -12,7 +12,8 @@ directly. Messages are flat; keys:
 - ``value_clip_fraction/<critic>``: share of the update's samples whose value prediction
   the value clip holds (no gradient there), mean over minibatches
 - ``policy_loss/<surrogate>``: per-branch ratios name a surrogate by its branch
-  (``loco``, ``arm``); a joint ratio names it by the critic whose advantage it uses
+  (``loco``, ``arm``; none for a frozen branch acting on its mean, which has no ratio); a
+  joint ratio names it by the critic whose advantage it uses
 - ``approx_kl`` (of the joint ratio), ``clip_fraction``, ``entropy`` (summed over
   branches, mean over samples), ``action_std`` (mean over action dims)
 - ``curriculum_level``, ``curriculum_reach_rate`` (the env's window rate that
