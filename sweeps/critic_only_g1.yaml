@@ -77,8 +77,9 @@ budgets:
     evaluation.modes: [standing]
     evaluation.support: 0.0
     # evaluated at level 2's reach conditions (0.08 m, targets 0.18-0.33 m from the
-    # shoulder), not the paper's (0.06 m, 0.18-0.40 m), which no child of this budget
-    # validates (g1s-3: 1 target in 6 x 18); the protocol's targets stay absolute
+    # shoulder), not the paper's (0.06 m, 0.18-0.40 m), at which the children of this
+    # budget almost never validate (g1s-3: 3 of 115 targets, all in one run; g1s-8: 2 of
+    # 111); a budget choice of this study; the protocol's targets stay absolute
     evaluation.pos_threshold: 0.08
     evaluation.target_radius: [0.18, 0.33]
     evaluation.min_target_distance: 0.18
