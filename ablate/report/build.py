@@ -477,6 +477,7 @@ def _parent_conditions(records: Path, config: dict[str, Any]) -> Any:
         None if final is None else int(final),
         branch=stage[0]["branch"],
         frozen=bool(stage[0]["frozen"]),
+        frozen_actions=str(stage[0].get("frozen_actions", "sample")),
     )
 
 

@@ -44,10 +44,13 @@ class ParentConditions:
     commanded: bool  # whether any of those levels drew a velocity command
     final_level: int | None  # None: no telemetry
     levels: int  # how many levels it has configured
+    frozen_actions: str = "sample"  # transfer.frozen_actions: how a frozen branch acts
 
     def line(self) -> str:
         """One sentence for the report."""
         how = "frozen" if self.frozen else "fine-tuned"
+        if self.frozen and self.frozen_actions == "mean":
+            how += ", acting on its mean,"
         ended = "?" if self.final_level is None else f"L{self.final_level}"
         support = ", ".join(f"{s:g}" for s in self.supports)
         return (
@@ -58,7 +61,13 @@ class ParentConditions:
 
 
 def parent_conditions(
-    run_id: str, config: dict[str, Any], final_level: int | None, *, branch: str, frozen: bool
+    run_id: str,
+    config: dict[str, Any],
+    final_level: int | None,
+    *,
+    branch: str,
+    frozen: bool,
+    frozen_actions: str = "sample",
 ) -> ParentConditions:
     """The parent's conditions from its config JSON and its final curriculum level."""
     trained = _trained_levels(RunLevels("parent", config, final_level))
@@ -70,6 +79,7 @@ def parent_conditions(
         commanded=any(_moves(_conditions(lv)["commands"]) for lv in trained),
         final_level=final_level,
         levels=len(config["curriculum"]["levels"]),
+        frozen_actions=frozen_actions,
     )
 
 

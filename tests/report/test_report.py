@@ -326,3 +326,15 @@ def test_walking_is_trained_only_where_the_runs_own_curriculum_commanded_it(make
     md = (records / SWEEP / "report" / "report.md").read_text()
     assert f"- Parent stage: parent {parent_dir} (loco branch, frozen in the children)" in md
     assert "ended on L1 of L0-L1" in md
+
+
+def test_the_parent_line_says_when_the_frozen_branch_acts_on_its_mean() -> None:
+    from ablate.report.conditions import ParentConditions
+
+    def line(**kw: str) -> str:
+        return ParentConditions("p", "loco", True, (0.0,), False, 0, 1, **kw).line()
+
+    assert "(loco branch, frozen in the children)" in line()  # sample: as before
+    assert "(loco branch, frozen, acting on its mean, in the children)" in line(
+        frozen_actions="mean"
+    )
