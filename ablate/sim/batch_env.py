@@ -24,6 +24,7 @@ from gymnasium import spaces
 from ablate.errors import UserError
 from ablate.sim.curriculum import Curriculum
 from ablate.sim.frame import Bindings, Frame, gather, to_world
+from ablate.sim.linalg import norm
 from ablate.sim.model import SimModel, build_model
 from ablate.sim.observations import OBS_TERMS, observe
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
@@ -39,7 +40,9 @@ from ablate.spec.schema import BRANCHES, RunConfig
 # at any n_envs here (34 kB each) and for the G1 (855 kB each) up to ~600 envs.
 PERSISTENT_MEMORY_BYTES = 512 * 2**20
 
-_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+# the stages each step computes at its new state (positions and velocities: what the
+# observations read); a persistent batch's next step continues from them
+STEP_STAGE = int(mujoco.mjtStage.mjSTAGE_VEL)
 
 
 # SB3's VecEnvStepReturn: obs (branch -> (n, d) float32), rewards (n, 2) float32, dones (n,),
@@ -143,6 +146,17 @@ class LocoManipBatchEnv:
         self.action_scale = float(config.control.action_scale or 1.0)
         self.weights = {br: dict(getattr(config.rewards, br)) for br in BRANCHES}
         self.reward_scale = self.dt if config.rewards.scale_by_dt else 1.0
+        # the fall rule's thresholds: base height, and the body z axis's world z (cos of tilt)
+        self._fall_height = self.task.fall_height_fraction * self.sim.nominal_height
+        self._fall_up_z = float(np.cos(self.task.fall_tilt))
+        # per branch, in the record's order: the report's keys, the terms, and each term's
+        # weight x scale, a (terms, 1) column (the product the record's weight and scale give)
+        self._reward_keys = {br: [f"{br}/{name}" for name in self.weights[br]] for br in BRANCHES}
+        self._reward_fns = {br: [REWARDS[br][name] for name in self.weights[br]] for br in BRANCHES}
+        self._reward_coefs = {
+            br: np.array([w * self.reward_scale for w in self.weights[br].values()]).reshape(-1, 1)
+            for br in BRANCHES
+        }
         free = self.sim.model.body_jntadr[self.sim.base_body]
         self.free_qadr = int(self.sim.model.jnt_qposadr[free])
         self.free_dadr = int(self.sim.model.jnt_dofadr[free])
@@ -183,7 +197,7 @@ class LocoManipBatchEnv:
         self.batch.reset()
         self.b.qpos[:] = self.sim.init_qpos
         self.b.ctrl[:] = self.nominal_ctrl
-        self.batch.forward(stage=_STAGE_VEL)
+        self.batch.forward(stage=STEP_STAGE)
         self._init_state = self.batch.state[0].copy()
         self.feet_z0 = self.b.xpos[0, self.sim.foot_bodies, 2].copy()
         self._warnings = self._warning_counts()
@@ -261,7 +275,6 @@ class LocoManipBatchEnv:
             )
         self.ee_pos_body[:] = frame.ee
         self._obs_rows(everyone, frame)
-        self._place_target_markers()
         self.report.truncated = np.zeros(self.num_envs, dtype=bool)
         self.reset_infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         return {br: self._obs[br].copy() for br in BRANCHES}
@@ -282,11 +295,15 @@ class LocoManipBatchEnv:
             raise ValueError(
                 f"actions must have shape {expected} (loco then arm), got {actions.shape}"
             )
-        if not np.issubdtype(actions.dtype, np.number):
+        if actions.dtype.kind not in "iufc":  # np.number
             raise ValueError(f"actions must be numeric, got {actions.dtype}")
         actions = actions.astype(np.float64)
-        bad = ~np.isfinite(actions).all(axis=1)
-        if bad.any():
+        # a finite sum proves every action finite; only a non-finite one (or an overflow)
+        # needs the per-env look
+        if not np.isfinite(np.add.reduce(actions, axis=None)):
+            bad = ~np.isfinite(actions).all(axis=1)
+            if not bad.any():
+                return actions
             envs = np.flatnonzero(bad)
             shown = ", ".join(map(str, envs[:10])) + (", ..." if len(envs) > 10 else "")
             raise ValueError(f"non-finite (NaN or inf) actions in envs {shown}")
@@ -294,7 +311,7 @@ class LocoManipBatchEnv:
 
     def _apply_actions(self, actions: np.ndarray) -> None:
         clip = self.config.control.action_clip
-        actions = np.clip(actions, -clip, clip)
+        actions = actions.clip(-clip, clip)  # np.clip's ufunc, without its dispatch
         split = self.action_dims["loco"]
         blocks = {"loco": actions[:, :split], "arm": actions[:, split:]}
         for br in BRANCHES:
@@ -338,19 +355,22 @@ class LocoManipBatchEnv:
         if self.physics_log is not None:
             self.physics_log.append(self.batch.state.copy())
         try:
-            self.batch.step(nstep=self.decimation, stage=_STAGE_VEL)
+            self.batch.step(nstep=self.decimation, stage=STEP_STAGE)
         except mujoco.batch.SimulationError as err:
             failed[err.ids] = True
         warnings = self._warning_counts()
         diverged = failed | (warnings > self._warnings)
         self._warnings = warnings
-        diverged |= ~np.isfinite(self.b.qpos).all(axis=1) | ~np.isfinite(self.b.qvel).all(axis=1)
+        qpos, qvel = self.b.qpos, self.b.qvel
+        # a finite sum proves the whole state finite; only otherwise look env by env
+        if not np.isfinite(np.add.reduce(qpos, axis=None) + np.add.reduce(qvel, axis=None)):
+            diverged |= ~np.isfinite(qpos).all(axis=1) | ~np.isfinite(qvel).all(axis=1)
         return diverged
 
     def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
         feet = frame.feet_world
         contact = feet[:, :, 2] < self.feet_z0 + self.task.contact_margin
-        speed = np.linalg.norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
+        speed = norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
         return TermInputs(
             frame=frame,
             level=self.task_level,
@@ -366,11 +386,41 @@ class LocoManipBatchEnv:
             prev_dist=self.prev_dist[rows],
             foot_contact=contact,
             foot_speed=speed,
+            foot_lift=feet[:, :, 2] - self.feet_z0,
+            contact_margin=self.task.contact_margin,
             nominal_height=self.sim.nominal_height,
             workspace_radius=self.task_level.target.workspace_radius,
             kernels=self.task.reward_kernels,
             standing_command=self.task.standing_command,
+            policy_dt=self.dt,
         )
+
+    def _rewards(
+        self, inputs: TermInputs
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], list[np.ndarray]]:
+        """(n, 2) rewards, the weighted terms ("loco/vx" -> (n,)), and per branch its
+        (1 + terms, n) matrix: a zero row, then the weighted terms, which the terms view.
+
+        Each branch's reward is its weighted terms summed in the record's order from zero,
+        ``((0 + w1 v1) + w2 v2) + ...``: ``add.accumulate`` down the matrix adds row after
+        row, one ufunc call for what was a strided add per term, the same bits.
+        """
+        n = self.num_envs
+        rewards = np.empty((n, 2))
+        reward_terms: dict[str, np.ndarray] = {}
+        matrices = []
+        for col, br in enumerate(BRANCHES):
+            fns = self._reward_fns[br]
+            values = np.empty((1 + len(fns), n))
+            values[0] = 0.0
+            for k, fn in enumerate(fns, start=1):
+                values[k] = fn(inputs)
+            weighted = values[1:]
+            weighted *= self._reward_coefs[br]
+            rewards[:, col] = np.add.accumulate(values, axis=0)[-1]
+            reward_terms.update(zip(self._reward_keys[br], weighted, strict=True))
+            matrices.append(weighted)
+        return rewards, reward_terms, matrices
 
     def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
@@ -378,6 +428,7 @@ class LocoManipBatchEnv:
         self._apply_actions(actions)
         self._apply_support(level.support)
         diverged = self._physics()
+        any_diverged = bool(diverged.any())
 
         everyone = slice(None)
         frame = gather(self.sim, self.b, everyone, self.free_qadr, self.free_dadr)
@@ -392,7 +443,7 @@ class LocoManipBatchEnv:
             frame.palm_dir,
             self.palm_cmd,
         )
-        if diverged.any():
+        if any_diverged:
             # a diverged simulation's hand is wherever MuJoCo's reset left it: no outcome
             for name in ("validated", "position_only", "timeout"):
                 getattr(outcomes, name)[diverged] = False
@@ -400,36 +451,27 @@ class LocoManipBatchEnv:
         # see the targets respawned after the rewards
         inputs = self._inputs(frame, everyone, dist)
 
-        rewards = np.zeros((n, 2))
-        reward_terms: dict[str, np.ndarray] = {}
-        for col, br in enumerate(BRANCHES):
-            terms = REWARDS[br]
-            for name, weight in self.weights[br].items():
-                value = weight * self.reward_scale * terms[name](inputs)
-                reward_terms[f"{br}/{name}"] = value
-                rewards[:, col] += value
+        rewards, reward_terms, term_values = self._rewards(inputs)
 
         up_z = -frame.gravity[:, 2]
-        fell = (frame.height < self.task.fall_height_fraction * self.sim.nominal_height) | (
-            up_z < np.cos(self.task.fall_tilt)
-        )
+        fell = (frame.height < self._fall_height) | (up_z < self._fall_up_z)
         fell &= ~diverged
         truncated = (self.episode_step >= self.episode_steps_limit) & ~fell & ~diverged
         dones = fell | truncated | diverged
-        if diverged.any():
+        if any_diverged:
             rewards[diverged] = 0.0
-            for value in reward_terms.values():
-                value[diverged] = 0.0
+            for values in term_values:
+                values[:, diverged] = 0.0
 
         # every target that ends this step, by an outcome or with its episode
         ended = outcomes.any | dones
         counts = StepCounts(
-            targets=int(ended.sum()),
-            validated=int(outcomes.validated.sum()),
-            position_only=int(outcomes.position_only.sum()),
-            timeouts=int(outcomes.timeout.sum()),
-            falls=int(fell.sum()),
-            diverged=int(diverged.sum()),
+            targets=int(np.count_nonzero(ended)),
+            validated=int(np.count_nonzero(outcomes.validated)),
+            position_only=int(np.count_nonzero(outcomes.position_only)),
+            timeouts=int(np.count_nonzero(outcomes.timeout)),
+            falls=int(np.count_nonzero(fell)),
+            diverged=int(np.count_nonzero(diverged)),
             env_steps=n,
         )
         for name in COUNTERS:
@@ -474,12 +516,17 @@ class LocoManipBatchEnv:
                     infos[i]["diverged"] = True
             # ee_pos_body keeps where the hand ended the step, also for the envs reset here
             self._obs_rows(done_ids, self._reset_envs(done_ids))
-        self._place_target_markers()
         obs = {br: self._obs[br].copy() for br in BRANCHES}
         return obs, rewards.astype(np.float32), dones, infos  # type: ignore[return-value]
 
-    def _place_target_markers(self) -> None:
-        """Move each env's mocap marker to its target, in the world (for rendering and logs)."""
+    def place_target_markers(self) -> None:
+        """Move each env's mocap marker to its target, in the world, for rendering a batch state.
+
+        Not part of the step: the marker has no physics, but a write to ``mocap_pos`` makes
+        the persistent batch's next step recompute the position and velocity stages that it
+        otherwise continues from (~8% of the G1's physics per step); the evaluation's renderer
+        places its own marker in its copy of the data.
+        """
         rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
         shoulder = self.b.xpos[:, self.sim.shoulder_body]
         self.b.mocap_pos[:, self.sim.target_mocap] = shoulder + to_world(rot, self.target_body)
@@ -493,7 +540,7 @@ class LocoManipBatchEnv:
         self.palm_cmd[ids] = sample_palm_dirs(self._rng_target, ids.size, level)
         self.ee_at_spawn[ids] = ee
         self.steps_since_spawn[ids] = 0
-        self.prev_dist[ids] = np.linalg.norm(ee - target, axis=1)
+        self.prev_dist[ids] = norm(ee - target, axis=1)
 
     def _reset_envs(self, ids: np.ndarray) -> Frame:
         """Put ``ids`` back at the nominal standing state with fresh commands and targets."""
@@ -505,7 +552,7 @@ class LocoManipBatchEnv:
         qpos = self.b.qpos[ids]
         qpos[:, self.joint_qadr] += noise
         self.b.qpos[ids] = qpos
-        self.batch.forward(ids.astype(np.int32), stage=_STAGE_VEL)
+        self.batch.forward(ids.astype(np.int32), stage=STEP_STAGE)
         self._warnings[ids] = self._warning_counts()[ids]
 
         level = self.task_level
@@ -526,7 +573,7 @@ class LocoManipBatchEnv:
 
     def _obs_rows(self, ids: np.ndarray, frame: Frame) -> None:
         """Observations of ``ids`` from their (post-reset) ``frame``."""
-        dist = np.linalg.norm(frame.ee - self.target_body[ids], axis=1)
+        dist = norm(frame.ee - self.target_body[ids], axis=1)
         inputs = self._inputs(frame, ids, dist)
         for br in BRANCHES:
             out = np.empty((ids.size, self.obs_dims[br]), np.float32)

@@ -16,8 +16,10 @@ ObsTerm = Callable[[TermInputs, str], np.ndarray]
 
 
 def _gait(t: TermInputs, b: str) -> np.ndarray:
-    angle = 2.0 * np.pi * t.gait_phase
-    return np.stack([np.sin(angle), np.cos(angle)], axis=1)
+    sin, cos = t.gait_sin_cos  # of 2 pi gait_phase
+    out = np.empty((sin.shape[0], 2))
+    out[:, 0], out[:, 1] = sin, cos
+    return out
 
 
 OBS_TERMS: dict[str, ObsTerm] = {
@@ -29,6 +31,9 @@ OBS_TERMS: dict[str, ObsTerm] = {
     "gait_phase": _gait,
     "joint_pos": lambda t, b: t.frame.joint_pos[b],
     "joint_vel": lambda t, b: t.frame.joint_vel[b],
+    # the joint velocity as the angle moved in one control step (rad, qdot x policy dt): the
+    # same unit and scale as joint_pos, where raw rad/s inputs are ~40x larger on the G1
+    "joint_vel_step": lambda t, b: t.frame.joint_vel[b] * t.policy_dt,
     "loco_joint_pos": lambda t, b: t.frame.joint_pos["loco"],
     "loco_joint_vel": lambda t, b: t.frame.joint_vel["loco"],
     "arm_joint_pos": lambda t, b: t.frame.joint_pos["arm"],
@@ -52,4 +57,4 @@ def observe(
         width = value.shape[1]
         out[:, col : col + width] = value
         col += width
-    np.clip(out, -clip, clip, out=out)
+    out.clip(-clip, clip, out=out)  # np.clip's ufunc, without its dispatch

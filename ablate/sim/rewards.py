@@ -14,18 +14,19 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ablate.sim.linalg import norm
 from ablate.sim.terms import TermInputs
 
 RewardTerm = Callable[[TermInputs], np.ndarray]
 
 
 def _standing(t: TermInputs) -> np.ndarray:
-    return np.linalg.norm(t.commands, axis=1) < t.standing_command
+    return t.standing  # |command| < standing_command, shared by the terms that read it
 
 
 def _stance_wanted(t: TermInputs) -> np.ndarray:
     """(m, 2) whether each foot should be on the ground: both when standing, alternating when walking."""
-    left_stance = np.sin(2.0 * np.pi * t.gait_phase) >= 0.0
+    left_stance = t.gait_sin_cos[0] >= 0.0  # sin(2 pi phase)
     wanted = np.empty((left_stance.size, 2), dtype=bool)
     wanted[:, 0], wanted[:, 1] = left_stance, ~left_stance
     wanted[_standing(t)] = True
@@ -89,6 +90,15 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "jerk": lambda t: _jerk(t, "loco"),
     "energy": lambda t: t.frame.power,
     "alive": lambda t: np.ones(t.dist.shape[0]),
+    # penalties of legged_gym's locomotion set (negative weights): the base bouncing and
+    # rocking that tracking alone leaves free; no width, so nothing to make a field
+    "lin_vel_z": lambda t: np.square(t.frame.lin_vel[:, 2]),
+    "ang_vel_xy": lambda t: np.square(t.frame.ang_vel[:, :2]).sum(axis=1),
+    # the swing foot's lift towards contact_margin, in [0, 1]: gait pays only once the foot is
+    # off the ground, this ramp gives the way there a slope; 0 when standing (no swing foot)
+    "swing_lift": lambda t: (
+        ~_stance_wanted(t) * np.clip(t.foot_lift / t.contact_margin, 0.0, 1.0)
+    ).sum(axis=1),
 }
 
 ARM_REWARDS: dict[str, RewardTerm] = {
@@ -114,9 +124,9 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     ),
     "action_rate": lambda t: _rate(t, "arm"),
     "jerk": lambda t: _jerk(t, "arm"),
-    "workspace_violation": lambda t: (
-        np.linalg.norm(t.frame.ee, axis=1) > t.workspace_radius
-    ).astype(np.float64),
+    "workspace_violation": lambda t: (norm(t.frame.ee, axis=1) > t.workspace_radius).astype(
+        np.float64
+    ),
     "alive": lambda t: np.ones(t.dist.shape[0]),
     # neither robot has fingers: the term exists so that S6u's reward set is expressible
     "gripper": lambda t: np.zeros(t.dist.shape[0]),

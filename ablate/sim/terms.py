@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ablate.sim.frame import Frame
+from ablate.sim.linalg import norm
 from ablate.sim.reaching import TaskLevel
 from ablate.spec.schema import RewardKernels
 
@@ -14,6 +16,18 @@ from ablate.spec.schema import RewardKernels
 @dataclass
 class TermInputs:
     """(m, ...) arrays of the selected envs; ``actions`` are the actor outputs after clipping."""
+
+    # what several terms read, computed once per step on first use
+    @cached_property
+    def standing(self) -> np.ndarray:
+        """(m,) bool: the command is a stand-still one (``|command| < standing_command``)."""
+        return norm(self.commands, axis=1) < self.standing_command
+
+    @cached_property
+    def gait_sin_cos(self) -> tuple[np.ndarray, np.ndarray]:
+        """(m,) each: sin and cos of the gait phase angle, ``2 pi gait_phase``."""
+        angle = 2.0 * np.pi * self.gait_phase
+        return np.sin(angle), np.cos(angle)
 
     frame: Frame
     level: TaskLevel
@@ -29,7 +43,10 @@ class TermInputs:
     prev_dist: np.ndarray  # (m,) the distance one step before
     foot_contact: np.ndarray  # (m, 2) bool
     foot_speed: np.ndarray  # (m, 2) horizontal foot speed, m/s
+    foot_lift: np.ndarray  # (m, 2) foot body height above its standing height, m
+    contact_margin: float  # config.task.contact_margin, m: below this lift a foot is in contact
     nominal_height: float
     workspace_radius: float
     kernels: RewardKernels  # config.task.reward_kernels
     standing_command: float  # config.task.standing_command
+    policy_dt: float  # derived.policy_dt, s: one control step
