@@ -132,7 +132,9 @@ def paper_s6u_40() -> tuple[CurriculumLevel, ...]:
                 orient = 1.0
             levels.append(
                 CurriculumLevel(
-                    commands=CommandRanges(vx=(0.0, vx), vy=(0.0 - vy, vy), vyaw=(0.0 - vyaw, vyaw)),
+                    commands=CommandRanges(
+                        vx=(0.0, vx), vy=(0.0 - vy, vy), vyaw=(0.0 - vyaw, vyaw)
+                    ),
                     target=TargetSampling(
                         radius=(0.18, 0.28),
                         height=(_r(0.0 - height), _r(height)),

@@ -106,22 +106,38 @@ class RobotSpec(Frozen):
     """
 
     name: Literal["humanoid", "unitree_g1_23dof"] = Field(
-        "humanoid", description="humanoid: gymnasium's bundled humanoid.xml; unitree_g1_23dof: the paper's robot"
+        "humanoid",
+        description="humanoid: gymnasium's bundled humanoid.xml; unitree_g1_23dof: the paper's robot",
     )
     mjcf: str | None = Field(
-        None, description="MJCF path; None: bundled (humanoid) or $ABLATE_G1_MJCF (G1). Resolved to an absolute path."
+        None,
+        description="MJCF path; None: bundled (humanoid) or $ABLATE_G1_MJCF (G1). Resolved to an absolute path.",
     )
     mjcf_sha256: str | None = Field(None, description="resolved: sha256 of the MJCF file's bytes")
-    loco_joints: tuple[str, ...] | None = Field(None, description="joints the locomotion branch controls (resolved)")
-    arm_joints: tuple[str, ...] | None = Field(None, description="joints the arm branch controls (resolved)")
-    held_joints: tuple[str, ...] | None = Field(None, description="joints PD-held at nominal (resolved)")
-    end_effector_body: str | None = Field(None, description="body carrying the end-effector site (resolved)")
+    loco_joints: tuple[str, ...] | None = Field(
+        None, description="joints the locomotion branch controls (resolved)"
+    )
+    arm_joints: tuple[str, ...] | None = Field(
+        None, description="joints the arm branch controls (resolved)"
+    )
+    held_joints: tuple[str, ...] | None = Field(
+        None, description="joints PD-held at nominal (resolved)"
+    )
+    end_effector_body: str | None = Field(
+        None, description="body carrying the end-effector site (resolved)"
+    )
     end_effector_offset: tuple[float, float, float] | None = Field(
         None, description="site position in that body's frame, m (resolved)"
     )
-    shoulder_body: str | None = Field(None, description="body whose origin centres target sampling (resolved)")
-    base_body: str | None = Field(None, description="floating base body, frame of body-frame quantities (resolved)")
-    nominal_height: PositiveFloat | None = Field(None, description="standing base height, m (resolved)")
+    shoulder_body: str | None = Field(
+        None, description="body whose origin centres target sampling (resolved)"
+    )
+    base_body: str | None = Field(
+        None, description="floating base body, frame of body-frame quantities (resolved)"
+    )
+    nominal_height: PositiveFloat | None = Field(
+        None, description="standing base height, m (resolved)"
+    )
     nominal_qpos: dict[str, float] | None = Field(
         None,
         description="nominal joint pose, joint -> rad: PD targets are residuals on it, held joints "
@@ -135,7 +151,8 @@ class RobotSpec(Frozen):
         "else the MJCF's own)",
     )
     foot_bodies: tuple[str, str] | None = Field(
-        None, description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding"
+        None,
+        description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding",
     )
     contacts: Literal["full", "floor_only", "feet_only"] | None = Field(
         None,
@@ -157,35 +174,59 @@ class BranchGains(Frozen):
 class ControlSpec(Frozen):
     """PD position control around the nominal pose; MuJoCo position actuators do the PD."""
 
-    timestep: PositiveFloat | None = Field(None, le=1.0, description="physics timestep, s (resolved: the robot's preset, else the MJCF's)")
-    decimation: PositiveInt | None = Field(None, le=1000, description="physics substeps per policy step (resolved)")
+    timestep: PositiveFloat | None = Field(
+        None,
+        le=1.0,
+        description="physics timestep, s (resolved: the robot's preset, else the MJCF's)",
+    )
+    decimation: PositiveInt | None = Field(
+        None, le=1000, description="physics substeps per policy step (resolved)"
+    )
     # MuJoCo's constraint solver (mjOption), set on the MjSpec at build time whatever the MJCF says;
     # resolved from the robot's preset where it has one, else from the MJCF's <option>
     solver: Literal["newton", "cg", "pgs"] | None = Field(
         None, description="MuJoCo constraint solver (resolved: the robot's preset, else the MJCF's)"
     )
     iterations: PositiveInt | None = Field(
-        None, le=10000, description="solver iterations per physics step, at most (resolved likewise)"
+        None,
+        le=10000,
+        description="solver iterations per physics step, at most (resolved likewise)",
     )
     ls_iterations: PositiveInt | None = Field(
-        None, le=10000, description="line-search iterations per solver iteration, at most (resolved likewise)"
+        None,
+        le=10000,
+        description="line-search iterations per solver iteration, at most (resolved likewise)",
     )
     cone: Literal["pyramidal", "elliptic"] | None = Field(
         None, description="friction cone of the contacts (resolved likewise)"
     )
-    kp: BranchGains | None = Field(None, description="position gains per joint group, N m/rad (resolved)")
-    kd: BranchGains | None = Field(None, description="damping per joint group, N m s/rad (resolved)")
-    action_scale: float | None = Field(None, gt=0.0, description="rad per unit action, residual on nominal (resolved)")
-    action_clip: PositiveFloat = Field(10.0, description="actions are clipped to [-clip, clip] before scaling")
+    kp: BranchGains | None = Field(
+        None, description="position gains per joint group, N m/rad (resolved)"
+    )
+    kd: BranchGains | None = Field(
+        None, description="damping per joint group, N m s/rad (resolved)"
+    )
+    action_scale: float | None = Field(
+        None, gt=0.0, description="rad per unit action, residual on nominal (resolved)"
+    )
+    action_clip: PositiveFloat = Field(
+        10.0, description="actions are clipped to [-clip, clip] before scaling"
+    )
 
 
 class SupportSpec(Frozen):
     """A spring-damper that holds the pelvis up and upright; each level sets its strength."""
 
-    height_stiffness: NonNegFloat = Field(2000.0, description="N/m at strength 1 (scaled by robot mass / 50 kg)")
+    height_stiffness: NonNegFloat = Field(
+        2000.0, description="N/m at strength 1 (scaled by robot mass / 50 kg)"
+    )
     height_damping: NonNegFloat = Field(200.0, description="N s/m at strength 1 (scaled likewise)")
-    upright_stiffness: NonNegFloat = Field(400.0, description="N m/rad at strength 1 (scaled likewise)")
-    upright_damping: NonNegFloat = Field(40.0, description="N m s/rad at strength 1 (scaled likewise)")
+    upright_stiffness: NonNegFloat = Field(
+        400.0, description="N m/rad at strength 1 (scaled likewise)"
+    )
+    upright_damping: NonNegFloat = Field(
+        40.0, description="N m s/rad at strength 1 (scaled likewise)"
+    )
     reference_mass: PositiveFloat = Field(
         50.0,
         description="kg: the gains above are for a robot of this mass and scale with mass / it",
@@ -199,7 +240,9 @@ class TargetSampling(Frozen):
     radius: Range = Field((0.18, 0.28), description="distance from the shoulder, m")
     height: Range = Field((-0.15, 0.15), description="height relative to the shoulder, m")
     mode: Literal["relative", "mixed", "absolute"] = "relative"
-    workspace_radius: PositiveFloat = Field(0.40, description="targets are kept inside this ball around the shoulder, m")
+    workspace_radius: PositiveFloat = Field(
+        0.40, description="targets are kept inside this ball around the shoulder, m"
+    )
     min_distance: NonNegFloat | None = Field(
         None,
         description="a new target lies at least this far from the end-effector, m; None: the "
@@ -232,16 +275,30 @@ class CurriculumLevel(Frozen):
     target: TargetSampling = TargetSampling()
     pos_threshold: PositiveFloat = Field(0.12, description="reach radius, m")
     use_orientation: bool = False
-    orientation_threshold: PositiveFloat | None = Field(None, description="rad; None: orientation not checked")
-    orientation_cone: NonNegFloat | None = Field(
-        None, description="half-angle (rad) of the commanded palm direction around palm-down; None: fixed"
+    orientation_threshold: PositiveFloat | None = Field(
+        None, description="rad; None: orientation not checked"
     )
-    gripper: bool = Field(False, description="gripper phase (S6u's schedule; the 23-DoF G1 has no fingers)")
+    orientation_cone: NonNegFloat | None = Field(
+        None,
+        description="half-angle (rad) of the commanded palm direction around palm-down; None: fixed",
+    )
+    gripper: bool = Field(
+        False, description="gripper phase (S6u's schedule; the 23-DoF G1 has no fingers)"
+    )
     payload_kg: NonNegFloat = 0.0
     support: UnitFloat = Field(1.0, description="strength of the pelvis support, 0 (none) to 1")
-    success_rate: UnitFloat | None = Field(0.30, description="validated reach rate to advance; None: terminal level")
-    min_reaches: int = Field(50, ge=0, le=10**9, description="reaches at this level before it may advance")
-    min_steps: int = Field(2000, ge=0, le=10**12, description="env steps (summed over envs) at this level before it may advance")
+    success_rate: UnitFloat | None = Field(
+        0.30, description="validated reach rate to advance; None: terminal level"
+    )
+    min_reaches: int = Field(
+        50, ge=0, le=10**9, description="reaches at this level before it may advance"
+    )
+    min_steps: int = Field(
+        2000,
+        ge=0,
+        le=10**12,
+        description="env steps (summed over envs) at this level before it may advance",
+    )
     advance_by: Literal["reach_rate", "fall_rate"] = Field(
         "reach_rate",
         description="what advances the level: reach_rate (success_rate and min_reaches), or "
@@ -275,7 +332,9 @@ class CurriculumSpec(Frozen):
         None, max_length=MAX_LEVELS, description="resolved from the schedule when None"
     )
     start_level: int = Field(0, ge=0, lt=MAX_LEVELS)
-    window: PositiveInt = Field(200, le=MAX_STEPS, description="recent targets the reach rate is measured over")
+    window: PositiveInt = Field(
+        200, le=MAX_STEPS, description="recent targets the reach rate is measured over"
+    )
     fall_window: PositiveInt = Field(
         20_000,
         le=10**12,
@@ -354,7 +413,10 @@ class RewardSpec(Frozen):
 
 class BranchActions(Frozen):
     extra_unapplied: int = Field(
-        0, ge=0, le=64, description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)"
+        0,
+        ge=0,
+        le=64,
+        description="outputs the actor emits that never reach the robot (S6u's 7 finger outputs)",
     )
     zeroed: bool = Field(
         False,
@@ -378,7 +440,8 @@ class NetworkSpec(Frozen):
 
 class LogStdSpec(Frozen):
     mode: Literal["learned", "scheduled"] = Field(
-        "scheduled", description="scheduled: overwritten each iteration, linear from init to final (the paper)"
+        "scheduled",
+        description="scheduled: overwritten each iteration, linear from init to final (the paper)",
     )
     init: float = Field(0.5, gt=0.0, description="action std at the start (std, not log)")
     final: float = Field(0.15, gt=0.0, description="action std at the end of a scheduled run")
@@ -445,12 +508,16 @@ class PPOSpec(Frozen):
     vf_coef: NonNegFloat = 0.5
     ent_coef: float = 0.01
     ratio: Literal["joint", "per_branch"] = Field(
-        "per_branch", description="joint: one ratio from the summed log-probs; per_branch: one ratio and clip per actor"
+        "per_branch",
+        description="joint: one ratio from the summed log-probs; per_branch: one ratio and clip per actor",
     )
     advantage_normalization: Literal["per_rollout", "per_minibatch", "none"] = "per_rollout"
-    reward_clamp: Range | None = Field(None, description="[low, high] applied to each critic's reward; None: none")
+    reward_clamp: Range | None = Field(
+        None, description="[low, high] applied to each critic's reward; None: none"
+    )
     timeouts: Literal["terminal", "bootstrap"] = Field(
-        "terminal", description="terminal: a timeout ends the return (the paper); bootstrap: V(s_T) is added"
+        "terminal",
+        description="terminal: a timeout ends the return (the paper); bootstrap: V(s_T) is added",
     )
     target_kl: PositiveFloat | None = None
 
@@ -518,7 +585,9 @@ class EvalProtocol(Frozen):
     seed: int = Field(42, ge=0, le=MAX_SEED)
     steps_per_mode: PositiveInt = Field(3000, le=MAX_ITERATIONS)
     modes: tuple[Literal["standing", "walking"], ...] = ("standing", "walking")
-    walking_command: CommandRanges = CommandRanges(vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13))
+    walking_command: CommandRanges = CommandRanges(
+        vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13)
+    )
     support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
 
 
@@ -643,7 +712,9 @@ class RunSpec(Frozen):
     budget: BudgetSpec = BudgetSpec()
     transfer: tuple[BranchTransfer, ...] = ()
     evaluation: EvalProtocol = EvalProtocol()
-    seed: int | None = Field(None, ge=0, le=MAX_SEED, description="None: unseeded (as the paper's runs); cannot launch")
+    seed: int | None = Field(
+        None, ge=0, le=MAX_SEED, description="None: unseeded (as the paper's runs); cannot launch"
+    )
 
 
 # --------------------------------------------------------------------------- resolved-only fields
@@ -656,15 +727,21 @@ class BranchDims(Frozen):
     action: int = Field(description="actor outputs, unapplied extras included")
     action_applied: int
     actor_params: int
-    critic_params: int = Field(description="this branch's own critic network; 0 unless topology per_branch")
+    critic_params: int = Field(
+        description="this branch's own critic network; 0 unless topology per_branch"
+    )
 
 
 class CriticHead(Frozen):
     """One value head of the learner: what it sees, learns and serves."""
 
     name: str = Field(description="the head: unified (one head, summed credit) or a branch name")
-    network: str = Field(description="the trunk it sits on: unified (all branches' observations) or a branch")
-    inputs: tuple[BranchName, ...] = Field(description="branches whose observations the trunk reads")
+    network: str = Field(
+        description="the trunk it sits on: unified (all branches' observations) or a branch"
+    )
+    inputs: tuple[BranchName, ...] = Field(
+        description="branches whose observations the trunk reads"
+    )
     obs: int = Field(description="the trunk's input size")
     reward: dict[str, float] = Field(
         description="branch -> weight: the head learns sum(weight x branch reward) (ppo.reward_clamp applies to that sum)"
@@ -709,7 +786,9 @@ class LearnerStructure(Frozen):
         description="how initial weights are drawn: each module from its own generator, seeded "
         "by the run seed and the module's name, so a module's start never depends on what else is built"
     )
-    advantage_eps: float = Field(description="added to the std when advantages are normalised (SB3's)")
+    advantage_eps: float = Field(
+        description="added to the std when advantages are normalised (SB3's)"
+    )
     target_kl_factor: float = Field(
         description="an update's epochs stop once approx_kl > this x ppo.target_kl (SB3's rule; "
         "only with a target_kl)"
@@ -719,7 +798,9 @@ class LearnerStructure(Frozen):
 class ContactSummary(Frozen):
     """What ``robot.contacts`` makes of the MJCF's geoms (``ablate.spec.contacts``)."""
 
-    colliding_bodies: tuple[str, ...] = Field(description="robot bodies with a geom that can touch something")
+    colliding_bodies: tuple[str, ...] = Field(
+        description="robot bodies with a geom that can touch something"
+    )
     contact_geoms: int = Field(description="robot geoms that can touch something")
     self_collision: bool = Field(description="whether two robot geoms can touch each other")
 
