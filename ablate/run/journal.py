@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from pathlib import Path
 from typing import Literal
 
@@ -42,9 +42,9 @@ def _file_lock(path: Path) -> FileLock:
 
 
 @contextmanager
-def hold_run_lock(run: RunDir) -> Iterator[bool]:
-    """Try to take ``run``'s lock without waiting; yields whether this process now holds it."""
-    lock = _file_lock(run.lock)
+def _hold(path: Path) -> Iterator[bool]:
+    """Try to take the kernel lock on ``path`` without waiting; yields whether it is held now."""
+    lock = _file_lock(path)
     try:
         lock.acquire(timeout=0)
     except Timeout:
@@ -54,6 +54,11 @@ def hold_run_lock(run: RunDir) -> Iterator[bool]:
         yield True
     finally:
         lock.release()
+
+
+def hold_run_lock(run: RunDir) -> AbstractContextManager[bool]:
+    """Try to take ``run``'s lock without waiting; yields whether this process now holds it."""
+    return _hold(run.lock)
 
 
 #: ``<records>/.claims/<config_hash>.lock``: held while a run of that config hash trains, so
@@ -67,21 +72,11 @@ def claim_path(run: RunDir, config_hash: str) -> Path:
     return run.path.parent.parent / CLAIMS_DIR / f"{config_hash}.lock"
 
 
-@contextmanager
-def hold_claim(run: RunDir, config_hash: str) -> Iterator[bool]:
+def hold_claim(run: RunDir, config_hash: str) -> AbstractContextManager[bool]:
     """Try to take the claim on ``config_hash`` without waiting; yields whether it is held now."""
     path = claim_path(run, config_hash)
     path.parent.mkdir(exist_ok=True)
-    lock = _file_lock(path)
-    try:
-        lock.acquire(timeout=0)
-    except Timeout:
-        yield False
-        return
-    try:
-        yield True
-    finally:
-        lock.release()
+    return _hold(path)
 
 
 def _record_hash(run: RunDir) -> str | None:
