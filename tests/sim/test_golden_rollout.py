@@ -18,7 +18,10 @@ import numpy as np
 import pytest
 
 from ablate.sim.batch_env import LocoManipBatchEnv
+from tests.helpers import REPO
 from tests.sim.configs import custom_levels, make_config
+
+BUNDLED_G1 = REPO / "ablate" / "robots" / "unitree_g1_23dof" / "g1_23dof_nomesh.xml"
 
 # "reaching": an unsupported, walking, oriented level whose wide reach radius and short timeout
 # make targets end by every outcome within the rollout (respawns, timeouts), and whose small
@@ -77,7 +80,9 @@ def rollout_digest(
     config = make_config(
         robot,
         **{
-            "robot.mjcf": None,  # the G1: the bundled mesh-free model, present on any clone
+            # the G1: the bundled mesh-free model, named (not left to $ABLATE_G1_MJCF), so the
+            # same model is rolled out on any clone, with or without ../shared
+            "robot.mjcf": str(BUNDLED_G1) if robot == "unitree_g1_23dof" else None,
             "budget.episode_length_s": 0.5,  # resets and terminal observations in the rollout
             "task.stagger_episodes": True,
             **TASKS[task],
