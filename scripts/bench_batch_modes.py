@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import ablate.sim.batch_env as batch_env  # noqa: E402
-from ablate.sim.bench import _time_env, _time_physics  # noqa: E402
+from ablate.sim.bench import time_env_and_physics  # noqa: E402
 from ablate.spec.resolve import resolve  # noqa: E402
 from ablate.spec.schema import RunSpec  # noqa: E402
 
@@ -59,10 +59,8 @@ def main() -> None:
     for r in range(args.rounds + 1):
         order = list(envs.items()) if r % 2 else list(envs.items())[::-1]
         for mode, env in order:
-            t_env = _time_env(env, rng.uniform(-1.0, 1.0, (args.steps, args.n_envs, env.n_actions)))
-            assert env.physics_log is not None
-            t_physics = _time_physics(env, env.physics_log)
-            env.physics_log = None
+            actions = rng.uniform(-1.0, 1.0, (args.steps, args.n_envs, env.n_actions))
+            t_env, t_physics = time_env_and_physics(env, actions)
             if r:
                 total[f"{mode}_env"] = total.get(f"{mode}_env", 0.0) + t_env
                 total[f"{mode}_physics"] = total.get(f"{mode}_physics", 0.0) + t_physics

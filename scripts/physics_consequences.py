@@ -31,7 +31,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ablate.sim.batch_env import LocoManipBatchEnv  # noqa: E402
-from ablate.sim.bench import _time_env, _time_physics  # noqa: E402
+from ablate.sim.bench import time_env_and_physics  # noqa: E402
 from ablate.spec.contacts import CONTACT_MODES  # noqa: E402
 from ablate.spec.resolve import resolve  # noqa: E402
 from ablate.spec.schema import RunSpec  # noqa: E402
@@ -122,10 +122,7 @@ def speed(mjcf: str, rounds: int, n_threads: int) -> dict[str, dict]:
     total = {name: [0.0, 0.0] for name in envs}
     for r in range(rounds + 1):
         for name, env in envs.items():
-            t_env = _time_env(env, rng.uniform(-1, 1, (20, 64, env.n_actions)))
-            assert env.physics_log is not None
-            t_phys = _time_physics(env, env.physics_log)
-            env.physics_log = None
+            t_env, t_phys = time_env_and_physics(env, rng.uniform(-1, 1, (20, 64, env.n_actions)))
             if r:  # the first round warms up
                 total[name][0] += t_env
                 total[name][1] += t_phys

@@ -143,6 +143,16 @@ def _time_physics(env, states: list[np.ndarray]) -> float:
     return elapsed
 
 
+def time_env_and_physics(env, actions: np.ndarray) -> tuple[float, float]:
+    """(env seconds, physics-only seconds) of one round: ``env.step`` over ``actions``
+    (steps, n, a), then the replay of exactly those steps' physics (``_time_physics``)."""
+    t_env = _time_env(env, actions)
+    assert env.physics_log is not None
+    t_physics = _time_physics(env, env.physics_log)
+    env.physics_log = None
+    return t_env, t_physics
+
+
 def _make_peer(n_envs: int, seed: int):
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -201,10 +211,7 @@ def bench_env(
     total = {"peer": 0.0}
     for r in range(rounds + 1):  # the first round warms up caches and lazily bound fields
         for prefix, e in envs.items():
-            t_env = _time_env(e, env_actions())
-            assert e.physics_log is not None
-            t_physics = _time_physics(e, e.physics_log)
-            e.physics_log = None
+            t_env, t_physics = time_env_and_physics(e, env_actions())
             if r:
                 total[f"{prefix}env"] = total.get(f"{prefix}env", 0.0) + t_env
                 total[f"{prefix}physics"] = total.get(f"{prefix}physics", 0.0) + t_physics
