@@ -275,6 +275,11 @@ class RunDir:
     path: Path
 
     @property
+    def records_dir(self) -> Path:
+        """``<records>``: a sweep's runs and its parents (``_parents/``) lie two levels down."""
+        return self.path.parent.parent
+
+    @property
     def record(self) -> Path:
         return self.path / "record.json"
 

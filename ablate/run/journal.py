@@ -16,6 +16,7 @@ not written anywhere: it is whoever holds the run's OS file lock (``.run.lock``,
 
 from __future__ import annotations
 
+import json
 import shutil
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, contextmanager
@@ -69,7 +70,7 @@ CLAIMS_DIR = ".claims"
 
 def claim_path(run: RunDir, config_hash: str) -> Path:
     """The config hash's claim file in ``run``'s records dir (``<records>/<sweep>/<run>``)."""
-    return run.path.parent.parent / CLAIMS_DIR / f"{config_hash}.lock"
+    return run.records_dir / CLAIMS_DIR / f"{config_hash}.lock"
 
 
 def hold_claim(run: RunDir, config_hash: str) -> AbstractContextManager[bool]:
@@ -80,8 +81,6 @@ def hold_claim(run: RunDir, config_hash: str) -> AbstractContextManager[bool]:
 
 
 def _record_hash(run: RunDir) -> str | None:
-    import json
-
     try:
         value = json.loads(run.record.read_text())["config_hash"]
     except (OSError, ValueError, KeyError, TypeError):

@@ -25,7 +25,7 @@ from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, ato
 from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_failure
 from ablate.run.reuse import find_donor, take_from
 from ablate.run.verify import state_of, verify_done
-from ablate.spec.record import read_record
+from ablate.spec.record import RunRecord, read_record
 
 #: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock, or
 #: trains its config hash in another run directory (the claim, ``ablate.run.journal``).
@@ -97,19 +97,18 @@ def execute_run(
         if verdict.state == "failed" and not retry_failed:
             return RunOutcome(run_id, "already_failed", reason=verdict.problem, host=host, pid=pid)
         try:
-            record = read_record(run.path)
-        except UserError:  # the attempt journals why its record does not load
-            with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
-                return _attempt(run, verdict.status, host, pid)
+            record: RunRecord | None = read_record(run.path)
+        except UserError:  # no claim: the attempt journals why its record does not load
+            record = None
         # the same config may be another sweep's run too: one process trains it, the other
         # waits (busy) and then takes the done one's outputs instead of training it again
-        with hold_claim(run, record.config_hash) as hash_claimed:
+        claim = nullcontext(True) if record is None else hold_claim(run, record.config_hash)
+        with claim as hash_claimed:
             if not hash_claimed:
                 return RunOutcome(run_id, "busy", host=host, pid=pid)
-            records = run.path.parent.parent
-            donor = find_donor(records, run, record)
+            donor = None if record is None else find_donor(run.records_dir, run, record)
             if donor is not None:
-                take_from(records, run, donor)
+                take_from(run.records_dir, run, donor)
                 return RunOutcome(run_id, "reused", host=host, pid=pid)
             with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
                 return _attempt(run, verdict.status, host, pid)
