@@ -200,16 +200,21 @@ def build_spec(config: RunConfig) -> mujoco.MjSpec:
         spec.delete(act)
     joint_names = {j.name for j in spec.joints}
     apply_armature(spec, config)
+    if control.kp_joints is None or control.kd_joints is None:
+        raise UserError(
+            "the per-joint gains are not resolved (a record made before control.kp_joints "
+            "existed: plan it again)",
+            field="control.kp_joints",
+        )
     groups = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
     for group, names in groups.items():
-        kp, kd = getattr(control.kp, group), getattr(control.kd, group)
         for name in names:
             if name not in joint_names:
                 raise UserError(f"joint {name!r} is not in the MJCF", field=f"robot.{group}_joints")
             act = spec.add_actuator(
                 name=f"pd_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT
             )
-            act.set_to_position(kp=kp, kv=kd)
+            act.set_to_position(kp=control.kp_joints[name], kv=control.kd_joints[name])
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
             if name in limits:
                 act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE

@@ -287,8 +287,40 @@ def _first_given(*values: object) -> object:
     return next(v for v in values if v is not None)
 
 
-def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> ControlSpec:
-    preset = robots.PRESETS[robot_name]
+def _resolve_joint_gains(
+    field: str, given: dict[str, float] | None, groups: BranchGains, robot: RobotSpec
+) -> dict[str, float]:
+    """Every controlled and held joint's gain: given, else its group's (``control.kp``/``kd``)."""
+    assert robot.loco_joints is not None and robot.arm_joints is not None
+    assert robot.held_joints is not None
+    by_group = {"loco": robot.loco_joints, "arm": robot.arm_joints, "held": robot.held_joints}
+    joints = [j for names in by_group.values() for j in names]
+    given = given or {}
+    for name in given:
+        if name not in joints:
+            raise UserError(
+                f"'{name}' is not a controlled or held joint; allowed: {_allowed(joints)}",
+                field=f"{field}.{name}",
+            )
+    return {
+        name: float(given.get(name, getattr(groups, group)))
+        for group, names in by_group.items()
+        for name in names
+    }
+
+
+def _resolve_control(spec: ControlSpec, robot: RobotSpec, mjcf: MjcfInfo) -> ControlSpec:
+    preset = robots.PRESETS[robot.name]
+    kp = (
+        spec.kp
+        if spec.kp is not None
+        else BranchGains(loco=preset.kp[0], arm=preset.kp[1], held=preset.kp[2])
+    )
+    kd = (
+        spec.kd
+        if spec.kd is not None
+        else BranchGains(loco=preset.kd[0], arm=preset.kd[1], held=preset.kd[2])
+    )
     return spec.model_copy(
         update={
             # each physics field: the spec's, else the preset's, else the MJCF's own
@@ -297,12 +329,10 @@ def _resolve_control(spec: ControlSpec, robot_name: str, mjcf: MjcfInfo) -> Cont
                 for name in ("timestep", "solver", "iterations", "ls_iterations", "cone")
             },
             "decimation": spec.decimation if spec.decimation is not None else preset.decimation,
-            "kp": spec.kp
-            if spec.kp is not None
-            else BranchGains(loco=preset.kp[0], arm=preset.kp[1], held=preset.kp[2]),
-            "kd": spec.kd
-            if spec.kd is not None
-            else BranchGains(loco=preset.kd[0], arm=preset.kd[1], held=preset.kd[2]),
+            "kp": kp,
+            "kd": kd,
+            "kp_joints": _resolve_joint_gains("control.kp_joints", spec.kp_joints, kp, robot),
+            "kd_joints": _resolve_joint_gains("control.kd_joints", spec.kd_joints, kd, robot),
             "action_scale": spec.action_scale
             if spec.action_scale is not None
             else preset.action_scale,
@@ -423,7 +453,7 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
     and for values that are valid alone but not together.
     """
     robot, mjcf = _resolve_robot(spec.robot, base_dir)
-    control = _resolve_control(spec.control, spec.robot.name, mjcf)
+    control = _resolve_control(spec.control, robot, mjcf)
     curriculum = _resolve_curriculum(spec.curriculum)
     _check_terms(spec)
     transfer = _resolve_transfer(spec, base_dir)

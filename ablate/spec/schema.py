@@ -206,6 +206,18 @@ class ControlSpec(Frozen):
     kd: BranchGains | None = Field(
         None, description="damping per joint group, N m s/rad (resolved)"
     )
+    # Unitree's G1 (unitree_rl_gym) sets its gains per joint (hip 100, knee 150, ankle 40):
+    # one value per group cannot express a soft ankle under stiff hips
+    kp_joints: dict[str, PositiveFloat] | None = Field(
+        None,
+        description="position gain per joint, joint -> N m/rad (resolved: every controlled and "
+        "held joint; a joint not given takes its group's control.kp)",
+    )
+    kd_joints: dict[str, PositiveFloat] | None = Field(
+        None,
+        description="damping per joint, joint -> N m s/rad (resolved: every controlled and held "
+        "joint; a joint not given takes its group's control.kd)",
+    )
     action_scale: float | None = Field(
         None, gt=0.0, description="rad per unit action, residual on nominal (resolved)"
     )
