@@ -99,6 +99,11 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "swing_lift": lambda t: (
         ~_stance_wanted(t) * np.clip(t.foot_lift / t.contact_margin, 0.0, 1.0)
     ).sum(axis=1),
+    # unitree_rl_gym's feet_swing_height (a penalty): a foot off the ground should be at the
+    # swing height, not skimming it; 0 for a foot in contact, so it shapes the swing, not its start
+    "swing_height": lambda t: (
+        ~t.foot_contact * np.square(t.foot_lift - t.kernels.swing_height)
+    ).sum(axis=1),
 }
 
 ARM_REWARDS: dict[str, RewardTerm] = {

@@ -651,6 +651,13 @@ class RewardKernels(Frozen):
     palm_orient_sigma: PositiveFloat = Field(
         0.5, description="rad^2: palm_orient = exp(-angle^2 / sigma) on levels that use orientation"
     )
+    swing_height: PositiveFloat = Field(
+        0.08,
+        description="m: swing_height = sum over the feet out of contact of (lift - swing_height)^2, "
+        "lift the foot body's height above its standing height (unitree_rl_gym targets the foot "
+        "link at 0.08 m above the floor: on the G1, whose standing foot link is at 0.035 m, a lift "
+        "of 0.045)",
+    )
 
 
 class TaskSpec(Frozen):

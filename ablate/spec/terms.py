@@ -62,6 +62,7 @@ LOCO_REWARD_TERMS: frozenset[str] = frozenset(
         "lin_vel_z",
         "ang_vel_xy",
         "swing_lift",
+        "swing_height",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(

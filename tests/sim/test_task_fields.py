@@ -54,6 +54,12 @@ LEVEL = {
 CONTEXT: dict[str, dict[str, Any]] = {
     # standing_still pays only under a stand-still command
     "task.reward_kernels.standing_still_sigma": {"task.standing_command": 10.0},
+    # swing_height is in no default set: the rollouts compare it weighted, with a contact margin
+    # that 40 steps of the humanoid's shuffling lift a foot past
+    "task.reward_kernels.swing_height": {
+        "rewards.loco": {"swing_height": -1.0},
+        "task.contact_margin": 1e-4,
+    },
     # the first episodes must end within the rollout for their start steps to show
     "task.stagger_episodes": {"budget.episode_length_s": 0.3},
 }

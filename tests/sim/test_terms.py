@@ -251,3 +251,22 @@ def test_swing_lift_ramps_the_swing_foot_up_to_the_contact_margin() -> None:
     np.testing.assert_allclose(REWARDS["loco"]["swing_lift"](swapped), [1.0, 0.0, 0.0])
     standing = _inputs(m=3, gait_phase=np.full(3, 0.25), foot_lift=lift)
     assert (REWARDS["loco"]["swing_lift"](standing) == 0.0).all()
+
+
+def test_swing_height_penalises_a_lifted_foot_off_the_swing_height() -> None:
+    # foot 0 on the ground (in contact: never counted), foot 1 lifted 0, 0.08 and 0.2 m
+    lift = np.array([[0.0, 0.0], [0.0, 0.08], [0.0, 0.2]])
+    contact = np.array([[True, True], [True, False], [True, False]])
+    t = _inputs(m=3, foot_lift=lift, foot_contact=contact)
+    assert t.kernels.swing_height == 0.08
+    np.testing.assert_allclose(REWARDS["loco"]["swing_height"](t), [0.0, 0.0, 0.12**2])
+    # both feet up at 0.03 m: each 0.05 m below the swing height
+    both = _inputs(m=1, foot_lift=np.full((1, 2), 0.03), foot_contact=np.zeros((1, 2), bool))
+    np.testing.assert_allclose(REWARDS["loco"]["swing_height"](both), [2 * 0.05**2])
+    higher = TaskSpec().reward_kernels.model_copy(update={"swing_height": 0.2})
+    np.testing.assert_allclose(
+        REWARDS["loco"]["swing_height"](
+            _inputs(m=3, foot_lift=lift, foot_contact=contact, kernels=higher)
+        ),
+        [0.0, 0.12**2, 0.0],
+    )
