@@ -200,6 +200,10 @@ class LocoManipBatchEnv:
         self.batch.forward(stage=STEP_STAGE)
         self._init_state = self.batch.state[0].copy()
         self.feet_z0 = self.b.xpos[0, self.sim.foot_bodies, 2].copy()
+        loco_joints = list(self.sim.joints["loco"])
+        self.hip_index = np.array(
+            [loco_joints.index(j) for j in config.robot.hip_joints or ()], dtype=np.int64
+        )
         self._warnings = self._warning_counts()
 
     @staticmethod
@@ -387,6 +391,7 @@ class LocoManipBatchEnv:
             foot_contact=contact,
             foot_speed=speed,
             foot_lift=feet[:, :, 2] - self.feet_z0,
+            hip_index=self.hip_index,
             contact_margin=self.task.contact_margin,
             nominal_height=self.sim.nominal_height,
             workspace_radius=self.task_level.target.workspace_radius,

@@ -99,6 +99,11 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     "swing_lift": lambda t: (
         ~_stance_wanted(t) * np.clip(t.foot_lift / t.contact_margin, 0.0, 1.0)
     ).sum(axis=1),
+    # unitree_rl_gym's hip_pos and contact_no_vel (penalties): hip roll and yaw held near
+    # nominal (a yawing hip turns the base), and a foot on the ground held still; quadratic,
+    # so neither saturates as the foot_stability kernel does
+    "hip_pos": lambda t: np.square(t.frame.joint_pos["loco"][:, t.hip_index]).sum(axis=1),
+    "foot_slip": lambda t: (t.foot_contact * np.square(t.foot_speed)).sum(axis=1),
     # unitree_rl_gym's feet_swing_height (a penalty): a foot off the ground should be at the
     # swing height, not skimming it; 0 for a foot in contact, so it shapes the swing, not its start
     "swing_height": lambda t: (

@@ -44,6 +44,7 @@ class TermInputs:
     foot_contact: np.ndarray  # (m, 2) bool
     foot_speed: np.ndarray  # (m, 2) horizontal foot speed, m/s
     foot_lift: np.ndarray  # (m, 2) foot body height above its standing height, m
+    hip_index: np.ndarray  # (k,) int: where robot.hip_joints are among the loco joints
     contact_margin: float  # config.task.contact_margin, m: below this lift a foot is in contact
     nominal_height: float
     workspace_radius: float

@@ -258,6 +258,14 @@ def _resolve_robot(spec: RobotSpec, base_dir: Path | None) -> tuple[RobotSpec, M
     if feet[0] == feet[1]:
         raise UserError("the two feet are one body; give two", field="robot.foot_bodies")
     resolved["foot_bodies"] = tuple(feet)
+    hips = spec.hip_joints if spec.hip_joints is not None else preset.hip_joints
+    for i, name in enumerate(hips):
+        if name not in loco:
+            raise UserError(
+                f"'{name}' is not a loco joint; allowed: {_allowed(loco)}",
+                field=f"robot.hip_joints[{i}]",
+            )
+    resolved["hip_joints"] = tuple(hips)
     resolved["contacts"] = spec.contacts if spec.contacts is not None else preset.contacts
 
     robot = spec.model_copy(

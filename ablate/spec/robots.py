@@ -35,6 +35,9 @@ class RobotPreset:
     end_effector_offset: tuple[float, float, float]
     shoulder_body: str
     foot_bodies: tuple[str, str]  # model order
+    # the loco joints the hip_pos penalty holds near nominal (hip roll and yaw: a walk needs
+    # hip pitch, not these; unitree_rl_gym's hip_pos term)
+    hip_joints: tuple[str, ...]
     nominal_height: float
     nominal_qpos: dict[str, float] = field(default_factory=dict)  # joint -> rad; absent joints: 0
     decimation: int = 5
@@ -76,6 +79,7 @@ HUMANOID = RobotPreset(
     end_effector_offset=(0.18, 0.18, 0.18),
     shoulder_body="right_upper_arm",
     foot_bodies=("right_foot", "left_foot"),
+    hip_joints=("right_hip_x", "right_hip_z", "left_hip_x", "left_hip_z"),
     # torso height with the feet on the floor at the nominal pose (the MJCF spawns it at 1.4, in the air)
     nominal_height=1.29,
     decimation=5,
@@ -149,6 +153,12 @@ G1_23DOF = RobotPreset(
     end_effector_offset=(0.08, 0.0, 0.0),
     shoulder_body="right_shoulder_pitch_link",
     foot_bodies=("left_ankle_roll_link", "right_ankle_roll_link"),
+    hip_joints=(
+        "left_hip_roll_joint",
+        "left_hip_yaw_joint",
+        "right_hip_roll_joint",
+        "right_hip_yaw_joint",
+    ),
     nominal_height=0.78,
     nominal_qpos={
         "left_hip_pitch_joint": -0.1,

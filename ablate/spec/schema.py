@@ -150,6 +150,11 @@ class RobotSpec(Frozen):
         "(resolved: every controlled and held joint; a joint not given takes the preset's value, "
         "else the MJCF's own)",
     )
+    hip_joints: tuple[str, ...] | None = Field(
+        None,
+        description="loco joints the hip_pos term penalises away from nominal (resolved: the "
+        "preset's hip roll and yaw joints); each must be a loco joint",
+    )
     foot_bodies: tuple[str, str] | None = Field(
         None,
         description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding",

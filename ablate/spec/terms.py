@@ -63,6 +63,8 @@ LOCO_REWARD_TERMS: frozenset[str] = frozenset(
         "ang_vel_xy",
         "swing_lift",
         "swing_height",
+        "hip_pos",
+        "foot_slip",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(

@@ -91,3 +91,10 @@ def test_an_unknown_joint_is_one_line_exit_2_from_the_cli(tmp_path: Path) -> Non
 def test_a_non_positive_gain_is_refused() -> None:
     with pytest.raises(Exception, match="greater than 0"):
         make_config("humanoid", **{"control.kd_joints": {"right_knee": 0.0}})
+
+
+def test_a_hip_joint_that_is_not_a_loco_joint_is_refused() -> None:
+    with pytest.raises(UserError) as err:
+        make_config("humanoid", **{"robot.hip_joints": ["right_hip_x", "right_elbow"]})
+    assert err.value.field == "robot.hip_joints[1]"
+    assert "'right_elbow' is not a loco joint; allowed:" in err.value.message

@@ -95,6 +95,7 @@ def _inputs(m: int = 2, **changes: object) -> TermInputs:
         foot_contact=np.ones((m, 2), dtype=bool),
         foot_speed=np.zeros((m, 2)),
         foot_lift=np.zeros((m, 2)),
+        hip_index=np.array([1, 2]),
         contact_margin=TaskSpec().contact_margin,
         nominal_height=1.0,
         workspace_radius=0.4,
@@ -270,3 +271,31 @@ def test_swing_height_penalises_a_lifted_foot_off_the_swing_height() -> None:
         ),
         [0.0, 0.12**2, 0.0],
     )
+
+
+def test_hip_pos_sums_the_squared_hip_joints_only() -> None:
+    q = np.array([[0.1, 0.2, -0.3, 0.5], [0.0, 0.0, 0.0, 0.7]])
+    frame = _inputs().frame
+    bent = Frame(**{**frame.__dict__, "joint_pos": {"loco": q, "arm": np.zeros((2, 2))}})
+    t = _inputs(frame=bent, hip_index=np.array([1, 2]))
+    np.testing.assert_allclose(REWARDS["loco"]["hip_pos"](t), [0.04 + 0.09, 0.0])
+    other = _inputs(frame=bent, hip_index=np.array([3]))
+    np.testing.assert_allclose(REWARDS["loco"]["hip_pos"](other), [0.25, 0.49])
+    assert (REWARDS["loco"]["hip_pos"](_inputs(frame=bent, hip_index=np.array([], int))) == 0).all()
+
+
+def test_foot_slip_is_the_squared_speed_of_the_feet_on_the_ground() -> None:
+    speed = np.array([[0.5, 0.1], [2.0, 0.3]])
+    contact = np.array([[True, True], [False, True]])
+    t = _inputs(foot_speed=speed, foot_contact=contact)
+    # a foot in the air may move: only the grounded ones count, and nothing saturates
+    np.testing.assert_allclose(REWARDS["loco"]["foot_slip"](t), [0.25 + 0.01, 0.09])
+    assert (REWARDS["loco"]["foot_slip"](_inputs()) == 0.0).all()
+
+
+def test_the_env_finds_the_records_hip_joints_among_the_loco_joints(robot: str) -> None:
+    config = make_config(robot)
+    env = LocoManipBatchEnv(config, seed=0, n_envs=2, n_threads=1)
+    loco = config.derived.loco.joints
+    assert config.robot.hip_joints and len(config.robot.hip_joints) == 4
+    assert [loco[i] for i in env.hip_index] == list(config.robot.hip_joints)
