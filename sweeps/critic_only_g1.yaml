@@ -83,6 +83,9 @@ budgets:
     # budget almost never validate (g1s-3: 3 of 115 targets, all in one run; g1s-8: 2 of
     # 111); a budget choice of this study; the protocol's targets stay absolute
     evaluation.pos_threshold: 0.08
+    # 16 envs x 3,000 steps per run (the paper's one env saw ~20 targets per run here, so a
+    # run's rate moved 5 points per validated target: g1s-8 per_branch 1 / 1 / 2 validated)
+    evaluation.n_envs: 16
     evaluation.target_radius: [0.18, 0.33]
     evaluation.min_target_distance: 0.18
     curriculum.schedule: custom
