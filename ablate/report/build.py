@@ -534,7 +534,8 @@ def render_markdown(r: dict[str, Any]) -> str:
         *_pairing(r),
         f"Budget: {r['budget']['n_envs']} envs x {r['budget']['iterations']} iterations x "
         f"{r['budget']['rollout_steps']} steps.",
-        f"Evaluation protocol `{str(r['protocol_hash'])[:16]}`: {r['protocol']['steps_per_mode']} steps per mode, "
+        f"Evaluation protocol `{str(r['protocol_hash'])[:16]}`: {r['protocol']['n_envs']} env(s) x "
+        f"{r['protocol']['steps_per_mode']} steps per mode, "
         f"seed {r['protocol']['seed']}, position threshold {r['protocol']['pos_threshold']} m, displacement "
         f"{r['protocol']['displacement_threshold']} m, timeout {r['protocol']['timeout_steps']} steps, "
         f"support {r['protocol']['support']}.",

@@ -22,6 +22,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from ablate.spec.schema import PROTOCOL_TARGET_MODE
+
 MODES = ("standing", "walking")
 _ZERO = {"vx": [0.0, 0.0], "vy": [0.0, 0.0], "vyaw": [0.0, 0.0]}
 
@@ -109,6 +111,8 @@ def _conditions(level: dict[str, Any]) -> dict[str, Any]:
         "displacement_threshold": level["displacement_threshold"],
         "timeout_steps": level["timeout_steps"],
         "target_radius": list(level["target"]["radius"]),
+        # relative targets are offsets from the hand, absolute ones on the shoulder's shell
+        "target_mode": level["target"]["mode"],
     }
 
 
@@ -121,6 +125,7 @@ def _protocol(protocol: dict[str, Any], mode: str) -> dict[str, Any]:
         "displacement_threshold": protocol["displacement_threshold"],
         "timeout_steps": protocol["timeout_steps"],
         "target_radius": list(protocol["target_radius"]),
+        "target_mode": PROTOCOL_TARGET_MODE,
     }
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ablate.sim.linalg import norm
 from ablate.spec.schema import (
+    PROTOCOL_TARGET_MODE,
     CommandRanges,
     CurriculumLevel,
     EvalProtocol,
@@ -71,7 +72,7 @@ class TaskLevel:
             target=TargetSampling(
                 radius=protocol.target_radius,
                 height=protocol.target_height,
-                mode="absolute",
+                mode=PROTOCOL_TARGET_MODE,
                 workspace_radius=protocol.target_radius[1],
                 min_distance=protocol.min_target_distance,
             ),

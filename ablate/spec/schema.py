@@ -571,6 +571,11 @@ class BranchTransfer(Frozen):
 # --------------------------------------------------------------------------- evaluation
 
 
+# the protocol's targets are always on the shell around the shoulder (the paper's
+# Sec. IV-A), never relative to the hand; the report sets the training's modes against it
+PROTOCOL_TARGET_MODE: Literal["absolute"] = "absolute"
+
+
 class EvalProtocol(Frozen):
     """The standardized benchmark of the paper's Sec. IV-A; every number is a field."""
 

@@ -197,8 +197,12 @@ def test_unmeasurable_metrics_are_left_out_with_the_reason(tmp_path):
     assert not walking["trained"] and walking["last_reached_index"] == 2
     standing = next(c for c in r["conditions"] if c["mode"] == "standing")
     assert any("support" in d for d in standing["differences"])
+    # level 2 draws half its targets relative to the hand; the protocol's are all absolute
+    assert "target_mode: trained mixed, protocol absolute" in standing["differences"]
     md = (records / SWEEP / "report" / "report.md").read_text()
     assert "## Training conditions against the protocol" in md and "left out" in md
+    assert "| standing | target_mode | absolute | L2: mixed |" in md
+    assert "1 env(s) x 3000 steps per mode" in md
 
 
 def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
