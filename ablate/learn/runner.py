@@ -137,7 +137,10 @@ class Runner:
         algorithm, env = self.algorithm, self.env
         steps = algorithm.config.rollout_steps
         reward_sum: np.ndarray | None = None
-        term_sums: dict[str, float] = {}
+        # branch -> (terms,) sums of the per-step means, one reduce per branch and step:
+        # row by row, the same bits as a float(np.mean(row)) per term (a row's pairwise sum
+        # over the envs, over n), at a twentieth of its cost
+        term_sums: dict[str, np.ndarray] = {}
         obs = self.obs
         for _ in range(steps):
             t0 = time.perf_counter()
@@ -155,8 +158,10 @@ class Runner:
                 reward_sum = np.zeros_like(step_means)
             reward_sum += step_means
             if self.task is not None:
-                for key, values in self.task.report.reward_terms.items():
-                    term_sums[key] = term_sums.get(key, 0.0) + float(np.mean(values))
+                for branch, matrix in self.task.report.term_matrices.items():
+                    # from +0.0, as the float sums were: -0.0 (a zero penalty) then adds to +0.0
+                    total = term_sums.setdefault(branch, np.zeros(matrix.shape[0]))
+                    total += np.add.reduce(matrix, axis=1) / matrix.shape[1]
             if on_step is not None:
                 on_step()
         self.obs = obs
@@ -165,8 +170,22 @@ class Runner:
         return RolloutStats(
             steps=steps,
             reward=tuple(float(r / steps) for r in reward_sum),
-            reward_terms={key: total / steps for key, total in sorted(term_sums.items())},
+            reward_terms=self._term_means(term_sums, steps),
         )
+
+    def _term_means(self, term_sums: dict[str, np.ndarray], steps: int) -> dict[str, float]:
+        """ "<branch>/<term>" -> the rollout's mean per-step weighted term, keys sorted."""
+        if self.task is None:
+            return {}
+        keys: dict[str, list[str]] = {}
+        for key in self.task.report.reward_terms:
+            keys.setdefault(key.split("/", 1)[0], []).append(key)
+        out = {
+            key: float(total) / steps
+            for branch, totals in term_sums.items()
+            for key, total in zip(keys[branch], totals, strict=True)
+        }
+        return dict(sorted(out.items()))
 
     def update(self) -> UpdateStats:
         t0 = time.perf_counter()

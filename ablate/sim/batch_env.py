@@ -493,6 +493,7 @@ class LocoManipBatchEnv:
             observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
         self.report = StepReport(
             reward_terms=reward_terms,
+            term_matrices=dict(zip(BRANCHES, term_values, strict=True)),
             fell=fell,
             truncated=truncated,
             diverged=diverged,

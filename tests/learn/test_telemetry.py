@@ -182,3 +182,44 @@ def test_non_finite_values_are_refused_at_write_time_naming_the_iteration(tmp_pa
     row = {"mode": "standing", "env": 3, "step": 17, "ee_body": [float("nan"), 0.0, 0.0]}
     with pytest.raises(ValueError, match=r"standing step 17 env 3 holds NaN"):
         _McapLog().add(row, 0.1)
+
+
+def test_reward_term_means_are_the_per_term_float_means_bit_for_bit() -> None:
+    """The runner sums each branch's term means with one reduce per step; every value must
+    be what a float(np.mean(row)) per term summed from 0.0 gives, bit for bit, a zero
+    penalty (-0.0 once weighted) included."""
+    import torch
+
+    from ablate.learn.runner import build_runner
+    from tests.sim.configs import make_config
+
+    torch.set_num_threads(1)
+    config = make_config(
+        "humanoid",
+        **{
+            # not a power of two: a mean computed as sum x (1 / n) rounds otherwise
+            "budget.n_envs": 5,
+            "budget.rollout_steps": 6,
+            "ppo.minibatch_size": 10,
+            "budget.episode_length_s": 0.5,
+            # no robot has fingers: 0 x a negative weight, -0.0 every step
+            "rewards.arm.gripper": -1.0,
+        },
+    )
+    runner = build_runner(config, seed=1)
+    runner.reset()
+    reference: dict[str, float] = {}
+
+    def observe() -> None:
+        for key, values in runner.task.report.reward_terms.items():
+            reference[key] = reference.get(key, 0.0) + float(np.mean(values))
+
+    stats = runner.collect_rollout(on_step=observe)
+    expected = {k: v / 6 for k, v in sorted(reference.items())}
+    assert list(stats.reward_terms) == list(expected)
+    for key, value in expected.items():
+        got = stats.reward_terms[key]
+        assert got == value and np.signbit(got) == np.signbit(value), key
+    assert np.signbit(runner.task.report.reward_terms["arm/gripper"]).all()
+    assert stats.reward_terms["arm/gripper"] == 0.0
+    assert not np.signbit(stats.reward_terms["arm/gripper"])
