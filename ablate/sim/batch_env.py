@@ -182,7 +182,9 @@ class LocoManipBatchEnv:
         self.last_applied_actions = np.zeros(
             (n, self.applied_dims["loco"] + self.applied_dims["arm"])
         )
-        self._terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self._terminal_obs: dict[str, np.ndarray] = {
+            br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES
+        }
         self.report = StepReport(
             fell=np.zeros(n, dtype=bool),
             truncated=np.zeros(n, dtype=bool),

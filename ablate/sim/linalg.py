@@ -13,4 +13,8 @@ import numpy as np
 def norm(x: np.ndarray, axis: int, keepdims: bool = False) -> np.ndarray:
     """``np.linalg.norm(x, axis=axis, keepdims=keepdims)`` for a real float array, the same
     ufuncs in the same order, so the same bits."""
-    return np.sqrt(np.add.reduce(x * x, axis=axis, keepdims=keepdims))
+    squares = x * x
+    # two calls, not keepdims=keepdims: numpy's stubs type only a literal keepdims
+    if keepdims:
+        return np.sqrt(np.add.reduce(squares, axis=axis, keepdims=True))
+    return np.sqrt(np.add.reduce(squares, axis=axis))
