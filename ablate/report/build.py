@@ -46,7 +46,12 @@ def _metric_def(name: str) -> tuple[str, MetricDef]:
 
 def _value(run_eval: dict[str, Any], name: str) -> float | None:
     mode, _, key = name.partition(".")
-    v = (run_eval.get(mode) or {}).get(key)
+    section = run_eval.get(mode) or {}
+    metric = METRIC_BY_KEY.get(key)
+    if metric is not None and metric.per_1k_of is not None:
+        count, steps = section.get(metric.per_1k_of), section.get("steps")
+        return None if count is None or not steps else float(count) / float(steps) * 1000.0
+    v = section.get(key)
     return None if v is None else float(v)
 
 

@@ -18,6 +18,10 @@ class MetricDef:
     higher_is_better: bool
     percent: bool = False  # a rate in [0, 1]
     modes: tuple[str, ...] = MODES
+    # a count of the mode (an eval.json key) per 1,000 of its env steps (``steps``, summed
+    # over the protocol's envs), derived by the report: a count alone means another thing
+    # at every evaluation.n_envs
+    per_1k_of: str | None = None
 
     @property
     def bounds(self) -> tuple[float, float | None]:
@@ -33,7 +37,8 @@ BENCHMARK_METRICS: tuple[MetricDef, ...] = (
     MetricDef("timeout_rate", "Timeout rate", False, percent=True),
     MetricDef("mean_displacement_m", "Avg. displacement (m)", True),
     MetricDef("arm_action_magnitude", "Arm action magnitude", True),
-    MetricDef("falls", "Falls", False),
+    MetricDef("falls_per_1k_steps", "Falls / 1K steps", False, per_1k_of="falls"),
+    MetricDef("falls", "Falls (total over the mode's env steps)", False),
     MetricDef(
         "velocity_tracking_error_xy_mps", "Velocity tracking error (m/s)", False, modes=("walking",)
     ),

@@ -48,6 +48,7 @@ def eval_payload(
             "mean_displacement_m": 0.2,
             "arm_action_magnitude": 1.0,
             "falls": 0,
+            "steps": 3000,
         }
         base.update(values)
         return base

@@ -342,3 +342,19 @@ def test_the_parent_line_says_when_the_frozen_branch_acts_on_its_mean() -> None:
     assert "(loco branch, frozen, acting on its mean, in the children)" in line(
         frozen_actions="mean"
     )
+
+
+def test_falls_are_reported_per_1k_env_steps_whatever_the_protocols_env_count(tmp_path):
+    # 48 falls over 16 envs x 3,000 steps and 3 over 1 env x 3,000 are the same rate
+    for seed, (falls, steps) in enumerate([(48, 48_000), (3, 3_000), (6, 3_000)]):
+        for arm in ("unified", "per_branch"):
+            make_run(tmp_path, arm, seed, standing={"falls": falls, "steps": steps})
+    r = make_report(tmp_path, SWEEP, baseline="unified", figures=False)
+    row = next(t for t in r["table"] if t["metric"] == "standing.falls_per_1k_steps")
+    per_run = [
+        run["eval"]["standing.falls_per_1k_steps"] for run in r["runs"] if run["arm"] == "unified"
+    ]
+    assert sorted(per_run) == [1.0, 1.0, 2.0]
+    assert row["arms"]["unified"]["mean"] == pytest.approx(4.0 / 3.0)
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "| Falls / 1K steps |" in md and "Falls (total over the mode's env steps)" in md
