@@ -1,6 +1,6 @@
 # The staged critic study on the paper's robot, the Unitree G1 23-DoF (12 leg + 5 right-arm
 # actions; waist and left arm held): stage 1 trains a locomotion parent once, stage 2 the
-# critic ablation of critic_only.yaml (only critic.topology swapped, 4 seeds) on top of its
+# critic ablation of critic_only.yaml (only critic.topology swapped, 17 seeds) on top of its
 # frozen loco branch. The model is the mesh-free G1 that ships with ablate, named here (not
 # left to $ABLATE_G1_MJCF), so every machine resolves, locks and checks the same model.
 # The quick budget was chosen by measurement (docs/training.md, "The G1 study", attempts
@@ -17,10 +17,13 @@
 # report 9 s. Evaluated at level 2's reach conditions (below): standing falls per_branch
 # 0 / 1 / 0, unified 0 / 0 / 0; validated reach rate per_branch 5.3% / 5.0% / 10%, unified
 # 0 / 0 / 0; difference 0.068, exact p = 0.1: not established (3 seeds: exploratory).
-# 4 seeds per arm: at 3 the smallest exact p is 0.1, so no outcome could reach alpha 0.05;
-# at 4 it is 0.029 (ablate plan prints it), so this design can establish a difference.
+# 17 seeds per arm. At 3 the smallest exact p is 0.1, so no outcome could reach alpha 0.05.
+# A 4-seed pilot of this design (seeds 5-8, 16-env protocol, 2026-12-15) was not established
+# (difference 0.112, exact p 0.086) with per-seed sds 0.134 (per_branch) / 0.037 (unified);
+# from those, `ablate plan --pilot` gives power 0.17 at 4 seeds for a difference of 0.10 (the
+# humanoid study's smallest effect of interest) and 17 seeds per arm for 80%.
 name: critic_only_g1
-description: G1, staged - a locomotion parent, then only critic.topology swapped, 4 seeds
+description: G1, staged - a locomotion parent, then only critic.topology swapped, 17 seeds
 parent:
   spec: parents/loco_g1.yaml
   branch: loco
@@ -52,7 +55,7 @@ base:
     mjcf: ../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml
 vary:
   critic.topology: [unified, per_branch]
-seeds: 4
+seeds: 17
 default_budget: quick
 budgets:
   smoke:

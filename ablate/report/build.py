@@ -526,6 +526,16 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _permutation_line() -> str:
+    from ablate.report.stats import MAX_EXACT_SPLITS, MONTE_CARLO_SEED, MONTE_CARLO_SPLITS
+
+    return (
+        f"Permutation and sign-flip p are exact (every split or sign pattern) up to "
+        f"{MAX_EXACT_SPLITS:,} of them, beyond that Monte Carlo over {MONTE_CARLO_SPLITS:,} "
+        f"random ones (seed {MONTE_CARLO_SEED}), p = (1 + as extreme) / (1 + draws)."
+    )
+
+
 def render_markdown(r: dict[str, Any]) -> str:
     arms = r["arms"]
     base = r["baseline"]
@@ -578,8 +588,9 @@ def render_markdown(r: dict[str, Any]) -> str:
     lines += [
         "",
         f"Tests: {r['multiple_testing']}; secondary metrics are not corrected and get no verdict. "
-        f'"Established" needs the exact permutation p (Holm-adjusted over the family) to be at most '
-        f"alpha = {r['alpha']} and Welch's interval to exclude 0 on the pre-registered side.",
+        f'"Established" needs the permutation p (Holm-adjusted over the family) to be at most '
+        f"alpha = {r['alpha']} and Welch's interval to exclude 0 on the pre-registered side. "
+        f"{_permutation_line()}",
         "",
         "## Design",
         "",
@@ -592,7 +603,12 @@ def render_markdown(r: dict[str, Any]) -> str:
     ]
     head = ["Metric"] + [f"{x}" for x in arms]
     for x in arms[1:]:
-        head += [f"{x} - {base} [Welch 95% CI]", "exact p (adj.)", "Hedges' g", f"P({x} better)"]
+        head += [
+            f"{x} - {base} [Welch 95% CI]",
+            "permutation p (adj.)",
+            "Hedges' g",
+            f"P({x} better)",
+        ]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     current_mode = None
     for row in r["table"]:
@@ -650,7 +666,7 @@ def render_markdown(r: dict[str, Any]) -> str:
             "",
             "## Paired and resampling checks",
             "",
-            "| Metric | arms | role | observed difference | exact sign-flip p (paired by seed) "
+            "| Metric | arms | role | observed difference | sign-flip p (paired by seed) "
             "| bootstrap 95% CI (approximate) |",
             "|---|---|---|---|---|---|",
         ]

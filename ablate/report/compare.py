@@ -27,6 +27,7 @@ from ablate.report.stats import (
     holm,
     min_permutation_p,
     min_sign_flip_p,
+    permutation_is_exact,
     permutation_test,
     probability_of_improvement,
     sign_flip_test,
@@ -50,6 +51,7 @@ class Comparison(Result):
     permutation_p_one_sided: float  # alternative: the difference has the observed sign
     decision_p: float  # the permutation p under ``alternative``: what the verdict tests
     min_permutation_p: float  # under ``alternative``
+    permutation_exact: bool  # every split enumerated; False: Monte Carlo (stats.MONTE_CARLO_SPLITS)
     permutation_p_adjusted: float  # decision_p, Holm over the family; equal to it for one test
     hedges_g: float
     probability_of_improvement: float  # P(y better than x), direction-aware
@@ -115,6 +117,7 @@ def compare(
         permutation_p_one_sided=p1,
         decision_p=p_decision,
         min_permutation_p=min_permutation_p(a.size, b.size, alternative),
+        permutation_exact=permutation_is_exact(a.size, b.size),
         permutation_p_adjusted=p_adj,
         hedges_g=hedges_g(a, b),
         probability_of_improvement=poi,
@@ -172,7 +175,8 @@ def verdict_text(c: Comparison, alpha: float, n_metrics: int) -> str:
     diff = c.y.mean - c.x.mean
     holm_note = f", Holm-corrected over {n_metrics} tests" if n_metrics > 1 else ""
     sided = "" if c.alternative == "two-sided" else f" one-sided ({c.alternative})"
-    p_name = f"adjusted exact{sided} p" if n_metrics > 1 else f"exact{sided} p"
+    test = "exact" if c.permutation_exact else "Monte Carlo permutation"
+    p_name = f"adjusted {test}{sided} p" if n_metrics > 1 else f"{test}{sided} p"
     if c.welch is None:
         return f"{c.metric}: not established at n={nx} vs {ny}; too few seeds for an interval."
     w = c.welch
@@ -188,14 +192,14 @@ def verdict_text(c: Comparison, alpha: float, n_metrics: int) -> str:
         text = (
             f"{c.metric}: not established at n={nx} vs {ny}; every seed of both arms gave {_fmt(c.x.mean)}, "
             f"with no spread across seeds, so these runs cannot separate the arms on this metric; "
-            f"the smallest possible exact p is {_fmt(c.min_permutation_p)}."
+            f"the smallest possible {test} p is {_fmt(c.min_permutation_p)}."
         )
         return text
     floor = c.min_permutation_p * max(1, n_metrics)
     if floor > alpha:
         holm_floor = f" (x {n_metrics} tests under Holm: {_fmt(floor)})" if n_metrics > 1 else ""
         text = (
-            f"{c.metric}: not established at n={nx} vs {ny}; the smallest possible exact p is "
+            f"{c.metric}: not established at n={nx} vs {ny}; the smallest possible {test} p is "
             f"{_fmt(c.min_permutation_p)}{holm_floor} (> alpha = {alpha:g}), observed difference {_fmt(diff)} "
             f"({ci}, {p_name} = {_fmt(c.permutation_p_adjusted)}{holm_note})."
         )

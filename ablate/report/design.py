@@ -47,9 +47,11 @@ _CHUNK_CELLS = 4_000_000  # draws x splits evaluated at once (32 MB of float64)
 
 
 def min_exact_p(n_x: int, n_y: int, alternative: Alternative = "two-sided") -> float:
-    """The smallest exact permutation p with these arm sizes (the arms fully separated)."""
-    splits = math.comb(n_x + n_y, n_y)
-    return (2 if alternative == "two-sided" and n_x == n_y else 1) / splits
+    """The smallest permutation p the report's test can give with these arm sizes (the arms
+    fully separated): exact, or beyond enumeration its Monte Carlo floor."""
+    from ablate.report.stats import min_permutation_p
+
+    return min_permutation_p(n_x, n_y, alternative)
 
 
 def floor_seeds(n_tests: int, alpha: float, alternative: Alternative = "two-sided") -> int:
@@ -306,8 +308,9 @@ class Feasibility:
         ]
         if self.can_reach_alpha:
             out.append(
-                f"smallest attainable p: {_g(self.min_p)} (exact permutation, {self.seeds_per_arm} vs "
-                f"{self.seeds_per_arm}) <= {_g(self.holm_first_alpha)}: this design can reach alpha"
+                f"smallest attainable p: {_g(self.min_p)} ({_test_name(self.seeds_per_arm)}, "
+                f"{self.seeds_per_arm} vs {self.seeds_per_arm}) <= {_g(self.holm_first_alpha)}: "
+                "this design can reach alpha"
             )
         else:
             out.append(self.unreachable_line())
@@ -339,9 +342,17 @@ class Feasibility:
 
 
 RULE = (
-    "established when the exact permutation p <= the Holm-adjusted alpha and Welch's interval "
-    "excludes 0 in the same direction"
+    "established when the permutation p (exact, or Monte Carlo beyond enumeration) <= the "
+    "Holm-adjusted alpha and Welch's interval excludes 0 in the same direction"
 )
+
+
+def _test_name(seeds_per_arm: int) -> str:
+    from ablate.report.stats import MONTE_CARLO_SPLITS, permutation_is_exact
+
+    if permutation_is_exact(seeds_per_arm, seeds_per_arm):
+        return "exact permutation"
+    return f"Monte Carlo permutation over {MONTE_CARLO_SPLITS:,} random splits"
 
 
 def _g(v: float | None) -> str:

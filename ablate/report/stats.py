@@ -10,7 +10,8 @@ The conventions, stated once:
 * Intervals are 95% by default (``alpha = 0.05``), two-sided.
 * Exact tests enumerate every split (permutation) or every sign pattern (sign-flip),
   so their p-values are exact, and so is the floor they cannot go under with few
-  seeds (3 vs 3: 2/20 = 0.10 two-sided).
+  seeds (3 vs 3: 2/20 = 0.10 two-sided). With more seeds than enumeration allows
+  (``MAX_EXACT_SPLITS``) they are Monte Carlo tests over a fixed set of random splits.
 * Intervals respect the metric's range: given ``bounds`` (rates ``(0, 1)``, counts
   ``(0, None)``), a t-interval is clipped to it. Clipping keeps the coverage exactly
   (the true mean lies in the range, so it is in the clipped interval whenever it is in
@@ -26,6 +27,7 @@ are :mod:`ablate.report.compare`'s.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -37,9 +39,15 @@ from scipy import stats as sps
 
 Alternative = Literal["two-sided", "greater", "less"]
 
-# Exact enumeration beyond this many splits / sign patterns would be slow; above it the
-# tests say so instead of silently switching to a Monte-Carlo approximation.
+# Exact enumeration up to this many splits / sign patterns (11 vs 11 seeds; 20 pairs).
+# Beyond it a test draws MONTE_CARLO_SPLITS random splits (sign patterns) from
+# MONTE_CARLO_SEED, the same ones on every run, and its p is (1 + as extreme) / (1 + draws)
+# (Phipson and Smyth 2010: a valid p, never 0, never below 1 / (1 + draws)); the report says
+# which test gave each p.
 MAX_EXACT_SPLITS = 2_000_000
+MONTE_CARLO_SPLITS = 200_000
+MONTE_CARLO_SEED = 0
+_MC_CHUNK = 20_000  # draws generated at once
 
 
 def as_1d(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
@@ -194,18 +202,58 @@ def welch(
 # --------------------------------------------------------------------------- exact tests
 
 
-def _tail_p(null: np.ndarray, observed: float, alternative: Alternative) -> float:
+def _tail_hits(null: np.ndarray, observed: float, alternative: Alternative) -> np.ndarray:
+    """(k,) bool: the null statistics at least as extreme as ``observed``."""
     # A relative tolerance so that float noise in the sums does not drop the observed split itself.
     tol = 1e-12 * max(1.0, abs(observed), float(np.max(np.abs(null))))
     if alternative == "two-sided":
-        hits = np.abs(null) >= abs(observed) - tol
-    elif alternative == "greater":
-        hits = null >= observed - tol
-    elif alternative == "less":
-        hits = null <= observed + tol
-    else:
-        raise ValueError(f"alternative must be two-sided, greater or less, got {alternative!r}")
-    return float(hits.mean())
+        return np.abs(null) >= abs(observed) - tol
+    if alternative == "greater":
+        return null >= observed - tol
+    if alternative == "less":
+        return null <= observed + tol
+    raise ValueError(f"alternative must be two-sided, greater or less, got {alternative!r}")
+
+
+def _tail_p(null: np.ndarray, observed: float, alternative: Alternative) -> float:
+    return float(_tail_hits(null, observed, alternative).mean())
+
+
+def _monte_carlo_p(null: np.ndarray, observed: float, alternative: Alternative) -> float:
+    hits = int(np.count_nonzero(_tail_hits(null, observed, alternative)))
+    return (1 + hits) / (1 + null.size)
+
+
+def permutation_is_exact(n_x: int, n_y: int) -> bool:
+    """Whether :func:`permutation_test` enumerates every split at these arm sizes."""
+    return math.comb(n_x + n_y, n_y) <= MAX_EXACT_SPLITS
+
+
+def sign_flip_is_exact(n: int) -> bool:
+    """Whether :func:`sign_flip_test` enumerates every sign pattern of ``n`` pairs."""
+    return 2**n <= MAX_EXACT_SPLITS
+
+
+@functools.lru_cache(maxsize=4)
+def _random_splits(n: int, n_y: int) -> np.ndarray:
+    """(MONTE_CARLO_SPLITS, n_y) indices into the pooled values: each row one random split's y."""
+    rng = np.random.default_rng(MONTE_CARLO_SEED)
+    rows = []
+    for start in range(0, MONTE_CARLO_SPLITS, _MC_CHUNK):
+        k = min(_MC_CHUNK, MONTE_CARLO_SPLITS - start)
+        rows.append(np.argsort(rng.random((k, n)), axis=1)[:, :n_y])
+    out = np.concatenate(rows)
+    out.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def _random_signs(n: int) -> np.ndarray:
+    """(MONTE_CARLO_SPLITS, n) random signs, +1 or -1 with probability 1/2 each."""
+    rng = np.random.default_rng(MONTE_CARLO_SEED)
+    out = np.where(rng.random((MONTE_CARLO_SPLITS, n)) < 0.5, 1.0, -1.0)
+    out.flags.writeable = False
+    return out
 
 
 def permutation_test(
@@ -213,22 +261,30 @@ def permutation_test(
     y: Sequence[float] | np.ndarray,
     alternative: Alternative = "two-sided",
 ) -> float:
-    """Exact permutation p-value for ``mean(y) - mean(x)`` over all C(n_x + n_y, n_y) splits.
+    """Permutation p-value for ``mean(y) - mean(x)``: exact over all C(n_x + n_y, n_y) splits
+    where they can be enumerated (:func:`permutation_is_exact`), else Monte Carlo.
 
     ``greater``: the alternative that ``y`` is larger. The observed split counts as
-    one of the splits, so p is never below ``1 / C(n_x + n_y, n_y)``.
+    one of the splits, so p is never below ``1 / C(n_x + n_y, n_y)`` (Monte Carlo: never
+    below ``1 / (1 + MONTE_CARLO_SPLITS)``).
     """
     a, b = as_1d(x, "x"), as_1d(y, "y")
     pooled = np.concatenate([a, b])
     n, ny = pooled.size, b.size
-    if math.comb(n, ny) > MAX_EXACT_SPLITS:
-        raise ValueError(f"{math.comb(n, ny)} splits are too many to enumerate exactly")
     total = pooled.sum()
-    idx = np.array(list(itertools.combinations(range(n), ny)), dtype=np.intp)
+    exact = permutation_is_exact(a.size, b.size)
+    if exact:
+        idx = np.array(list(itertools.combinations(range(n), ny)), dtype=np.intp)
+    else:
+        idx = _random_splits(n, ny)
     sum_y = pooled[idx].sum(axis=1)
     null = sum_y / ny - (total - sum_y) / (n - ny)
     observed = float(b.mean() - a.mean())
-    return _tail_p(null, observed, alternative)
+    return (
+        _tail_p(null, observed, alternative)
+        if exact
+        else _monte_carlo_p(null, observed, alternative)
+    )
 
 
 def min_permutation_p(n_x: int, n_y: int, alternative: Alternative = "two-sided") -> float:
@@ -236,6 +292,8 @@ def min_permutation_p(n_x: int, n_y: int, alternative: Alternative = "two-sided"
     splits = math.comb(n_x + n_y, n_y)
     # Two-sided, the mirror split is as extreme only when the arms are the same size.
     extreme = 2 if (alternative == "two-sided" and n_x == n_y) else 1
+    if not permutation_is_exact(n_x, n_y):
+        return max(extreme / splits, 1 / (1 + MONTE_CARLO_SPLITS))
     return extreme / splits
 
 
@@ -244,7 +302,8 @@ def sign_flip_test(
     y: Sequence[float] | np.ndarray,
     alternative: Alternative = "two-sided",
 ) -> float:
-    """Exact paired sign-flip p-value for the mean of ``y - x`` over all 2**n sign patterns.
+    """Paired sign-flip p-value for the mean of ``y - x``: exact over all 2**n sign patterns
+    where they can be enumerated (:func:`sign_flip_is_exact`), else Monte Carlo.
 
     ``x[i]`` and ``y[i]`` are the two arms' values at the same seed.
     """
@@ -252,16 +311,17 @@ def sign_flip_test(
     if a.size != b.size:
         raise ValueError(f"paired values need equal lengths, got {a.size} and {b.size}")
     d = b - a
-    if 2**d.size > MAX_EXACT_SPLITS:
-        raise ValueError(f"2**{d.size} sign patterns are too many to enumerate exactly")
-    signs = np.array(list(itertools.product((1.0, -1.0), repeat=d.size)))
-    null = (signs * d).mean(axis=1)
-    return _tail_p(null, float(d.mean()), alternative)
+    if sign_flip_is_exact(d.size):
+        signs = np.array(list(itertools.product((1.0, -1.0), repeat=d.size)))
+        return _tail_p((signs * d).mean(axis=1), float(d.mean()), alternative)
+    null = (_random_signs(d.size) * d).mean(axis=1)
+    return _monte_carlo_p(null, float(d.mean()), alternative)
 
 
 def min_sign_flip_p(n: int, alternative: Alternative = "two-sided") -> float:
     """The smallest p the paired sign-flip test can give with ``n`` pairs."""
-    return (2 if alternative == "two-sided" else 1) / 2**n
+    floor = (2 if alternative == "two-sided" else 1) / 2**n
+    return floor if sign_flip_is_exact(n) else max(floor, 1 / (1 + MONTE_CARLO_SPLITS))
 
 
 # --------------------------------------------------------------------------- effect sizes

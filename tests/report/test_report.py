@@ -358,3 +358,16 @@ def test_falls_are_reported_per_1k_env_steps_whatever_the_protocols_env_count(tm
     assert row["arms"]["unified"]["mean"] == pytest.approx(4.0 / 3.0)
     md = (tmp_path / SWEEP / "report" / "report.md").read_text()
     assert "| Falls / 1K steps |" in md and "Falls (total over the mode's env steps)" in md
+
+
+def test_a_report_of_12_seeds_per_arm_is_made_with_monte_carlo_p(tmp_path):
+    # beyond 11 vs 11 the splits are not enumerated; the report used to end in a ValueError
+    for seed in range(12):
+        make_run(tmp_path, "unified", seed, standing={"validated_reach_rate": 0.1 + 0.01 * seed})
+        make_run(tmp_path, "per_branch", seed, standing={"validated_reach_rate": 0.2 + 0.01 * seed})
+    r = make_report(tmp_path, SWEEP, baseline="unified", figures=False)
+    c = r["comparisons"][0]
+    assert c["established"] and not c["permutation_exact"]
+    assert c["permutation_p"] < 1e-4
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "Monte Carlo permutation p" in md and "200,000 random ones (seed 0)" in md

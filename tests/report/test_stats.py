@@ -204,3 +204,44 @@ def test_holm_is_monotone_and_no_smaller_than_raw(p):
     order = np.argsort(p, kind="stable")
     ranked = [adj[i] for i in order]
     assert ranked == sorted(ranked) and max(adj) <= 1.0
+
+
+def test_beyond_enumeration_the_permutation_test_is_monte_carlo_and_agrees_with_exact() -> None:
+    # 11 vs 11 (705,432 splits) is enumerated, 12 vs 12 (2,704,156) is not: a power
+    # analysis asking for 17-20 seeds per arm used to end the report in a ValueError
+    assert stats.permutation_is_exact(11, 11) and not stats.permutation_is_exact(12, 12)
+    rng = np.random.default_rng(5)
+    x, y = rng.normal(0.0, 1.0, 11), rng.normal(0.6, 1.0, 11)
+    exact = stats.permutation_test(x, y)
+    # the same data through the Monte Carlo path: close to the exact p (binomial error of
+    # 200,000 draws at p ~ 0.1 is ~0.0007), and the same on every call
+    limit = stats.MAX_EXACT_SPLITS
+    try:
+        stats.MAX_EXACT_SPLITS = 1000
+        assert not stats.permutation_is_exact(11, 11)
+        mc = stats.permutation_test(x, y)
+        assert mc == stats.permutation_test(x, y)
+    finally:
+        stats.MAX_EXACT_SPLITS = limit
+    assert abs(mc - exact) < 0.004, (mc, exact)
+    # fully separated 17 vs 17: no random split is as extreme, p is the Monte Carlo floor
+    a, b = np.arange(17.0), np.arange(17.0) + 100.0
+    floor = 1 / (1 + stats.MONTE_CARLO_SPLITS)
+    assert stats.permutation_test(a, b) == pytest.approx(floor, rel=0.5)
+    assert stats.min_permutation_p(17, 17) == pytest.approx(floor)
+    assert stats.permutation_test(a, a + 0.0) == 1.0  # no difference: every split as extreme
+
+
+def test_beyond_enumeration_the_sign_flip_test_is_monte_carlo() -> None:
+    assert stats.sign_flip_is_exact(20) and not stats.sign_flip_is_exact(21)
+    d = np.linspace(0.5, 1.5, 24)
+    p = stats.sign_flip_test(np.zeros(24), d)
+    assert p == pytest.approx(1 / (1 + stats.MONTE_CARLO_SPLITS), rel=0.5)
+    assert stats.min_sign_flip_p(24) == pytest.approx(1 / (1 + stats.MONTE_CARLO_SPLITS))
+
+
+def test_a_17_seed_comparison_names_its_monte_carlo_test() -> None:
+    x = np.linspace(0.0, 0.1, 17)
+    c = compare.compare("standing.validated_reach_rate", x, x + 0.2, arm_x="u", arm_y="p")
+    assert c.established and not c.permutation_exact
+    assert "Monte Carlo permutation p" in c.verdict
