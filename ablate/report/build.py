@@ -46,7 +46,12 @@ def _metric_def(name: str) -> tuple[str, MetricDef]:
 
 def _value(run_eval: dict[str, Any], name: str) -> float | None:
     mode, _, key = name.partition(".")
-    v = (run_eval.get(mode) or {}).get(key)
+    section = run_eval.get(mode) or {}
+    metric = METRIC_BY_KEY.get(key)
+    if metric is not None and metric.per_1k_of is not None:
+        count, steps = section.get(metric.per_1k_of), section.get("steps")
+        return None if count is None or not steps else float(count) / float(steps) * 1000.0
+    v = section.get(key)
     return None if v is None else float(v)
 
 
@@ -521,6 +526,16 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _permutation_line() -> str:
+    from ablate.report.stats import MAX_EXACT_SPLITS, MONTE_CARLO_SEED, MONTE_CARLO_SPLITS
+
+    return (
+        f"Permutation and sign-flip p are exact (every split or sign pattern) up to "
+        f"{MAX_EXACT_SPLITS:,} of them, beyond that Monte Carlo over {MONTE_CARLO_SPLITS:,} "
+        f"random ones (seed {MONTE_CARLO_SEED}), p = (1 + as extreme) / (1 + draws)."
+    )
+
+
 def render_markdown(r: dict[str, Any]) -> str:
     arms = r["arms"]
     base = r["baseline"]
@@ -534,7 +549,8 @@ def render_markdown(r: dict[str, Any]) -> str:
         *_pairing(r),
         f"Budget: {r['budget']['n_envs']} envs x {r['budget']['iterations']} iterations x "
         f"{r['budget']['rollout_steps']} steps.",
-        f"Evaluation protocol `{str(r['protocol_hash'])[:16]}`: {r['protocol']['steps_per_mode']} steps per mode, "
+        f"Evaluation protocol `{str(r['protocol_hash'])[:16]}`: {r['protocol']['n_envs']} env(s) x "
+        f"{r['protocol']['steps_per_mode']} steps per mode, "
         f"seed {r['protocol']['seed']}, position threshold {r['protocol']['pos_threshold']} m, displacement "
         f"{r['protocol']['displacement_threshold']} m, timeout {r['protocol']['timeout_steps']} steps, "
         f"support {r['protocol']['support']}.",
@@ -572,8 +588,9 @@ def render_markdown(r: dict[str, Any]) -> str:
     lines += [
         "",
         f"Tests: {r['multiple_testing']}; secondary metrics are not corrected and get no verdict. "
-        f'"Established" needs the exact permutation p (Holm-adjusted over the family) to be at most '
-        f"alpha = {r['alpha']} and Welch's interval to exclude 0 on the pre-registered side.",
+        f'"Established" needs the permutation p (Holm-adjusted over the family) to be at most '
+        f"alpha = {r['alpha']} and Welch's interval to exclude 0 on the pre-registered side. "
+        f"{_permutation_line()}",
         "",
         "## Design",
         "",
@@ -586,7 +603,12 @@ def render_markdown(r: dict[str, Any]) -> str:
     ]
     head = ["Metric"] + [f"{x}" for x in arms]
     for x in arms[1:]:
-        head += [f"{x} - {base} [Welch 95% CI]", "exact p (adj.)", "Hedges' g", f"P({x} better)"]
+        head += [
+            f"{x} - {base} [Welch 95% CI]",
+            "permutation p (adj.)",
+            "Hedges' g",
+            f"P({x} better)",
+        ]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     current_mode = None
     for row in r["table"]:
@@ -644,7 +666,7 @@ def render_markdown(r: dict[str, Any]) -> str:
             "",
             "## Paired and resampling checks",
             "",
-            "| Metric | arms | role | observed difference | exact sign-flip p (paired by seed) "
+            "| Metric | arms | role | observed difference | sign-flip p (paired by seed) "
             "| bootstrap 95% CI (approximate) |",
             "|---|---|---|---|---|---|",
         ]

@@ -182,7 +182,9 @@ class LocoManipBatchEnv:
         self.last_applied_actions = np.zeros(
             (n, self.applied_dims["loco"] + self.applied_dims["arm"])
         )
-        self._terminal_obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self._terminal_obs: dict[str, np.ndarray] = {
+            br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES
+        }
         self.report = StepReport(
             fell=np.zeros(n, dtype=bool),
             truncated=np.zeros(n, dtype=bool),
@@ -498,6 +500,7 @@ class LocoManipBatchEnv:
             observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
         self.report = StepReport(
             reward_terms=reward_terms,
+            term_matrices=dict(zip(BRANCHES, term_values, strict=True)),
             fell=fell,
             truncated=truncated,
             diverged=diverged,

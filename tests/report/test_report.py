@@ -197,8 +197,12 @@ def test_unmeasurable_metrics_are_left_out_with_the_reason(tmp_path):
     assert not walking["trained"] and walking["last_reached_index"] == 2
     standing = next(c for c in r["conditions"] if c["mode"] == "standing")
     assert any("support" in d for d in standing["differences"])
+    # level 2 draws half its targets relative to the hand; the protocol's are all absolute
+    assert "target_mode: trained mixed, protocol absolute" in standing["differences"]
     md = (records / SWEEP / "report" / "report.md").read_text()
     assert "## Training conditions against the protocol" in md and "left out" in md
+    assert "| standing | target_mode | absolute | L2: mixed |" in md
+    assert "1 env(s) x 3000 steps per mode" in md
 
 
 def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
@@ -338,3 +342,32 @@ def test_the_parent_line_says_when_the_frozen_branch_acts_on_its_mean() -> None:
     assert "(loco branch, frozen, acting on its mean, in the children)" in line(
         frozen_actions="mean"
     )
+
+
+def test_falls_are_reported_per_1k_env_steps_whatever_the_protocols_env_count(tmp_path):
+    # 48 falls over 16 envs x 3,000 steps and 3 over 1 env x 3,000 are the same rate
+    for seed, (falls, steps) in enumerate([(48, 48_000), (3, 3_000), (6, 3_000)]):
+        for arm in ("unified", "per_branch"):
+            make_run(tmp_path, arm, seed, standing={"falls": falls, "steps": steps})
+    r = make_report(tmp_path, SWEEP, baseline="unified", figures=False)
+    row = next(t for t in r["table"] if t["metric"] == "standing.falls_per_1k_steps")
+    per_run = [
+        run["eval"]["standing.falls_per_1k_steps"] for run in r["runs"] if run["arm"] == "unified"
+    ]
+    assert sorted(per_run) == [1.0, 1.0, 2.0]
+    assert row["arms"]["unified"]["mean"] == pytest.approx(4.0 / 3.0)
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "| Falls / 1K steps |" in md and "Falls (total over the mode's env steps)" in md
+
+
+def test_a_report_of_12_seeds_per_arm_is_made_with_monte_carlo_p(tmp_path):
+    # beyond 11 vs 11 the splits are not enumerated; the report used to end in a ValueError
+    for seed in range(12):
+        make_run(tmp_path, "unified", seed, standing={"validated_reach_rate": 0.1 + 0.01 * seed})
+        make_run(tmp_path, "per_branch", seed, standing={"validated_reach_rate": 0.2 + 0.01 * seed})
+    r = make_report(tmp_path, SWEEP, baseline="unified", figures=False)
+    c = r["comparisons"][0]
+    assert c["established"] and not c["permutation_exact"]
+    assert c["permutation_p"] < 1e-4
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "Monte Carlo permutation p" in md and "200,000 random ones (seed 0)" in md
