@@ -150,6 +150,11 @@ class RobotSpec(Frozen):
         "(resolved: every controlled and held joint; a joint not given takes the preset's value, "
         "else the MJCF's own)",
     )
+    hip_joints: tuple[str, ...] | None = Field(
+        None,
+        description="loco joints the hip_pos term penalises away from nominal (resolved: the "
+        "preset's hip roll and yaw joints); each must be a loco joint",
+    )
     foot_bodies: tuple[str, str] | None = Field(
         None,
         description="the two foot bodies, in model order (resolved); feet_only keeps their geoms colliding",
@@ -205,6 +210,18 @@ class ControlSpec(Frozen):
     )
     kd: BranchGains | None = Field(
         None, description="damping per joint group, N m s/rad (resolved)"
+    )
+    # Unitree's G1 (unitree_rl_gym) sets its gains per joint (hip 100, knee 150, ankle 40):
+    # one value per group cannot express a soft ankle under stiff hips
+    kp_joints: dict[str, PositiveFloat] | None = Field(
+        None,
+        description="position gain per joint, joint -> N m/rad (resolved: every controlled and "
+        "held joint; a joint not given takes its group's control.kp)",
+    )
+    kd_joints: dict[str, PositiveFloat] | None = Field(
+        None,
+        description="damping per joint, joint -> N m s/rad (resolved: every controlled and held "
+        "joint; a joint not given takes its group's control.kd)",
     )
     action_scale: float | None = Field(
         None, gt=0.0, description="rad per unit action, residual on nominal (resolved)"
@@ -643,6 +660,13 @@ class RewardKernels(Frozen):
     )
     palm_orient_sigma: PositiveFloat = Field(
         0.5, description="rad^2: palm_orient = exp(-angle^2 / sigma) on levels that use orientation"
+    )
+    swing_height: PositiveFloat = Field(
+        0.08,
+        description="m: swing_height = sum over the feet out of contact of (lift - swing_height)^2, "
+        "lift the foot body's height above its standing height (unitree_rl_gym targets the foot "
+        "link at 0.08 m above the floor: on the G1, whose standing foot link is at 0.035 m, a lift "
+        "of 0.045)",
     )
 
 

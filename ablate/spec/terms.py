@@ -62,6 +62,9 @@ LOCO_REWARD_TERMS: frozenset[str] = frozenset(
         "lin_vel_z",
         "ang_vel_xy",
         "swing_lift",
+        "swing_height",
+        "hip_pos",
+        "foot_slip",
     }
 )
 ARM_REWARD_TERMS: frozenset[str] = frozenset(
