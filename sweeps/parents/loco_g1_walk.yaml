@@ -1,0 +1,41 @@
+# A G1 locomotion parent that walks forward unsupported (issue 11, attempt w20 run to the end
+# of its own schedule; docs/training.md, "Walking the G1 unsupported"). Not used by any
+# shipped study: the G1 study's children evaluate standing, on loco_g1.yaml's stiff legs.
+#
+# What it reaches, measured 2026-12-15 in the protocol's own evaluation (support 0, seed 42,
+# 3,000 deterministic steps per mode, zero arm actions): standing 0 falls, walking 0 falls;
+# walking tracking error 0.170 m/s xy (standing still at kp 300: 0.263, so 35% below) but
+# 0.427 rad/s yaw (standing still: 0.092): it walks forward and turns. It meets the issue's
+# falls bar and the xy half of the tracking bar, not the yaw half. Cost: 700 iterations of
+# 256 envs x 24 steps, 4.3M env steps, ~19 min of training on one core of the 2-core
+# machine (load ~2; ~3,800 env steps/s), eval ~1 min.
+#
+# Why it is built so (w15-w20): Unitree's own soft per-joint gains (unitree_rl_gym's G1: hips
+# 100, knees 150, ankles 40; kd 2, knees 4), at which zero actions fall (15 per 1k steps), so
+# the policy must learn to balance, which it does in ~1.5M env steps from a learned std of 0.8;
+# unitree_rl_gym's reward set mapped onto our terms with its only-positive clamp; stepping
+# needs w9's incentive (gait 1, swing_lift 1): without it every run stands still.
+seed: 1
+robot: {name: unitree_g1_23dof, mjcf: ../../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml}
+control:
+  kp: {loco: 100.0, arm: 40.0, held: 40.0}
+  kd: {loco: 2.0, arm: 2.0, held: 2.0}
+  kp_joints: {left_knee_joint: 150.0, right_knee_joint: 150.0,
+              left_ankle_pitch_joint: 40.0, left_ankle_roll_joint: 40.0,
+              right_ankle_pitch_joint: 40.0, right_ankle_roll_joint: 40.0}
+  kd_joints: {left_knee_joint: 4.0, right_knee_joint: 4.0}
+actions: {arm: {zeroed: true}}
+task: {reward_kernels: {swing_height: 0.045}}
+rewards:
+  scale_by_dt: true
+  loco: {vx: 1.0, vy: 0.5, vyaw: 0.5, lin_vel_z: -2.0, ang_vel_xy: -0.05, orientation: 1.0,
+         height: 1.0, action_rate: -0.01, alive: 0.15, gait: 1.0, swing_lift: 1.0, swing_height: -20.0,
+         foot_slip: -0.2, hip_pos: -1.0}
+actor: {std: {mode: scheduled, init: 0.8, final: 0.05}}
+optimizer: {learning_rate: 3.0e-4}
+budget: {n_envs: 256, rollout_steps: 24, iterations: 700, checkpoint_every: 50}
+ppo: {minibatch_size: 1536, epochs: 5, target_kl: 0.02, timeouts: bootstrap, reward_clamp: [0.0, 1000.0], ent_coef: 0.01}
+curriculum:
+  schedule: custom
+  levels:
+    - {support: 0.0, success_rate: null, commands: {vx: [0.0, 0.6], vy: [-0.07, 0.07], vyaw: [-0.13, 0.13]}}
