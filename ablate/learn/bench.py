@@ -17,8 +17,13 @@ import torch as th
 if TYPE_CHECKING:
     from ablate.spec.schema import RunConfig
 
-SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "critic_only.yaml"
-ROBOT_SETS = {"humanoid": [], "unitree_g1_23dof": ["robot.name=unitree_g1_23dof"]}
+# each robot's own critic study: the humanoid sweep with robot.name overridden would stage the
+# G1's children on the humanoid's parent, which a transfer refuses
+SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"
+ROBOT_SWEEPS = {
+    "humanoid": SWEEPS / "critic_only.yaml",
+    "unitree_g1_23dof": SWEEPS / "critic_only_g1.yaml",
+}
 
 
 def quick_configs(robot: str, n_envs: int | None) -> dict[str, RunConfig]:
@@ -26,12 +31,12 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, RunConfig]:
     from ablate.errors import UserError
     from ablate.spec.sweep import load_sweep, plan_sweep
 
-    if robot not in ROBOT_SETS:
+    if robot not in ROBOT_SWEEPS:
         raise UserError(
-            f"unknown robot {robot!r}; allowed: {', '.join(ROBOT_SETS)}", file="--robot"
+            f"unknown robot {robot!r}; allowed: {', '.join(ROBOT_SWEEPS)}", file="--robot"
         )
-    sweep = load_sweep(SWEEP)
-    sets = list(ROBOT_SETS[robot])
+    sweep = load_sweep(ROBOT_SWEEPS[robot])
+    sets: list[str] = []
     if n_envs:
         # same number of minibatches per epoch as the quick budget
         quick = plan_sweep(sweep, seeds=1, budget="quick", sets=sets).runs[0].record.config

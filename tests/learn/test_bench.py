@@ -17,3 +17,10 @@ def test_bench_train_reports_fps_ratios_and_time_fractions() -> None:
     assert result["ratio_per_branch_over_unified"] == round(
         result["per_branch/fps"] / result["unified/fps"], 3
     )
+
+
+def test_bench_train_runs_the_g1_on_its_own_study() -> None:
+    # it used to override the humanoid study's robot, whose parent no G1 child can take
+    result = bench_train(robot="unitree_g1_23dof", n_envs=4, iterations=1)
+    assert result["robot"] == "unitree_g1_23dof" and result["n_envs"] == 4
+    assert result["unified/fps"] > 0 and result["per_branch/fps"] > 0
