@@ -177,9 +177,7 @@ class Runner:
         """ "<branch>/<term>" -> the rollout's mean per-step weighted term, keys sorted."""
         if self.task is None:
             return {}
-        keys: dict[str, list[str]] = {}
-        for key in self.task.report.reward_terms:
-            keys.setdefault(key.split("/", 1)[0], []).append(key)
+        keys = self.task.report.term_keys
         out = {
             key: float(total) / steps
             for branch, totals in term_sums.items()

@@ -151,7 +151,9 @@ class LocoManipBatchEnv:
         self._fall_up_z = float(np.cos(self.task.fall_tilt))
         # per branch, in the record's order: the report's keys, the terms, and each term's
         # weight x scale, a (terms, 1) column (the product the record's weight and scale give)
-        self._reward_keys = {br: [f"{br}/{name}" for name in self.weights[br]] for br in BRANCHES}
+        self._reward_keys: dict[str, tuple[str, ...]] = {
+            br: tuple(f"{br}/{name}" for name in self.weights[br]) for br in BRANCHES
+        }
         self._reward_fns = {br: [REWARDS[br][name] for name in self.weights[br]] for br in BRANCHES}
         self._reward_coefs = {
             br: np.array([w * self.reward_scale for w in self.weights[br].values()]).reshape(-1, 1)
@@ -402,11 +404,9 @@ class LocoManipBatchEnv:
             policy_dt=self.dt,
         )
 
-    def _rewards(
-        self, inputs: TermInputs
-    ) -> tuple[np.ndarray, dict[str, np.ndarray], list[np.ndarray]]:
-        """(n, 2) rewards, the weighted terms ("loco/vx" -> (n,)), and per branch its
-        (1 + terms, n) matrix: a zero row, then the weighted terms, which the terms view.
+    def _rewards(self, inputs: TermInputs) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(n, 2) rewards and per branch its (terms, n) weighted terms, in the record's order:
+        the rows of a (1 + terms, n) matrix whose row 0 is zero.
 
         Each branch's reward is its weighted terms summed in the record's order from zero,
         ``((0 + w1 v1) + w2 v2) + ...``: ``add.accumulate`` down the matrix adds row after
@@ -414,8 +414,7 @@ class LocoManipBatchEnv:
         """
         n = self.num_envs
         rewards = np.empty((n, 2))
-        reward_terms: dict[str, np.ndarray] = {}
-        matrices = []
+        matrices: dict[str, np.ndarray] = {}
         for col, br in enumerate(BRANCHES):
             fns = self._reward_fns[br]
             values = np.empty((1 + len(fns), n))
@@ -425,9 +424,8 @@ class LocoManipBatchEnv:
             weighted = values[1:]
             weighted *= self._reward_coefs[br]
             rewards[:, col] = np.add.accumulate(values, axis=0)[-1]
-            reward_terms.update(zip(self._reward_keys[br], weighted, strict=True))
-            matrices.append(weighted)
-        return rewards, reward_terms, matrices
+            matrices[br] = weighted
+        return rewards, matrices
 
     def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
@@ -458,7 +456,7 @@ class LocoManipBatchEnv:
         # see the targets respawned after the rewards
         inputs = self._inputs(frame, everyone, dist)
 
-        rewards, reward_terms, term_values = self._rewards(inputs)
+        rewards, term_values = self._rewards(inputs)
 
         up_z = -frame.gravity[:, 2]
         fell = (frame.height < self._fall_height) | (up_z < self._fall_up_z)
@@ -467,7 +465,7 @@ class LocoManipBatchEnv:
         dones = fell | truncated | diverged
         if any_diverged:
             rewards[diverged] = 0.0
-            for values in term_values:
+            for values in term_values.values():
                 values[:, diverged] = 0.0
 
         # every target that ends this step, by an outcome or with its episode
@@ -499,8 +497,8 @@ class LocoManipBatchEnv:
         for br in BRANCHES:
             observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
         self.report = StepReport(
-            reward_terms=reward_terms,
-            term_matrices=dict(zip(BRANCHES, term_values, strict=True)),
+            term_matrices=term_values,
+            term_keys=self._reward_keys,
             fell=fell,
             truncated=truncated,
             diverged=diverged,

@@ -32,17 +32,27 @@ COUNTERS: tuple[str, ...] = tuple(f.name for f in fields(StepCounts))
 class StepReport:
     """The extra outputs of one batch step, (n,) or (n, ...) over the envs.
 
-    ``reward_terms`` are the weighted values ("loco/vx" -> (n,), 0 where diverged), views of
-    the rows of ``term_matrices`` (branch -> (terms, n), rows in the branch's key order);
+    ``term_matrices`` (branch -> (terms, n)) are the weighted reward terms, 0 where diverged,
+    one row per key of ``term_keys`` (branch -> "loco/vx", ...); ``reward_terms`` is the same
+    values by key;
     ``terminal_obs`` (branch -> (n, d) float32) is valid where the env ended this step and
     finite there; ``fell``, ``truncated`` and ``diverged`` are disjoint, and an env is done
     this step exactly where one of them is set.
     """
 
-    reward_terms: dict[str, np.ndarray] = field(default_factory=dict)
     term_matrices: dict[str, np.ndarray] = field(default_factory=dict)
+    term_keys: dict[str, tuple[str, ...]] = field(default_factory=dict)
     fell: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     truncated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     diverged: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     terminal_obs: dict[str, np.ndarray] = field(default_factory=dict)
     counts: StepCounts = field(default_factory=StepCounts)
+
+    @property
+    def reward_terms(self) -> dict[str, np.ndarray]:
+        """ "loco/vx" -> (n,): the rows of ``term_matrices`` by key, branch by branch."""
+        return {
+            key: row
+            for branch, matrix in self.term_matrices.items()
+            for key, row in zip(self.term_keys[branch], matrix, strict=True)
+        }
