@@ -41,6 +41,11 @@ def _jerk(t: TermInputs, b: str) -> np.ndarray:
     return np.square(t.actions[b] - 2.0 * t.prev_actions[b] + t.prev2_actions[b]).sum(axis=1)
 
 
+def _slip(t: TermInputs) -> np.ndarray:
+    """(m,) squared horizontal speed of the feet in contact, summed over the feet."""
+    return (t.foot_contact * np.square(t.foot_speed)).sum(axis=1)
+
+
 def _palm_angle(t: TermInputs) -> np.ndarray:
     cos = np.clip((t.frame.palm_dir * t.palm_cmd).sum(axis=1), -1.0, 1.0)
     return np.arccos(cos)
@@ -83,9 +88,7 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
         _standing(t)
         * np.exp(-np.square(t.frame.lin_vel[:, :2]).sum(axis=1) / t.kernels.standing_still_sigma)
     ),
-    "foot_stability": lambda t: np.exp(
-        -(t.foot_contact * np.square(t.foot_speed)).sum(axis=1) / t.kernels.foot_slip_sigma
-    ),
+    "foot_stability": lambda t: np.exp(-_slip(t) / t.kernels.foot_slip_sigma),
     "action_rate": lambda t: _rate(t, "loco"),
     "jerk": lambda t: _jerk(t, "loco"),
     "energy": lambda t: t.frame.power,
@@ -103,7 +106,7 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     # nominal (a yawing hip turns the base), and a foot on the ground held still; quadratic,
     # so neither saturates as the foot_stability kernel does
     "hip_pos": lambda t: np.square(t.frame.joint_pos["loco"][:, t.hip_index]).sum(axis=1),
-    "foot_slip": lambda t: (t.foot_contact * np.square(t.foot_speed)).sum(axis=1),
+    "foot_slip": _slip,
     # unitree_rl_gym's feet_swing_height (a penalty): a foot off the ground should be at the
     # swing height, not skimming it; 0 for a foot in contact, so it shapes the swing, not its start
     "swing_height": lambda t: (
