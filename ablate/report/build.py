@@ -224,21 +224,24 @@ def make_report(
     if entry is None:
         prereg = {
             "status": "not recorded",
-            "text": "no analysis was recorded before the first run (the runs were not started by "
-            "`ablate launch`, or before it journalled analyses)",
+            "text": "no analysis was recorded before the first of these runs started (the runs "
+            "were not started by `ablate launch`, or before it journalled analyses)",
         }
     elif entry["analysis_hash"] == a_hash:
         prereg = {
             "status": "equal",
-            "text": f"equal to the one recorded before the first run ({entry['recorded_utc']})",
+            "text": f"equal to the one recorded before the first of these runs started "
+            f"({entry['recorded_utc']})",
         }
     else:
         prereg = {
             "status": "differs",
-            "text": f"differs from the one recorded before the first run "
+            "text": f"differs from the one recorded before the first of these runs started "
             f"({entry['recorded_utc']}, `{entry['analysis_hash'][:16]}`)",
         }
-        deviations.append("the analysis differs from the one recorded before the first run")
+        deviations.append(
+            "the analysis differs from the one recorded before the first of these runs started"
+        )
     if entry is not None:
         prereg["recorded_hash"] = entry["analysis_hash"]
     exploratory_why = []

@@ -174,7 +174,10 @@ def record_analysis(
 ) -> dict[str, Any]:
     """Append the analysis to the journal unless its last entry for these runs has the same hash."""
     run_ids = sorted(Path(d).name for d in run_dirs)
-    started = sum(RunDir(Path(d)).read_state() not in (None, "planned") for d in run_dirs)
+    started_ids = sorted(
+        Path(d).name for d in run_dirs if RunDir(Path(d)).read_state() not in (None, "planned")
+    )
+    started = len(started_ids)
     h = analysis_hash(analysis)
     entries = read_journal(sweep_dir)
     same_runs = [e for e in entries if e.get("run_ids") == run_ids]
@@ -187,6 +190,7 @@ def record_analysis(
         "budget": budget,
         "run_ids": run_ids,
         "runs_started_before": started,
+        "started_run_ids": started_ids,
         "before_first_run": started == 0,
         "exploratory": feasibility.exploratory,
         "design": feasibility.to_json(),
@@ -196,9 +200,22 @@ def record_analysis(
 
 
 def preregistered_entry(sweep_dir: Path, run_ids: list[str]) -> dict[str, Any] | None:
-    """The first journal entry recorded before any run started that covers all of ``run_ids``."""
+    """The first journal entry that covers all of ``run_ids`` and was recorded before any of
+    them started.
+
+    A launch that adds seeds to a sweep whose first seeds are done journals its analysis with
+    those done runs as started; the new seeds' report still finds that entry, because it
+    names which runs had started. An entry older than that list only counts if no run of its
+    launch had started.
+    """
     wanted = set(run_ids)
     for e in read_journal(sweep_dir):
-        if e.get("before_first_run") and wanted <= set(e.get("run_ids", ())):
+        if not wanted <= set(e.get("run_ids", ())):
+            continue
+        started = e.get("started_run_ids")
+        fixed_before = (
+            not wanted & set(started) if isinstance(started, list) else e.get("before_first_run")
+        )
+        if fixed_before:
             return e
     return None

@@ -246,7 +246,42 @@ def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
     )
     assert changed["preregistration"]["status"] == "differs" and not changed["confirmatory"]
     md = (records / SWEEP / "report" / "report.md").read_text()
-    assert "differs from the one recorded before the first run" in md
+    assert "differs from the one recorded before the first of these runs started" in md
+
+
+def test_seeds_added_after_done_ones_keep_their_preregistration(tmp_path):
+    """A launch that adds seeds journals its analysis while the first seeds are done: the
+    new seeds' runs were fixed before they started, the done ones were not."""
+    from ablate.report.preregistration import (
+        JOURNAL,
+        preregistered_entry,
+        record_analysis,
+        sweep_design,
+    )
+    from ablate.spec.analysis import Analysis
+
+    records = _two_metric_sweep(tmp_path, n=5)
+    dirs = sorted(p for p in (records / SWEEP).iterdir() if (p / "record.json").exists())
+    done, added = dirs[:2], dirs[2:]
+    statuses = {d: (d / "status.json").read_bytes() for d in added}
+    for d in added:
+        (d / "status.json").write_text('{"state": "planned"}')
+    pre = Analysis(baseline="unified", smallest_effect=0.1, noise_sd=0.1)
+    entry = record_analysis(
+        records / SWEEP, pre, dirs, sweep_design(pre, ["unified", "per_branch"], 5), budget=None
+    )
+    for d in added:
+        (d / "status.json").write_bytes(statuses[d])
+    assert not entry["before_first_run"]
+    assert entry["started_run_ids"] == sorted(d.name for d in done)
+    found = preregistered_entry(records / SWEEP, [d.name for d in added])
+    assert found is not None and found["recorded_utc"] == entry["recorded_utc"]
+    assert preregistered_entry(records / SWEEP, [d.name for d in dirs]) is None
+    assert preregistered_entry(records / SWEEP, [done[0].name, added[0].name]) is None
+    # an entry journalled before the list existed counts only if nothing of its launch started
+    legacy = {k: v for k, v in entry.items() if k != "started_run_ids"}
+    (records / SWEEP / JOURNAL).write_text(json.dumps({"entries": [legacy]}))
+    assert preregistered_entry(records / SWEEP, [d.name for d in added]) is None
 
 
 def test_refuses_different_target_sequences(make_sweep, tmp_path):
