@@ -144,7 +144,12 @@ def evaluate_mode(
     n = env.num_envs
     steps = protocol.steps_per_mode
     candidates = candidate_targets(env, steps * n + n)
-    acc = metrics.ModeAccumulator(mode, metrics.ReachCriteria.from_protocol(protocol), n)
+    acc = metrics.ModeAccumulator(
+        mode,
+        metrics.ReachCriteria.from_protocol(protocol),
+        n,
+        window_steps=config.derived.tracking_window_steps,
+    )
     a_loco = env.applied_dims["loco"]
     obs: Any = env.reset()
     env.reset_counters()
@@ -173,6 +178,8 @@ def evaluate_mode(
             env.last_applied_actions[:, a_loco:],
             command=env.commands if mode == "walking" else None,
             base_velocity=velocity if mode == "walking" else None,
+            # a done env is reset inside the step: its velocity and command are the new episode's
+            episode_started=dones,
         )
         # A target open when its episode's time limit (or a divergence) resets the env ends uncounted.
         cut = (truncated | diverged) & (outcome == metrics.NONE)

@@ -84,7 +84,9 @@ def target_sequence_sha256(targets: np.ndarray) -> str:
 class ModeAccumulator:
     """Accumulates one evaluation mode's outcomes and per-step magnitudes over ``n_envs`` envs."""
 
-    def __init__(self, mode: str, criteria: ReachCriteria, n_envs: int = 1) -> None:
+    def __init__(
+        self, mode: str, criteria: ReachCriteria, n_envs: int = 1, window_steps: int = 1
+    ) -> None:
         self.mode = mode
         self.criteria = criteria
         self.n_envs = n_envs
@@ -97,6 +99,13 @@ class ModeAccumulator:
         self._vel_err_xy_sum = 0.0
         self._vel_err_yaw_sum = 0.0
         self._vel_steps = 0
+        # the cycle-averaged error: each env's signed error summed over its open window
+        self.window_steps = window_steps
+        self._win_sum = np.zeros((n_envs, 3))
+        self._win_len = np.zeros(n_envs, dtype=np.int64)
+        self._win_err_xy_sum = 0.0
+        self._win_err_yaw_sum = 0.0
+        self._windows = 0
         self._targets_by_fall = 0
 
     def spawn(self, env_ids: np.ndarray) -> None:
@@ -116,13 +125,16 @@ class ModeAccumulator:
         arm_action: np.ndarray,
         command: np.ndarray | None = None,
         base_velocity: np.ndarray | None = None,
+        episode_started: np.ndarray | None = None,
     ) -> np.ndarray:
         """Account one step; returns the outcome per env (n,) int8 (see :func:`classify`).
 
         ``arm_action`` (n, a_arm) are the arm actions applied this step; ``command`` and
         ``base_velocity`` (n, 3) are ``[vx, vy, vyaw]`` commanded and measured in the body
-        frame, given when tracking is scored (walking). Envs with an outcome have their
-        target closed; call :meth:`spawn` for them when the new target appears.
+        frame, given when tracking is scored (walking); ``episode_started`` (n,) bool marks
+        the envs whose command and velocity are already a new episode's (reset this step),
+        whose open tracking window is dropped. Envs with an outcome have their target
+        closed; call :meth:`spawn` for them when the new target appears.
         """
         out = classify(dist, disp, steps_since_spawn, fell, self.criteria)
         n = out.shape[0]
@@ -150,7 +162,25 @@ class ModeAccumulator:
             self._vel_err_xy_sum += float(np.linalg.norm(err[:, :2], axis=1).sum())
             self._vel_err_yaw_sum += float(np.abs(err[:, 2]).sum())
             self._vel_steps += n
+            self._track_windows(err, episode_started)
         return out
+
+    def _track_windows(self, err: np.ndarray, episode_started: np.ndarray | None) -> None:
+        """Add one step's signed errors (n, 3) to each env's window; score the full ones."""
+        if episode_started is not None:
+            cut = np.asarray(episode_started, dtype=bool)
+            self._win_sum[cut] = 0.0
+            self._win_len[cut] = 0
+        self._win_sum += err
+        self._win_len += 1
+        full = self._win_len >= self.window_steps
+        if full.any():
+            mean = self._win_sum[full] / self.window_steps
+            self._win_err_xy_sum += float(np.linalg.norm(mean[:, :2], axis=1).sum())
+            self._win_err_yaw_sum += float(np.abs(mean[:, 2]).sum())
+            self._windows += int(full.sum())
+            self._win_sum[full] = 0.0
+            self._win_len[full] = 0
 
     def result(self) -> dict[str, Any]:
         """The mode's metrics (the eval.json fields) and the counts behind every rate."""
@@ -185,4 +215,10 @@ class ModeAccumulator:
         if self._vel_steps:
             r["velocity_tracking_error_xy_mps"] = self._vel_err_xy_sum / self._vel_steps
             r["velocity_tracking_error_yaw_radps"] = self._vel_err_yaw_sum / self._vel_steps
+            r["tracking_windows"] = self._windows
+            r["tracking_window_steps"] = self.window_steps
+            if self._windows:
+                w = self._windows
+                r["velocity_tracking_error_xy_cycle_mps"] = self._win_err_xy_sum / w
+                r["velocity_tracking_error_yaw_cycle_radps"] = self._win_err_yaw_sum / w
         return r

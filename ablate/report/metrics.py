@@ -42,6 +42,24 @@ BENCHMARK_METRICS: tuple[MetricDef, ...] = (
     MetricDef(
         "velocity_tracking_error_xy_mps", "Velocity tracking error (m/s)", False, modes=("walking",)
     ),
+    MetricDef(
+        "velocity_tracking_error_yaw_radps",
+        "Yaw-rate tracking error (rad/s)",
+        False,
+        modes=("walking",),
+    ),
+    MetricDef(
+        "velocity_tracking_error_xy_cycle_mps",
+        "Velocity tracking error, gait-cycle mean (m/s)",
+        False,
+        modes=("walking",),
+    ),
+    MetricDef(
+        "velocity_tracking_error_yaw_cycle_radps",
+        "Yaw-rate tracking error, gait-cycle mean (rad/s)",
+        False,
+        modes=("walking",),
+    ),
 )
 METRIC_BY_KEY = {m.key: m for m in BENCHMARK_METRICS}
 

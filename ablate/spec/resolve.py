@@ -535,6 +535,10 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
         learner=learner,
         target_min_distance=tuple(level_min_distance(lv) for lv in curriculum.levels or ()),
         contacts=mjcf.contact_summary(robot),
+        tracking_window_steps=max(
+            1,
+            round(spec.evaluation.tracking_window_cycles / (spec.task.gait_frequency * policy_dt)),
+        ),
     )
     data = spec.model_dump()
     data.update(

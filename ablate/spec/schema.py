@@ -611,6 +611,14 @@ class EvalProtocol(Frozen):
         vx=(0.0, 0.6), vy=(-0.07, 0.07), vyaw=(-0.13, 0.13)
     )
     support: UnitFloat = Field(0.0, description="pelvis support during evaluation; 0: unsupported")
+    tracking_window_cycles: PositiveInt = Field(
+        2,
+        le=100,
+        description="gait cycles (task.gait_frequency) per window of the cycle-averaged "
+        "walking tracking error: |command - base velocity averaged over the window|, over "
+        "consecutive windows within an episode (one its end cuts short is not counted); a "
+        "walking base sways in yaw within every cycle, which the per-step error counts too",
+    )
 
 
 # --------------------------------------------------------------------------- task constants
@@ -853,6 +861,10 @@ class Derived(Frozen):
         "(its target.min_distance, or pos_threshold + displacement_threshold where that is None)"
     )
     contacts: ContactSummary
+    tracking_window_steps: int = Field(
+        description="policy steps per window of the cycle-averaged tracking error: "
+        "round(evaluation.tracking_window_cycles / (task.gait_frequency x policy_dt))"
+    )
 
 
 class RunConfig(RunSpec):

@@ -113,6 +113,36 @@ def test_open_target_at_the_end_is_not_counted():
     assert r["velocity_tracking_error_yaw_radps"] == pytest.approx(0.1 / 2)
 
 
+def test_the_cycle_averaged_error_sees_through_a_sway_and_not_through_a_drift():
+    """A yaw rate swaying +-0.6 about the command within each window scores ~0.38 per step
+    and 0 over the window; a constant drift of 0.1 scores 0.1 both ways; a window an episode
+    start cuts short is dropped."""
+    acc = m.ModeAccumulator("walking", CRIT, n_envs=2, window_steps=4)
+    sway = 0.6 * np.sin(2 * np.pi * np.arange(12) / 4 + 0.5)
+    for k in range(12):
+        base = np.array([[0.3, 0.0, 0.1 + sway[k]], [0.3, 0.0, 0.2]])
+        acc.step(
+            np.array([0.5, 0.5]),
+            np.zeros(2),
+            np.array([k + 1, k + 1]),
+            np.array([False, False]),
+            np.zeros((2, 5)),
+            command=np.array([[0.3, 0.0, 0.1], [0.3, 0.0, 0.1]]),
+            base_velocity=base,
+            # env 1 starts a new episode at step 6: its window 4-7 is cut short and dropped
+            episode_started=np.array([False, k == 6]),
+        )
+    r = acc.result()
+    assert r["tracking_window_steps"] == 4
+    # env 0: windows 0-3, 4-7, 8-11; env 1: 0-3, then 6-9 (10-11 still open)
+    assert r["tracking_windows"] == 5
+    assert r["velocity_tracking_error_yaw_radps"] == pytest.approx(
+        (np.abs(sway).sum() + 0.1 * 12) / 24
+    )
+    assert r["velocity_tracking_error_yaw_cycle_radps"] == pytest.approx(0.1 * 2 / 5, abs=1e-12)
+    assert r["velocity_tracking_error_xy_cycle_mps"] == pytest.approx(0.0, abs=1e-12)
+
+
 def test_outcome_without_open_target_is_not_a_target():
     acc = m.ModeAccumulator("standing", CRIT)
     acc.step(np.array([0.01]), np.array([0.2]), np.array([3]), np.array([False]), np.zeros((1, 5)))
