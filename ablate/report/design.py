@@ -35,6 +35,8 @@ from typing import Any, Literal
 import numpy as np
 from scipy import stats as sps
 
+from ablate.report.stats import min_permutation_p
+
 Alternative = Literal["two-sided", "greater", "less"]
 
 DRAWS = 2000
@@ -46,18 +48,10 @@ MAX_SEEDS = 200
 _CHUNK_CELLS = 4_000_000  # draws x splits evaluated at once (32 MB of float64)
 
 
-def min_exact_p(n_x: int, n_y: int, alternative: Alternative = "two-sided") -> float:
-    """The smallest permutation p the report's test can give with these arm sizes (the arms
-    fully separated): exact, or beyond enumeration its Monte Carlo floor."""
-    from ablate.report.stats import min_permutation_p
-
-    return min_permutation_p(n_x, n_y, alternative)
-
-
 def floor_seeds(n_tests: int, alpha: float, alternative: Alternative = "two-sided") -> int:
     """The fewest seeds per arm with which Holm's first step can reach ``alpha`` over ``n_tests``."""
     n = 2
-    while n_tests * min_exact_p(n, n, alternative) > alpha:
+    while n_tests * min_permutation_p(n, n, alternative) > alpha:
         n += 1
     return n
 
@@ -155,7 +149,7 @@ def rule_power(
     ``alpha``. 0 exactly when the attainable p cannot reach ``alpha / n_tests``.
     """
     sd_y = sd_x if sd_y is None else sd_y
-    if n < 2 or min_exact_p(n, n, alternative) > alpha / n_tests:
+    if n < 2 or min_permutation_p(n, n, alternative) > alpha / n_tests:
         return 0.0
     if alternative == "greater" and effect <= 0 or alternative == "less" and effect >= 0:
         return 0.0  # the rule only establishes the pre-registered direction
@@ -383,7 +377,7 @@ def feasibility(
     """The design's feasibility. ``noise``: metric -> (sd of the baseline arm, sd of the other)."""
     n_tests = max(1, len(family) * len(others))
     first = alpha / n_tests
-    p_min = min_exact_p(seeds_per_arm, seeds_per_arm, alternative)
+    p_min = min_permutation_p(seeds_per_arm, seeds_per_arm, alternative)
     tests = []
     for metric in family:
         effect = effects.get(metric)

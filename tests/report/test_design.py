@@ -104,7 +104,7 @@ def test_the_issue_oracles_3v3_effect_02_sd_01():
 
 
 def test_holm_family_raises_the_floor():
-    assert design.min_exact_p(3, 3) == pytest.approx(0.1)
+    assert stats.min_permutation_p(3, 3) == pytest.approx(0.1)
     assert design.floor_seeds(1, 0.05) == 4  # 2/70 = 0.029
     assert design.floor_seeds(7, 0.05) == 6  # 5 per arm: 7 x 2/252 = 0.056 > 0.05
     assert design.floor_seeds(1, 0.05, "greater") == 3  # one-sided 1/20 = 0.05
