@@ -1,20 +1,27 @@
-# A G1 locomotion parent that walks forward unsupported (issue 11, attempt w20 run to the end
-# of its own schedule; docs/training.md, "Walking the G1 unsupported"). Not used by any
-# shipped study: the G1 study's children evaluate standing, on loco_g1.yaml's stiff legs.
+# A G1 locomotion parent that walks forward unsupported (issue 11, attempt w22: w20 with the
+# yaw-rate tracking weight vyaw 2.0 instead of unitree_rl_gym's 0.5; docs/training.md,
+# "Walking the G1 unsupported"). Not used by any shipped study: the G1 study's children
+# evaluate standing, on loco_g1.yaml's stiff legs.
 #
 # What it reaches, measured 2026-12-15 in the protocol's own evaluation (support 0, seed 42,
-# 3,000 deterministic steps per mode, zero arm actions): standing 0 falls, walking 0 falls;
-# walking tracking error 0.170 m/s xy (standing still at kp 300: 0.263, so 35% below) but
-# 0.427 rad/s yaw (standing still: 0.092): it walks forward and turns. It meets the issue's
-# falls bar and the xy half of the tracking bar, not the yaw half. Cost: 700 iterations of
-# 256 envs x 24 steps, 4.3M env steps, ~19 min of training on one core of the 2-core
-# machine (load ~2; ~3,800 env steps/s), eval ~1 min.
+# 3,000 deterministic steps per mode, zero arm actions), per step / averaged over 2-gait-cycle
+# windows (evaluation.tracking_window_cycles): standing 0 falls, walking 0 falls; xy tracking
+# error 0.163 / 0.142 m/s (standing still at kp 300: 0.263 / 0.262, so 38% / 46% below); yaw
+# rate 0.256 / 0.103 rad/s (standing still 0.091 / 0.091). Its pelvis sways in yaw within each
+# step cycle (most of the per-step yaw error) and over cycles it holds its heading about as
+# well as standing still, without following the protocol's small yaw commands (+-0.13 rad/s).
+# w20 (vyaw 0.5) turned: 0.427 / 0.246 rad/s. Cost: 700 iterations of 256 envs x 24 steps,
+# 4.3M env steps, ~19 min of training on one core of the 2-core machine (load ~2; 3,400-5,900
+# env steps/s), eval ~1 min. Trained before evaluation.tracking_window_cycles existed: that
+# field changed every config hash, not the training.
 #
-# Why it is built so (w15-w20): Unitree's own soft per-joint gains (unitree_rl_gym's G1: hips
+# Why it is built so (w15-w22): Unitree's own soft per-joint gains (unitree_rl_gym's G1: hips
 # 100, knees 150, ankles 40; kd 2, knees 4), at which zero actions fall (15 per 1k steps), so
 # the policy must learn to balance, which it does in ~1.5M env steps from a learned std of 0.8;
 # unitree_rl_gym's reward set mapped onto our terms with its only-positive clamp; stepping
-# needs w9's incentive (gait 1, swing_lift 1): without it every run stands still.
+# needs w9's incentive (gait 1, swing_lift 1): without it every run stands still; vyaw 2.0
+# keeps the heading (at 1.0 the run stood still; training on wider yaw commands, +-0.3 or
+# +-0.5, tracked yaw better and walked worse).
 seed: 1
 robot: {name: unitree_g1_23dof, mjcf: ../../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml}
 control:
@@ -28,7 +35,7 @@ actions: {arm: {zeroed: true}}
 task: {reward_kernels: {swing_height: 0.045}}
 rewards:
   scale_by_dt: true
-  loco: {vx: 1.0, vy: 0.5, vyaw: 0.5, lin_vel_z: -2.0, ang_vel_xy: -0.05, orientation: 1.0,
+  loco: {vx: 1.0, vy: 0.5, vyaw: 2.0, lin_vel_z: -2.0, ang_vel_xy: -0.05, orientation: 1.0,
          height: 1.0, action_rate: -0.01, alive: 0.15, gait: 1.0, swing_lift: 1.0, swing_height: -20.0,
          foot_slip: -0.2, hip_pos: -1.0}
 actor: {std: {mode: scheduled, init: 0.8, final: 0.05}}
