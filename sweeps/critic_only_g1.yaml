@@ -22,6 +22,10 @@
 # (difference 0.112, exact p 0.086) with per-seed sds 0.134 (per_branch) / 0.037 (unified);
 # from those, `ablate plan --pilot` gives power 0.17 at 4 seeds for a difference of 0.10 (the
 # humanoid study's smallest effect of interest) and 17 seeds per arm for 80%.
+# Measured as shipped (g1s-10, one launch of all 17 seeds from an empty records dir, 2 workers,
+# idle machine, 2026-12-15): launch 2,055 s, eval 305 s, report 7 s; per_branch 7.2% against
+# unified 0.4% validated, difference 0.067, Welch [0.027, 0.108], permutation p 5.5e-05:
+# established at 17 vs 17.
 name: critic_only_g1
 description: G1, staged - a locomotion parent, then only critic.topology swapped, 17 seeds
 parent:
