@@ -81,6 +81,11 @@ def target_sequence_sha256(targets: np.ndarray) -> str:
     return hashlib.sha256(a.tobytes()).hexdigest()
 
 
+def _error_sums(err: np.ndarray) -> tuple[float, float]:
+    """Of velocity errors (k, 3) ``[vx, vy, vyaw]``: the summed xy norms and |yaw| errors."""
+    return float(np.linalg.norm(err[:, :2], axis=1).sum()), float(np.abs(err[:, 2]).sum())
+
+
 class ModeAccumulator:
     """Accumulates one evaluation mode's outcomes and per-step magnitudes over ``n_envs`` envs."""
 
@@ -159,8 +164,9 @@ class ModeAccumulator:
             err = np.asarray(command, dtype=np.float64) - np.asarray(
                 base_velocity, dtype=np.float64
             )
-            self._vel_err_xy_sum += float(np.linalg.norm(err[:, :2], axis=1).sum())
-            self._vel_err_yaw_sum += float(np.abs(err[:, 2]).sum())
+            xy, yaw = _error_sums(err)
+            self._vel_err_xy_sum += xy
+            self._vel_err_yaw_sum += yaw
             self._vel_steps += n
             self._track_windows(err, episode_started)
         return out
@@ -175,9 +181,9 @@ class ModeAccumulator:
         self._win_len += 1
         full = self._win_len >= self.window_steps
         if full.any():
-            mean = self._win_sum[full] / self.window_steps
-            self._win_err_xy_sum += float(np.linalg.norm(mean[:, :2], axis=1).sum())
-            self._win_err_yaw_sum += float(np.abs(mean[:, 2]).sum())
+            xy, yaw = _error_sums(self._win_sum[full] / self.window_steps)
+            self._win_err_xy_sum += xy
+            self._win_err_yaw_sum += yaw
             self._windows += int(full.sum())
             self._win_sum[full] = 0.0
             self._win_len[full] = 0
