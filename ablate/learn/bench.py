@@ -39,9 +39,9 @@ def quick_configs(robot: str, n_envs: int | None) -> dict[str, RunConfig]:
     sets: list[str] = []
     if n_envs:
         # same number of minibatches per epoch as the quick budget
-        quick = plan_sweep(sweep, seeds=1, budget="quick", sets=sets).runs[0].record.config
+        quick = plan_sweep(sweep, seeds=1, budget="quick").runs[0].record.config
         minibatch = max(1, quick.ppo.minibatch_size * n_envs // quick.budget.n_envs)
-        sets += [f"budget.n_envs={n_envs}", f"ppo.minibatch_size={minibatch}"]
+        sets = [f"budget.n_envs={n_envs}", f"ppo.minibatch_size={minibatch}"]
     plan = plan_sweep(sweep, seeds=1, budget="quick", sets=sets)
     return {r.record.config.critic.topology: r.record.config for r in plan.runs}
 
