@@ -12,7 +12,8 @@
 # well as standing still, without following the protocol's small yaw commands (+-0.13 rad/s).
 # w20 (vyaw 0.5) turned: 0.427 / 0.246 rad/s. This is seed 1's result, not the spec's: at
 # seed 2 the same spec falls 3 times standing and 2 walking, at xy 0.218 over cycles (17%
-# below standing still) and yaw 0.118. Cost: 700 iterations of 256 envs x 24 steps,
+# below standing still) and yaw 0.118; run 1,000 iterations (w26) it falls 0 times in either
+# mode at seeds 1-3 but walks only at seed 3. Cost: 700 iterations of 256 envs x 24 steps,
 # 4.3M env steps, ~19 min of training on one core of the 2-core machine (load ~2; 3,400-5,900
 # env steps/s), eval ~1 min. Trained before evaluation.tracking_window_cycles existed: that
 # field changed every config hash, not the training.
