@@ -143,6 +143,8 @@ class LocoManipBatchEnv:
         self.dt = float(derived.policy_dt)
         self.decimation = int(config.control.decimation or 1)
         self.episode_steps_limit = int(derived.episode_steps)
+        # training only: the protocol measures the undisturbed robot
+        self.push_every = None if protocol_mode else derived.push_interval_steps
         self.action_scale = float(config.control.action_scale or 1.0)
         self.weights = {br: dict(getattr(config.rewards, br)) for br in BRANCHES}
         self.reward_scale = self.dt if config.rewards.scale_by_dt else 1.0
@@ -262,10 +264,13 @@ class LocoManipBatchEnv:
         self.seed_value = seed
         # independent streams, so that e.g. the initial states do not depend on how many
         # targets a policy happened to finish
-        init_seq, target_seq, command_seq = np.random.SeedSequence(seed).spawn(3)
+        # (a SeedSequence's k-th child is the same whatever is spawned after it, so the push
+        # stream, added last, left the other three as they were)
+        init_seq, target_seq, command_seq, push_seq = np.random.SeedSequence(seed).spawn(4)
         self._rng_init = np.random.default_rng(init_seq)
         self._rng_target = np.random.default_rng(target_seq)
         self._rng_command = np.random.default_rng(command_seq)
+        self._rng_push = np.random.default_rng(push_seq)
 
     def reset_counters(self) -> None:
         self.counters = dict.fromkeys(COUNTERS, 0)
@@ -354,6 +359,16 @@ class LocoManipBatchEnv:
             qvel[:, self.free_dadr + 3 : self.free_dadr + 6],
         )
 
+    def _push(self) -> None:
+        """Kick the base of every env whose episode reaches a multiple of ``push_every`` steps
+        with this step: U(-v, v) added to its world x and y velocities."""
+        assert self.push_every is not None
+        due = np.flatnonzero((self.episode_step + 1) % self.push_every == 0)
+        if due.size:
+            v = self.task.push_velocity
+            kick = self._rng_push.uniform(-v, v, (due.size, 2))
+            self.b.qvel[due, self.free_dadr : self.free_dadr + 2] += kick
+
     def _warning_counts(self) -> np.ndarray:
         return self.batch.warning[:, :, 1].sum(axis=1)
 
@@ -432,6 +447,8 @@ class LocoManipBatchEnv:
         level = self.task_level
         self._apply_actions(actions)
         self._apply_support(level.support)
+        if self.push_every is not None:
+            self._push()
         diverged = self._physics()
         any_diverged = bool(diverged.any())
 

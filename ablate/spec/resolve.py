@@ -539,6 +539,11 @@ def resolve(spec: RunSpec, *, base_dir: Path | None = None) -> RunConfig:
             1,
             round(spec.evaluation.tracking_window_cycles / (spec.task.gait_frequency * policy_dt)),
         ),
+        push_interval_steps=(
+            None
+            if spec.task.push_interval_s is None
+            else max(1, round(spec.task.push_interval_s / policy_dt))
+        ),
     )
     data = spec.model_dump()
     data.update(

@@ -720,6 +720,15 @@ class TaskSpec(Frozen):
         description="rad, base frame (0 forward, + left): the sector absolute targets are drawn in "
         "(default straight right, -pi/2, to 30 deg left of forward, pi/6)",
     )
+    push_interval_s: PositiveFloat | None = Field(
+        None,
+        description="s, training only: every this long into an episode the env's base is pushed, "
+        "a velocity drawn from U(-push_velocity, push_velocity) added to each of its world x and y "
+        "velocities (legged_gym's push_robots); None: never; the protocol never pushes",
+    )
+    push_velocity: NonNegFloat = Field(
+        1.0, description="m/s: the largest push along each world axis, x and y"
+    )
     reward_kernels: RewardKernels = RewardKernels()
 
     @field_validator("target_azimuth")
@@ -864,6 +873,10 @@ class Derived(Frozen):
     tracking_window_steps: int = Field(
         description="policy steps per window of the cycle-averaged tracking error: "
         "round(evaluation.tracking_window_cycles / (task.gait_frequency x policy_dt))"
+    )
+    push_interval_steps: int | None = Field(
+        description="policy steps between pushes: round(task.push_interval_s / policy_dt), at "
+        "least 1; None without pushes"
     )
 
 

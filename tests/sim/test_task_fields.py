@@ -27,6 +27,8 @@ TASK_CHANGES: dict[str, Any] = {
     "task.stagger_episodes": True,  # the sim tests default to False (configs.py)
     "task.integrator": "euler",
     "task.target_azimuth": [0.6, 1.2],
+    "task.push_interval_s": 0.06,  # every 4 steps of the humanoid's 15 ms
+    "task.push_velocity": 3.0,
 }
 KERNEL_CHANGES: dict[str, Any] = {
     "task.reward_kernels.final_push_radius": 100.0,
@@ -62,6 +64,8 @@ CONTEXT: dict[str, dict[str, Any]] = {
     },
     # the first episodes must end within the rollout for their start steps to show
     "task.stagger_episodes": {"budget.episode_length_s": 0.3},
+    # a push's size matters only where there are pushes
+    "task.push_velocity": {"task.push_interval_s": 0.06},
 }
 
 
@@ -207,3 +211,39 @@ def test_a_zeroed_arm_holds_its_joints_whatever_its_actor_says() -> None:
     held = arm_joints_after(True, 0.0)
     np.testing.assert_array_equal(arm_joints_after(True, 1.0), held)
     assert not np.allclose(arm_joints_after(False, 1.0), held)
+
+
+def _states(config: Any, steps: int, protocol_mode: Any = None) -> list[bytes]:
+    env = LocoManipBatchEnv(config, seed=0, n_envs=3, n_threads=1, protocol_mode=protocol_mode)
+    env.reset()
+    out = []
+    for _ in range(steps):
+        env.step(np.zeros((3, env.n_actions)))
+        out.append(env.batch.state.tobytes())
+    return out
+
+
+def test_pushes_kick_the_base_at_their_interval_in_training_only() -> None:
+    plain = make_config("humanoid")
+    pushed = make_config("humanoid", **{"task.push_interval_s": 0.03, "task.push_velocity": 0.5})
+    assert pushed.derived.push_interval_steps == 2 and plain.derived.push_interval_steps is None
+    a, b = _states(plain, 3), _states(pushed, 3)
+    assert a[0] == b[0]  # no push in an episode's first step
+    assert a[1] != b[1]  # every env's second step is pushed
+    # the protocol measures the undisturbed robot, whatever the training's pushes
+    assert _states(plain, 3, "standing") == _states(pushed, 3, "standing")
+
+
+def test_a_push_adds_a_bounded_horizontal_velocity_to_the_base_only() -> None:
+    config = make_config("humanoid", **{"task.push_interval_s": 0.015, "task.push_velocity": 0.5})
+    env = LocoManipBatchEnv(config, seed=0, n_envs=64, n_threads=1)
+    env.reset()
+    assert env.push_every == 1
+    before = env.b.qvel.copy()
+    env._push()
+    delta = env.b.qvel - before
+    kick = delta[:, env.free_dadr : env.free_dadr + 2]
+    assert (np.abs(kick) <= 0.5).all() and (np.abs(kick) > 0.0).all()
+    assert kick.std() > 0.2  # drawn, not a constant
+    rest = np.delete(delta, [env.free_dadr, env.free_dadr + 1], axis=1)
+    assert (rest == 0.0).all()
