@@ -1,22 +1,22 @@
-# A G1 locomotion parent that walks forward unsupported (issue 11, attempt w22: w20 with the
-# yaw-rate tracking weight vyaw 2.0 instead of unitree_rl_gym's 0.5; docs/training.md,
-# "Walking the G1 unsupported"). Not used by any shipped study: the G1 study's children
-# evaluate standing, on loco_g1.yaml's stiff legs.
+# A G1 locomotion parent that walks forward unsupported (issue 11, attempt w27: w22, i.e. w20
+# with the yaw-rate tracking weight vyaw 2.0 instead of unitree_rl_gym's 0.5, trained with
+# pushes: every 5 s of an episode a U(-1, 1) m/s kick to the base's world x and y velocities;
+# docs/training.md, "Walking the G1 unsupported"). Not used by any shipped study: the G1
+# study's children evaluate standing, on loco_g1.yaml's stiff legs.
 #
 # What it reaches, measured 2026-12-15 in the protocol's own evaluation (support 0, seed 42,
-# 3,000 deterministic steps per mode, zero arm actions), per step / averaged over 2-gait-cycle
-# windows (evaluation.tracking_window_cycles): standing 0 falls, walking 0 falls; xy tracking
-# error 0.163 / 0.142 m/s (standing still at kp 300: 0.263 / 0.262, so 38% / 46% below); yaw
-# rate 0.256 / 0.103 rad/s (standing still 0.091 / 0.091). Its pelvis sways in yaw within each
-# step cycle (most of the per-step yaw error) and over cycles it holds its heading about as
-# well as standing still, without following the protocol's small yaw commands (+-0.13 rad/s).
-# w20 (vyaw 0.5) turned: 0.427 / 0.246 rad/s. This is seed 1's result, not the spec's: at
-# seed 2 the same spec falls 3 times standing and 2 walking, at xy 0.218 over cycles (17%
-# below standing still) and yaw 0.118; run 1,000 iterations (w26) it falls 0 times in either
-# mode at seeds 1-3 but walks only at seed 3. Cost: 700 iterations of 256 envs x 24 steps,
-# 4.3M env steps, ~19 min of training on one core of the 2-core machine (load ~2; 3,400-5,900
-# env steps/s), eval ~1 min. Trained before evaluation.tracking_window_cycles existed: that
-# field changed every config hash, not the training.
+# 3,000 deterministic steps per mode, zero arm actions, never pushed), per step / averaged over
+# 2-gait-cycle windows (evaluation.tracking_window_cycles), at seeds 1 / 2 / 3 of this spec:
+# standing 0 / 0 / 0 falls, walking 0 / 0 / 0 falls; xy tracking error 0.195 / 0.246 / 0.276
+# per step, over cycles 0.183 / 0.233 / 0.265 m/s (standing still at kp 300: 0.263 / 0.262, so
+# 30%, 11% and -1% below); yaw rate over cycles 0.126 / 0.105 / 0.090 rad/s (standing still
+# 0.091): it holds its heading without following the protocol's small yaw commands (+-0.13
+# rad/s). So the balance holds at every seed tried and the walk is seed 1's (clearly), seed 2's
+# (barely), not seed 3's. Without the pushes (w22) seed 1 walked better (0.142 over cycles) but
+# seed 2 fell 3 times standing and 2 walking; 1,000 iterations instead of pushes (w26) also
+# held 0 falls at seeds 1-3 and walked at seed 3 only. Cost: 700 iterations of 256 envs x 24
+# steps, 4.3M env steps, 1,047-1,092 s of training on one core of the 2-core machine (two
+# trainings at once), eval ~10 s.
 #
 # Why it is built so (w15-w22): Unitree's own soft per-joint gains (unitree_rl_gym's G1: hips
 # 100, knees 150, ankles 40; kd 2, knees 4), at which zero actions fall (15 per 1k steps), so
@@ -35,7 +35,7 @@ control:
               right_ankle_pitch_joint: 40.0, right_ankle_roll_joint: 40.0}
   kd_joints: {left_knee_joint: 4.0, right_knee_joint: 4.0}
 actions: {arm: {zeroed: true}}
-task: {reward_kernels: {swing_height: 0.045}}
+task: {reward_kernels: {swing_height: 0.045}, push_interval_s: 5.0, push_velocity: 1.0}
 rewards:
   scale_by_dt: true
   loco: {vx: 1.0, vy: 0.5, vyaw: 2.0, lin_vel_z: -2.0, ang_vel_xy: -0.05, orientation: 1.0,
