@@ -22,13 +22,15 @@ import numpy as np
 from gymnasium import spaces
 
 from ablate.errors import UserError
+from ablate.sim.compiled_observations import CompiledObservations
+from ablate.sim.compiled_rewards import CompiledRewards
 from ablate.sim.curriculum import Curriculum
 from ablate.sim.frame import Bindings, Frame, gather, to_world
 from ablate.sim.linalg import norm
 from ablate.sim.model import SimModel, build_model
-from ablate.sim.observations import OBS_TERMS, observe
+from ablate.sim.observations import OBS_TERMS  # the terms' definitions: the names a record may use
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
-from ablate.sim.rewards import REWARDS
+from ablate.sim.rewards import REWARDS  # the terms' definitions: the names a record may use
 from ablate.sim.step_report import COUNTERS, StepCounts, StepReport
 from ablate.sim.support import PelvisSupport
 from ablate.sim.terms import TermInputs
@@ -97,6 +99,7 @@ class LocoManipBatchEnv:
         derived = config.derived
         self.obs_terms = {br: tuple(getattr(derived, br).obs_terms) for br in BRANCHES}
         self.obs_dims = {br: getattr(derived, br).obs for br in BRANCHES}
+        self._observe = CompiledObservations(self.obs_terms, config.observations.clip)
         self.action_dims = {br: getattr(derived, br).action for br in BRANCHES}
         self.applied_dims = {br: getattr(derived, br).action_applied for br in BRANCHES}
         for br in BRANCHES:
@@ -151,16 +154,11 @@ class LocoManipBatchEnv:
         # the fall rule's thresholds: base height, and the body z axis's world z (cos of tilt)
         self._fall_height = self.task.fall_height_fraction * self.sim.nominal_height
         self._fall_up_z = float(np.cos(self.task.fall_tilt))
-        # per branch, in the record's order: the report's keys, the terms, and each term's
-        # weight x scale, a (terms, 1) column (the product the record's weight and scale give)
+        # per branch, in the record's order: the report's keys, and the terms themselves
         self._reward_keys: dict[str, tuple[str, ...]] = {
             br: tuple(f"{br}/{name}" for name in self.weights[br]) for br in BRANCHES
         }
-        self._reward_fns = {br: [REWARDS[br][name] for name in self.weights[br]] for br in BRANCHES}
-        self._reward_coefs = {
-            br: np.array([w * self.reward_scale for w in self.weights[br].values()]).reshape(-1, 1)
-            for br in BRANCHES
-        }
+        self._rewards = CompiledRewards(self.weights, self.reward_scale)
         free = self.sim.model.body_jntadr[self.sim.base_body]
         self.free_qadr = int(self.sim.model.jnt_qposadr[free])
         self.free_dadr = int(self.sim.model.jnt_dofadr[free])
@@ -419,29 +417,6 @@ class LocoManipBatchEnv:
             policy_dt=self.dt,
         )
 
-    def _rewards(self, inputs: TermInputs) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """(n, 2) rewards and per branch its (terms, n) weighted terms, in the record's order:
-        the rows of a (1 + terms, n) matrix whose row 0 is zero.
-
-        Each branch's reward is its weighted terms summed in the record's order from zero,
-        ``((0 + w1 v1) + w2 v2) + ...``: ``add.accumulate`` down the matrix adds row after
-        row, one ufunc call for what was a strided add per term, the same bits.
-        """
-        n = self.num_envs
-        rewards = np.empty((n, 2))
-        matrices: dict[str, np.ndarray] = {}
-        for col, br in enumerate(BRANCHES):
-            fns = self._reward_fns[br]
-            values = np.empty((1 + len(fns), n))
-            values[0] = 0.0
-            for k, fn in enumerate(fns, start=1):
-                values[k] = fn(inputs)
-            weighted = values[1:]
-            weighted *= self._reward_coefs[br]
-            rewards[:, col] = np.add.accumulate(values, axis=0)[-1]
-            matrices[br] = weighted
-        return rewards, matrices
-
     def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
         level = self.task_level
@@ -512,7 +487,7 @@ class LocoManipBatchEnv:
 
         # observations of the post-step state; for done envs these are the terminal ones
         for br in BRANCHES:
-            observe(inputs, br, self.obs_terms[br], self.config.observations.clip, self._obs[br])
+            self._observe(inputs, br, self._obs[br])
         self.report = StepReport(
             term_matrices=term_values,
             term_keys=self._reward_keys,
@@ -600,7 +575,7 @@ class LocoManipBatchEnv:
         inputs = self._inputs(frame, ids, dist)
         for br in BRANCHES:
             out = np.empty((ids.size, self.obs_dims[br]), np.float32)
-            observe(inputs, br, self.obs_terms[br], self.config.observations.clip, out)
+            self._observe(inputs, br, out)
             self._obs[br][ids] = out
 
     # ------------------------------------------------------------------ checks

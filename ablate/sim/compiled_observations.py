@@ -1,0 +1,166 @@
+"""Both branches' observations in one compiled pass, the bits of ``observations.observe``.
+
+``observations.py`` defines each term as numpy; ``observe`` writes them one column block
+at a time (~20 slice assignments per step, each a few microseconds of dispatch for a few
+hundred bytes). Here one numba call writes every block of both branches: the same float64
+values (``joint_vel_step``'s product, ``target_delta``'s difference and ``reach_time``'s
+quotient formed as the definitions form them), each rounded to float32 as numpy's cast
+rounds, then clipped in float32. A test holds the two to the same bits.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ablate.sim.terms import TermInputs
+from ablate.spec.schema import BranchName
+
+# one code per observation term (every name of observations.OBS_TERMS)
+CODES: dict[str, int] = {
+    name: code
+    for code, name in enumerate(
+        (
+            "base_lin_vel",
+            "base_ang_vel",
+            "projected_gravity",
+            "base_height",
+            "commands",
+            "gait_phase",
+            "joint_pos",
+            "joint_vel",
+            "joint_vel_step",
+            "loco_joint_pos",
+            "loco_joint_vel",
+            "arm_joint_pos",
+            "arm_joint_vel",
+            "last_action",
+            "ee_pos",
+            "target_pos",
+            "target_delta",
+            "target_palm_dir",
+            "reach_time",
+        )
+    )
+}
+
+
+@numba.njit(cache=True, inline="always")
+def _put(out: np.ndarray, i: int, col: int, src: np.ndarray) -> int:  # pragma: no cover
+    for j in range(src.shape[0]):
+        out[i, col + j] = np.float32(src[j])
+    return col + src.shape[0]
+
+
+@numba.njit(cache=True)
+def _observe(  # pragma: no cover - compiled
+    codes, arm_branch, lin_vel, ang_vel, gravity, height, commands, gait_sin, gait_cos,
+    joint_pos, arm_joint_pos, joint_vel, arm_joint_vel, act, arm_act, ee, target, palm_cmd,
+    steps, timeout_steps, policy_dt, clip, out,
+):  # fmt: skip
+    """Write the (m, d) float32 observation of one branch, ``codes`` in order, into ``out``.
+
+    ``joint_pos``/``joint_vel``/``act`` are the loco branch's, ``arm_*`` the arm's; the
+    branch's own (codes 6, 7, 8, 13) are picked by ``arm_branch``.
+    """
+    m = out.shape[0]
+    lo, hi = np.float32(-clip), np.float32(clip)
+    own_pos = arm_joint_pos if arm_branch else joint_pos
+    own_vel = arm_joint_vel if arm_branch else joint_vel
+    own_act = arm_act if arm_branch else act
+    for i in range(m):
+        col = 0
+        for k in range(codes.shape[0]):
+            c = codes[k]
+            if c == 0:
+                col = _put(out, i, col, lin_vel[i])
+            elif c == 1:
+                col = _put(out, i, col, ang_vel[i])
+            elif c == 2:
+                col = _put(out, i, col, gravity[i])
+            elif c == 3:
+                out[i, col] = np.float32(height[i])
+                col += 1
+            elif c == 4:
+                col = _put(out, i, col, commands[i])
+            elif c == 5:
+                out[i, col] = np.float32(gait_sin[i])
+                out[i, col + 1] = np.float32(gait_cos[i])
+                col += 2
+            elif c == 6:
+                col = _put(out, i, col, own_pos[i])
+            elif c == 7:
+                col = _put(out, i, col, own_vel[i])
+            elif c == 8:
+                for j in range(own_vel.shape[1]):
+                    out[i, col + j] = np.float32(own_vel[i, j] * policy_dt)
+                col += own_vel.shape[1]
+            elif c == 9:
+                col = _put(out, i, col, joint_pos[i])
+            elif c == 10:
+                col = _put(out, i, col, joint_vel[i])
+            elif c == 11:
+                col = _put(out, i, col, arm_joint_pos[i])
+            elif c == 12:
+                col = _put(out, i, col, arm_joint_vel[i])
+            elif c == 13:
+                col = _put(out, i, col, own_act[i])
+            elif c == 14:
+                col = _put(out, i, col, ee[i])
+            elif c == 15:
+                col = _put(out, i, col, target[i])
+            elif c == 16:
+                for j in range(3):
+                    out[i, col + j] = np.float32(target[i, j] - ee[i, j])
+                col += 3
+            elif c == 17:
+                col = _put(out, i, col, palm_cmd[i])
+            else:  # reach_time (c == 18)
+                out[i, col] = np.float32(np.float64(steps[i]) / np.float64(timeout_steps))
+                col += 1
+        for j in range(out.shape[1]):
+            v = out[i, j]
+            if v < lo:
+                out[i, j] = lo
+            elif v > hi:
+                out[i, j] = hi
+
+
+class CompiledObservations:
+    """Both branches' observations of one record: ``terms`` branch -> the record's term names."""
+
+    def __init__(self, terms: dict[BranchName, tuple[str, ...]], clip: float) -> None:
+        self.codes = {
+            br: np.array([CODES[t] for t in names], dtype=np.int64) for br, names in terms.items()
+        }
+        self.clip = float(clip)
+
+    def __call__(self, t: TermInputs, branch: BranchName, out: np.ndarray) -> None:
+        """Write ``branch``'s (m, d) float32 observation of ``t`` into ``out``."""
+        f = t.frame
+        sin, cos = t.gait_sin_cos
+        _observe(
+            self.codes[branch],
+            branch == "arm",
+            f.lin_vel,
+            f.ang_vel,
+            f.gravity,
+            f.height,
+            t.commands,
+            sin,
+            cos,
+            f.joint_pos["loco"],
+            f.joint_pos["arm"],
+            f.joint_vel["loco"],
+            f.joint_vel["arm"],
+            t.actions["loco"],
+            t.actions["arm"],
+            f.ee,
+            t.target,
+            t.palm_cmd,
+            t.steps_since_spawn,
+            float(t.level.timeout_steps),
+            float(t.policy_dt),
+            self.clip,
+            out,
+        )
