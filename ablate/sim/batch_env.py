@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ablate.errors import UserError
+from ablate.sim.compiled_inputs import feet_quantities
 from ablate.sim.compiled_observations import CompiledObservations
 from ablate.sim.compiled_rewards import CompiledRewards
 from ablate.sim.curriculum import Curriculum
@@ -340,6 +341,7 @@ class LocoManipBatchEnv:
             self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
         )
         ctrl[:, acts["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
+        # a copy: a reset zeroes the actions' rows, which these blocks are views of
         self.last_applied_actions = np.concatenate([applied_loco, applied_arm], axis=1)
 
     def _apply_support(self, strength: float) -> None:
@@ -389,12 +391,13 @@ class LocoManipBatchEnv:
         return diverged
 
     def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
-        feet = frame.feet_world
-        contact = feet[:, :, 2] < self.feet_z0 + self.task.contact_margin
-        speed = norm(feet[:, :, :2] - self.feet_prev[rows][:, :, :2], axis=2) / self.dt
+        contact, speed, lift = feet_quantities(
+            frame.feet_world, self.feet_prev[rows], self.feet_z0, self.task.contact_margin, self.dt
+        )
+        level = self.task_level
         return TermInputs(
             frame=frame,
-            level=self.task_level,
+            level=level,
             commands=self.commands[rows],
             gait_phase=self.gait_phase[rows],
             actions={br: self.actions[br][rows] for br in BRANCHES},
@@ -407,11 +410,11 @@ class LocoManipBatchEnv:
             prev_dist=self.prev_dist[rows],
             foot_contact=contact,
             foot_speed=speed,
-            foot_lift=feet[:, :, 2] - self.feet_z0,
+            foot_lift=lift,
             hip_index=self.hip_index,
             contact_margin=self.task.contact_margin,
             nominal_height=self.sim.nominal_height,
-            workspace_radius=self.task_level.target.workspace_radius,
+            workspace_radius=level.target.workspace_radius,
             kernels=self.task.reward_kernels,
             standing_command=self.task.standing_command,
             policy_dt=self.dt,
@@ -461,7 +464,8 @@ class LocoManipBatchEnv:
                 values[:, diverged] = 0.0
 
         # every target that ends this step, by an outcome or with its episode
-        ended = outcomes.any | dones
+        any_outcome = outcomes.any
+        ended = any_outcome | dones
         counts = StepCounts(
             targets=int(np.count_nonzero(ended)),
             validated=int(np.count_nonzero(outcomes.validated)),
@@ -481,7 +485,7 @@ class LocoManipBatchEnv:
         self.feet_prev = frame.feet_world.copy()
         self.gait_phase = (self.gait_phase + self.dt * self.task.gait_frequency) % 1.0
 
-        respawn = np.flatnonzero(outcomes.any & ~dones)
+        respawn = np.flatnonzero(any_outcome & ~dones)
         if respawn.size:
             self._spawn_targets(respawn, frame.ee[respawn])
 

@@ -39,6 +39,7 @@ class Curriculum:
         self._outcomes = np.zeros(window, dtype=bool)
         self._filled = 0
         self._head = 0
+        self._validated = 0  # True entries among the filled ones
         self.reaches_at_level = 0
         self.steps_at_level = 0
         # (env steps, falls) of each recorded step at this level, the oldest dropped once
@@ -52,7 +53,8 @@ class Curriculum:
         """Validated fraction of the last ``window`` targets (0 before any)."""
         if self._filled == 0:
             return 0.0
-        return float(self._outcomes[: self._filled].mean())
+        # what the window's mean is (an exact count over the count), without a pass over it
+        return self._validated / self._filled
 
     @property
     def fall_rate(self) -> float:
@@ -81,9 +83,13 @@ class Curriculum:
             if k >= self.window:
                 self._outcomes[:] = validated[-self.window :]
                 self._head, self._filled = 0, self.window
+                self._validated = int(np.count_nonzero(self._outcomes))
             else:
                 idx = (self._head + np.arange(k)) % self.window
+                # the slots overwritten are the oldest; those not yet filled hold False
+                self._validated -= int(np.count_nonzero(self._outcomes[idx]))
                 self._outcomes[idx] = validated
+                self._validated += int(np.count_nonzero(validated))
                 self._head = int((self._head + k) % self.window)
                 self._filled = min(self._filled + k, self.window)
         return self._maybe_advance()
@@ -113,7 +119,7 @@ class Curriculum:
         if self._ready(current):
             self.level += 1
             self._outcomes[:] = False
-            self._filled = self._head = 0
+            self._filled = self._head = self._validated = 0
             self.reaches_at_level = self.steps_at_level = 0
             self._fall_log.clear()
             self._window_steps = self._window_falls = 0

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import mujoco.batch
 import numpy as np
 
+from ablate.sim.compiled_inputs import joint_quantities
 from ablate.sim.model import SimModel
 
 
@@ -75,23 +76,29 @@ def gather(
     shoulder = b.xpos[rows, sim.shoulder_body]
     ee_world = b.site_xpos[rows, sim.ee_site]
     ee_rot = xmat[:, sim.ee_body].reshape(-1, 3, 3)
-    joint_pos = {g: qpos[:, sim.qpos_adr[g]] - sim.nominal_joint_pos[g] for g in ("loco", "arm")}
-    joint_vel = {g: qvel[:, sim.dof_adr[g]] for g in ("loco", "arm")}
-    tau = b.actuator_force[rows][:, sim.actuators["loco"]]
+    joint_pos, joint_vel, power = joint_quantities(qpos, qvel, b.actuator_force[rows], sim)
+    # the three world vectors the frame needs in the body frame, R^T v each, in one matmul:
+    # row k of (m, 3, 3) @ R is to_body's product of vector k, the same bits (tested by the
+    # pinned rollouts)
+    world = np.empty((rot.shape[0], 3, 3))
+    world[:, 0] = qvel[:, free_dadr : free_dadr + 3]
+    world[:, 1] = ee_world - shoulder
+    world[:, 2] = ee_rot @ sim.palm_axis
+    body = np.matmul(world, rot)
     return Frame(
         base_pos=qpos[:, free_qadr : free_qadr + 3],
         base_rot=rot,
-        lin_vel=to_body(rot, qvel[:, free_dadr : free_dadr + 3]),
+        lin_vel=body[:, 0],
         # a free joint's angular velocity is already in the body frame
         ang_vel=qvel[:, free_dadr + 3 : free_dadr + 6],
         gravity=-rot[:, 2, :],
         joint_pos=joint_pos,
         joint_vel=joint_vel,
         ee_world=ee_world,
-        ee=to_body(rot, ee_world - shoulder),
+        ee=body[:, 1],
         shoulder_world=shoulder,
-        palm_dir=to_body(rot, ee_rot @ sim.palm_axis),
+        palm_dir=body[:, 2],
         feet_world=b.xpos[rows][:, sim.foot_bodies],
         com_world=b.subtree_com[rows, sim.base_body],
-        power=np.abs(tau * joint_vel["loco"]).sum(axis=1),
+        power=power,
     )

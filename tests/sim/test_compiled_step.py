@@ -10,7 +10,8 @@ import pytest
 
 from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.compiled_observations import CODES as OBS_CODES
-from ablate.sim.compiled_rewards import CODES, _row_sum
+from ablate.sim.compiled_rewards import CODES
+from ablate.sim.compiled_sums import _row_sum
 from ablate.sim.observations import OBS_TERMS, observe
 from ablate.sim.rewards import REWARDS
 from ablate.sim.terms import TermInputs
