@@ -182,10 +182,11 @@ def bench_env(
 ) -> EnvBench:
     """Env, physics-only and peer throughput in env steps/s, finely interleaved.
 
-    Each of ``rounds`` rounds times ``steps`` control steps of the env, then the replay of
-    exactly those steps' physics, then ``steps`` steps of the peer, then (with a
-    ``baseline`` record) the same for the baseline's env and its physics; each rate is its
-    total steps over its total time. Rounds of a fraction of a second spread a loaded
+    Each of ``rounds`` rounds times ``steps`` control steps of the env, ``steps`` steps of
+    the peer, the replay of exactly the env's steps' physics and ``steps`` more of the peer,
+    then (with a ``baseline`` record) the same for the baseline's env and its physics; each
+    rate is its total steps over its total time. The env and the replay each follow the
+    peer, so that both meet the caches alike. Rounds of a fraction of a second spread a loaded
     machine's bursts over all of them alike, so the ratios hold where the absolute numbers
     do not.
     """
@@ -209,17 +210,28 @@ def bench_env(
 
     envs = {"": env} if base is None else {"": env, "baseline_": base}
     total = {"peer": 0.0}
+    peer_rounds = 0
+    # Each env and each physics replay is timed right after a round of the peer, never right
+    # after the other: in the order env, replay, peer the replay always met the caches warm
+    # from the env's own steps of the same data while the env always met them as the peer
+    # left them (the peer runs 64 MuJoCo humanoids under Python), which read as 0.82 for a
+    # G1 env whose physics is 0.85 of its step when nothing else runs between (docs/task.md).
     for r in range(rounds + 1):  # the first round warms up caches and lazily bound fields
         for prefix, e in envs.items():
-            t_env, t_physics = time_env_and_physics(e, env_actions())
+            t_env = _time_env(e, env_actions())
+            t_peer_after_env = _time_peer(peer, peer_actions())
+            assert e.physics_log is not None
+            t_physics = _time_physics(e, e.physics_log)
+            e.physics_log = None
+            t_peer_after_physics = _time_peer(peer, peer_actions())
             if r:
                 total[f"{prefix}env"] = total.get(f"{prefix}env", 0.0) + t_env
                 total[f"{prefix}physics"] = total.get(f"{prefix}physics", 0.0) + t_physics
-        t_peer = _time_peer(peer, peer_actions())
-        if r:
-            total["peer"] += t_peer
+                total["peer"] += t_peer_after_env + t_peer_after_physics
+                peer_rounds += 2
     peer.close()
-    per_s = {k: n_envs * steps * rounds / v for k, v in total.items()}
+    per_s = {k: n_envs * steps * rounds / v for k, v in total.items() if k != "peer"}
+    per_s["peer"] = n_envs * steps * peer_rounds / total["peer"]
     return EnvBench(
         robot=config.robot.name,
         contacts=str(config.robot.contacts),
