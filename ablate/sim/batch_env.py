@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ablate.errors import UserError
+from ablate.sim.compiled_controls import write_controls
 from ablate.sim.compiled_inputs import feet_quantities
 from ablate.sim.compiled_observations import CompiledObservations
 from ablate.sim.compiled_rewards import CompiledRewards
@@ -322,27 +323,31 @@ class LocoManipBatchEnv:
         return actions
 
     def _apply_actions(self, actions: np.ndarray) -> None:
-        clip = self.config.control.action_clip
-        actions = actions.clip(-clip, clip)  # np.clip's ufunc, without its dispatch
+        clipped = np.empty_like(actions)
+        applied = np.empty((self.num_envs, self.applied_dims["loco"] + self.applied_dims["arm"]))
+        write_controls(
+            actions,
+            float(self.config.control.action_clip),
+            self.action_dims["loco"],
+            self.applied_dims["loco"],
+            self.applied_dims["arm"],
+            bool(self.config.actions.loco.zeroed),  # a zeroed branch's joints stay at nominal
+            bool(self.config.actions.arm.zeroed),
+            self.sim.actuators["loco"],
+            self.sim.actuators["arm"],
+            self.sim.nominal_joint_pos["loco"],
+            self.sim.nominal_joint_pos["arm"],
+            self.action_scale,
+            self.b.ctrl,
+            clipped,
+            applied,
+        )
         split = self.action_dims["loco"]
-        blocks = {"loco": actions[:, :split], "arm": actions[:, split:]}
+        blocks = {"loco": clipped[:, :split], "arm": clipped[:, split:]}
         for br in BRANCHES:
             self.prev2_actions[br], self.prev_actions[br] = self.prev_actions[br], self.actions[br]
             self.actions[br] = blocks[br]
-        applied_loco = blocks["loco"][:, : self.applied_dims["loco"]]
-        applied_arm = blocks["arm"][:, : self.applied_dims["arm"]]
-        # a zeroed branch's joints stay at nominal whatever its actor says
-        if self.config.actions.loco.zeroed:
-            applied_loco = np.zeros_like(applied_loco)
-        if self.config.actions.arm.zeroed:
-            applied_arm = np.zeros_like(applied_arm)
-        ctrl, acts = self.b.ctrl, self.sim.index["actuators"]
-        ctrl[:, acts["loco"]] = (
-            self.sim.nominal_joint_pos["loco"] + self.action_scale * applied_loco
-        )
-        ctrl[:, acts["arm"]] = self.sim.nominal_joint_pos["arm"] + self.action_scale * applied_arm
-        # a copy: a reset zeroes the actions' rows, which these blocks are views of
-        self.last_applied_actions = np.concatenate([applied_loco, applied_arm], axis=1)
+        self.last_applied_actions = applied
 
     def _apply_support(self, strength: float) -> None:
         xfrc = self.b.xfrc_applied
@@ -351,12 +356,13 @@ class LocoManipBatchEnv:
             return
         qpos, qvel = self.b.qpos, self.b.qvel
         rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
-        xfrc[:, self.sim.base_body] = self.support.wrench(
+        self.support.wrench_into(
             strength,
             qpos[:, self.free_qadr + 2],
             qvel[:, self.free_dadr + 2],
             rot,
             qvel[:, self.free_dadr + 3 : self.free_dadr + 6],
+            xfrc[:, self.sim.base_body],
         )
 
     def _push(self) -> None:

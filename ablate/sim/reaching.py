@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ablate.sim.compiled_reaching import outcomes_pass
 from ablate.sim.linalg import norm
 from ablate.spec.schema import (
     PROTOCOL_TARGET_MODE,
@@ -168,7 +169,54 @@ def reach_outcomes(
     palm_dir: np.ndarray,
     palm_cmd: np.ndarray,
 ) -> tuple[Outcomes, np.ndarray]:
-    """Eq. (1) for (m, 3) positions and (m,) step counts; returns outcomes and (m,) distances."""
+    """Eq. (1) for (m, 3) positions and (m,) step counts; returns outcomes and (m,) distances.
+
+    A target is validated when the hand is within ``pos_threshold`` of it (and, with
+    orientation, the palm within ``orientation_threshold`` of the commanded direction),
+    having moved at least ``displacement_threshold`` since the target spawned, no later than
+    ``timeout_steps``; within but not validated is position-only; not within at
+    ``timeout_steps`` is a timeout (``reach_outcomes_reference`` is the same in numpy).
+    """
+    m = ee.shape[0]
+    use_palm = bool(level.use_orientation and level.orientation_threshold is not None)
+    if use_palm:
+        cos = np.clip((palm_dir * palm_cmd).sum(axis=1), -1.0, 1.0)
+        palm_angle = np.arccos(cos)
+    else:
+        palm_angle = np.zeros(m)
+    dist = np.empty(m)
+    validated = np.empty(m, dtype=bool)
+    position_only = np.empty(m, dtype=bool)
+    timeout = np.empty(m, dtype=bool)
+    outcomes_pass(
+        ee,
+        target,
+        ee_at_spawn,
+        steps_since_spawn,
+        float(level.pos_threshold),
+        float(level.displacement_threshold),
+        int(level.timeout_steps),
+        palm_angle,
+        use_palm,
+        float(level.orientation_threshold or 0.0),
+        dist,
+        validated,
+        position_only,
+        timeout,
+    )
+    return Outcomes(validated, position_only, timeout), dist
+
+
+def reach_outcomes_reference(
+    level: TaskLevel,
+    ee: np.ndarray,
+    target: np.ndarray,
+    ee_at_spawn: np.ndarray,
+    steps_since_spawn: np.ndarray,
+    palm_dir: np.ndarray,
+    palm_cmd: np.ndarray,
+) -> tuple[Outcomes, np.ndarray]:
+    """``reach_outcomes`` as numpy, the definition its compiled pass is tested against."""
     dist = norm(ee - target, axis=1)
     within = dist < level.pos_threshold
     if level.use_orientation and level.orientation_threshold is not None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ablate.sim.compiled_controls import support_wrench
 from ablate.spec.schema import SupportSpec
 
 
@@ -57,3 +58,29 @@ class PelvisSupport:
         out[:, 3:] = self.k_upright * tilt_axis - self.d_upright * omega_world
         out *= strength
         return out
+
+    def wrench_into(
+        self,
+        strength: float,
+        height: np.ndarray,
+        vz: np.ndarray,
+        rot: np.ndarray,
+        ang_vel_body: np.ndarray,
+        out: np.ndarray,
+    ) -> None:
+        """``wrench``'s (m, 6) values written into ``out`` (a view of the batch's
+        ``xfrc_applied`` rows), the same bits, in one compiled pass (strength > 0)."""
+        omega_world = np.matmul(rot, ang_vel_body[:, :, None])[:, :, 0]
+        support_wrench(
+            float(strength),
+            self.k_height,
+            self.d_height,
+            self.k_upright,
+            self.d_upright,
+            self.nominal_height,
+            height,
+            vz,
+            rot,
+            omega_world,
+            out,
+        )

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -136,3 +137,45 @@ def test_row_sums_follow_numpys_summation_order(width: int, envs_inner: bool) ->
     sequential = x.shape[0] > 1 and x.strides[0] < x.strides[1]
     got = np.array([_row_sum(np.ascontiguousarray(x[i]), sequential) for i in range(64)])
     assert _same_bits(got, expected)
+
+
+@pytest.mark.parametrize("m", [1, 64])
+@pytest.mark.parametrize("use_orientation", [False, True])
+def test_compiled_reach_outcomes_are_the_definitions(m: int, use_orientation: bool) -> None:
+    from dataclasses import replace
+
+    from ablate.sim.reaching import reach_outcomes, reach_outcomes_reference
+
+    env = LocoManipBatchEnv(make_config("unitree_g1_23dof", **BUNDLED_G1), seed=0, n_envs=2)
+    level = replace(env.task_level, use_orientation=use_orientation, orientation_threshold=0.4)
+    rng = np.random.default_rng(m)
+    for _ in range(20):
+        ee, target, spawn = (rng.normal(0.0, 0.08, (m, 3)) for _ in range(3))
+        steps = rng.integers(0, 2 * level.timeout_steps, m)
+        palm, cmd = rng.normal(size=(m, 3)), rng.normal(size=(m, 3))
+        palm /= np.linalg.norm(palm, axis=1, keepdims=True)
+        cmd /= np.linalg.norm(cmd, axis=1, keepdims=True)
+        got, dist = reach_outcomes(level, ee, target, spawn, steps, palm, cmd)
+        want, want_dist = reach_outcomes_reference(level, ee, target, spawn, steps, palm, cmd)
+        assert _same_bits(dist, want_dist)
+        for name in ("validated", "position_only", "timeout"):
+            assert (getattr(got, name) == getattr(want, name)).all(), name
+
+
+def test_compiled_support_wrench_is_the_definition() -> None:
+    env = LocoManipBatchEnv(make_config("unitree_g1_23dof", **BUNDLED_G1), seed=0, n_envs=2)
+    support = env.support
+    rng = np.random.default_rng(5)
+    m = 64
+    for strength in (0.3, 1.0):
+        height = support.nominal_height + rng.normal(0.0, 0.1, m)
+        vz, omega = rng.normal(size=m), rng.normal(size=(m, 3))
+        q = rng.normal(size=(m, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        rot = np.empty((m, 9))
+        for i in range(m):
+            mujoco.mju_quat2Mat(rot[i], q[i])
+        rot = rot.reshape(m, 3, 3)
+        out = np.full((m, 6), np.nan)
+        support.wrench_into(strength, height, vz, rot, omega, out)
+        assert _same_bits(out, support.wrench(strength, height, vz, rot, omega))
