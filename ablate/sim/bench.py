@@ -191,6 +191,7 @@ def bench_env(
     do not.
     """
     from ablate.sim.batch_env import LocoManipBatchEnv
+    from ablate.sim.compiled_sums import compiled_signatures
 
     env = LocoManipBatchEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
     env.reset()
@@ -216,21 +217,32 @@ def bench_env(
     # from the env's own steps of the same data while the env always met them as the peer
     # left them (the peer runs 64 MuJoCo humanoids under Python), which read as 0.82 for a
     # G1 env whose physics is 0.85 of its step when nothing else runs between (docs/task.md).
-    for r in range(rounds + 1):  # the first round warms up caches and lazily bound fields
+    # The first round warms up caches and lazily bound fields; a round in which a compiled
+    # pass compiled (or loaded its machine code from numba's cache: a type combination first
+    # met, such as the first reset of a single env) is warm-up too, and another is timed in
+    # its place (at most 20 such rounds).
+    timed, attempts = 0, 0
+    while timed < rounds and attempts < rounds + 21:
+        attempts += 1
+        signatures = compiled_signatures()
+        parts: dict[str, float] = {}
         for prefix, e in envs.items():
-            t_env = _time_env(e, env_actions())
-            t_peer_after_env = _time_peer(peer, peer_actions())
+            parts[f"{prefix}env"] = _time_env(e, env_actions())
+            parts["peer"] = parts.get("peer", 0.0) + _time_peer(peer, peer_actions())
             assert e.physics_log is not None
-            t_physics = _time_physics(e, e.physics_log)
+            parts[f"{prefix}physics"] = _time_physics(e, e.physics_log)
             e.physics_log = None
-            t_peer_after_physics = _time_peer(peer, peer_actions())
-            if r:
-                total[f"{prefix}env"] = total.get(f"{prefix}env", 0.0) + t_env
-                total[f"{prefix}physics"] = total.get(f"{prefix}physics", 0.0) + t_physics
-                total["peer"] += t_peer_after_env + t_peer_after_physics
-                peer_rounds += 2
+            parts["peer"] += _time_peer(peer, peer_actions())
+        if attempts == 1 or compiled_signatures() != signatures:
+            continue
+        for key, seconds in parts.items():
+            total[key] = total.get(key, 0.0) + seconds
+        timed += 1
+        peer_rounds += 2 * len(envs)
+    if timed < rounds:
+        raise RuntimeError(f"the compiled passes kept compiling: {timed} of {rounds} rounds timed")
     peer.close()
-    per_s = {k: n_envs * steps * rounds / v for k, v in total.items() if k != "peer"}
+    per_s = {k: n_envs * steps * timed / v for k, v in total.items() if k != "peer"}
     per_s["peer"] = n_envs * steps * peer_rounds / total["peer"]
     return EnvBench(
         robot=config.robot.name,

@@ -55,3 +55,31 @@ def _row_sum(x: np.ndarray, sequential: bool) -> float:  # pragma: no cover - co
             res += x[j]
         return res
     return _pairwise(x)
+
+
+def compiled_signatures() -> int:
+    """How many type signatures the step's compiled passes hold in this process.
+
+    A pass compiles (or loads from numba's on-disk cache) once per new combination of its
+    arguments' types and layouts, e.g. the first reset of a single env; a benchmark whose
+    round saw this number grow timed a compilation, not the step (``ablate.sim.bench``).
+    """
+    from ablate.sim import (
+        compiled_controls,
+        compiled_inputs,
+        compiled_observations,
+        compiled_reaching,
+        compiled_rewards,
+    )
+
+    passes = (
+        compiled_controls.write_controls,
+        compiled_controls.support_wrench,
+        compiled_inputs._feet,
+        compiled_inputs._joints,
+        compiled_observations._observe,
+        compiled_reaching.outcomes_pass,
+        compiled_rewards._first_pass,
+        compiled_rewards._second_pass,
+    )
+    return sum(len(p.signatures) for p in passes)
