@@ -9,7 +9,6 @@ indexes (joint addresses, actuator order, body ids) is resolved once here.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,22 +58,6 @@ class SimModel:
     total_mass: float
     nominal_height: float
     standing_height: float  # base height with the feet on the floor at the nominal pose
-
-    @functools.cached_property
-    def index(self) -> dict[str, dict[str, slice | np.ndarray]]:
-        """``qpos_adr``/``dof_adr``/``actuators`` (kind -> group -> ids) as slices where contiguous.
-
-        The same elements either way; a slice reads a view instead of gathering a copy,
-        which is most of the cost of the step's small reads.
-        """
-        kinds = {"qpos_adr": self.qpos_adr, "dof_adr": self.dof_adr, "actuators": self.actuators}
-        return {k: {g: _as_index(ids) for g, ids in v.items()} for k, v in kinds.items()}
-
-
-def _as_index(ids: np.ndarray) -> slice | np.ndarray:
-    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
-        return slice(int(ids[0]), int(ids[0]) + ids.size)
-    return ids
 
 
 def nominal_pose(config: RunConfig) -> dict[str, float]:

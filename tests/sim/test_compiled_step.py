@@ -179,3 +179,24 @@ def test_compiled_support_wrench_is_the_definition() -> None:
         out = np.full((m, 6), np.nan)
         support.wrench_into(strength, height, vz, rot, omega, out)
         assert _same_bits(out, support.wrench(strength, height, vz, rot, omega))
+
+
+def test_the_frames_body_vectors_are_to_bodys_products() -> None:
+    # gather forms R^T v for three vectors in one stacked matmul; each row must be the bits
+    # of to_body's own product of that vector
+    from ablate.sim.frame import gather, to_body
+
+    env = LocoManipBatchEnv(make_config("unitree_g1_23dof", **BUNDLED_G1), seed=1, n_envs=16)
+    env.reset()
+    rng = np.random.default_rng(2)
+    b, sim = env.b, env.sim
+    for _ in range(30):
+        env.step(rng.uniform(-1.0, 1.0, (16, env.n_actions)))
+        frame = gather(sim, b, slice(None), env.free_qadr, env.free_dadr)
+        rot = b.xmat[:, sim.base_body].reshape(-1, 3, 3)
+        ee_rot = b.xmat[:, sim.ee_body].reshape(-1, 3, 3)
+        lin = b.qvel[:, env.free_dadr : env.free_dadr + 3]
+        arm = b.site_xpos[:, sim.ee_site] - b.xpos[:, sim.shoulder_body]
+        assert _same_bits(frame.lin_vel, to_body(rot, lin))
+        assert _same_bits(frame.ee, to_body(rot, arm))
+        assert _same_bits(frame.palm_dir, to_body(rot, ee_rot @ sim.palm_axis))
