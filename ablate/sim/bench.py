@@ -211,7 +211,6 @@ def bench_env(
 
     envs = {"": env} if base is None else {"": env, "baseline_": base}
     total = {"peer": 0.0}
-    peer_rounds = 0
     # Each env and each physics replay is timed right after a round of the peer, never right
     # after the other: in the order env, replay, peer the replay always met the caches warm
     # from the env's own steps of the same data while the env always met them as the peer
@@ -238,12 +237,12 @@ def bench_env(
         for key, seconds in parts.items():
             total[key] = total.get(key, 0.0) + seconds
         timed += 1
-        peer_rounds += 2 * len(envs)
     if timed < rounds:
         raise RuntimeError(f"the compiled passes kept compiling: {timed} of {rounds} rounds timed")
     peer.close()
     per_s = {k: n_envs * steps * timed / v for k, v in total.items() if k != "peer"}
-    per_s["peer"] = n_envs * steps * peer_rounds / total["peer"]
+    # the peer ran twice per env in each timed round
+    per_s["peer"] = n_envs * steps * 2 * len(envs) * timed / total["peer"]
     return EnvBench(
         robot=config.robot.name,
         contacts=str(config.robot.contacts),

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 
-from ablate.sim.compiled_sums import _row_sum
+from ablate.sim.compiled_sums import _envs_inner, _row_sum
 
 if TYPE_CHECKING:
     from ablate.sim.model import SimModel
@@ -58,9 +58,8 @@ def _joints(  # pragma: no cover - compiled
     actuators_loco, pos_loco, pos_arm, vel_loco, vel_arm, power,
 ):  # fmt: skip
     m = qpos.shape[0]
-    # numpy's sum over the joints of an (m, k) gather (Fortran-ordered, envs innermost) adds
-    # whole columns left to right; a single env's row it sums pairwise
-    sequential = m > 1
+    # numpy's power summed |tau * qdot| of two gathers, laid out as vel_loco is
+    sequential = _envs_inner(vel_loco)
     scratch = np.empty(actuators_loco.shape[0])
     for i in range(m):
         for j in range(qadr_loco.shape[0]):

@@ -14,7 +14,7 @@ last bit of ~5% of arguments; the same holds for ``tanh`` and ``arccos``, so tho
 numpy's too. Each is lane-independent (an element's result does not depend on its
 neighbours), so one call over all the arguments gives each the bits of the term's own call.
 The rest is IEEE arithmetic in the definition's order, with no contraction into fused
-multiply-adds (numba's default); sums over an axis reproduce numpy's pairwise summation.
+multiply-adds (numba's default); sums over an axis follow numpy's order (``compiled_sums``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ablate.sim.compiled_sums import _row_sum
+from ablate.sim.compiled_sums import _envs_inner, _row_sum
+from ablate.sim.reaching import palm_angle
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, BranchName
 
@@ -117,12 +118,6 @@ _EXP_CODES = frozenset(
 def _f(flag: bool) -> float:  # pragma: no cover - compiled
     """A bool as numpy casts it to float64."""
     return 1.0 if flag else 0.0
-
-
-@numba.njit(cache=True, inline="always")
-def _envs_inner(x: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """Whether numpy's reduction over axis 1 of (m, k) ``x`` runs with the envs innermost."""
-    return x.shape[0] > 1 and x.strides[0] < x.strides[1]
 
 
 @numba.njit(cache=True)
@@ -363,10 +358,9 @@ class CompiledRewards:
         n = t.dist.shape[0]
         tanh_dist = np.tanh(t.dist / t.kernels.distance_scale) if self._needs_tanh else t.dist
         if self._needs_palm and t.level.use_orientation:
-            cos = (frame.palm_dir * t.palm_cmd).sum(axis=1).clip(-1.0, 1.0)
-            palm_angle = np.arccos(cos)
+            angle = palm_angle(frame.palm_dir, t.palm_cmd)
         else:
-            palm_angle = t.dist
+            angle = t.dist  # unread: palm_orient is zero without orientation
         values = np.empty((self.codes.size, n))
         exp_args = np.empty((self.n_exp, n))
         _first_pass(
@@ -394,7 +388,7 @@ class CompiledRewards:
             t.dist,
             t.prev_dist,
             tanh_dist,
-            palm_angle,
+            angle,
             frame.ee,
             t.actions["arm"],
             t.prev_actions["arm"],

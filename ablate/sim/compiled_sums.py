@@ -7,7 +7,10 @@ tree, then the rest) and as a run of whole-column adds where the other axis is i
 
 from __future__ import annotations
 
+import sys
+
 import numba
+import numba.core.registry
 import numpy as np
 
 
@@ -57,8 +60,14 @@ def _row_sum(x: np.ndarray, sequential: bool) -> float:  # pragma: no cover - co
     return _pairwise(x)
 
 
+@numba.njit(cache=True, inline="always")
+def _envs_inner(x: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Whether numpy's reduction over axis 1 of (m, k) ``x`` runs with the envs innermost."""
+    return x.shape[0] > 1 and x.strides[0] < x.strides[1]
+
+
 def compiled_signatures() -> int:
-    """How many type signatures the step's compiled passes hold in this process.
+    """How many type signatures the step's compiled functions hold in this process.
 
     A pass compiles (or loads from numba's on-disk cache) once per new combination of its
     arguments' types and layouts, e.g. the first reset of a single env; a benchmark whose
@@ -72,14 +81,17 @@ def compiled_signatures() -> int:
         compiled_rewards,
     )
 
-    passes = (
-        compiled_controls.write_controls,
-        compiled_controls.support_wrench,
-        compiled_inputs._feet,
-        compiled_inputs._joints,
-        compiled_observations._observe,
-        compiled_reaching.outcomes_pass,
-        compiled_rewards._first_pass,
-        compiled_rewards._second_pass,
+    modules = (
+        compiled_controls,
+        compiled_inputs,
+        compiled_observations,
+        compiled_reaching,
+        compiled_rewards,
+        sys.modules[__name__],
     )
-    return sum(len(p.signatures) for p in passes)
+    return sum(
+        len(f.signatures)
+        for module in modules
+        for f in vars(module).values()
+        if isinstance(f, numba.core.registry.CPUDispatcher)
+    )

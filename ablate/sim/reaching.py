@@ -160,6 +160,11 @@ class Outcomes:
         return self.validated | self.position_only | self.timeout
 
 
+def palm_angle(palm_dir: np.ndarray, palm_cmd: np.ndarray) -> np.ndarray:
+    """(m,) angle, rad, between (m, 3) unit palm directions and the commanded ones."""
+    return np.arccos(np.clip((palm_dir * palm_cmd).sum(axis=1), -1.0, 1.0))
+
+
 def reach_outcomes(
     level: TaskLevel,
     ee: np.ndarray,
@@ -179,11 +184,7 @@ def reach_outcomes(
     """
     m = ee.shape[0]
     use_palm = bool(level.use_orientation and level.orientation_threshold is not None)
-    if use_palm:
-        cos = np.clip((palm_dir * palm_cmd).sum(axis=1), -1.0, 1.0)
-        palm_angle = np.arccos(cos)
-    else:
-        palm_angle = np.zeros(m)
+    angle = palm_angle(palm_dir, palm_cmd) if use_palm else np.zeros(m)
     dist = np.empty(m)
     validated = np.empty(m, dtype=bool)
     position_only = np.empty(m, dtype=bool)
@@ -196,7 +197,7 @@ def reach_outcomes(
         float(level.pos_threshold),
         float(level.displacement_threshold),
         int(level.timeout_steps),
-        palm_angle,
+        angle,
         use_palm,
         float(level.orientation_threshold or 0.0),
         dist,
@@ -220,8 +221,7 @@ def reach_outcomes_reference(
     dist = norm(ee - target, axis=1)
     within = dist < level.pos_threshold
     if level.use_orientation and level.orientation_threshold is not None:
-        cos = np.clip((palm_dir * palm_cmd).sum(axis=1), -1.0, 1.0)
-        within &= np.arccos(cos) < level.orientation_threshold
+        within &= palm_angle(palm_dir, palm_cmd) < level.orientation_threshold
     displaced = norm(ee - ee_at_spawn, axis=1) >= level.displacement_threshold
     in_time = steps_since_spawn <= level.timeout_steps
     validated = within & displaced & in_time

@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ablate.sim.linalg import norm
+from ablate.sim.reaching import palm_angle
 from ablate.sim.terms import TermInputs
 
 RewardTerm = Callable[[TermInputs], np.ndarray]
@@ -44,11 +45,6 @@ def _jerk(t: TermInputs, b: str) -> np.ndarray:
 def _slip(t: TermInputs) -> np.ndarray:
     """(m,) squared horizontal speed of the feet in contact, summed over the feet."""
     return (t.foot_contact * np.square(t.foot_speed)).sum(axis=1)
-
-
-def _palm_angle(t: TermInputs) -> np.ndarray:
-    cos = np.clip((t.frame.palm_dir * t.palm_cmd).sum(axis=1), -1.0, 1.0)
-    return np.arccos(cos)
 
 
 def _com_stability(t: TermInputs) -> np.ndarray:
@@ -131,7 +127,7 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     ),
     "smooth": lambda t: np.exp(-_rate(t, "arm") / t.kernels.smooth_sigma),
     "palm_orient": lambda t: (
-        np.exp(-np.square(_palm_angle(t)) / t.kernels.palm_orient_sigma)
+        np.exp(-np.square(palm_angle(t.frame.palm_dir, t.palm_cmd)) / t.kernels.palm_orient_sigma)
         if t.level.use_orientation
         else np.zeros(t.dist.shape[0])
     ),
