@@ -193,7 +193,15 @@ def read_small_json(path: Path, *, limit: int, what: str) -> Any:
 
 _STATUS_INTS = ("iteration", "iterations", "attempt", "level", "pid", "env_steps_total")
 _STATUS_NUMBERS = ("fps", "updated_unix", "started_unix", "setup_s", "train_s")
-_STATUS_TEXTS = ("reason", "host", "parent", "config_hash", "checkpoint_sha256", "reused_from")
+_STATUS_TEXTS = (
+    "reason",
+    "host",
+    "parent",
+    "config_hash",
+    "checkpoint_sha256",
+    "reused_from",
+    "numerics",
+)
 
 
 @dataclass(frozen=True)
@@ -214,6 +222,9 @@ class RunStatus:
     level: int | None = None  # curriculum level
     attempt: int | None = None  # launches that have started it, this one included
     host: str | None = None  # where the running attempt runs
+    #: the platform whose floating point the training ran on (ablate.numerics): the same
+    #: record and seed give the same bits only on the same platform
+    numerics: str | None = None
     pid: int | None = None
     started_unix: float | None = None
     updated_unix: float | None = None

@@ -29,6 +29,7 @@ from ablate.errors import UserError
 from ablate.evaluate import metrics
 from ablate.evaluate.protocol import EVAL_SCHEMA_VERSION, protocol_dict, protocol_hash
 from ablate.io import RunDir, atomic_write_bytes, atomic_write_json
+from ablate.numerics import numerics_platform
 from ablate.spec.record import read_record
 
 EVAL_TOPIC = "/eval/step"
@@ -314,6 +315,8 @@ def evaluate_run(
         "protocol_hash": protocol_hash(protocol),
         "protocol": protocol_dict(protocol),
         "modes": list(modes),
+        # the bits of every metric below are this platform's (ablate.numerics)
+        "numerics": numerics_platform(),
     }
     for mode in modes:
         out[mode] = evaluate_mode(config, policy, mode, log, frames, max(2, 8 // len(modes)))  # type: ignore[arg-type]

@@ -29,6 +29,7 @@ from ablate.learn.ppo import MultiCriticPPO, UpdateStats
 from ablate.learn.sb3_env import LocoManipVecEnv
 from ablate.learn.telemetry import TelemetryWriter
 from ablate.learn.tensorboard import ScalarWriter
+from ablate.numerics import numerics_platform
 from ablate.sim.step_report import COUNTERS
 from ablate.spec.schema import RunConfig
 
@@ -319,7 +320,13 @@ class RunOutputs:
         self.rollout_steps = config.budget.rollout_steps
         self.policy_dt = config.derived.policy_dt
         run.write_status(
-            "running", iteration=0, iterations=self.iterations, fps=0.0, level=0, reason=None
+            "running",
+            iteration=0,
+            iterations=self.iterations,
+            fps=0.0,
+            level=0,
+            reason=None,
+            numerics=numerics_platform(),
         )
         run.output(run.checkpoints).mkdir(parents=True, exist_ok=True)
         self.telemetry = TelemetryWriter(run.output(run.telemetry))

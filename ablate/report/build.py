@@ -269,6 +269,7 @@ def make_report(
         table.append(row)
 
     training = _training_table(sweep, analysis.alpha)
+    numerics = _numerics(sweep)
     per_run = [
         {
             "run_id": r.run_id,
@@ -312,6 +313,7 @@ def make_report(
         "excluded": excluded,
         "untested": undefined,
         "conditions": [c.to_json() for c in conditions],
+        "numerics": numerics,
         "comparisons": [c.to_dict() for c in comparisons],
         "verdicts": [c.verdict for c in comparisons],
         "exploratory": [c.to_dict() for c in exploratory_rows],
@@ -489,6 +491,40 @@ def _parent_conditions(records: Path, config: dict[str, Any]) -> Any:
     )
 
 
+NOT_RECORDED = "not recorded"
+
+
+def _numerics(sweep: Any) -> dict[str, dict[str, int]]:
+    """Runs per platform their training and their evaluation computed on (ablate.numerics):
+    ``{"trained": {platform: runs}, "evaluated": {platform: runs}}``; files written before
+    the platform was recorded count as ``not recorded``."""
+    trained: dict[str, int] = {}
+    evaluated: dict[str, int] = {}
+    for r in sweep.runs:
+        t = r.dir.read_status_lenient().numerics or NOT_RECORDED
+        e = (r.eval or {}).get("numerics") or NOT_RECORDED
+        trained[t] = trained.get(t, 0) + 1
+        evaluated[e] = evaluated.get(e, 0) + 1
+    return {"trained": dict(sorted(trained.items())), "evaluated": dict(sorted(evaluated.items()))}
+
+
+def _numerics_lines(r: dict[str, Any]) -> list[str]:
+    numerics = r.get("numerics")
+    if not numerics:
+        return []
+    lines = [
+        "## Numerics",
+        "",
+        "The same record and seed give the same bits only on the same platform (CPU "
+        "instruction set, numpy, MuJoCo, torch): on another, every run is, in effect, another "
+        "seed of the same configuration.",
+        "",
+    ]
+    for what, counts in (("Trained", numerics["trained"]), ("Evaluated", numerics["evaluated"])):
+        lines += [f"- {what} on: " + "; ".join(f"{p} ({n} runs)" for p, n in counts.items()) + "."]
+    return lines
+
+
 def _conditions_lines(r: dict[str, Any]) -> list[str]:
     lines = [
         "## Training conditions against the protocol",
@@ -642,6 +678,9 @@ def render_markdown(r: dict[str, Any]) -> str:
             ]
         lines.append("| " + " | ".join(cells) + " |")
     lines += [""] + _conditions_lines(r)
+    numerics_lines = _numerics_lines(r)
+    if numerics_lines:
+        lines += ["", *numerics_lines]
     lines += ["", "## Training-time metrics of the same runs", ""]
     if r["training"]:
         head = ["Metric"] + list(arms) + [f"{x} - {base} [Welch 95% CI]" for x in arms[1:]]

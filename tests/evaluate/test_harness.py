@@ -161,5 +161,11 @@ def test_cli_eval_runs_the_modes_the_record_names(tmp_path):
     ablate("train", str(spec), "--out", str(run))
     out = ablate("eval", str(run))
     assert out["modes"] == ["standing"] and "walking" not in out
+    # both name the platform their bits are (another process on this machine: the same line)
+    from ablate.io import RunDir
+    from ablate.numerics import numerics_platform
+
+    assert RunDir(run).read_status_lenient().numerics == numerics_platform()
+    assert out["numerics"] == numerics_platform()
     out = ablate("eval", str(run), "--mode", "both")
     assert out["modes"] == ["standing", "walking"] and out["walking"]["steps"] == 40

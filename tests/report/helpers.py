@@ -73,7 +73,11 @@ def make_run(
     evaluated: bool = True,
     telemetry: bool = True,
     run_id: str | None = None,
+    trained_on: str | None = None,
+    evaluated_on: str | None = None,
 ) -> RunDir:
+    """``trained_on`` / ``evaluated_on``: the numerics platform status.json / eval.json name
+    (None: not recorded, as in files written before ablate recorded it)."""
     data: dict[str, Any] = {
         "seed": seed,
         "critic": {"topology": arm},
@@ -113,7 +117,7 @@ def make_run(
         )
     if state == "done":  # a done run proves its files: a (fabricated) checkpoint, hashed
         atomic_write_bytes(run.final_checkpoint, f"weights of {rid}".encode())
-        run.write_done(rec.config_hash, iteration=4, iterations=4)
+        run.write_done(rec.config_hash, iteration=4, iterations=4, numerics=trained_on)
     else:
         run.write_status(state, iteration=4, iterations=4)
     if evaluated:
@@ -128,6 +132,8 @@ def make_run(
             if run.final_checkpoint.exists()
             else None,
         }
+        if evaluated_on is not None:
+            payload["numerics"] = evaluated_on
         atomic_write_json(run.eval_json, seal(payload))
     return run
 

@@ -55,6 +55,29 @@ def test_report_outputs_on_3v3(make_sweep):
     assert any(row["metric"] == "reward_arm" for row in r["training"])
 
 
+def test_report_counts_the_platforms_the_runs_were_computed_on(tmp_path):
+    # two machines trained the seeds; one evaluated them all; one run predates the field
+    trained_on = {"unified": ["cpu A", "cpu B", "cpu A"], "per_branch": ["cpu A", "cpu A", None]}
+    for arm, platforms in trained_on.items():
+        for seed, trained in enumerate(platforms):
+            make_run(
+                tmp_path,
+                arm,
+                seed,
+                standing={"validated_reach_rate": 0.1 * seed},
+                trained_on=trained,
+                evaluated_on="cpu A",
+            )
+    r = make_report(tmp_path, SWEEP, baseline="unified", figures=False)
+    assert r["numerics"] == {
+        "trained": {"cpu A": 4, "cpu B": 1, "not recorded": 1},
+        "evaluated": {"cpu A": 6},
+    }
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "- Trained on: cpu A (4 runs); cpu B (1 runs); not recorded (1 runs)." in md
+    assert "- Evaluated on: cpu A (6 runs)." in md
+
+
 def test_report_is_reproducible(make_sweep):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.9]})
     make_report(records, SWEEP, baseline="unified")

@@ -1,8 +1,9 @@
 """Pinned bytes of a short rollout on each robot: a speed cut must leave every bit as it was.
 
-The digests were recorded on the project's machine with the code before the step's speed
-cuts (issue 12); the determinism guarantee is per machine, so where the platform differs
-(CPU flags, numpy or MuJoCo version) the test skips with the platform it was recorded on.
+The digests are recorded per platform (CPU flags, numpy and MuJoCo version): the
+determinism guarantee is per machine, and the same rollout on an AVX-512 and an AVX2 CPU
+gives other bits. On a platform with no recorded digests the test skips, naming those
+that have them.
 A digest that changes on the recording platform is a change of what the env computes:
 either a bug, or an intended drift that a record field must carry (then re-record here).
 """
@@ -17,6 +18,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from ablate.numerics import cpu_flags_digest
 from ablate.sim.batch_env import LocoManipBatchEnv
 from tests.helpers import REPO
 from tests.sim.configs import custom_levels, make_config
@@ -47,29 +49,44 @@ TASKS: dict[str, dict[str, Any]] = {
 
 def platform_key() -> str:
     """What the bits of a rollout depend on besides the code: CPU features and the numerics."""
-    flags = ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            flags = next((line for line in f if line.startswith("flags")), "")
-    except OSError:
-        pass
-    cpu = hashlib.sha256(flags.encode()).hexdigest()[:12]
-    return f"{platform.machine()} cpu {cpu} numpy {np.__version__} mujoco {mujoco.__version__}"
+    return (
+        f"{platform.machine()} cpu {cpu_flags_digest()} numpy {np.__version__} "
+        f"mujoco {mujoco.__version__}"
+    )
 
 
-RECORDED_ON = "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1"
-DIGESTS = {
-    ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
-    (
-        "unitree_g1_23dof",
-        "default",
-    ): "ed748568e5203991642dcf6bf11ef37a24778168d378a51902a6a33adbde2742",
-    ("humanoid", "reaching"): "87d42eb5229adc24d96f8040085c67f07de565c0c4f43d919ac2726c4574d34e",
-    (
-        "unitree_g1_23dof",
-        "reaching",
-    ): "4a76170ad72bdf4af20f5d2a553c250420b5909b673fc81807a4438662a9995e",
+# per platform: the first, the project's machine of issue 12 (AVX-512), with the code before
+# the step's speed cuts; the second an AVX2 machine (numpy's SIMD X86_V3) with the code after
+# them, whose pinned bits the first machine had held
+DIGESTS: dict[str, dict[tuple[str, str], str]] = {
+    "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1": {
+        ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
+        ("unitree_g1_23dof", "default"): (
+            "ed748568e5203991642dcf6bf11ef37a24778168d378a51902a6a33adbde2742"
+        ),
+        (
+            "humanoid",
+            "reaching",
+        ): "87d42eb5229adc24d96f8040085c67f07de565c0c4f43d919ac2726c4574d34e",
+        ("unitree_g1_23dof", "reaching"): (
+            "4a76170ad72bdf4af20f5d2a553c250420b5909b673fc81807a4438662a9995e"
+        ),
+    },
+    "x86_64 cpu 0b055c5f50e5 numpy 2.4.6 mujoco 4.2.0": {
+        ("humanoid", "default"): "ed7515d21d02abe1ed8bf61a0d9b074110f2190aa22cf960b505fdc5a58eb2c0",
+        ("unitree_g1_23dof", "default"): (
+            "116459c8a0df087d48d6c31cc670fa9ee2bd580623f98ecacb6e7b377fd96b62"
+        ),
+        (
+            "humanoid",
+            "reaching",
+        ): "2430b79eaca5ec84fdc10ed1c946da6aee6046ce2a4439096d1b2406a4103fdf",
+        ("unitree_g1_23dof", "reaching"): (
+            "6e65c1aa735b3ac65948e867a9c1cbcd65e50ed155d1a8d406e6017871ceb1f9"
+        ),
+    },
 }
+CASES = sorted({case for digests in DIGESTS.values() for case in digests})
 
 
 def rollout_digest(
@@ -119,8 +136,15 @@ def rollout_digest(
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("robot, task", sorted(DIGESTS))
+@pytest.mark.parametrize("robot, task", CASES)
 def test_a_short_rollout_keeps_its_recorded_bytes(robot: str, task: str) -> None:
-    if platform_key() != RECORDED_ON:
-        pytest.skip(f"digests recorded on {RECORDED_ON!r}, this is {platform_key()!r}")
-    assert rollout_digest(robot, task) == DIGESTS[(robot, task)]
+    digests = DIGESTS.get(platform_key())
+    if digests is None:
+        pytest.skip(f"digests recorded on {sorted(DIGESTS)}, this is {platform_key()!r}")
+    assert rollout_digest(robot, task) == digests[(robot, task)]
+
+
+def test_the_platforms_give_other_bits() -> None:
+    # were they equal, one platform's digests would pin nothing the other's do not
+    first, second = DIGESTS.values()
+    assert all(first[case] != second[case] for case in CASES)
