@@ -77,27 +77,21 @@ def gather(
     ee_world = b.site_xpos[rows, sim.ee_site]
     ee_rot = xmat[:, sim.ee_body].reshape(-1, 3, 3)
     joint_pos, joint_vel, power = joint_quantities(qpos, qvel, b.actuator_force[rows], sim)
-    # the three world vectors the frame needs in the body frame, R^T v each, in one matmul:
-    # row k of (m, 3, 3) @ R is to_body's product of vector k, the same bits (tested by the
-    # pinned rollouts)
-    world = np.empty((rot.shape[0], 3, 3))
-    world[:, 0] = qvel[:, free_dadr : free_dadr + 3]
-    world[:, 1] = ee_world - shoulder
-    world[:, 2] = ee_rot @ sim.palm_axis
-    body = np.matmul(world, rot)
+    # three products, not one stacked (m, 3, 3) @ R: on an AVX-512 CPU numpy gives the stacked
+    # product's rows to_body's bits, on an AVX2 one (X86_V3) 22% of its elements differ
     return Frame(
         base_pos=qpos[:, free_qadr : free_qadr + 3],
         base_rot=rot,
-        lin_vel=body[:, 0],
+        lin_vel=to_body(rot, qvel[:, free_dadr : free_dadr + 3]),
         # a free joint's angular velocity is already in the body frame
         ang_vel=qvel[:, free_dadr + 3 : free_dadr + 6],
         gravity=-rot[:, 2, :],
         joint_pos=joint_pos,
         joint_vel=joint_vel,
         ee_world=ee_world,
-        ee=body[:, 1],
+        ee=to_body(rot, ee_world - shoulder),
         shoulder_world=shoulder,
-        palm_dir=body[:, 2],
+        palm_dir=to_body(rot, ee_rot @ sim.palm_axis),
         feet_world=b.xpos[rows][:, sim.foot_bodies],
         com_world=b.subtree_com[rows, sim.base_body],
         power=power,

@@ -182,8 +182,8 @@ def test_compiled_support_wrench_is_the_definition() -> None:
 
 
 def test_the_frames_body_vectors_are_to_bodys_products() -> None:
-    # gather forms R^T v for three vectors in one stacked matmul; each row must be the bits
-    # of to_body's own product of that vector
+    # each of the frame's three body-frame vectors must be the bits of to_body's product of
+    # that vector (a stacked matmul of the three was on AVX-512 and was not on AVX2)
     from ablate.sim.frame import gather, to_body
 
     env = LocoManipBatchEnv(make_config("unitree_g1_23dof", **BUNDLED_G1), seed=1, n_envs=16)

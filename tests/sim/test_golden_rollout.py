@@ -55,9 +55,9 @@ def platform_key() -> str:
     )
 
 
-# per platform: the first, the project's machine of issue 12 (AVX-512), with the code before
-# the step's speed cuts; the second an AVX2 machine (numpy's SIMD X86_V3) with the code after
-# them, whose pinned bits the first machine had held
+# per platform: the first, the project's machine of issue 12 (AVX-512), recorded with the code
+# before the step's speed cuts; the second an AVX2 machine (numpy's SIMD X86_V3), where the
+# code before the cuts (1bf5b04) and after them give these same digests
 DIGESTS: dict[str, dict[tuple[str, str], str]] = {
     "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1": {
         ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
@@ -73,16 +73,16 @@ DIGESTS: dict[str, dict[tuple[str, str], str]] = {
         ),
     },
     "x86_64 cpu 0b055c5f50e5 numpy 2.4.6 mujoco 4.2.0": {
-        ("humanoid", "default"): "ed7515d21d02abe1ed8bf61a0d9b074110f2190aa22cf960b505fdc5a58eb2c0",
+        ("humanoid", "default"): "5ffe2e20fc2808c3ca1a2d8783b5a5c2a16527929757da8f140a587d2c19af7b",
         ("unitree_g1_23dof", "default"): (
-            "116459c8a0df087d48d6c31cc670fa9ee2bd580623f98ecacb6e7b377fd96b62"
+            "df7fdf41db05b52e70ce7f64f5acce54c09f77a4d693e993b0e505f1fa648f7d"
         ),
         (
             "humanoid",
             "reaching",
-        ): "2430b79eaca5ec84fdc10ed1c946da6aee6046ce2a4439096d1b2406a4103fdf",
+        ): "e8dd255fcea107b003674e40d7bf0bc0f7b926b454588b9eaac17929f0c87708",
         ("unitree_g1_23dof", "reaching"): (
-            "6e65c1aa735b3ac65948e867a9c1cbcd65e50ed155d1a8d406e6017871ceb1f9"
+            "b5e9a36834042d1b335325cf4c9d6edc339d9d8f43d4cbd4cffaac022f9633b2"
         ),
     },
 }
