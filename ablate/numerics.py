@@ -20,6 +20,7 @@ import platform
 from importlib import metadata
 
 
+@functools.lru_cache(maxsize=1)
 def _cpuinfo() -> tuple[str, str]:
     """(model name, the whole ``flags`` line) of the first CPU; empty where /proc/cpuinfo is absent."""
     model, flags = "", ""
@@ -70,7 +71,7 @@ def numerics_platform() -> str:
     torch 2.13.0+cpu`` (:func:`cpu_flags_digest`).
     """
     return (
-        f"{platform.machine()} {_cpuinfo()[0]} (cpu flags {cpu_flags_digest()}), numpy "
-        f"{_version('numpy')} SIMD "
-        f"{_numpy_simd()}, mujoco {_version('mujoco')}, torch {_version('torch')}"
+        f"{platform.machine()} {_cpuinfo()[0]} (cpu flags {cpu_flags_digest()}), "
+        f"numpy {_version('numpy')} SIMD {_numpy_simd()}, mujoco {_version('mujoco')}, "
+        f"torch {_version('torch')}"
     )
