@@ -562,7 +562,43 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
         state = "trained" if c["trained"] else f"not trained: {c['why_untrained']}"
         diffs = "; ".join(c["differences"]) if c["differences"] else "none"
         lines.append(f"- {c['mode']}: {state}. Differences from the protocol: {diffs}.")
+        if c.get("short"):
+            lines.append(
+                f"- {c['mode']}: runs that trained on conditions at least as demanding as the "
+                f"protocol's (one level met or exceeded every row above): {_coverage(c)}."
+            )
     return lines
+
+
+def _coverage(c: dict[str, Any]) -> str:
+    """Per arm, how many runs trained on the protocol's conditions, and what the others lacked."""
+    parts = []
+    for arm, runs in c["short"].items():
+        text = f"{arm} {sum(not keys for keys in runs)} of {len(runs)}"
+        lacked: dict[str, int] = {}
+        for keys in runs:
+            for k in keys:
+                lacked[k] = lacked.get(k, 0) + 1
+        if lacked:
+            text += ", the others short on " + ", ".join(f"{k} {n}" for k, n in lacked.items())
+        parts.append(text)
+    return "; ".join(parts)
+
+
+def _beyond_training_lines(r: dict[str, Any]) -> list[str]:
+    """A verdict's caveat: runs measured on conditions no level they trained on met."""
+    out = []
+    for c in r["conditions"]:
+        runs = [keys for per_arm in (c.get("short") or {}).values() for keys in per_arm]
+        beyond = sum(bool(keys) for keys in runs)
+        if not c["trained"] or not beyond:
+            continue
+        out.append(
+            f"- {c['mode']}: {beyond} of {len(runs)} runs never trained on conditions as "
+            f"demanding as the protocol's; they are in the test as measured (trained on them: "
+            f"{_coverage(c)}; see Training conditions against the protocol)."
+        )
+    return out
 
 
 def _permutation_line() -> str:
@@ -616,6 +652,7 @@ def render_markdown(r: dict[str, Any]) -> str:
         lines += [f"- {v}" for v in r["verdicts"]]
     else:
         lines.append("- No metric of the confirmatory family could be tested.")
+    lines += _beyond_training_lines(r)
     lines += [
         f"- {m}: left out, the study cannot measure it: {why}." for m, why in r["excluded"].items()
     ]

@@ -12,7 +12,9 @@ The parent's own conditions (its supports, whether it saw commands, the level it
 are shown beside the children's, as the parent's (:class:`ParentConditions`). Other
 differences (a support the training never went down to, a looser reach threshold) are
 stated beside the verdict: they change what a number means, not whether it can differ
-between the arms.
+between the arms. Per run, whether some level it trained on was at least as demanding as
+the protocol on every condition (:func:`short_of`): a run that stopped on an early level is
+evaluated on conditions it never met, and the report counts those runs per arm.
 
 Plain dicts in, plain dicts out (JSON of the record's config), no numpy.
 """
@@ -98,6 +100,9 @@ class ModeConditions:
     why_untrained: str | None
     differences: tuple[str, ...]  # protocol vs the last level reached (or configured)
     parent: ParentConditions | None = None  # the parent stage's own conditions, if any
+    # arm -> per run (in ``reached``'s order): the conditions on which no level the run
+    # trained on was as demanding as the protocol (empty: the run trained on the protocol's)
+    short: dict[str, list[list[str]]] | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -131,6 +136,40 @@ def _protocol(protocol: dict[str, Any], mode: str) -> dict[str, Any]:
 
 def _moves(commands: dict[str, list[float]]) -> bool:
     return any(abs(v) > 0 for r in commands.values() for v in r)
+
+
+def _contains(trained: list[float], protocol: list[float]) -> bool:
+    return trained[0] <= protocol[0] and protocol[1] <= trained[1]
+
+
+# per condition: whether the trained value is at least as demanding as the protocol's
+_AT_LEAST_AS_DEMANDING: dict[str, Any] = {
+    "support": lambda t, p: t <= p,  # less support holds less of the robot up
+    "commands": lambda t, p: all(_contains(t[k], p[k]) for k in ("vx", "vy", "vyaw")),
+    "pos_threshold": lambda t, p: t <= p,
+    "displacement_threshold": lambda t, p: t >= p,  # the hand must move at least as far
+    "timeout_steps": lambda t, p: t <= p,
+    "target_radius": _contains,
+    # a mixed level draws absolute targets too (half of them)
+    "target_mode": lambda t, p: t == p or t == "mixed",
+}
+
+
+def short_of(trained: list[dict[str, Any]], protocol: dict[str, Any]) -> list[str]:
+    """The protocol's conditions that no single trained level met or exceeded.
+
+    ``trained``: the :func:`_conditions` of the levels a run trained on; ``protocol``: one
+    mode's :func:`_protocol`. Empty where one level was at least as demanding on every
+    condition; otherwise those the closest level (the first one short on fewest) fell short
+    on, in the protocol's key order.
+    """
+    if not trained:
+        return list(protocol)
+    gaps = [
+        [k for k, v in protocol.items() if not _AT_LEAST_AS_DEMANDING[k](lv[k], v)]
+        for lv in trained
+    ]
+    return min(gaps, key=len)
 
 
 def _trained_levels(run: RunLevels) -> list[dict[str, Any]]:
@@ -206,6 +245,10 @@ def compare_conditions(
                 f"branch(es) {', '.join(transfers)} start from a parent checkpoint; the parent's "
                 "training conditions are in its own record"
             )
+        short: dict[str, list[list[str]]] = {}
+        for r in runs:
+            met = [_conditions(lv) for lv in _trained_levels(r)]
+            short.setdefault(r.arm, []).append(short_of(met, proto))
         out.append(
             ModeConditions(
                 mode=mode,
@@ -219,6 +262,7 @@ def compare_conditions(
                 why_untrained=why,
                 differences=tuple(diffs),
                 parent=parent,
+                short=short,
             )
         )
     return out

@@ -75,9 +75,11 @@ def make_run(
     run_id: str | None = None,
     trained_on: str | None = None,
     evaluated_on: str | None = None,
+    final_level: int = 2,
 ) -> RunDir:
     """``trained_on`` / ``evaluated_on``: the numerics platform status.json / eval.json name
-    (None: not recorded, as in files written before ablate recorded it)."""
+    (None: not recorded, as in files written before ablate recorded it); ``final_level``: the
+    last curriculum level of the fabricated telemetry (levels 0, 0, 1, 1, 2, 2 up to it)."""
     data: dict[str, Any] = {
         "seed": seed,
         "critic": {"topology": arm},
@@ -108,7 +110,7 @@ def make_run(
                     "reward/loco": 0.1 * i + seed * 0.05,
                     "reward/arm": 0.2 * i + shift + seed * 0.03,
                     "validated_reach_rate": min(1.0, 0.1 * i + 0.05 * seed),
-                    "curriculum_level": i // 2,
+                    "curriculum_level": min(i // 2, final_level),
                     "validated_reaches": 3 + i + seed,
                     "falls": 1,
                 }

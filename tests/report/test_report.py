@@ -429,3 +429,64 @@ def test_a_report_of_12_seeds_per_arm_is_made_with_monte_carlo_p(tmp_path):
     assert c["permutation_p"] < 1e-4
     md = (tmp_path / SWEEP / "report" / "report.md").read_text()
     assert "Monte Carlo permutation p" in md and "200,000 random ones (seed 0)" in md
+
+
+# the protocol is level 2's conditions (0.08 m, targets 0.18-0.40 m, absolute among mixed)
+_THREE_LEVELS = [
+    {"support": 0.0, "pos_threshold": 0.1, "target": {"radius": [0.18, 0.30]}},
+    {"support": 0.0, "pos_threshold": 0.09, "target": {"radius": [0.18, 0.35]}},
+    {
+        "support": 0.0,
+        "pos_threshold": 0.08,
+        "target": {"radius": [0.18, 0.40], "mode": "mixed"},
+        "success_rate": None,
+    },
+]
+
+
+def _three_level_sweep(root, stops: dict[tuple[str, int], int]):
+    """Three seeds per arm on _THREE_LEVELS; ``stops``: (arm, seed) -> final level (else 2)."""
+    changes = {
+        "curriculum": {"schedule": "custom", "levels": _THREE_LEVELS},
+        "evaluation": {"support": 0.0, "pos_threshold": 0.08, "modes": ["standing"]},
+    }
+    for arm in ("unified", "per_branch"):
+        for seed in range(3):
+            make_run(
+                root,
+                arm,
+                seed,
+                spec_changes=changes,
+                standing={"validated_reach_rate": 0.1 * seed + (arm == "per_branch")},
+                final_level=stops.get((arm, seed), 2),
+            )
+    return make_report(root, SWEEP, baseline="unified", figures=False)
+
+
+def test_runs_evaluated_beyond_the_levels_they_reached_are_counted_per_arm(tmp_path):
+    r = _three_level_sweep(tmp_path, {("unified", 0): 0})
+    (standing,) = r["conditions"]
+    assert standing["short"] == {
+        "unified": [["pos_threshold", "target_radius", "target_mode"], [], []],
+        "per_branch": [[], [], []],
+    }
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert (
+        "- standing: 1 of 6 runs never trained on conditions as demanding as the protocol's"
+        in md.split("## Design")[0]  # beside the verdict
+    )
+    assert (
+        "per_branch 3 of 3; unified 2 of 3, the others short on pos_threshold 1, "
+        "target_radius 1, target_mode 1." in md
+    )
+
+
+def test_no_caveat_beside_the_verdict_where_every_run_trained_on_the_protocols_conditions(
+    tmp_path,
+):
+    r = _three_level_sweep(tmp_path, {})
+    (standing,) = r["conditions"]
+    assert standing["short"] == {"unified": [[], [], []], "per_branch": [[], [], []]}
+    md = (tmp_path / SWEEP / "report" / "report.md").read_text()
+    assert "never trained on conditions" not in md
+    assert "per_branch 3 of 3; unified 3 of 3." in md
