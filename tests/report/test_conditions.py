@@ -66,3 +66,21 @@ def test_walking_is_covered_only_by_levels_whose_commands_span_the_protocols() -
     assert _short([walking], mode="walking") == []
     narrow = {**walking, "commands": {"vx": [0.0, 0.5], "vy": [-0.1, 0.1], "vyaw": [-0.13, 0.13]}}
     assert _short([narrow], mode="walking") == ["commands"]
+
+
+def test_the_shipped_studies_levels_against_their_protocols() -> None:
+    """What the README says: the G1 study's levels include its protocol's conditions; the
+    humanoid study's stop at targets of 0.38 m, short of the protocol's (the paper's) 0.40 m."""
+    from pathlib import Path
+
+    from ablate.spec.sweep.load import load_sweep
+    from ablate.spec.sweep.plan import plan_sweep
+
+    sweeps = Path(__file__).resolve().parents[2] / "sweeps"
+    short = {}
+    for name in ("critic_only_g1", "critic_only"):
+        plan = plan_sweep(load_sweep(sweeps / f"{name}.yaml"))  # the default (quick) budget
+        config = plan.runs[0].record.config.model_dump(mode="json")
+        trained = [_conditions(lv) for lv in config["curriculum"]["levels"]]
+        short[name] = short_of(trained, _protocol(config["evaluation"], "standing"))
+    assert short == {"critic_only_g1": [], "critic_only": ["target_radius"]}
