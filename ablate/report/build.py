@@ -15,6 +15,7 @@ outputs atomically. Nothing is written when the comparison is refused.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -575,10 +576,7 @@ def _coverage(c: dict[str, Any]) -> str:
     parts = []
     for arm, runs in c["short"].items():
         text = f"{arm} {sum(not keys for keys in runs)} of {len(runs)}"
-        lacked: dict[str, int] = {}
-        for keys in runs:
-            for k in keys:
-                lacked[k] = lacked.get(k, 0) + 1
+        lacked = Counter(k for keys in runs for k in keys)
         if lacked:
             text += ", the others short on " + ", ".join(f"{k} {n}" for k, n in lacked.items())
         parts.append(text)

@@ -21,6 +21,7 @@ Plain dicts in, plain dicts out (JSON of the record's config), no numpy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -143,7 +144,7 @@ def _contains(trained: list[float], protocol: list[float]) -> bool:
 
 
 # per condition: whether the trained value is at least as demanding as the protocol's
-_AT_LEAST_AS_DEMANDING: dict[str, Any] = {
+_AT_LEAST_AS_DEMANDING: dict[str, Callable[[Any, Any], bool]] = {
     "support": lambda t, p: t <= p,  # less support holds less of the robot up
     "commands": lambda t, p: all(_contains(t[k], p[k]) for k in ("vx", "vy", "vyaw")),
     "pos_threshold": lambda t, p: t <= p,
@@ -213,6 +214,8 @@ def compare_conditions(
     for r in runs:
         reached.setdefault(r.arm, []).append(r.final_level)
     known = [lv for lv in (r.final_level for r in runs) if lv is not None]
+    # per run, the conditions of the levels it trained on: the same for every mode
+    met = [[_conditions(lv) for lv in _trained_levels(r)] for r in runs]
     top = max(known) if known else None
     transfers = [t["branch"] for t in first.get("transfer") or []]
     out = []
@@ -246,9 +249,8 @@ def compare_conditions(
                 "training conditions are in its own record"
             )
         short: dict[str, list[list[str]]] = {}
-        for r in runs:
-            met = [_conditions(lv) for lv in _trained_levels(r)]
-            short.setdefault(r.arm, []).append(short_of(met, proto))
+        for r, levels_met in zip(runs, met, strict=True):
+            short.setdefault(r.arm, []).append(short_of(levels_met, proto))
         out.append(
             ModeConditions(
                 mode=mode,

@@ -31,10 +31,14 @@ AS_HARD = {
 }
 
 
-def _short(levels: list[dict[str, Any]], mode: str = "standing", **evaluation: Any) -> list[str]:
-    config = _config(levels, **evaluation)
+def _configured_short(config: dict[str, Any], mode: str = "standing") -> list[str]:
+    """short_of over every configured level of ``config`` against its protocol's ``mode``."""
     trained = [_conditions(lv) for lv in config["curriculum"]["levels"]]
     return short_of(trained, _protocol(config["evaluation"], mode))
+
+
+def _short(levels: list[dict[str, Any]], mode: str = "standing", **evaluation: Any) -> list[str]:
+    return _configured_short(_config(levels, **evaluation), mode)
 
 
 def test_a_level_at_least_as_demanding_on_every_condition_covers_the_protocol() -> None:
@@ -80,7 +84,5 @@ def test_the_shipped_studies_levels_against_their_protocols() -> None:
     short = {}
     for name in ("critic_only_g1", "critic_only"):
         plan = plan_sweep(load_sweep(sweeps / f"{name}.yaml"))  # the default (quick) budget
-        config = plan.runs[0].record.config.model_dump(mode="json")
-        trained = [_conditions(lv) for lv in config["curriculum"]["levels"]]
-        short[name] = short_of(trained, _protocol(config["evaluation"], "standing"))
+        short[name] = _configured_short(plan.runs[0].record.config.model_dump(mode="json"))
     assert short == {"critic_only_g1": [], "critic_only": ["target_radius"]}
