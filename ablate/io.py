@@ -192,7 +192,15 @@ def read_small_json(path: Path, *, limit: int, what: str) -> Any:
 
 
 _STATUS_INTS = ("iteration", "iterations", "attempt", "level", "pid", "env_steps_total")
-_STATUS_NUMBERS = ("fps", "updated_unix", "started_unix", "setup_s", "train_s")
+_STATUS_NUMBERS = (
+    "fps",
+    "updated_unix",
+    "started_unix",
+    "setup_s",
+    "train_s",
+    "setup_cpu_s",
+    "train_cpu_s",
+)
 _STATUS_TEXTS = (
     "reason",
     "host",
@@ -242,6 +250,10 @@ class RunStatus:
     #: done: seconds to the first update and in all; what the wall-time estimate reads
     setup_s: float | None = None
     train_s: float | None = None
+    #: done: the same two spans in CPU seconds of the training process (all its threads);
+    #: below the wall time where other work shared the cores
+    setup_cpu_s: float | None = None
+    train_cpu_s: float | None = None
     #: done by reuse: the donor's run dir, relative to the records dir
     reused_from: str | None = None
 

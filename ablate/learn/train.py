@@ -107,7 +107,7 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
     # torch's argument validation would raise from inside a distribution instead (and costs time)
     validate_before = th.distributions.Distribution._validate_args
     th.distributions.Distribution.set_default_validate_args(False)
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     outputs = RunOutputs(run, config, record.config_hash)
     runner: Runner | None = None
     try:
@@ -118,11 +118,13 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
         # modules of two runs started identical
         atomic_write_json(run.init_weights, initial_weights(policy.named_modules_params(), seed))
         runner.reset()
-        setup_s = time.perf_counter() - began
+        setup_s, setup_cpu_s = time.perf_counter() - began, time.process_time() - began_cpu
         runner.learn(outputs)
         # done is written last: after the telemetry is closed and fsynced, with the sha256
         # of every artifact, so a done run's files are complete whenever it says done.
-        # setup_s and train_s let `ablate plan` estimate the next sweep of this shape
+        # setup_s and train_s let `ablate plan` estimate the next sweep of this shape; the
+        # CPU seconds (this process, all its threads) say what the run cost where other work
+        # shared the cores, which the wall time alone overstates
         iterations = config.budget.iterations
         run.write_done(
             record.config_hash,
@@ -131,6 +133,8 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             reason=None,
             setup_s=round(setup_s, 3),
             train_s=round(time.perf_counter() - began, 3),
+            setup_cpu_s=round(setup_cpu_s, 3),
+            train_cpu_s=round(time.process_time() - began_cpu, 3),
         )
     except (SystemExit, KeyboardInterrupt):
         # The process is being stopped (Ctrl-C, a Ray driver gone), not the run failing:

@@ -5,8 +5,11 @@ epochs, minibatch, topology, network sizes: what throughput depends on) the thro
 comes from, in order:
 
 1. **history**: done runs of that shape anywhere under the records directory; their
-   ``status.json`` holds ``setup_s`` and ``train_s`` (or, for older runs, the last
-   iteration's ``fps``), measured under the load the launch that ran them put on the cores;
+   ``status.json`` holds the CPU seconds the training process used (``setup_cpu_s``,
+   ``train_cpu_s``), what the run costs a core of its own whatever else shared the cores
+   while it trained (a run trained by hand beside a test suite takes several times its
+   CPU time in wall time); older runs hold only the wall times ``setup_s`` and ``train_s``
+   or, older still, the last iteration's ``fps``;
 2. **cache**: an earlier calibration on this host, younger than ``CACHE_MAX_AGE_S``;
 3. **calibration**: ``python -m ablate.learn.calibrate``, a few seconds of real PPO
    iterations of that shape in a separate process (so plan never imports torch).
@@ -148,7 +151,10 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
             if key not in keys:
                 continue
             steps = config["derived"]["total_env_steps"]
-            if status.train_s is not None and status.setup_s is not None:
+            if status.train_cpu_s is not None and status.setup_cpu_s is not None:
+                setup = float(status.setup_cpu_s)
+                rate = max(float(status.train_cpu_s) - setup, 0.0) / steps
+            elif status.train_s is not None and status.setup_s is not None:
                 setup = float(status.setup_s)
                 rate = max(float(status.train_s) - setup, 0.0) / steps
             elif status.fps:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from ablate.io import RunDir
 from ablate.run.estimate import (
     CONFIRM_ABOVE_S,
     _cache_key,
@@ -65,6 +66,15 @@ def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
     estimated = _seconds(line)
     assert measured / 2 <= estimated <= 2 * measured, (planned, estimated, measured)
     assert measured / 2 <= planned <= 2 * measured, (planned, estimated, measured)
+
+    # each done run says what it cost a core, beside its wall time: one training thread
+    # (set_num_threads(1), one physics thread per worker)
+    statuses = [RunDir(p.parent).read_status() for p in records.glob("*/*/status.json")]
+    assert len(statuses) == 7
+    for s in statuses:
+        assert s is not None and s.train_cpu_s is not None and s.setup_cpu_s is not None
+        assert s.train_s is not None and 0 < s.setup_cpu_s < s.train_cpu_s
+        assert s.train_cpu_s <= 1.5 * s.train_s + 1.0
 
     # the done runs are history now: a relaunch has nothing to do, a plan of another seed
     # count estimates the new runs from them (no calibration)
@@ -231,3 +241,34 @@ def test_a_parent_stage_still_to_do_runs_first_and_alone(
     assert after.todo == 6 and after.total == 7 and after.first == 0
     assert after.wall_s == pytest.approx(schedule_wall(seconds(children, 2), 2, 2.0))
     assert "6 runs, 1 already done" in after.text()
+
+
+def test_history_reads_a_runs_cpu_time_not_the_wall_time_other_work_stretched(
+    tmp_path: Path,
+) -> None:
+    from ablate.run.estimate import from_history
+
+    plan = plan_sweep(load_sweep(SWEEP), seeds=1, budget="smoke")
+    config = plan.runs[0].record.config.model_dump(mode="json")
+    steps = config["derived"]["total_env_steps"]
+    key = shape_key(config)
+
+    def done_run(name: str, **status: float) -> None:
+        run = tmp_path / "records" / "hand" / name
+        run.mkdir(parents=True)
+        (run / "record.json").write_text(json.dumps({"config": config}))
+        (run / "status.json").write_text(json.dumps({"state": "done", **status}))
+
+    # trained beside a test suite: 5x its CPU time in wall time
+    done_run("contended", setup_s=5.0, train_s=505.0, setup_cpu_s=1.0, train_cpu_s=101.0)
+    found = from_history(tmp_path / "records", {key})[key]
+    assert found.source == "history" and found.runs == 1
+    assert found.setup_s == pytest.approx(1.0)
+    assert found.s_per_env_step == pytest.approx(100.0 / steps)
+
+    # a run from before CPU time was recorded still counts, by its wall time
+    done_run("older", setup_s=2.0, train_s=302.0)
+    done_run("idle", setup_s=1.0, train_s=101.0, setup_cpu_s=1.0, train_cpu_s=101.0)
+    found = from_history(tmp_path / "records", {key})[key]
+    assert found.runs == 3
+    assert found.s_per_env_step == pytest.approx(100.0 / steps)  # median of 100, 100, 300
