@@ -563,7 +563,7 @@ def _conditions_lines(r: dict[str, Any]) -> list[str]:
         state = "trained" if c["trained"] else f"not trained: {c['why_untrained']}"
         diffs = "; ".join(c["differences"]) if c["differences"] else "none"
         lines.append(f"- {c['mode']}: {state}. Differences from the protocol: {diffs}.")
-        if c.get("short"):
+        if c["short"]:
             lines.append(
                 f"- {c['mode']}: runs that trained on conditions at least as demanding as the "
                 f"protocol's (one level met or exceeded every row above): {_coverage(c)}."
@@ -587,7 +587,7 @@ def _beyond_training_lines(r: dict[str, Any]) -> list[str]:
     """A verdict's caveat: runs measured on conditions no level they trained on met."""
     out = []
     for c in r["conditions"]:
-        runs = [keys for per_arm in (c.get("short") or {}).values() for keys in per_arm]
+        runs = [keys for per_arm in c["short"].values() for keys in per_arm]
         beyond = sum(bool(keys) for keys in runs)
         if not c["trained"] or not beyond:
             continue

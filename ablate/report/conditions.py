@@ -100,10 +100,10 @@ class ModeConditions:
     trained: bool  # whether some run trained on this mode's condition
     why_untrained: str | None
     differences: tuple[str, ...]  # protocol vs the last level reached (or configured)
-    parent: ParentConditions | None = None  # the parent stage's own conditions, if any
     # arm -> per run (in ``reached``'s order): the conditions on which no level the run
     # trained on was as demanding as the protocol (empty: the run trained on the protocol's)
-    short: dict[str, list[list[str]]] | None = None
+    short: dict[str, list[list[str]]]
+    parent: ParentConditions | None = None  # the parent stage's own conditions, if any
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
