@@ -73,8 +73,9 @@ def test_walking_is_covered_only_by_levels_whose_commands_span_the_protocols() -
 
 
 def test_the_shipped_studies_levels_against_their_protocols() -> None:
-    """What the README says: the G1 study's levels include its protocol's conditions; the
-    humanoid study's stop at targets of 0.38 m, short of the protocol's (the paper's) 0.40 m."""
+    """What the README says: the G1 studies' levels include their protocols' conditions (the
+    walking one's in both modes); the humanoid study's stop at targets of 0.38 m, short of
+    the protocol's (the paper's) 0.40 m."""
     from pathlib import Path
 
     from ablate.spec.sweep.load import load_sweep
@@ -82,7 +83,14 @@ def test_the_shipped_studies_levels_against_their_protocols() -> None:
 
     sweeps = Path(__file__).resolve().parents[2] / "sweeps"
     short = {}
-    for name in ("critic_only_g1", "critic_only"):
+    for name in ("critic_only_g1", "critic_only", "critic_only_g1_walk"):
         plan = plan_sweep(load_sweep(sweeps / f"{name}.yaml"))  # the default (quick) budget
-        short[name] = _configured_short(plan.runs[0].record.config.model_dump(mode="json"))
-    assert short == {"critic_only_g1": [], "critic_only": ["target_radius"]}
+        config = plan.runs[0].record.config.model_dump(mode="json")
+        for mode in config["evaluation"]["modes"]:
+            short[f"{name} {mode}"] = _configured_short(config, mode)
+    assert short == {
+        "critic_only_g1 standing": [],
+        "critic_only standing": ["target_radius"],
+        "critic_only_g1_walk standing": [],
+        "critic_only_g1_walk walking": [],
+    }
