@@ -68,16 +68,18 @@ def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
     except UserError as err:
         return str(err), None
     if record.run is not None:
-        if record.run.run_id != run.path.name:
+        # absolute: a run dir given as '.' or as its bare name has no parent in its own path
+        where = run.path.absolute()
+        if record.run.run_id != where.name:
             return (
                 f"{run.record}: run.run_id: is {record.run.run_id!r}, but the record lies in "
-                f"{run.path.name!r}; a record belongs to the run directory it names",
+                f"{where.name!r}; a record belongs to the run directory it names",
                 record.config_hash,
             )
-        if record.run.sweep != run.path.parent.name:
+        if record.run.sweep != where.parent.name:
             return (
                 f"{run.record}: run.sweep: is {record.run.sweep!r}, but the run lies under "
-                f"{run.path.parent.name!r}",
+                f"{where.parent.name!r}",
                 record.config_hash,
             )
     return None, record.config_hash

@@ -184,3 +184,24 @@ def test_one_corrupted_record_fails_its_own_run_not_the_sweep(reference, tmp_pat
     assert runs[bad.name]["state"] == "corrupt" and runs[bad.name]["result"] == "refused"
     assert runs[bad.name]["reason"].startswith(f"{bad / 'record.json'}: config_hash")
     assert tree(bad) == bad_before  # nothing of the refused run was written
+
+
+def test_a_done_run_named_relative_to_where_one_stands_verifies(
+    fabricated: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ablate.run.verify import verify_done
+
+    # `cd records/<sweep>; ablate eval <run_id>` or `cd <run>; ablate eval .`: the path has
+    # no parent of its own, and the record's sweep and run id are still checked
+    records = tmp_path / "records"
+    shutil.copytree(fabricated, records)
+    run = next(p for p in sorted((records / "critic_only").iterdir()) if p.is_dir())
+    monkeypatch.chdir(run.parent)
+    assert verify_done(RunDir(Path(run.name))).ok
+    monkeypatch.chdir(run)
+    assert verify_done(RunDir(Path("."))).ok
+    moved = records / "elsewhere" / run.name  # under another sweep's name: still refused
+    shutil.copytree(run, moved)
+    monkeypatch.chdir(moved.parent)
+    verdict = verify_done(RunDir(Path(run.name)))
+    assert not verdict.ok and "but the run lies under 'elsewhere'" in str(verdict.problem)
