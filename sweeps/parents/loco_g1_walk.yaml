@@ -1,7 +1,7 @@
 # A G1 locomotion parent that walks forward unsupported (issue 11, attempt w29: w27, i.e. w22
 # trained with pushes, with the swing foot's lift reward swing_lift 2.0 instead of 1.0;
-# docs/training.md, "Walking the G1 unsupported"). Not used by any shipped study: the G1
-# study's children evaluate standing, on loco_g1.yaml's stiff legs.
+# docs/training.md, "Walking the G1 unsupported"). The parent of critic_only_g1_walk.yaml,
+# whose children reach while these legs walk (critic_only_g1.yaml stands on loco_g1.yaml).
 #
 # What it reaches, measured 2026-12-15 in the protocol's own evaluation (support 0, seed 42,
 # 3,000 deterministic steps per mode, zero arm actions, never pushed), per step / averaged over
