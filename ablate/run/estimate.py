@@ -151,12 +151,11 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
             if key not in keys:
                 continue
             steps = config["derived"]["total_env_steps"]
-            if status.train_cpu_s is not None and status.setup_cpu_s is not None:
-                setup = float(status.setup_cpu_s)
-                rate = max(float(status.train_cpu_s) - setup, 0.0) / steps
-            elif status.train_s is not None and status.setup_s is not None:
-                setup = float(status.setup_s)
-                rate = max(float(status.train_s) - setup, 0.0) / steps
+            cpu = (status.setup_cpu_s, status.train_cpu_s)
+            spans = cpu if None not in cpu else (status.setup_s, status.train_s)
+            if spans[0] is not None and spans[1] is not None:
+                setup = float(spans[0])
+                rate = max(float(spans[1]) - setup, 0.0) / steps
             elif status.fps:
                 setup, rate = DEFAULT_SETUP_S, 1.0 / status.fps
             else:
