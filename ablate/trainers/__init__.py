@@ -1,0 +1,39 @@
+"""Foreign trainers: one module per trainer, each exporting ``ADAPTER`` (``base.Adapter``).
+
+``ADAPTER_MODULES`` lists them in detection order, most specific first; a module is
+imported only when its kind is asked for, so that reading one trainer's dump never
+imports another's reader.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from ablate.errors import UserError
+from ablate.trainers.base import Adapter, ForeignDump, IgnoredField
+
+__all__ = ["ADAPTER_MODULES", "Adapter", "ForeignDump", "IgnoredField", "adapter", "detect_kind"]
+
+#: kind -> module; detection tries them in this order.
+ADAPTER_MODULES: dict[str, str] = {}
+
+
+def adapter(kind: str) -> Adapter:
+    """The adapter of ``kind``; a UserError naming the kinds there are otherwise."""
+    module = ADAPTER_MODULES.get(kind)
+    if module is None:
+        raise UserError(
+            f"unknown trainer kind {kind!r}; allowed: {', '.join(ADAPTER_MODULES) or 'none'}",
+            field="kind",
+        )
+    found: Adapter = importlib.import_module(module).ADAPTER
+    return found
+
+
+def detect_kind(run_dir: Path) -> str | None:
+    """The first kind whose adapter recognises ``run_dir`` by its file names, or None."""
+    for kind in ADAPTER_MODULES:
+        if adapter(kind).detect(run_dir):
+            return kind
+    return None
