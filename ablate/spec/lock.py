@@ -1,16 +1,16 @@
 """Locks: the resolved configs of every planned run, frozen beside the sweep; drift checks.
 
 ``<sweep>.lock.json`` holds, for the unbudgeted plan and each named budget, every run's
-id, seed, varied value, config hash and full resolved config (provenance is left out: a
-lock pins what runs, not when or where it was planned), and the sweep's pre-registered
-``analysis`` with its hash. ``check_locks`` re-plans with the
-current code and reports every field that no longer matches; a changed default in the
-code is drift as much as an edited sweep is.
+id, seed, varied value and config hash, and its resolved config as a delta of one base
+config (:mod:`ablate.spec.lockfile`: the format), each plan's parent stage likewise, and
+the sweep's pre-registered ``analysis`` with its hash. Provenance and locations are left
+out: a lock pins what runs, not when, where or on which machine it was planned.
+``check_locks`` re-plans with the current code and reports every field of every run that
+no longer matches; a changed default in the code is drift as much as an edited sweep is.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,14 +19,28 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.io import atomic_write_text
 from ablate.spec.analysis import analysis_hash
+from ablate.spec.delta import config_delta
 from ablate.spec.diff import Difference, compare_data
-from ablate.spec.loading import read_json_file
+from ablate.spec.lockfile import LOCK_VERSION, PARENT, read_lock, render_lock
 from ablate.spec.paths import ABSENT
-from ablate.spec.record import canonical_json, config_hash, hashed_view, read_record
+from ablate.spec.record import canonical_json, hashed_view, read_record
+from ablate.spec.schema import RunConfig
 from ablate.spec.sweep import NO_BUDGET, Plan, Sweep, load_sweep, plan_sweep
 
-LOCK_VERSION = 1
 LOCK_SUFFIX = ".lock.json"
+
+__all__ = [
+    "LOCK_VERSION",
+    "LOCK_SUFFIX",
+    "lock_path_for",
+    "lock_document",
+    "lock_sweep",
+    "check_locks",
+    "default_locked_sweeps",
+    "DriftReport",
+    "RunDrift",
+    "RecordCheck",
+]
 
 
 def lock_path_for(sweep_path: Path) -> Path:
@@ -34,28 +48,63 @@ def lock_path_for(sweep_path: Path) -> Path:
     return sweep_path.with_name(sweep_path.stem + LOCK_SUFFIX)
 
 
-def _plan_entry(plan: Plan) -> dict[str, Any]:
-    entry: dict[str, Any] = {}
-    if (
-        plan.parent is not None
-    ):  # a parent stage is locked like a run (its sha256 is not: docs/record.md)
-        entry["parent"] = {
+def _sorted(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _sorted(data[k]) for k in sorted(data)}
+    if isinstance(data, list):
+        return [_sorted(v) for v in data]
+    return data
+
+
+def _view(config: RunConfig) -> dict[str, Any]:
+    """What a lock holds of a config: its hashed view (no locations), keys sorted."""
+    return _sorted(hashed_view(config.model_dump(mode="json")))
+
+
+def _delta(base: dict[str, Any], other: dict[str, Any]) -> dict[str, Any]:
+    changes, removed = config_delta(base, other)
+    return {"changes": changes, "removed": removed}
+
+
+def _plan_entry(
+    plan: Plan, base: dict[str, Any], parent_base: dict[str, Any] | None
+) -> dict[str, Any]:
+    first = _view(plan.runs[0].record.config)
+    parent = None
+    if plan.parent is not None and parent_base is not None:
+        parent = {
             "run_id": plan.parent.run_id,
             "config_hash": plan.parent.config_hash,
-            "config": plan.parent.record.config.model_dump(mode="json"),
+            **_delta(parent_base, _view(plan.parent.record.config)),
         }
-    return entry | {
+    arms: dict[str, dict[str, Any]] = {}
+    values = []
+    runs = []
+    for r in plan.runs:
+        config = _view(r.record.config)
+        key = canonical_json(r.value)
+        if key not in arms:
+            arms[key] = config
+            values.append({"value": r.value, **_delta(first, config)})
+        run: dict[str, Any] = {
+            "run_id": r.run_id,
+            "value": r.value,
+            "seed": r.seed,
+            "config_hash": r.config_hash,
+        }
+        # a run is its arm's config with its own seed; anything else it changes is its own
+        changes, removed = config_delta(dict(arms[key], seed=r.seed), config)
+        if changes:
+            run["changes"] = changes
+        if removed:
+            run["removed"] = removed
+        runs.append(run)
+    return {
         "budget": plan.budget,
-        "runs": [
-            {
-                "run_id": r.run_id,
-                "seed": r.seed,
-                "value": r.value,
-                "config_hash": r.config_hash,
-                "config": r.record.config.model_dump(mode="json"),
-            }
-            for r in plan.runs
-        ],
+        **_delta(base, first),
+        "parent": parent,
+        "values": values,
+        "runs": runs,
     }
 
 
@@ -66,15 +115,21 @@ def _current_plans(sweep_path: Path) -> tuple[Sweep, list[Plan]]:
 
 
 def lock_document(sweep_path: Path) -> dict[str, Any]:
+    """The lock of the sweep at ``sweep_path`` as JSON data (the layout: ablate.spec.lockfile)."""
     sweep, plans = _current_plans(sweep_path)
+    base = _view(plans[0].runs[0].record.config)
+    parents = [p.parent for p in plans if p.parent is not None]
+    parent_base = _view(parents[0].record.config) if parents else None
     return {
         "lock_version": LOCK_VERSION,
         "sweep": sweep.name,
         "sweep_file": sweep_path.name,
         # The pre-registered analysis: editing it after the lock is drift like a config change.
-        "analysis": sweep.analysis.model_dump(mode="json"),
         "analysis_hash": analysis_hash(sweep.analysis),
-        "plans": [_plan_entry(p) for p in plans],
+        "analysis": _sorted(sweep.analysis.model_dump(mode="json")),
+        "plans": [_plan_entry(p, base, parent_base) for p in plans],
+        "parent_base": parent_base,
+        "base": base,
     }
 
 
@@ -83,7 +138,7 @@ def lock_sweep(path: Path) -> Path:
     path = Path(path)
     doc = lock_document(path)
     out = lock_path_for(path)
-    atomic_write_text(out, json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n")
+    atomic_write_text(out, render_lock(doc))
     return out
 
 
@@ -135,37 +190,6 @@ class DriftReport:
         }
 
 
-def _read_lock(lock: Path) -> dict[str, Any]:
-    doc = read_json_file(lock, what="lock file", hint="relock it")
-    if not isinstance(doc, dict) or doc.get("lock_version") != LOCK_VERSION or "plans" not in doc:
-        raise UserError(
-            f"is not an ablate lock (version {LOCK_VERSION}); relock it", file=str(lock)
-        )
-    for pi, plan in enumerate(doc["plans"]):
-        parent = plan.get("parent")
-        if parent is not None and config_hash(parent["config"]) != parent["config_hash"]:
-            raise UserError(
-                "config does not match its config_hash: the lock was edited by hand; "
-                "relock with `ablate lock`",
-                file=str(lock),
-                field=f"plans[{pi}].parent",
-            )
-        for ri, run in enumerate(plan["runs"]):
-            if config_hash(run["config"]) != run["config_hash"]:
-                raise UserError(
-                    "config does not match its config_hash: the lock was edited by hand; "
-                    "relock with `ablate lock`",
-                    file=str(lock),
-                    field=f"plans[{pi}].runs[{ri}]",
-                )
-    return doc
-
-
-def _strip_location(config: dict[str, Any]) -> dict[str, Any]:
-    # what the hash covers: no locations, no sha256 of a stage's checkpoint (bound at launch)
-    return hashed_view(config)
-
-
 PARENT_KEY = "(parent stage)"
 
 
@@ -186,48 +210,47 @@ def _sweep_and_lock(path: Path) -> tuple[Path, Path]:
     return sweep, lock
 
 
+def _current_entries(plans: list[Plan]) -> dict[str, tuple[str, dict[str, Any], str | None]]:
+    current: dict[str, tuple[str, dict[str, Any], str | None]] = {}
+    for plan in plans:
+        if plan.parent is not None:
+            current[_run_key(plan.budget, PARENT_KEY, None)] = (
+                plan.parent.run_id,
+                _view(plan.parent.record.config),
+                plan.budget,
+            )
+        for r in plan.runs:
+            current[_run_key(plan.budget, r.value, r.seed)] = (
+                r.run_id,
+                _view(r.record.config),
+                plan.budget,
+            )
+    return current
+
+
 def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> DriftReport:
     """Re-plan each sweep (a sweep YAML or its lock path) and compare with its lock.
 
     ``records_dir``: also verify the hash of every record.json under it. The report has a
-    ``RunDrift`` per locked or current run (empty ``differences`` when it matches).
+    ``RunDrift`` per locked or current run (empty ``differences`` when it matches). A lock
+    that cannot be read as one (version, schema, a hash that does not match) is a
+    ``UserError`` naming the lock and the field.
     """
     runs: list[RunDrift] = []
     analysis: list[RunDrift] = []
     locks: list[str] = []
     for p in paths:
-        sweep_path, lock = _sweep_and_lock(Path(p))
-        locks.append(str(lock))
-        doc = _read_lock(lock)
+        sweep_path, lock_file = _sweep_and_lock(Path(p))
+        locks.append(str(lock_file))
+        lock, entries = read_lock(lock_file, sweep_path=sweep_path)
         sweep, plans = _current_plans(sweep_path)
         name = sweep.name
-        analysis.append(_analysis_drift(doc, sweep))
-        current: dict[str, tuple[str, dict[str, Any], str | None]] = {}
-        for plan in plans:
-            if plan.parent is not None:
-                current[_run_key(plan.budget, PARENT_KEY, None)] = (
-                    plan.parent.run_id,
-                    plan.parent.record.config.model_dump(mode="json"),
-                    plan.budget,
-                )
-            for r in plan.runs:
-                current[_run_key(plan.budget, r.value, r.seed)] = (
-                    r.run_id,
-                    r.record.config.model_dump(mode="json"),
-                    plan.budget,
-                )
+        analysis.append(_analysis_drift(lock.analysis, sweep))
+        current = _current_entries(plans)
         locked: dict[str, tuple[str, dict[str, Any], str | None]] = {}
-        for plan_doc in doc["plans"]:
-            if "parent" in plan_doc:
-                p = plan_doc["parent"]
-                key = _run_key(plan_doc["budget"], PARENT_KEY, None)
-                locked[key] = (p["run_id"], p["config"], plan_doc["budget"])
-            for r in plan_doc["runs"]:
-                locked[_run_key(plan_doc["budget"], r["value"], r["seed"])] = (
-                    r["run_id"],
-                    r["config"],
-                    plan_doc["budget"],
-                )
+        for e in entries:
+            value = PARENT_KEY if e.value is PARENT else e.value
+            locked[_run_key(e.budget, value, e.seed)] = (e.run_id, e.config, e.budget)
         for key in list(locked) + [k for k in current if k not in locked]:
             if key not in current:
                 run_id, _, budget = locked[key]
@@ -238,7 +261,7 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
             else:
                 run_id, lconf, budget = locked[key]
                 cur_id, cconf, _ = current[key]
-                diffs = compare_data(_strip_location(lconf), _strip_location(cconf))
+                diffs = compare_data(lconf, cconf)
                 if cur_id != run_id:
                     diffs.insert(0, Difference("run_id", run_id, cur_id))
             runs.append(RunDrift(run_id=run_id, sweep=name, budget=budget, differences=diffs))
@@ -256,14 +279,10 @@ def check_locks(paths: Sequence[Path], *, records_dir: Path | None = None) -> Dr
 ANALYSIS_ENTRY = "(analysis)"
 
 
-def _analysis_drift(doc: dict[str, Any], sweep: Sweep) -> RunDrift:
+def _analysis_drift(locked: dict[str, Any], sweep: Sweep) -> RunDrift:
     """The lock's analysis against the sweep's, as one entry named ``(analysis)``."""
     current = sweep.analysis.model_dump(mode="json")
-    locked = doc.get("analysis", ABSENT)
-    if locked is ABSENT:
-        diffs = [Difference("analysis", ABSENT, current)]
-    else:
-        diffs = [Difference(f"analysis.{d.path}", d.a, d.b) for d in compare_data(locked, current)]
+    diffs = [Difference(f"analysis.{d.path}", d.a, d.b) for d in compare_data(locked, current)]
     return RunDrift(run_id=ANALYSIS_ENTRY, sweep=sweep.name, budget=None, differences=diffs)
 
 

@@ -2,17 +2,29 @@
 
 from __future__ import annotations
 
+import copy
+import difflib
 import json
 import shutil
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+from pydantic import BaseModel
 
 from ablate.errors import UserError
-from ablate.spec import curricula
-from ablate.spec.lock import check_locks, default_locked_sweeps, lock_path_for, lock_sweep
+from ablate.spec import curricula, schema
+from ablate.spec.lock import (
+    LOCK_VERSION,
+    check_locks,
+    default_locked_sweeps,
+    lock_path_for,
+    lock_sweep,
+)
 from ablate.spec.record import write_record
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+from tests.integrity.helpers import run_cli, tree
 from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
 
 
@@ -72,10 +84,11 @@ def test_added_seed_is_a_new_run(locked: Path) -> None:
 def test_hand_edited_lock_and_missing_lock_are_refused(locked: Path, tmp_path: Path) -> None:
     lock = lock_path_for(locked)
     doc = json.loads(lock.read_text())
-    doc["plans"][0]["runs"][0]["config"]["ppo"]["gamma"] = 0.5
+    doc["base"]["ppo"]["gamma"] = 0.5
     lock.write_text(json.dumps(doc))
     with pytest.raises(
-        UserError, match=r"tiny\.lock\.json: plans\[0\]\.runs\[0\]: config does not match"
+        UserError,
+        match=r"tiny\.lock\.json: plans\[0\]\.runs\[0\]\.config_hash: does not match the config",
     ):
         check_locks([locked])
     other = write(tmp_path / "other.yaml", SMALL_SWEEP.replace("name: tiny", "name: other"))
@@ -105,14 +118,16 @@ def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
 
 
 def test_lock_is_portable_across_locations(tmp_path: Path) -> None:
-    # A lock made in one checkout checks clean in another (the MJCF path is a location).
+    # A lock holds no location (the MJCF path, a transfer's checkpoint): one made in one
+    # checkout checks clean in another, and a location written into it is not compared.
     shutil.copy(SWEEPS / "critic_only.yaml", tmp_path / "c.yaml")
     shutil.copytree(SWEEPS / "parents", tmp_path / "parents")
     lock_sweep(tmp_path / "c.yaml")
-    doc = json.loads((tmp_path / "c.lock.json").read_text())
-    for plan in doc["plans"]:
-        for run in [*plan["runs"], plan["parent"]]:
-            run["config"]["robot"]["mjcf"] = "/some/other/site-packages/humanoid.xml"
+    text = (tmp_path / "c.lock.json").read_text()
+    assert '"mjcf":' not in text and '"checkpoint":' not in text
+    doc = json.loads(text)
+    for base in (doc["base"], doc["parent_base"]):
+        base["robot"]["mjcf"] = "/some/other/site-packages/humanoid.xml"
     (tmp_path / "c.lock.json").write_text(json.dumps(doc))
     assert not check_locks([tmp_path / "c.yaml"]).drift
 
@@ -122,3 +137,252 @@ def test_write_record_refuses_a_wrong_hash(tmp_path: Path) -> None:
     bad = plan.runs[0].record.model_copy(update={"config_hash": "0" * 64})
     with pytest.raises(ValueError):
         write_record(tmp_path, bad)
+
+
+# --------------------------------------------------------------------------- the strict schema
+
+Edit = Callable[[dict[str, Any]], None]
+
+
+def _plant_run(doc: dict[str, Any]) -> None:
+    # the planted entry of an attack: a second run 0 with another hash (the last used to win)
+    doc["plans"][0]["runs"].append({**doc["plans"][0]["runs"][0], "config_hash": "ab" * 32})
+
+
+def _edit_analysis(doc: dict[str, Any]) -> None:
+    doc["analysis"]["alpha"] = 0.5
+
+
+BROKEN_LOCKS: list[tuple[str, Edit, str, str]] = [
+    ("unknown key", lambda d: d.update(extra=1), "extra", "unknown field 'extra'; allowed: "),
+    (
+        "unknown key in a run",
+        lambda d: d["plans"][0]["runs"][1].update(note="x"),
+        "plans[0].runs[1].note",
+        "unknown field 'note'",
+    ),
+    ("duplicate run", _plant_run, "plans[0].runs[4]", 'seed 1 of value "unified" is locked twice'),
+    (
+        "duplicate run id",
+        lambda d: d["plans"][0]["runs"][1].update(run_id=d["plans"][0]["runs"][0]["run_id"]),
+        "plans[0].runs[1].run_id",
+        "is locked twice (also runs[0])",
+    ),
+    (
+        "duplicate budget",
+        lambda d: d["plans"][1].update(budget=None),
+        "plans[1].budget",
+        "budget None is locked twice",
+    ),
+    (
+        "wrong type",
+        lambda d: d["plans"][0]["runs"][3].update(config_hash=5),
+        "plans[0].runs[3].config_hash",
+        "input should be a valid string, got 5",
+    ),
+    (
+        "not a sha256",
+        lambda d: d["plans"][0]["runs"][3].update(config_hash="e2cb43cb"),
+        "plans[0].runs[3].config_hash",
+        "string should match pattern",
+    ),
+    (
+        "seed as a string",
+        lambda d: d["plans"][0]["runs"][2].update(seed="1"),
+        "plans[0].runs[2].seed",
+        "input should be a valid integer, got '1'",
+    ),
+    ("missing section", lambda d: d.pop("plans"), "plans", "field required"),
+    ("missing base", lambda d: d.pop("base"), "base", "field required"),
+    ("missing values", lambda d: d["plans"][1].pop("values"), "plans[1].values", "field required"),
+    ("plans not a list", lambda d: d.update(plans={}), "plans", "valid tuple"),
+    (
+        "a value no arm has",
+        lambda d: d["plans"][0]["runs"][0].update(value="nope"),
+        "plans[0].runs[0].value",
+        '"nope" is none of the plan\'s values',
+    ),
+    (
+        "a hash that is not the run's",
+        lambda d: d["plans"][1]["runs"][3].update(config_hash="ab" * 32),
+        "plans[1].runs[3].config_hash",
+        "does not match the config the lock gives it",
+    ),
+    (
+        "a hand-edited arm",
+        lambda d: d["plans"][0]["values"][1]["changes"].update({"ppo.gamma": 0.5}),
+        "plans[0].runs[2].config_hash",
+        "the lock was edited by hand; relock with `ablate lock ",
+    ),
+    (
+        "a delta that does not apply",
+        lambda d: d["plans"][1]["changes"].update({"ppo.nope.x": 1}),
+        "plans[1].changes",
+        "'ppo.nope.x': the config has no field ppo.nope",
+    ),
+    (
+        "a wrong analysis_hash",
+        lambda d: d.update(analysis_hash="0" * 64),
+        "analysis_hash",
+        "does not match the analysis",
+    ),
+    ("an edited analysis", _edit_analysis, "analysis_hash", "does not match the analysis"),
+    (
+        "lock_version a string",
+        lambda d: d.update(lock_version="2"),
+        "lock_version",
+        'must be an integer, got "2"',
+    ),
+    (
+        "lock_version a float",
+        lambda d: d.update(lock_version=2.0),
+        "lock_version",
+        "must be an integer, got 2.0",
+    ),
+    (
+        "lock_version a boolean",
+        lambda d: d.update(lock_version=True),
+        "lock_version",
+        "must be an integer, got true",
+    ),
+    ("lock_version missing", lambda d: d.pop("lock_version"), "lock_version", "is missing"),
+    (
+        "a newer lock",
+        lambda d: d.update(lock_version=3),
+        "lock_version",
+        "3 was written by a newer ablate",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "message"),
+    [pytest.param(*case[1:], id=case[0]) for case in BROKEN_LOCKS],
+)
+def test_a_broken_lock_is_one_line_naming_the_field(
+    locked: Path, edit: Edit, field: str, message: str
+) -> None:
+    lock = lock_path_for(locked)
+    doc = json.loads(lock.read_text())
+    edit(doc)
+    lock.write_text(json.dumps(doc))
+    before = tree(locked.parent)
+    code, out, err = run_cli(["check", str(locked)])
+    assert (code, out) == (2, "")
+    assert err.startswith(f"ablate: error: {lock}: {field}: ") and err.count("\n") == 1, err
+    assert message in err, err
+    assert tree(locked.parent) == before
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "message"),
+    [
+        ('"seed": 1, "seed": 2,', "plans[0].runs[0].seed", "is given twice in one JSON object"),
+        ('"seed": NaN,', None, "is not valid JSON (NaN is not a number ablate writes)"),
+        ('"seed": 1,,', None, "is not valid JSON (line "),
+    ],
+)
+def test_duplicate_keys_and_bad_json_are_refused(
+    locked: Path, text: str, field: str | None, message: str
+) -> None:
+    lock = lock_path_for(locked)
+    lines = lock.read_text().splitlines(keepends=True)
+    first_run = next(i for i, line in enumerate(lines) if '"seed": 1,' in line)
+    lines[first_run] = lines[first_run].replace('"seed": 1,', text, 1)
+    lock.write_text("".join(lines))
+    code, out, err = run_cli(["check", str(locked)])
+    where = f"{lock}: {field}: " if field else f"{lock}: "
+    assert (code, out) == (2, "") and err.startswith(f"ablate: error: {where}"), err
+    assert message in err and err.count("\n") == 1, err
+
+
+def test_an_old_lock_asks_for_a_relock(locked: Path) -> None:
+    lock = lock_path_for(locked)
+    # version 1 held every run's whole config; nothing of it is read
+    lock.write_text(json.dumps({"lock_version": 1, "plans": [{"budget": None, "runs": []}]}))
+    code, out, err = run_cli(["check", str(locked)])
+    assert (code, out) == (2, "")
+    assert err == (
+        f"ablate: error: {lock}: lock_version: 1 is an older lock format; this ablate reads "
+        f"lock version {LOCK_VERSION}; relock with `ablate lock {locked}`\n"
+    )
+
+
+# --------------------------------------------------------------------------- the layout
+
+
+@pytest.fixture
+def schema_default() -> Iterator[Callable[[type[BaseModel], str, Any], None]]:
+    """Sets a schema field's default as an edit of schema.py would; undone after the test."""
+    saved: list[tuple[type[BaseModel], str, Any]] = []
+
+    def set_default(model: type[BaseModel], name: str, value: Any) -> None:
+        saved.append((model, name, model.model_fields[name]))
+        changed = copy.copy(model.model_fields[name])
+        changed.default = value
+        model.model_fields[name] = changed
+        model.model_rebuild(force=True)
+
+    yield set_default
+    for model, name, original in saved:
+        model.model_fields[name] = original
+    for model, _, _ in saved:  # inner models first: an outer one copies their schema
+        model.model_rebuild(force=True)
+    assert schema.RunSpec.model_validate({"ppo": {}}) == schema.RunSpec()
+
+
+def _new_gamma_default(set_default: Callable[[type[BaseModel], str, Any], None]) -> None:
+    set_default(schema.PPOSpec, "gamma", 0.98)
+    set_default(schema.RunSpec, "ppo", schema.PPOSpec())  # the section's default instance
+
+
+def test_a_changed_schema_default_is_named_per_field_and_per_run(
+    locked: Path, schema_default: Callable[[type[BaseModel], str, Any], None]
+) -> None:
+    _new_gamma_default(schema_default)
+    report = check_locks([locked])
+    assert report.drift and len(report.runs) == 8
+    for run in report.runs:  # every run of every budget, each naming the field
+        fields = [(d.path, d.a, d.b) for d in run.differences]
+        assert fields[0][0] == "run_id" and fields[1:] == [("ppo.gamma", 0.99, 0.98)], run
+
+
+def test_a_relock_after_a_changed_default_changes_a_line_per_run(
+    locked: Path, schema_default: Callable[[type[BaseModel], str, Any], None]
+) -> None:
+    lock = lock_path_for(locked)
+    before = lock.read_text().splitlines()
+    _new_gamma_default(schema_default)
+    lock_sweep(locked)
+    after = lock.read_text().splitlines()
+    diff = list(difflib.unified_diff(before, after, n=0, lineterm=""))[2:]
+    removed = [line[1:] for line in diff if line.startswith("-")]
+    added = [line[1:] for line in diff if line.startswith("+")]
+    # the default once, in the base config; then each run's line (its hash and run id)
+    assert len(removed) == len(added) == 1 + 8, diff
+    assert [line.strip() for line in added if "config_hash" not in line] == ['"gamma": 0.98,']
+    assert not check_locks([locked]).drift
+
+
+def test_shipped_locks_are_compact_and_hold_no_location() -> None:
+    def strings(data: Any) -> Iterator[str]:
+        if isinstance(data, dict):
+            for k, v in data.items():
+                yield k
+                yield from strings(v)
+        elif isinstance(data, list):
+            for v in data:
+                yield from strings(v)
+        elif isinstance(data, str):
+            yield data
+
+    locks = sorted(SWEEPS.glob("*.lock.json"))
+    assert len(locks) == 6
+    for lock in locks:
+        text = lock.read_text()
+        assert text.count("\n") <= 5000, lock
+        assert json.loads(text)["lock_version"] == LOCK_VERSION
+        paths = [
+            s for s in strings(json.loads(text)) if s.startswith("/") or s in ("mjcf", "checkpoint")
+        ]
+        assert not paths, (lock, paths[:3])
