@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
 import json
 import shutil
 from collections.abc import Callable, Iterator
@@ -23,6 +24,7 @@ from ablate.spec.lock import (
     lock_sweep,
 )
 from ablate.spec.record import write_record
+from ablate.spec.robots import BUNDLED_G1, G1_MJCF_ENV
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 from tests.integrity.helpers import run_cli, tree
 from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
@@ -386,3 +388,18 @@ def test_shipped_locks_are_compact_and_hold_no_location() -> None:
             s for s in strings(json.loads(text)) if s.startswith("/") or s in ("mjcf", "checkpoint")
         ]
         assert not paths, (lock, paths[:3])
+
+
+@pytest.mark.slow
+def test_the_g1_locks_do_not_depend_on_which_g1_model_the_machine_has(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The G1 sweeps and parents name the bundled mesh-free model; $ABLATE_G1_MJCF (the
+    # original, another sha256) is never consulted: pointed at nothing, nothing drifts.
+    monkeypatch.setenv(G1_MJCF_ENV, "/nonexistent/g1_23dof.xml")
+    bundled = hashlib.sha256(BUNDLED_G1.read_bytes()).hexdigest()
+    for name in ("critic_only_g1", "critic_only_g1_walk"):
+        doc = json.loads((SWEEPS / f"{name}.lock.json").read_text())
+        assert doc["base"]["robot"]["mjcf_sha256"] == bundled
+        assert doc["parent_base"]["robot"]["mjcf_sha256"] == bundled
+    assert not check_locks([SWEEPS / "critic_only_g1_walk.yaml"]).drift
