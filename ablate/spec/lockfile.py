@@ -191,16 +191,14 @@ def _no_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a number ablate writes")
 
 
-def _parse(text: str, file: str) -> Any:
+def _parse(text: str, file: str, relock: str) -> Any:
     try:
         doc = json.loads(text, object_pairs_hook=_object, parse_constant=_no_constant)
-    except RecursionError:
-        raise UserError("nests too deep to be a lock file; relock it", file=file) from None
     except json.JSONDecodeError as exc:
         where = f"line {exc.lineno}, column {exc.colno}: {exc.msg}"
-        raise UserError(f"is not valid JSON ({where}); relock it", file=file) from None
+        raise UserError(f"is not valid JSON ({where}); {relock}", file=file) from None
     except ValueError as exc:
-        raise UserError(f"is not valid JSON ({exc}); relock it", file=file) from None
+        raise UserError(f"is not valid JSON ({exc}); {relock}", file=file) from None
     found = _first_repeated(doc, [])
     if found is not None:
         parts, key = found
@@ -240,7 +238,15 @@ def read_lock(path: Path, *, sweep_path: Path) -> tuple[LockFile, list[LockedEnt
     """The lock at ``path`` and every config it implies, verified; or one ``UserError``."""
     file = str(path)
     relock = f"relock with `ablate lock {sweep_path}`"
-    doc = _parse(read_text_file(path, what="lock file", limit=MAX_LOCK_BYTES), file)
+    text = read_text_file(path, what="lock file", limit=MAX_LOCK_BYTES)
+    try:
+        return _read(text, file, relock)
+    except RecursionError:  # parsing, walking and hashing recurse as deep as the JSON nests
+        raise UserError(f"nests too deep to be a lock file; {relock}", file=file) from None
+
+
+def _read(text: str, file: str, relock: str) -> tuple[LockFile, list[LockedEntry]]:
+    doc = _parse(text, file, relock)
     _check_version(doc, file, relock)
     lock: LockFile = validate_model(LockFile, doc, file=file)
     edited = f"the lock was edited by hand; {relock}"

@@ -282,6 +282,7 @@ def test_a_broken_lock_is_one_line_naming_the_field(
         ('"seed": 1, "seed": 2,', "plans[0].runs[0].seed", "is given twice in one JSON object"),
         ('"seed": NaN,', None, "is not valid JSON (NaN is not a number ablate writes)"),
         ('"seed": 1,,', None, "is not valid JSON (line "),
+        ('"seed": 1, "x": ' + "[" * 100_000 + "]" * 100_000 + ",", None, "nests too deep"),
     ],
 )
 def test_duplicate_keys_and_bad_json_are_refused(
