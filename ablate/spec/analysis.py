@@ -16,13 +16,54 @@ from __future__ import annotations
 import hashlib
 from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import (
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from ablate.report.metrics import DEFAULT_SECONDARY, HEADLINE, all_metric_names, metric_def
 from ablate.spec.record import canonical_json
 from ablate.spec.schema import Frozen
 
 PositiveOrPerMetric = float | dict[str, float]
+
+#: The most looks a sequential design may take (each an interim analysis of every arm).
+MAX_LOOKS = 10
+
+
+class Sequential(Frozen):
+    """A pre-registered group-sequential design (:mod:`ablate.report.sequential`)."""
+
+    looks: tuple[int, ...] = Field(
+        description="seeds per arm at each interim analysis, increasing; the last is the most "
+        "a study trains",
+    )
+    boundary: Literal["obrien_fleming", "pocock"] = Field(
+        "obrien_fleming",
+        description="the Lan-DeMets alpha-spending family: obrien_fleming spends almost nothing "
+        "early, pocock evenly",
+    )
+    futility: float | None = Field(
+        None,
+        gt=0.0,
+        lt=1.0,
+        description="non-binding: an interim look whose permutation p exceeds it stops for "
+        "futility; null: never",
+    )
+
+    @field_validator("looks")
+    @classmethod
+    def _increasing(cls, looks: tuple[int, ...]) -> tuple[int, ...]:
+        if not 2 <= len(looks) <= MAX_LOOKS:
+            raise ValueError(f"must hold 2 to {MAX_LOOKS} looks, got {len(looks)}")
+        if looks[0] < 2:
+            raise ValueError(f"the first look needs at least 2 seeds per arm, got {looks[0]}")
+        if any(b <= a for a, b in zip(looks, looks[1:], strict=False)):
+            raise ValueError(f"must increase strictly, got {list(looks)}")
+        return looks
 
 
 def _check_metric(name: str) -> str:
@@ -61,6 +102,20 @@ class Analysis(Frozen):
     secondary: tuple[str, ...] = Field(
         DEFAULT_SECONDARY, description="reported and labelled exploratory; never given a verdict"
     )
+    sequential: Sequential | None = Field(
+        None,
+        description="a group-sequential design (looks, boundary, futility); null: the fixed "
+        "design, every seed trained",
+    )
+
+    @model_serializer(mode="wrap")
+    def _fixed_design_unchanged(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # A fixed design serialises (and hashes, locks and journals) as it did before
+        # sequential designs existed, so no existing lock or journal moves.
+        out: dict[str, Any] = handler(self)
+        if out.get("sequential") is None:
+            out.pop("sequential", None)
+        return out
 
     @field_validator("primary", "secondary")
     @classmethod
