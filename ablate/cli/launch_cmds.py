@@ -71,8 +71,13 @@ def launch(
     from ablate.run.finished import MODEL_FIELDS
     from ablate.run.launch import LaunchOptions
     from ablate.run.launch import launch as run_launch
+    from ablate.run.looks import check_sequential
     from ablate.run.pools import default_workers
+    from ablate.spec.sweep import load_sweep
 
+    loaded = load_sweep(sweep)
+    check_sequential(loaded, seeds)
+    sequential = None
     try:
         feas, left_out = _design(sweep, seeds, budget, sets)
     except UserError as err:
@@ -81,13 +86,17 @@ def launch(
         # The plan needs the robot model, which is not at hand; a finished sweep needs
         # none, and the launch says which it is (done, or this same error).
         feas, left_out = None, []
-    if feas is not None and not as_json:
-        from ablate.report.preregistration import design_lines
+    if feas is not None:
+        from ablate.report.preregistration import design_lines, sequential_design
 
-        for line in design_lines(feas, left_out):
-            typer.echo(line)
-        if feas.exploratory:
-            typer.echo("launching anyway: the sweep's journal marks it exploratory")
+        sequential = sequential_design(loaded.analysis, feas)
+        if not as_json:
+            for line in design_lines(feas, left_out):
+                typer.echo(line)
+            for line in sequential.lines() if sequential is not None else []:
+                typer.echo(line)
+            if feas.exploratory:
+                typer.echo("launching anyway: the sweep's journal marks it exploratory")
 
     def before_start(plan: Plan) -> None:
         import time
@@ -117,6 +126,10 @@ def launch(
                 err=True,
             )
 
+    if loaded.analysis.sequential is not None:
+        from ablate.run.looks import launch_by_looks
+
+        run_launch = launch_by_looks  # type: ignore[assignment]
     try:
         summary = run_launch(
             LaunchOptions(
@@ -141,6 +154,8 @@ def launch(
         raise typer.Exit(130) from None
     if as_json:
         design = None if feas is None else feas.to_json() | {"left_out": left_out}
+        if design is not None:
+            design["sequential"] = sequential.to_json() if sequential is not None else None
         out = summary.to_json() | {"design": design}
         typer.echo(json.dumps(out, indent=2))
     else:

@@ -58,11 +58,15 @@ def plan(
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
-    from ablate.report.preregistration import design_lines, plan_design
+    from ablate.report.preregistration import design_lines, plan_design, sequential_design
+    from ablate.run.looks import check_sequential
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
-    p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
+    loaded = load_sweep(sweep)
+    check_sequential(loaded, seeds)
+    p = plan_sweep(loaded, seeds=seeds, budget=budget, sets=sets)
     feas, left_out = plan_design(p, pilot=pilot)
+    sequential = sequential_design(p.sweep.analysis, feas)
     estimate = None
     if not no_estimate:
         import time
@@ -83,6 +87,7 @@ def plan(
         if records is not None:
             out["run_dirs"] = [str(d) for d in dirs]
         out["design"] = feas.to_json() | {"left_out": left_out}
+        out["design"]["sequential"] = sequential.to_json() if sequential is not None else None
         out["estimate"] = estimate.to_json() if estimate is not None else None
         _echo_json(out)
         return
@@ -119,6 +124,8 @@ def plan(
     else:
         typer.echo(f"{len(p.runs)} runs, {p.total_env_steps:,} env steps in total")
     for line in design_lines(feas, left_out):
+        typer.echo(line)
+    for line in sequential.lines() if sequential is not None else []:
         typer.echo(line)
     if estimate is not None:
         typer.echo(estimate.text())

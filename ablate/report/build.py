@@ -219,7 +219,9 @@ def make_report(
     ]
 
     # ---- the design these seeds give, and whether the analysis was fixed before the first run
-    feas = sweep_design(analysis, list(sweep.arms), len(seeds), family=tested_family)
+    # a sequential study's design is its looks': the seeds it may use, not the seeds it used
+    design_seeds = analysis.sequential.looks[-1] if analysis.sequential else len(seeds)
+    feas = sweep_design(analysis, list(sweep.arms), design_seeds, family=tested_family)
     entry = preregistered_entry(sweep.path, [r.run_id for r in sweep.runs])
     a_hash = analysis_hash(analysis)
     if entry is None:
@@ -325,6 +327,14 @@ def make_report(
         "implied": _implied(sweep, base),
         "figures": [],
     }
+    if analysis.sequential is not None:
+        from ablate.report.sequential_verdict import sequential_section
+
+        eval_sha = {r.run_id: str((r.eval or {}).get("content_sha256")) for r in sweep.runs}
+        section = sequential_section(sweep.path, analysis, eval_sha)
+        report["sequential"] = section
+        # the journal's decision is the verdict; the fixed-n comparisons stay, labelled
+        report["verdicts"] = [section["verdict"]]
     files: dict[str, bytes] = {}
     if figures:
         from ablate.report import figures as fig
@@ -640,13 +650,21 @@ def render_markdown(r: dict[str, Any]) -> str:
     if r["exploratory_why"]:
         lines += [f"**Exploratory:** {why}." for why in r["exploratory_why"]] + [""]
     n_est = sum(c["established"] for c in r["comparisons"])
-    if r["comparisons"]:
+    if r.get("sequential"):
+        from ablate.report.sequential_verdict import markdown_lines
+
+        lines += [f"- {v}" for v in r["verdicts"]] + [""] + markdown_lines(r["sequential"])
+        lines.append("Fixed-n statistics of the same data (not the verdict) follow.")
+        lines.append("")
+    elif r["comparisons"]:
         lines += [
             f"{n_est} of {len(r['comparisons'])} confirmatory differences established at "
             f"n={len(r['seeds'])} seeds per arm.",
             "",
         ]
-    if r["verdicts"]:
+    if r.get("sequential"):
+        pass
+    elif r["verdicts"]:
         lines += [f"- {v}" for v in r["verdicts"]]
     else:
         lines.append("- No metric of the confirmatory family could be tested.")

@@ -116,6 +116,29 @@ def sweep_design(
     )
 
 
+def sequential_design(analysis: Analysis, feas: design.Feasibility) -> Any:
+    """The operating characteristics of the analysis's sequential rule (None: a fixed design),
+    at the smallest effect and noise the feasibility used (``analysis.noise_sd`` or a pilot)."""
+    seq = analysis.sequential
+    if seq is None:
+        return None
+    from ablate.report.sequential import operating_characteristics
+
+    test = feas.tests[0] if feas.tests else None
+    have_noise = test is not None and test.power is not None and test.effect is not None
+    return operating_characteristics(
+        seq.looks,
+        seq.boundary,
+        alpha=analysis.alpha,
+        alternative=analysis.alternative,
+        futility=seq.futility,
+        effect=test.effect if have_noise and test else None,
+        sd=test.sd_baseline if have_noise and test else None,
+        sd_other=test.sd_other if have_noise and test else None,
+        target_power=analysis.power,
+    )
+
+
 def design_lines(feas: design.Feasibility, left_out: dict[str, str]) -> list[str]:
     """What ``plan`` and ``launch`` say of a design: its feasibility, then what the family leaves out."""
     return [

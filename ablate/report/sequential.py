@@ -48,6 +48,7 @@ from ablate.report.design import (
     seeds_needed,
     welch_excludes_zero,
 )
+from ablate.report.stats import min_permutation_p
 
 Boundary = Literal["obrien_fleming", "pocock"]
 BOUNDARIES: tuple[str, ...] = ("obrien_fleming", "pocock")
@@ -224,6 +225,7 @@ class OperatingCharacteristics:
     type_one_error_se: float
     effect: float | None
     sd: float | None
+    sd_other: float | None
     power: float | None
     expected_seeds_null: float
     expected_seeds_effect: float | None
@@ -231,6 +233,8 @@ class OperatingCharacteristics:
     max_seeds: int
     fixed_seeds_same_power: int | None
     draws: int
+    #: seeds per arm of the looks whose nominal level is below the smallest attainable p
+    cannot_stop: tuple[int, ...] = ()
 
     @property
     def controls_alpha(self) -> bool:
@@ -254,6 +258,12 @@ class OperatingCharacteristics:
             f"simulation of the rule, {self.draws} draws); expected seeds per arm under no "
             f"effect {self.expected_seeds_null:.1f} of at most {self.max_seeds}",
         ]
+        if self.cannot_stop:
+            out.append(
+                f"the look(s) at {', '.join(map(str, self.cannot_stop))} seeds per arm cannot stop "
+                "for a difference: their nominal level is below the smallest p the permutation "
+                "test can give there (their share of alpha is spent on nothing)"
+            )
         if not self.controls_alpha:
             out.append(
                 f"this sequential rule does not hold alpha {self.alpha:g}: its simulated type-I "
@@ -265,9 +275,14 @@ class OperatingCharacteristics:
                 if self.fixed_seeds_same_power is not None
                 else "no fixed design within the seed limit"
             )
+            sd = (
+                f"{self.sd:.3g}"
+                if self.sd_other in (None, self.sd)
+                else f"{self.sd:.3g} / {self.sd_other:.3g}"
+            )
             out.append(
                 f"power {self.power:.2f} for a difference of {self.effect:.3g} with per-seed sd "
-                f"{self.sd:.3g}; expected seeds per arm under it {self.expected_seeds_effect:.1f}; "
+                f"{sd}; expected seeds per arm under it {self.expected_seeds_effect:.1f}; "
                 f"the fixed design of the same power needs {fixed}"
             )
         return out
@@ -279,6 +294,7 @@ def _simulate(
     *,
     effect: float,
     sd: float,
+    sd_other: float,
     n_tests: int,
     alternative: Alternative,
     futility: float | None,
@@ -288,7 +304,7 @@ def _simulate(
     """(P(efficacy), mean seeds per arm used, P(stop at look k)) for a true difference ``effect``."""
     rng = np.random.default_rng([seed, *looks, int(round(effect * 1e9))])
     x = rng.standard_normal((draws, looks[-1])) * sd
-    y = rng.standard_normal((draws, looks[-1])) * sd + effect
+    y = rng.standard_normal((draws, looks[-1])) * sd_other + effect
     sign = 1.0 if alternative != "less" else -1.0
     running = np.ones(draws, dtype=bool)
     efficacy = np.zeros(draws, dtype=bool)
@@ -328,15 +344,16 @@ def operating_characteristics(
     futility: float | None = None,
     effect: float | None = None,
     sd: float | None = None,
+    sd_other: float | None = None,
     target_power: float = 0.8,
     draws: int = DRAWS,
     seed: int = SEED,
 ) -> OperatingCharacteristics:
     """Type-I error, power, expected and maximum seeds per arm of the rule, by seeded simulation.
 
-    Per-seed values are normal with sd ``sd`` in both arms (1 where no sd is given: the
-    type-I error of a location test does not depend on it); ``effect`` is the smallest
-    effect of interest, signed as the alternative asks.
+    Per-seed values are normal with sd ``sd`` (baseline) and ``sd_other`` (default ``sd``);
+    where no sd is given, 1 (the type-I error of a location test does not depend on the
+    scale); ``effect`` is the smallest effect of interest.
     """
     levels = nominal_levels(looks, boundary, alpha, alternative)
     kw: dict[str, Any] = {
@@ -346,18 +363,23 @@ def operating_characteristics(
         "draws": draws,
         "seed": seed,
     }
-    null_sd = sd if sd else 1.0
-    t1, seeds_null, _ = _simulate(looks, levels, effect=0.0, sd=null_sd, **kw)
+    sd_other = sd if sd_other is None else sd_other
+    null_sd, null_other = (sd, sd_other) if sd else (1.0, 1.0)
+    t1, seeds_null, _ = _simulate(
+        looks, levels, effect=0.0, sd=null_sd, sd_other=null_other or null_sd, **kw
+    )
     power = seeds_effect = fixed = None
     stops: tuple[float, ...] | None = None
     if effect is not None and sd:
         signed = -abs(effect) if alternative == "less" else abs(effect)
-        power, seeds_effect, stop_k = _simulate(looks, levels, effect=signed, sd=sd, **kw)
+        power, seeds_effect, stop_k = _simulate(
+            looks, levels, effect=signed, sd=sd, sd_other=sd_other or sd, **kw
+        )
         stops = tuple(float(s) for s in stop_k)
         fixed = seeds_needed(
             signed,
             sd,
-            sd,
+            sd_other or sd,
             power=min(max(power, target_power), 0.99),
             alpha=alpha,
             n_tests=n_tests,
@@ -374,6 +396,7 @@ def operating_characteristics(
         type_one_error_se=math.sqrt(max(t1 * (1 - t1), 1e-12) / draws),
         effect=effect,
         sd=sd,
+        sd_other=sd_other,
         power=power,
         expected_seeds_null=seeds_null,
         expected_seeds_effect=seeds_effect,
@@ -381,6 +404,11 @@ def operating_characteristics(
         max_seeds=looks[-1],
         fixed_seeds_same_power=fixed,
         draws=draws,
+        cannot_stop=tuple(
+            n
+            for n, level in zip(looks, levels, strict=True)
+            if min_permutation_p(n, n, alternative) > level / n_tests
+        ),
     )
 
 

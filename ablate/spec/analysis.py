@@ -32,6 +32,9 @@ PositiveOrPerMetric = float | dict[str, float]
 
 #: The most looks a sequential design may take (each an interim analysis of every arm).
 MAX_LOOKS = 10
+#: The fewest seeds per arm of a first look: what a report compares at least
+#: (ablate.report.load.MIN_RUNS_PER_ARM).
+MIN_FIRST_LOOK = 3
 
 
 class Sequential(Frozen):
@@ -59,8 +62,11 @@ class Sequential(Frozen):
     def _increasing(cls, looks: tuple[int, ...]) -> tuple[int, ...]:
         if not 2 <= len(looks) <= MAX_LOOKS:
             raise ValueError(f"must hold 2 to {MAX_LOOKS} looks, got {len(looks)}")
-        if looks[0] < 2:
-            raise ValueError(f"the first look needs at least 2 seeds per arm, got {looks[0]}")
+        if looks[0] < MIN_FIRST_LOOK:
+            raise ValueError(
+                f"the first look needs at least {MIN_FIRST_LOOK} seeds per arm (a report "
+                f"compares no fewer), got {looks[0]}"
+            )
         if any(b <= a for a, b in zip(looks, looks[1:], strict=False)):
             raise ValueError(f"must increase strictly, got {list(looks)}")
         return looks

@@ -129,6 +129,6 @@ def test_a_fixed_design_hashes_as_before_and_a_sequential_one_does_not() -> None
     assert analysis_hash(Analysis(sequential={"looks": [3, 5, 7], "boundary": "pocock"})) != (
         analysis_hash(seq)
     )
-    for bad in ([5, 3], [3], [1, 4], [3, 3, 5]):
+    for bad in ([5, 3], [3], [2, 4], [3, 3, 5]):
         with pytest.raises(ValidationError):
             Analysis(sequential={"looks": bad})
