@@ -71,9 +71,9 @@ def launch(
     from ablate.run.finished import MODEL_FIELDS
     from ablate.run.launch import LaunchOptions
     from ablate.run.launch import launch as run_launch
-    from ablate.run.looks import check_sequential
     from ablate.run.pools import default_workers
     from ablate.spec.sweep import load_sweep
+    from ablate.study.looks import check_sequential
 
     loaded = load_sweep(sweep)
     check_sequential(loaded, seeds)
@@ -127,7 +127,7 @@ def launch(
             )
 
     if loaded.analysis.sequential is not None:
-        from ablate.run.looks import launch_by_looks
+        from ablate.study.looks import launch_by_looks
 
         run_launch = launch_by_looks  # type: ignore[assignment]
     try:

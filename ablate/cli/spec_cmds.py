@@ -59,8 +59,8 @@ def plan(
 ) -> None:
     """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
     from ablate.report.preregistration import design_lines, plan_design, sequential_design
-    from ablate.run.looks import check_sequential
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+    from ablate.study.looks import check_sequential
 
     loaded = load_sweep(sweep)
     check_sequential(loaded, seeds)

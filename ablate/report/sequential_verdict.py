@@ -85,7 +85,7 @@ def sequential_section(
     eval_sha: dict[str, str],
 ) -> dict[str, Any]:
     """report.json's ``sequential`` section. ``eval_sha``: run id -> its eval.json content_sha256 now."""
-    from ablate.run.looks import read_looks
+    from ablate.report.looks_journal import read_looks
     from ablate.spec.analysis import analysis_hash
 
     seq = analysis.sequential
