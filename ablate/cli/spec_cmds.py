@@ -136,8 +136,14 @@ def plan(
 
 @app.command()
 def diff(
-    a: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
-    b: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
+    a: str = typer.Argument(
+        ...,
+        help="run dir (ablate's or a foreign trainer's), record.json, run id, run-spec YAML or config file",
+    ),
+    b: str = typer.Argument(
+        ...,
+        help="run dir (ablate's or a foreign trainer's), record.json, run id, run-spec YAML or config file",
+    ),
     ignore: list[str] = typer.Option(
         [],
         "--ignore",
@@ -150,10 +156,16 @@ def diff(
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Compare two runs field by field: exit 0 'comparable' (<= 1 field differs), 1 'refused'."""
-    from ablate.spec.diff import confounds, diff_records, group_by_section, load_comparable
+    from ablate.spec.diff import confounds, diff_records, group_by_section
+    from ablate.spec.record import RunRecord
+    from ablate.trainers.lookup import load_run
 
-    rec_a = load_comparable(a, records_dir=records)
-    rec_b = load_comparable(b, records_dir=records)
+    any_a = load_run(a, records_dir=records)
+    any_b = load_run(b, records_dir=records)
+    if not (isinstance(any_a, RunRecord) and isinstance(any_b, RunRecord)):
+        _diff_foreign(any_a, any_b, a, b, ignore=ignore, as_json=as_json)
+        return
+    rec_a, rec_b = any_a, any_b
     result = diff_records(rec_a, rec_b, ignore=ignore)
     if Path(a).is_dir() and Path(b).is_dir():
         import dataclasses
@@ -228,6 +240,31 @@ def diff(
             typer.echo(
                 f"ignored: {', '.join(result.ignored)} ({len(result.ignored_differences)} differing fields not counted)"
             )
+    if not result.comparable:
+        raise typer.Exit(code=1)
+
+
+def _diff_foreign(
+    rec_a: Any, rec_b: Any, a: str, b: str, *, ignore: list[str], as_json: bool
+) -> None:
+    """``ablate diff`` of two runs of which one at least is foreign (ablate.trainers.diff)."""
+    from ablate.trainers.diff import diff_foreign, diff_lines, kinds_refusal
+    from ablate.trainers.lookup import kind_of
+
+    kind_a, kind_b = kind_of(rec_a), kind_of(rec_b)
+    if kind_a != kind_b:
+        line = kinds_refusal(kind_a, kind_b)
+        if as_json:
+            _echo_json({"comparable": False, "kinds": [kind_a, kind_b], "refused": line})
+        else:
+            typer.echo(line)
+        raise typer.Exit(code=1)
+    result = diff_foreign(rec_a, rec_b, ignore=ignore)
+    if as_json:
+        _echo_json(result.to_json())
+    else:
+        for line in diff_lines(result, a, b):
+            typer.echo(line)
     if not result.comparable:
         raise typer.Exit(code=1)
 
@@ -333,18 +370,27 @@ def verify_records(records: Path) -> list[Any]:
 
 @app.command()
 def show(
-    run: str = typer.Argument(..., help="run dir, record.json, run id or run-spec YAML"),
+    run: str = typer.Argument(
+        ...,
+        help="run dir (ablate's or a foreign trainer's), record.json, run id, run-spec YAML or config file",
+    ),
     records: Path = typer.Option(
         RECORDS_DEFAULT, "--records", metavar="DIR", help="where run ids are looked up"
     ),
     as_json: bool = typer.Option(False, "--json", help="print the record as JSON"),
 ) -> None:
     """Print a run record, readable: identity, provenance, dims, then the full config."""
-    from ablate.spec.diff import load_comparable
     from ablate.spec.record import record_dict
     from ablate.spec.show import record_text
+    from ablate.trainers.lookup import load_run
+    from ablate.trainers.record import ForeignRecord
 
-    rec = load_comparable(run, records_dir=records)
+    rec = load_run(run, records_dir=records)
+    if isinstance(rec, ForeignRecord):
+        from ablate.trainers.show import foreign_record_text
+
+        _echo_json(rec.model_dump(mode="json")) if as_json else typer.echo(foreign_record_text(rec))
+        return
     if as_json:
         _echo_json(record_dict(rec))
         return

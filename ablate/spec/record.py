@@ -262,6 +262,12 @@ def record_from_dict(data: Any, *, file: str) -> RunRecord:
     """Verify the hash over the stored config, then validate. Tampering -> UserError."""
     if not isinstance(data, dict):
         raise UserError("is not a run record (top level is not an object)", file=file)
+    if "kind" in data:  # ablate.trainers.record: a foreign run's record
+        raise UserError(
+            f"is the record of a foreign {data['kind']!r} run (imported, not trained by ablate); "
+            "diff, show, check and report read it, train and eval do not",
+            file=file,
+        )
     missing = [k for k in ("config", "config_hash", "provenance") if k not in data]
     if missing:
         raise UserError(

@@ -15,8 +15,13 @@ from ablate.trainers.base import Adapter, ForeignDump, IgnoredField
 
 __all__ = ["ADAPTER_MODULES", "Adapter", "ForeignDump", "IgnoredField", "adapter", "detect_kind"]
 
-#: kind -> module; detection tries them in this order.
-ADAPTER_MODULES: dict[str, str] = {}
+#: kind -> module; detection tries them in this order (``plain`` last: it takes any
+#: YAML/JSON file, never a directory).
+ADAPTER_MODULES: dict[str, str] = {
+    "hydra": "ablate.trainers.hydra",
+    "wandb": "ablate.trainers.wandb",
+    "plain": "ablate.trainers.plain",
+}
 
 
 def adapter(kind: str) -> Adapter:
