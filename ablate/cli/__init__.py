@@ -20,6 +20,7 @@ from ablate.cli import (
     sim_cmds,
     spec_cmds,
     train_cmds,
+    trainers_cmds,
 )
 
 _display_type_rich = TyperOption.display_type_rich
@@ -43,7 +44,14 @@ app = typer.Typer(
     add_completion=False,
 )
 # The order here is the order of `ablate --help` and of `ablate bench --help`.
-for commands in (spec_cmds.app, train_cmds.app, launch_cmds.app, report_cmds.app, audit_cmds.app):
+for commands in (
+    spec_cmds.app,
+    train_cmds.app,
+    launch_cmds.app,
+    report_cmds.app,
+    audit_cmds.app,
+    trainers_cmds.app,
+):
     app.add_typer(commands)  # no name: the commands join the top level
 bench_app = typer.Typer(
     help="Benchmarks, measured as ratios against a baseline in the same run.", no_args_is_help=True

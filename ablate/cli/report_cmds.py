@@ -101,9 +101,38 @@ def report_cmd(
         metavar="VALUE",
         help="the varied value (arm) others are compared to (default: the sweep file's first)",
     ),
+    metric_json: list[str] = typer.Option(
+        [],
+        "--metric-json",
+        metavar="FILE:KEY",
+        help="an imported study only: a number in a JSON file of each run dir (repeatable)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print report.json"),
 ) -> None:
-    """Compare the arms of an evaluated sweep: report.md, report.json and figures in <records>/<sweep>/report/."""
+    """Compare the arms of an evaluated sweep: report.md, report.json and figures in <records>/<sweep>/report/.
+
+    An imported study (ablate import): its registered metrics, or TAG:REDUCTION --metric and
+    FILE:KEY --metric-json given here."""
+    from ablate.trainers.study import is_study_dir
+
+    if is_study_dir(records / sweep):
+        from ablate.trainers.study_report import import_report, report_lines
+
+        imported = import_report(
+            records, sweep, metrics=list(metric), json_metrics=list(metric_json)
+        )
+        if as_json:
+            typer.echo(json.dumps(imported, indent=2, sort_keys=True))
+            return
+        for line in report_lines(imported):
+            typer.echo(line)
+        return
+    if metric_json:
+        from ablate.errors import UserError
+
+        raise UserError(
+            f"is for an imported study; {sweep!r} is none under {records}", file="--metric-json"
+        )
     from ablate.report.build import report_sweep
 
     report = report_sweep(records, sweep, list(metric) or None, baseline=baseline)

@@ -270,11 +270,22 @@ def _diff_foreign(
 
 
 @app.command()
-def lock(sweeps: list[Path] = typer.Argument(..., help="sweep YAML files")) -> None:
+def lock(
+    sweeps: list[Path] = typer.Argument(
+        ..., help="sweep YAML files, or imported studies' folders (<records>/<sweep>)"
+    ),
+) -> None:
     """Write <sweep>.lock.json beside each sweep: the resolved config of every planned run, every budget."""
     from ablate.spec.lock import lock_sweep
+    from ablate.trainers.study import is_study_dir
 
     for s in sweeps:
+        if is_study_dir(s):
+            from ablate.trainers.study_lock import lock_study
+
+            out = lock_study(s)
+            typer.echo(f"locked imported study {s} -> {out} (what nobody varied, and its analysis)")
+            continue
         out = lock_sweep(s)
         doc = json.loads(out.read_text())
         n = sum(len(p["runs"]) for p in doc["plans"])
@@ -297,12 +308,29 @@ def check(
     sweeps_dir: Path = typer.Option(
         SWEEPS_DEFAULT, "--sweeps-dir", metavar="DIR", help="where default sweeps are found"
     ),
+    new_runs: list[Path] = typer.Option(
+        [],
+        "--run",
+        metavar="DIR",
+        help="with an imported study: a new foreign run dir checked against its lock (repeatable)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Re-resolve locked sweeps with the current code: exit 0 when nothing drifted, 1 when anything did."""
     from ablate.spec.lock import check_locks, default_locked_sweeps
+    from ablate.trainers.study import is_study_dir
 
-    if not sweeps and not sweeps_dir.is_dir():
+    studies = [s for s in sweeps or [] if is_study_dir(s)]
+    sweeps = [s for s in sweeps or [] if not is_study_dir(s)]
+    if new_runs and len(studies) != 1:
+        from ablate.errors import UserError
+
+        raise UserError(
+            "checks new runs against one imported study; name its folder (<records>/<sweep>)",
+            file="--run",
+        )
+
+    if not sweeps and not studies and not sweeps_dir.is_dir():
         # a gate run from the wrong folder must not pass by finding nothing to check
         from ablate.errors import UserError
 
@@ -310,16 +338,27 @@ def check(
             f"no such folder {sweeps_dir}; run from the repository root or pass --sweeps-dir",
             file="--sweeps-dir",
         )
-    paths = list(sweeps) if sweeps else default_locked_sweeps(sweeps_dir)
+    paths = list(sweeps) if sweeps or studies else default_locked_sweeps(sweeps_dir)
     report = check_locks(paths)
-    if records is not None:
-        import dataclasses
+    import dataclasses
 
-        report = dataclasses.replace(report, records=verify_records(records))
+    for study in studies:
+        from ablate.trainers.study_lock import LOCK_FILE, check_study
+
+        runs, analysis, checks = check_study(study, list(new_runs))
+        report = dataclasses.replace(
+            report,
+            runs=report.runs + runs,
+            analysis=report.analysis + [analysis],
+            records=report.records + checks,
+            locks=report.locks + [str(study / LOCK_FILE)],
+        )
+    if records is not None:
+        report = dataclasses.replace(report, records=report.records + verify_records(records))
     if as_json:
         _echo_json(report.to_json())
     else:
-        if not paths:
+        if not paths and not studies:
             typer.echo(f"no locked sweeps under {sweeps_dir}")
         drifted = [r for r in report.runs + report.analysis if r.differences]
         for r in drifted:
@@ -333,7 +372,10 @@ def check(
                 typer.echo(f"bad run: {rec.error}")
         n_ok = sum(r.ok for r in report.records)
         run_drift = [r for r in report.runs if r.differences]
-        summary = f"{len(report.runs) - len(run_drift)}/{len(report.runs)} locked runs match ({len(paths)} sweeps)"
+        summary = (
+            f"{len(report.runs) - len(run_drift)}/{len(report.runs)} locked runs match "
+            f"({len(paths) + len(studies)} sweeps)"
+        )
         if len(run_drift) < len(drifted):
             summary += f"; the analysis of {len(drifted) - len(run_drift)} sweep(s) drifted"
         if records is not None:
@@ -352,11 +394,28 @@ def verify_records(records: Path) -> list[Any]:
     from ablate.evaluate.binding import verified_eval
     from ablate.io import RunDir
     from ablate.run.verify import state_of
+    from ablate.spec.loading import read_json_file
     from ablate.spec.lock import RecordCheck
+    from ablate.trainers.record import foreign_from_dict, is_foreign_data
 
     checks = []
     for record in sorted(Path(records).glob("*/*/record.json")):
         run = RunDir(record.parent)
+        try:
+            data = read_json_file(record, what="record.json")
+        except UserError as err:
+            checks.append(RecordCheck(str(record), False, str(err)))
+            continue
+        if is_foreign_data(data):  # an imported run: its record verifies and binds to its study
+            from ablate.trainers.study import bound_to_study
+
+            try:
+                bound_to_study(foreign_from_dict(data, file=str(record)), record)
+            except UserError as err:
+                checks.append(RecordCheck(str(record), False, str(err)))
+                continue
+            checks.append(RecordCheck(str(record), True))
+            continue
         verdict = state_of(run)
         error = verdict.problem if verdict.state == "corrupt" else None
         if error is None and verdict.ok:

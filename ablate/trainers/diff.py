@@ -122,9 +122,13 @@ class ForeignDiff:
 
 def kinds_refusal(kind_a: str, kind_b: str) -> str:
     """The one line a pair of runs of different trainers gets."""
+    def article(kind: str) -> str:
+        return "an" if kind[:1] in "aeiou" else "a"
+
     return (
-        f"refused: a is a {kind_a} run, b is a {kind_b} run; runs of different trainers "
-        "name their fields differently and are never compared field by field"
+        f"refused: a is {article(kind_a)} {kind_a} run, b is {article(kind_b)} {kind_b} run; "
+        "runs of different trainers name their fields differently and are never compared "
+        "field by field"
     )
 
 
