@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up everything ablate needs on a fresh machine, idempotently:
 # a virtual environment in .venv with torch 2.13.0 (CPU) installed FIRST, so that no
-# later step can pull another torch build, then ablate with its dev and ray extras;
+# later step can pull another torch build, then ablate with its dev and ray extras and the
+# foreign trainers' extras (hydra, wandb), every install constrained by scripts/constraints.txt;
 # as root, Debian's libosmesa6 (offscreen MuJoCo) and chromium (the HTML report test).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +15,10 @@ fi
 if ! .venv/bin/python -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '2.13.0')" 2>/dev/null; then
   .venv/bin/python -m pip install -q torch==2.13.0
 fi
-.venv/bin/python -m pip install -q -e ".[dev,ray]"
+.venv/bin/python -m pip install -q -e ".[dev,ray]" -c scripts/constraints.txt
+# The foreign trainers the tests run for real (docs/trainers/), with torch pinned: a
+# trainer's dependency must never pull another torch build.
+.venv/bin/python -m pip install -q -e ".[hydra,wandb]" -c scripts/constraints.txt
 
 # OSMesa gives MuJoCo an offscreen GL context on machines without a GPU (ablate eval --render).
 if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then

@@ -122,6 +122,7 @@ class ForeignDiff:
 
 def kinds_refusal(kind_a: str, kind_b: str) -> str:
     """The one line a pair of runs of different trainers gets."""
+
     def article(kind: str) -> str:
         return "an" if kind[:1] in "aeiou" else "a"
 

@@ -3,8 +3,8 @@
 :func:`load_run` is what ``diff`` and ``show`` call: a run directory (a record.json in it:
 an ablate or an imported foreign record, told apart by ``kind``; none: the first adapter
 that recognises the directory reads it), a record.json, a run id under the records dir,
-an ablate run-spec YAML (every top-level key a run-spec field) or, for any other YAML or
-JSON file, the ``plain`` adapter.
+an ablate run-spec YAML (every top-level key a run-spec field; a sweep YAML, with ``vary``,
+is refused as ablate refuses it) or, for any other YAML or JSON file, the ``plain`` adapter.
 """
 
 from __future__ import annotations
@@ -66,6 +66,8 @@ def _is_run_spec(path: Path) -> bool:
     from ablate.trainers.dump_yaml import load_dump_yaml
 
     data = load_dump_yaml(path, what="YAML file")
+    if isinstance(data, dict) and "vary" in data:  # an ablate sweep: load_comparable refuses it
+        return True
     return isinstance(data, dict) and bool(data) and set(data) <= set(RunSpec.model_fields)
 
 

@@ -203,6 +203,7 @@ def render_markdown(r: dict[str, Any]) -> str:
 def report_lines(r: dict[str, Any]) -> list[str]:
     """What ``ablate report NAME`` prints for an imported study."""
     out = [f"report: {r['out_dir']}/report.md", r["registered_line"]]
+    out.append(f"metrics from {r['metrics_from']}: {', '.join(r['values'])}")
     out += r["design_lines"]
     for m, per in r["values"].items():
         for arm, rows in per.items():

@@ -29,6 +29,7 @@ COMMANDS = (
     ("eval",),
     ("report",),
     ("audit",),
+    ("import",),
     ("bench", "train"),
     ("bench", "env"),
     ("bench", "launch"),

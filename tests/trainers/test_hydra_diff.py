@@ -10,6 +10,8 @@ import pytest
 from tests.helpers import ablate
 from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
+pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
+
 
 @pytest.fixture(scope="module")
 def hydra_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:

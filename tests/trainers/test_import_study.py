@@ -14,6 +14,8 @@ import pytest
 from tests.helpers import ablate
 from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
+pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
+
 pytestmark = pytest.mark.slow  # six real jobs and a dozen CLI calls: ~20 s on 2 cores
 
 METRIC = "Train/mean_reward:mean_last:5"

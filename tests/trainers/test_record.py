@@ -17,6 +17,8 @@ from ablate.trainers.record import (
 )
 from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
+pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
+
 
 @pytest.fixture(scope="module")
 def two_dirs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
