@@ -60,6 +60,7 @@ def metric_values(
         per_arm: dict[str, list[tuple[int, float, dict[str, str]]]] = {}
         for run, rec in zip(study.runs, records, strict=True):
             source = Path(rec.provenance.source)
+            source = source if source.is_dir() else source.parent  # a plain config file's folder
             if is_json:
                 value, used = json_value(source, parse_json_metric(name))
             else:

@@ -29,6 +29,7 @@ TOP_LEVEL = (
     "eval",
     "report",
     "audit",
+    "import",
 )
 BENCH = ("train", "env", "launch")
 EXPORT = ("csv",)

@@ -93,6 +93,11 @@ def test_a_tampered_imported_record_is_refused_by_diff_and_check(
     done = ablate("check", "--records", records, "--sweeps-dir", tmp_path)
     assert done.returncode == 1, done.stdout + done.stderr
     assert f"bad run: {record}: config_hash" in done.stdout
+    study = records / "lr" / "study.json"
+    study.write_text(study.read_text().replace('"alpha": 0.05', '"alpha": 0.1'))
+    done = ablate("report", "lr", "--records", records)
+    assert done.returncode == 2
+    assert "study_hash: does not match the study's content" in done.stderr
 
 
 def test_show_prints_an_imported_run(imported: Path) -> None:
