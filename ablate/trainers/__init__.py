@@ -3,6 +3,18 @@
 ``ADAPTER_MODULES`` lists them in detection order, most specific first; a module is
 imported only when its kind is asked for, so that reading one trainer's dump never
 imports another's reader.
+
+The modules (docs/trainers/README.md):
+- ``base``: ``ForeignDump``, ``IgnoredField``, the ``Adapter`` protocol;
+- ``dump_yaml``: a dump's YAML with exactly the Python tags its trainer writes;
+- ``common``: file digests, ``find_seed``, ``require_mapping`` (what adapters share);
+- ``record``: the foreign record (hashed, written atomically, verified on read);
+- ``diff``: the refusing field-by-field diff of two runs of one kind;
+- ``lookup``: ``load_run`` (an ablate or a foreign record from a command's argument);
+- ``show``: ``ablate show``'s text; ``study``: ``ablate import``; ``metrics``: TensorBoard
+  and JSON values; ``study_report``: ``ablate report`` of an imported study;
+  ``study_lock``: its lock and drift check;
+- one module per adapter: ``hydra``, ``wandb``, ``plain`` (and the others the registry names).
 """
 
 from __future__ import annotations

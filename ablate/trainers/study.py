@@ -70,7 +70,7 @@ __all__ = [
 
 STUDY_VERSION = 1
 STUDY_FILE = "study.json"
-REGISTERED = "after the runs"
+REGISTERED: Literal["after the runs"] = "after the runs"
 
 
 class _Frozen(BaseModel):

@@ -198,7 +198,7 @@ def _read_log(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     provenance: dict[str, Any] = {}
     seen_run = False
     for payload in log_records(path):
-        record = pb.Record()
+        record = pb.Record()  # type: ignore[attr-defined]
         try:
             record.ParseFromString(payload)
         except DecodeError:
