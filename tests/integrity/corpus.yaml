@@ -68,3 +68,11 @@ cases:
 
   # ---------------------------------------------------------------- train on a run someone holds or finished
   - {name: train a done run, args: [train, $RUN], exit: 2, message: "is done and its files verify; nothing to train. `ablate train --force`"}
+
+  # ---------------------------------------------------------------- foreign runs (docs/trainers/)
+  - {name: import a folder no adapter reads, args: [import, $TMP, $TMP, --sweep, x, --records, $TMP/r, --metric, "a:last"], exit: 2, message: "is no run directory any adapter recognises"}
+  - {name: import ablate's own runs, args: [import, $RUN, $OTHER, --sweep, x, --records, $TMP/r, --metric, "a:last"], exit: 2, message: "holds a record.json: it is a run of ablate or one already imported"}
+  - {name: import a metric without reduction, args: [import, $RUN, $OTHER, --sweep, x, --records, $TMP/r, --metric, Train/mean_reward], exit: 2, message: "--metric: is 'Train/mean_reward'; a TensorBoard metric is TAG:REDUCTION"}
+  - {name: import a json metric outside the run, args: [import, $RUN, $OTHER, --sweep, x, --records, $TMP/r, --metric-json, "../eval.json:a"], exit: 2, message: "--metric-json: is '../eval.json:a'; a JSON metric is FILE:KEY"}
+  - {name: import with a bad sweep name, args: [import, $RUN, $OTHER, --sweep, "../x", --records, $TMP/r, --metric, "a:last"], exit: 2, message: "--sweep: is '../x'; a sweep name is letters"}
+  - {name: diff ablate's run and a folder no adapter reads, args: [diff, $RUN, $TMP], exit: 2, message: "is no run directory any adapter recognises"}
