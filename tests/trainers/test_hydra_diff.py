@@ -15,15 +15,22 @@ pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
 @pytest.fixture(scope="module")
 def hydra_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Five real runs: the base, one override, two overrides, another seed, no seed."""
+    """The base run, one override, two overrides, another seed, no seed: jobs of one real
+    multirun (one process), found by the overrides Hydra recorded for each."""
     root = tmp_path_factory.mktemp("hydra")
     app = write_hydra_app(root / "app")
+    out = run_hydra(app, root / "multi", "optim.lr=0.1,0.2", "steps=20,30", "seed=1,2,null",
+                    multirun=True)  # fmt: skip
+    jobs = {}
+    for job in (p for p in out.iterdir() if (p / ".hydra").is_dir()):
+        overrides = (job / ".hydra" / "overrides.yaml").read_text()
+        jobs[tuple(line[2:] for line in overrides.splitlines())] = job
     return {
-        "base": run_hydra(app, root / "base", "optim.lr=0.1"),
-        "lr": run_hydra(app, root / "lr", "optim.lr=0.2"),
-        "two": run_hydra(app, root / "two", "optim.lr=0.2", "steps=30"),
-        "seed2": run_hydra(app, root / "seed2", "optim.lr=0.1", "seed=2"),
-        "noseed": run_hydra(app, root / "noseed", "optim.lr=0.1", "seed=null"),
+        "base": jobs[("optim.lr=0.1", "steps=20", "seed=1")],
+        "lr": jobs[("optim.lr=0.2", "steps=20", "seed=1")],
+        "two": jobs[("optim.lr=0.2", "steps=30", "seed=1")],
+        "seed2": jobs[("optim.lr=0.1", "steps=20", "seed=2")],
+        "noseed": jobs[("optim.lr=0.1", "steps=20", "seed=null")],
     }
 
 
@@ -31,8 +38,9 @@ def test_one_override_is_comparable(hydra_runs: dict[str, Path]) -> None:
     done = ablate("diff", hydra_runs["base"], hydra_runs["lr"])
     assert done.returncode == 0, done.stdout + done.stderr
     assert "comparable: exactly one field differs: optim.lr: 0.1 vs 0.2 (hydra)" in done.stdout
-    # the run dirs differ: shown as ignored with the reason, never silently
-    assert "ignored: hydra.run: where a single run writes" in done.stdout
+    # the job dirs differ: shown as ignored with the reason, never silently
+    assert "ignored: hydra.sweep: where a multirun writes" in done.stdout
+    assert "ignored: hydra.job.num: a multirun job's index: a label (1 differing" in done.stdout
     assert "hydra.overrides: the command line's overrides restated" in done.stdout
 
 
@@ -65,7 +73,7 @@ def test_json_lists_the_differences_and_the_ignored(hydra_runs: dict[str, Path])
     assert out["kind"] == "hydra" and out["comparable"] is False
     assert [d["path"] for d in out["differences"]] == ["optim.lr", "steps"]
     ignored = {i["path"]: i for i in out["ignored"]}
-    assert ignored["hydra.run"]["differences"][0]["path"] == "hydra.run.dir"
+    assert ignored["hydra.job.num"]["differences"][0]["path"] == "hydra.job.num"
 
 
 def test_two_kinds_are_refused_in_one_line(hydra_runs: dict[str, Path], tmp_path: Path) -> None:
@@ -82,7 +90,7 @@ def test_two_kinds_are_refused_in_one_line(hydra_runs: dict[str, Path], tmp_path
 def test_show_prints_the_overrides_and_the_ignored(hydra_runs: dict[str, Path]) -> None:
     done = ablate("show", hydra_runs["two"])
     assert done.returncode == 0, done.stderr
-    assert "overrides: ['optim.lr=0.2', 'steps=30']" in done.stdout
+    assert "overrides: ['optim.lr=0.2', 'steps=30', 'seed=1']" in done.stdout
     assert "versions hydra-core 1.3" in done.stdout
     assert "ignored (not hashed, not compared): hydra.run:" in done.stdout
     # interpolations are left as written
