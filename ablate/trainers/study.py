@@ -240,7 +240,14 @@ def find_varied(records: list[ForeignRecord], names: list[str]) -> str:
             f"refused: the runs vary {len(varied)} fields ({', '.join(varied)}); "
             f"{names[ia]} and {names[ib]} differ in {fa} and {fb}",
         )
-    return next(iter(varied))
+    path = next(iter(varied))
+    if path.startswith(("provenance.", "derived.")) or path in ("provenance", "derived"):
+        raise UserError(
+            f"the runs differ in {path} alone (what ran or what the trainer completed, not a "
+            "config field); an imported study varies one config field",
+            file="ablate import",
+        )
+    return path
 
 
 def parse_value(text: str) -> Any:

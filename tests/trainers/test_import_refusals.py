@@ -77,3 +77,24 @@ def test_a_baseline_that_is_no_arm_is_refused(tmp_path: Path) -> None:
     with pytest.raises(UserError, match="which is no arm") as err:
         _import(tmp_path, runs, baseline="0.3")
     assert err.value.file == "--baseline"
+
+
+def test_runs_differing_only_in_a_dumped_version_are_no_study(tmp_path: Path) -> None:
+    """A real Hydra run, and its copy as another Hydra version would have written it (one
+    Hydra version is installed here): the runs differ in provenance alone."""
+    import shutil
+
+    pytest.importorskip("hydra")
+    from tests.trainers.foreign_runs import run_hydra, write_hydra_app
+
+    first = run_hydra(write_hydra_app(tmp_path / "app"), tmp_path / "job0", "seed=1")
+    second = tmp_path / "job1"
+    shutil.copytree(first, second)
+    hydra_yaml = second / ".hydra" / "hydra.yaml"
+    text = hydra_yaml.read_text()
+    assert "    version: 1.3." in text
+    hydra_yaml.write_text(text.replace("    version: 1.3.", "    version: 1.2.", 1))
+    config = second / ".hydra" / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 1", "seed: 2", 1))
+    with pytest.raises(UserError, match=r"differ in provenance.versions.hydra-core alone"):
+        _import(tmp_path, [first, second])
