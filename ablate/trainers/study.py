@@ -15,7 +15,9 @@ on every read. ``analysis`` (hashed alone as ``analysis_hash``) is what the repo
 :mod:`ablate.trainers.metrics`), ``baseline``, ``alpha``, ``alternative`` and
 ``registered: "after the runs"``: an imported study's analysis is never pre-registered.
 
-Import finds the one varied field: every run is diffed with the first (and, when two runs
+A directory no adapter recognises whose subdirectories one does (a Hydra multirun's
+sweep folder, a ``wandb/`` folder) stands for those subdirectories. Import finds the one
+varied field: every run is diffed with the first (and, when two runs
 differ from the first in different fields, with each other); the seed is not a varied
 field; a set whose pairs differ in more than one field is refused with the diff. Arms are
 the varied field's values (baseline: ``--baseline`` or the first run's), seeds the values
@@ -294,8 +296,6 @@ def import_runs(
             "analysis is registered at import)",
             file="ablate import",
         )
-    if len(dirs) < 2:
-        raise UserError(f"names {len(dirs)} run(s); a study needs runs of two arms", file="DIR")
     out_dir = Path(records) / sweep
     if out_dir.exists():
         raise UserError(
@@ -309,6 +309,9 @@ def import_runs(
                 "foreign run directory",
                 file=str(d),
             )
+    dirs = expand_runs(dirs)
+    if len(dirs) < 2:
+        raise UserError(f"names {len(dirs)} run(s); a study needs runs of two arms", file="DIR")
     read = [read_foreign_dir(Path(d)) for d in dirs]
     names = [str(d) for d in dirs]
     kinds = sorted({r.kind for r in read})
@@ -409,6 +412,25 @@ def import_runs(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out_dir
+
+
+def expand_runs(dirs: list[Path]) -> list[Path]:
+    """Each directory no adapter recognises but whose subdirectories one does (a Hydra
+    multirun's sweep folder, a ``wandb/`` folder) stands for those subdirectories, sorted;
+    symbolic links (``wandb/latest-run``) are skipped so that no run counts twice."""
+    from ablate.trainers import detect_kind
+
+    out: list[Path] = []
+    for d in map(Path, dirs):
+        if d.is_dir() and not (d / "record.json").exists() and detect_kind(d) is None:
+            kids = sorted(
+                c for c in d.iterdir() if c.is_dir() and not c.is_symlink() and detect_kind(c)
+            )
+            if kids:
+                out.extend(kids)
+                continue
+        out.append(d)
+    return out
 
 
 # --------------------------------------------------------------------------- drift gate

@@ -107,6 +107,15 @@ def test_show_prints_an_imported_run(imported: Path) -> None:
     assert f"run {run_id} (imported sweep lr, optim.lr = 0.05)" in done.stdout
 
 
+def test_a_multirun_folder_stands_for_its_jobs(
+    sweep: tuple[Path, list[Path]], tmp_path: Path
+) -> None:
+    multirun = sweep[1][0].parent
+    done = ablate("import", multirun, "--sweep", "lr", "--records", tmp_path, "--metric", METRIC)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert done.stdout.startswith("imported 6 hydra runs as lr")
+
+
 def test_a_set_varying_two_fields_is_refused_with_the_diff(
     sweep: tuple[Path, list[Path]], tmp_path: Path
 ) -> None:
