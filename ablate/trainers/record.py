@@ -50,6 +50,11 @@ from ablate.trainers.base import ForeignDump, IgnoredField
 
 __all__ = [
     "FOREIGN_VERSION",
+    "RECORD_FILE",
+    "as_dump",
+    "check_foreign_labels",
+    "foreign_from_dict",
+    "hashed_view",
     "ForeignProvenance",
     "ForeignRecord",
     "IgnoredEntry",

@@ -51,7 +51,6 @@ from ablate.trainers.record import (
     make_foreign_record,
     read_foreign_record,
     subtree,
-    under,
     without_paths,
     write_foreign_record,
 )
@@ -456,7 +455,3 @@ def _flat_derived(derived: dict[str, Any]) -> list[tuple[str, Any]]:
     from ablate.spec.paths import flatten
 
     return list(flatten(derived)) if derived else []
-
-
-def varied_under(path: str, varied: str) -> bool:
-    return under(path, varied)
