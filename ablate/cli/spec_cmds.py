@@ -31,6 +31,11 @@ def _value(v: Any) -> str:
     return format_value(v)
 
 
+def _bare(v: Any) -> str:
+    """A sha256 or ``pending`` as it reads, unquoted."""
+    return v if isinstance(v, str) else _value(v)
+
+
 @app.command()
 def plan(
     sweep: Path = typer.Argument(..., help="sweep YAML file"),
@@ -123,15 +128,23 @@ def plan(
     if estimate is not None:
         typer.echo(estimate.text())
     if records is not None:
+        from ablate.io import RunDir
+        from ablate.run.progress import stage_pending
+
         new = [d for d in dirs if d not in before and (d / "record.json").exists()]
-        waiting = [d for d in dirs if not (d / "record.json").exists()]
         typer.echo(
             f"materialised {len(dirs)} runs under {records / p.sweep.name} "
-            f"({len(new)} new, {len(dirs) - len(new) - len(waiting)} already there"
-            + (f", {len(waiting)} waiting for the parent to train)" if waiting else ")")
+            f"({len(new)} new, {len(dirs) - len(new)} already there)"
         )
         if p.parent is not None:
             typer.echo(f"parent record under {records / p.parent.rel_dir}")
+            waiting = [d for d in dirs if stage_pending(RunDir(d))]
+            if waiting:
+                typer.echo(
+                    f"{len(waiting)} children's records name the parent by its config hash; its "
+                    "checkpoint sha256 is pending, bound when the parent has trained (`ablate "
+                    "launch` trains it first); `ablate diff` compares them now"
+                )
 
 
 @app.command()
@@ -187,18 +200,29 @@ def diff(
                     typer.echo(
                         f"  ... and {len(diffs) - len(shown)} more under [{section}] (--json lists all)"
                     )
-        shared = [
-            (t, t.parent)
-            for t in rec_a.config.transfer
-            if t.parent is not None and t in rec_b.config.transfer
-        ]
-        for t, parent in shared:
+        from ablate.spec.stage import PENDING
+
+        def stage(t: Any) -> Any:
+            return t.model_copy(update={"checkpoint_sha256": None})
+
+        for t in rec_a.config.transfer:
+            other = next((u for u in rec_b.config.transfer if stage(u) == stage(t)), None)
+            if t.parent is None or other is None:
+                continue
             how = "frozen" if t.frozen else "fine-tuned"
             if t.frozen and t.frozen_actions == "mean":
                 how += ", acting on its mean"
+            shas = {(x.checkpoint_sha256 or PENDING)[:12] for x in (t, other)}
+            if len(shas - {PENDING}) > 1:
+                continue  # other parent bytes: a counted difference above, not a shared parent
             typer.echo(
-                f"shared parent: both start from parent {parent[:12]}'s {t.branch} branch ({how}), "
-                f"checkpoint sha256 {(t.checkpoint_sha256 or 'unbound')[:12]}"
+                f"shared parent: both start from parent {t.parent[:12]}'s {t.branch} branch ({how}), "
+                f"checkpoint sha256 {' vs '.join(sorted(shas))}"
+            )
+        if result.pending:
+            typer.echo(
+                "pending (bound once the parent has trained; not compared): "
+                + "; ".join(f"{d.path}: {_bare(d.a)} vs {_bare(d.b)}" for d in result.pending)
             )
         if result.implied:
             causes = sorted({c for d in result.implied for c in d.cause})
@@ -316,12 +340,21 @@ def verify_records(records: Path) -> list[Any]:
     from ablate.io import RunDir
     from ablate.run.verify import state_of
     from ablate.spec.lock import RecordCheck
+    from ablate.spec.record import read_record
+    from ablate.spec.stage import binding_problem
 
     checks = []
     for record in sorted(Path(records).glob("*/*/record.json")):
         run = RunDir(record.parent)
         verdict = state_of(run)
         error = verdict.problem if verdict.state == "corrupt" else None
+        if error is None:
+            try:
+                # a child bound to other parent bytes than its parent's folder holds
+                problem = binding_problem(Path(records), read_record(record))
+                error = None if problem is None else f"{record}: {problem}"
+            except UserError as err:
+                error = str(err)
         if error is None and verdict.ok:
             try:
                 verified_eval(run, verdict)

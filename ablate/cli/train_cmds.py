@@ -102,6 +102,9 @@ def train(
                 "it from scratch, replacing its checkpoints, telemetry and evaluation",
                 file=str(run_dir),
             )
+        from ablate.spec.stage import bind_at_start
+
+        bind_at_start(run)  # a child: its parent's checkpoint bound first, or one line why not
         outputs = _outputs(run)
         if outputs:
             what = "done run" if verdict.state == "done" else f"{verdict.state} run"

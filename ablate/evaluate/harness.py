@@ -295,6 +295,11 @@ def evaluate_run(
                 f"is marked done but does not verify ({verdict.problem}); relaunch to rerun it",
                 file=str(run.path),
             )
+        from ablate.spec.stage import pending_stage, waiting_line
+
+        t = pending_stage(record.config)
+        if t is not None and verdict.state == "planned":
+            raise UserError(waiting_line(run.records_dir, record, t), file=str(run.path))
         raise UserError(f"run is {verdict.state}, not done; train it first", file=str(run.path))
     config = record.config
     protocol = config.evaluation

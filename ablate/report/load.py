@@ -23,6 +23,7 @@ from ablate.evaluate.protocol import protocol_hash
 from ablate.io import RunDir
 from ablate.run.verify import state_of
 from ablate.spec.record import RunRecord, read_record
+from ablate.spec.stage import binding_problem, pending_stage, stage_transfer_of, waiting_line
 
 MIN_RUNS_PER_ARM = 3
 
@@ -124,9 +125,19 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
             f"runs vary different fields ({', '.join(sorted(varied))}); a report compares one",
             file=str(root),
         )
+    check_parent_weights(Path(records), runs, root)
     varied_path = varied.pop()
     arms = _arm_order([r.arm for r in runs], baseline, root)
     compared = [r for r in runs if r.done_and_evaluated]
+    if not any(r.state == "done" for r in runs):
+        waiting = next((r for r in runs if pending_stage(r.record.config) is not None), None)
+        if waiting is not None:  # nothing can have run: the children wait for their parent
+            t = pending_stage(waiting.record.config)
+            assert t is not None
+            raise UserError(
+                f"no run is done: {waiting.run_id} {waiting_line(Path(records), waiting.record, t)}",
+                file=str(root),
+            )
     skipped = [
         (
             r.run_id,
@@ -141,6 +152,39 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
     data = SweepData(sweep, root, varied_path, arms, tuple(compared), tuple(skipped))
     check_comparable(data)
     return data
+
+
+def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> None:
+    """Refuse to pool children trained from different parent weights (UserError).
+
+    A stage transfer's checkpoint sha256 is outside the config hash (docs/record.md,
+    "Stages"), so two children of one parent config can have started from other bytes: a
+    parent retrained, or trained on another machine, and children copied together. Done
+    children must be bound to one checkpoint, the one their parent's folder holds now.
+    """
+    done = [r for r in runs if r.state == "done"]
+    bound: dict[str, RunData] = {}
+    for r in done:
+        t = stage_transfer_of(r.record.config)
+        if t is not None and t.checkpoint_sha256 is not None:
+            bound.setdefault(t.checkpoint_sha256, r)
+    if len(bound) > 1:
+        (sha_a, a), (sha_b, b) = list(bound.items())[:2]
+        raise UserError(
+            f"runs {a.run_id} and {b.run_id} were trained from different parent weights "
+            f"(checkpoint sha256 {sha_a[:12]} vs {sha_b[:12]}, one parent config): children of "
+            "a parent retrained or trained elsewhere are not one condition; a report pools the "
+            "children of one parent checkpoint",
+            file=str(root),
+        )
+    for r in done:
+        problem = binding_problem(records, r.record)
+        if problem is not None:
+            raise UserError(
+                f"{problem}; relaunch its children from the parent as it is (remove their run "
+                "dirs), or restore the parent that trained them",
+                file=str(r.dir.path),
+            )
 
 
 def _arm_order(labels: Sequence[str], baseline: str | None, root: Path) -> tuple[str, ...]:

@@ -338,7 +338,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
         name = run.path.name
         outcome = outcomes.get(name)
         is_parent = prepared.parent is not None and run.path == prepared.parent.path
-        waiting = not run.record.exists()  # a child whose parent gave no checkpoint
+        waiting = not run.record.exists()  # a child planned without a record (an older ablate)
         verdict = None if waiting else state_of(run)
         if name in prepared.refused:
             state = "corrupt"

@@ -76,5 +76,23 @@ def split_done(dirs: list[Path], *, target: str) -> tuple[list[Path], list[Path]
     """(verified done, the others) of a sweep's run dirs; UserError naming ``target`` when none is done."""
     done = [d for d in dirs if verify_done(RunDir(d)).ok]
     if not done:
-        raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
+        waiting = next(((d, w) for d in dirs if (w := waiting_for_parent(d)) is not None), None)
+        why = f"; {waiting[0].name} {waiting[1]}" if waiting is not None else ""
+        raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs){why}", file=target)
     return done, [d for d in dirs if d not in done]
+
+
+def waiting_for_parent(run_dir: Path) -> str | None:
+    """The one line for a planned child whose parent has not given its checkpoint, else None."""
+    from ablate.spec.record import read_record
+    from ablate.spec.stage import pending_stage, waiting_line
+
+    run = RunDir(run_dir)
+    if run.read_status_lenient().state != "planned":
+        return None
+    try:
+        record = read_record(run.record)
+    except UserError:
+        return None
+    t = pending_stage(record.config)
+    return None if t is None else waiting_line(run.records_dir, record, t)

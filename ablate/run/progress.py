@@ -103,15 +103,44 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
                 total = iterations * budget.get("n_envs", 0) * budget.get("rollout_steps", 0)
             _TOTALS_CACHE[run.path] = (iterations, total)
         except (OSError, ValueError, KeyError, TypeError):
-            # a child waiting for its parent has no record yet; its status says its size
+            # a child planned before children had records; its status says its size
             status = run.read_status_lenient()
             return (status.iterations, status.env_steps_total)
     return _TOTALS_CACHE[run.path]
 
 
+_PENDING_CACHE: dict[Path, tuple[tuple[int, int], bool]] = {}
+
+
+def stage_pending(run: RunDir) -> bool:
+    """Whether ``run`` is a child whose parent checkpoint is not bound yet (or has no record).
+
+    Read from record.json as JSON (no pydantic here); cached while the file keeps its size
+    and mtime, since binding rewrites it once.
+    """
+    try:
+        st = run.record.stat()
+    except OSError:
+        return True
+    key = (st.st_size, st.st_mtime_ns)
+    cached = _PENDING_CACHE.get(run.path)
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    try:
+        transfers = json.loads(run.record.read_text())["config"].get("transfer") or []
+        pending = any(
+            isinstance(t, dict) and t.get("parent") and t.get("checkpoint_sha256") is None
+            for t in transfers
+        )
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pending = False  # an unreadable record is the integrity chain's to name
+    _PENDING_CACHE[run.path] = (key, pending)
+    return pending
+
+
 def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
     status = run.read_status_lenient()
-    if status.state == "planned" and status.parent and not run.record.exists():
+    if status.state == "planned" and status.parent and stage_pending(run):
         state, why = "waiting", None  # a child whose record waits for its parent's checkpoint
     else:
         state, why = display(run, cached=True)
@@ -220,7 +249,7 @@ def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) ->
     root = records / sweep
     if not root.is_dir():
         return []
-    # children waiting for their parent have a status.json and no record yet
+    # a child planned by an older ablate may have a status.json and no record yet
     dirs = [
         p
         for p in sorted(root.iterdir())

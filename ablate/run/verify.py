@@ -57,8 +57,9 @@ class Verdict:
         return (self.status.artifacts or {}).get(FINAL)
 
 
-def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
-    """(problem, config_hash) of the run's record: read, verified, and naming this run dir."""
+def _record_problem(run: RunDir, *, done: bool = False) -> tuple[str | None, str | None]:
+    """(problem, config_hash) of the run's record: read, verified, and naming this run dir;
+    ``done``: of a run that says done, whose stage (if any) must be bound."""
     from ablate.spec.record import read_record
 
     if run.record.is_symlink():
@@ -67,6 +68,15 @@ def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
         record = read_record(run.record)
     except UserError as err:
         return str(err), None
+    from ablate.spec.stage import pending_paths
+
+    pending = pending_paths(record.config) if done else []
+    if pending:  # training refuses a pending stage, so a done one was never trained from it
+        return (
+            f"{run.record}: config.{pending[0]}: is pending, but the run says done: a child "
+            "trains only once its parent's checkpoint sha256 is bound into its record",
+            record.config_hash,
+        )
     if record.run is not None:
         # absolute: a run dir given as '.' or as its bare name has no parent in its own path
         where = run.path.absolute()
@@ -159,7 +169,7 @@ def verify_done(run_dir: Path | RunDir, *, cached: bool = False) -> Verdict:
     signature = _signature(run, status.artifacts) if cached else ()
     if cached and run.path in _CACHE and _CACHE[run.path][0] == signature:
         return _CACHE[run.path][1]
-    problem, config_hash = _record_problem(run)
+    problem, config_hash = _record_problem(run, done=True)
     if problem is None:
         problem = artifact_problem(run, status, config_hash)
     verdict = (

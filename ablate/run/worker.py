@@ -26,6 +26,7 @@ from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_f
 from ablate.run.reuse import find_donor, take_from
 from ablate.run.verify import state_of, verify_done
 from ablate.spec.record import RunRecord, read_record
+from ablate.spec.stage import bind_at_start, pending_stage
 
 #: ``done``/``failed``: this call ran it. ``busy``: another live process holds its lock, or
 #: trains its config hash in another run directory (the claim, ``ablate.run.journal``).
@@ -100,6 +101,12 @@ def execute_run(
             record: RunRecord | None = read_record(run.path)
         except UserError:  # no claim: the attempt journals why its record does not load
             record = None
+        if record is not None and pending_stage(record.config) is not None:
+            # a child binds its parent's checkpoint before it trains (or finds it missing)
+            try:
+                record = bind_at_start(run)
+            except UserError as err:  # its parent is not trained: nothing of it is written
+                return RunOutcome(run_id, "failed", reason=str(err), host=host, pid=pid)
         # the same config may be another sweep's run too: one process trains it, the other
         # waits (busy) and then takes the done one's outputs instead of training it again
         claim = nullcontext(True) if record is None else hold_claim(run, record.config_hash)

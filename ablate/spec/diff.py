@@ -13,6 +13,10 @@ actors, normalisation, clamp and value clip, the optimiser/clip groups), each wi
 field(s) that imply it. A pair stays comparable with implied differences: they are what the
 one varied field means, listed so that nobody reads "only the critic" as "nothing else".
 Of two trained runs, ``init_weights.json`` says which shared modules started identical.
+
+Pending: a planned child's stage ``checkpoint_sha256`` before its parent has trained is
+``pending`` (null in the record), listed as such and never counted, on either side; two
+bound children of different parent bytes differ in it (counted).
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from typing import Any
 from ablate.errors import UserError
 from ablate.io import RunDir
 from ablate.spec.loading import load_spec, load_yaml, read_json_file, with_file
-from ablate.spec.paths import ABSENT, flatten_aligned, parse_path
+from ablate.spec.paths import ABSENT, flatten_aligned, get_path, parse_path
 from ablate.spec.record import (
     RunRecord,
     canonical_json,
@@ -35,6 +39,7 @@ from ablate.spec.record import (
 )
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import BRANCHES, CriticHead, LearnerStructure, RunConfig
+from ablate.spec.stage import PENDING, pending_paths
 
 # provenance fields that say what ran; created_utc, host and platform say when and where.
 PROVENANCE_COMPARED = ("git", "versions")
@@ -100,6 +105,8 @@ class DiffResult:
     ignored_differences: list[Difference] = field(default_factory=list)
     implied: list[ImpliedDifference] = field(default_factory=list)  # listed, not counted
     init_weights: InitWeightsComparison | None = None  # both trained runs have init_weights.json
+    # a planned child's parent checkpoint sha256, not bound yet (PENDING): shown, never counted
+    pending: list[Difference] = field(default_factory=list)
 
     @property
     def comparable(self) -> bool:
@@ -114,6 +121,7 @@ class DiffResult:
             "ignored_differences": [d.to_json() for d in self.ignored_differences],
             "implied": [d.to_json() for d in self.implied],
             "init_weights": None if self.init_weights is None else self.init_weights.to_json(),
+            "pending": [d.to_json() for d in self.pending],
         }
 
 
@@ -152,8 +160,20 @@ def diff_records(a: RunRecord, b: RunRecord, *, ignore: Sequence[str] = ()) -> D
             raise UserError(
                 "no such field in either record; nothing to ignore", file="--ignore", field=path
             )
+    # a stage's checkpoint sha256 before the parent has trained: pending, not a value
+    pending_a, pending_b = set(pending_paths(a.config)), set(pending_paths(b.config))
+    pending = {
+        p: Difference(
+            p,
+            PENDING if p in pending_a else _at(view_a, p),
+            PENDING if p in pending_b else _at(view_b, p),
+        )
+        for p in sorted(pending_a | pending_b)
+    }
     counted, derived, dropped = [], [], []
     for d in compare_data(view_a, view_b):
+        if d.path in pending:
+            continue
         if any(_under(d.path, p) for p in ignore):
             dropped.append(d)
         elif d.path.startswith("derived."):
@@ -166,7 +186,15 @@ def diff_records(a: RunRecord, b: RunRecord, *, ignore: Sequence[str] = ()) -> D
         ignored=list(ignore),
         ignored_differences=dropped,
         implied=implied_differences(a.config, b.config, [d.path for d in counted]),
+        pending=list(pending.values()),
     )
+
+
+def _at(view: dict[str, Any], path: str) -> Any:
+    try:
+        return get_path(view, parse_path(path))
+    except (KeyError, IndexError, TypeError, ValueError):
+        return ABSENT
 
 
 # Fields that ablate.spec.structure reads to build derived.learner.

@@ -8,6 +8,7 @@ import yaml
 
 from ablate.spec.diff import STRUCTURE_FIELDS, format_value, structure_aspects
 from ablate.spec.record import RunRecord
+from ablate.spec.stage import PENDING, parent_dir_of, stage_transfer_of
 
 
 def _field_value(config: Any, dotted: str) -> Any:
@@ -66,6 +67,18 @@ def record_text(rec: RunRecord) -> str:
     )
     assert c.curriculum.levels is not None
     out.append(f"curriculum {c.curriculum.schedule}: {len(c.curriculum.levels)} levels")
+    stage = stage_transfer_of(c)
+    if stage is not None:
+        how = "frozen" if stage.frozen else "fine-tuned"
+        if stage.frozen:
+            how += ", acting on its mean" if stage.frozen_actions == "mean" else ", sampling"
+        sha = stage.checkpoint_sha256 or (
+            f"{PENDING} (bound into this record once the parent has trained)"
+        )
+        out.append(
+            f"stage: {stage.branch} branch from parent {str(stage.parent)[:12]} "
+            f"({parent_dir_of(stage) or stage.checkpoint}), {how}; checkpoint sha256 {sha}"
+        )
     out.append("--- config")
     config = c.model_dump(mode="json")
     config.pop("derived")

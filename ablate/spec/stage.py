@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -38,13 +39,23 @@ from ablate.errors import UserError
 from ablate.io import RunDir, sha256_file
 from ablate.spec.loading import load_spec, validate_model, with_file
 from ablate.spec.overrides import canonical, deep_merge, override, relocate, validated
-from ablate.spec.record import Provenance, RunInfo, RunRecord, make_record
+from ablate.spec.record import (
+    Provenance,
+    RunInfo,
+    RunRecord,
+    make_record,
+    read_record,
+    write_record,
+)
 from ablate.spec.resolve import resolve
-from ablate.spec.schema import BranchName, Frozen, RunConfig, RunSpec
+from ablate.spec.schema import BranchName, BranchTransfer, Frozen, RunConfig, RunSpec
 
 #: Where parents live in a records dir (a sweep name cannot start with ``_``).
 PARENTS_DIR = "_parents"
 FINAL_CHECKPOINT = "checkpoints/final.safetensors"
+_STAGE_CHECKPOINT = re.compile(
+    rf"^{PARENTS_DIR}/([A-Za-z0-9][A-Za-z0-9_.-]*)/{re.escape(FINAL_CHECKPOINT)}$"
+)
 #: Stands in for the parent's config hash while a sweep file is validated (no budget yet).
 PLACEHOLDER_HASH = "0" * 64
 
@@ -379,6 +390,10 @@ def _short(value: Any) -> str:
 # --------------------------------------------------------------------------- after training
 
 
+#: How every reader shows a stage transfer's ``checkpoint_sha256`` before it is bound.
+PENDING = "pending"
+
+
 @dataclass(frozen=True)
 class ParentCheckpoint:
     """The parent's trained checkpoint, or why the children cannot start from it."""
@@ -393,7 +408,10 @@ class ParentCheckpoint:
 
 def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
     """Done, and its final checkpoint has the sha256 its trainer recorded: ready. stdlib only."""
-    run = parent.run_dir(records)
+    return _trained_checkpoint(parent.run_dir(records))
+
+
+def _trained_checkpoint(run: RunDir) -> ParentCheckpoint:
     status = run.read_status_lenient()
     if status.state == "failed":
         return ParentCheckpoint(problem=f"failed: {status.reason or 'no reason recorded'}")
@@ -415,9 +433,13 @@ def parent_checkpoint(records: Path, parent: PlannedParent) -> ParentCheckpoint:
 
 def bind_parent_checkpoint(record: RunRecord, parent: PlannedParent, sha256: str) -> RunRecord:
     """A child's record with its stage transfer's sha256 bound; the config hash is unchanged."""
+    return _bound(record, parent.config_hash, sha256)
+
+
+def _bound(record: RunRecord, parent_hash: str, sha256: str) -> RunRecord:
     data = record.config.model_dump(mode="json")
     for t in data["transfer"]:
-        if t.get("parent") == parent.config_hash:
+        if t.get("parent") == parent_hash:
             t["checkpoint_sha256"] = sha256
     config = RunConfig.model_validate(data)
     bound = make_record(config, run=record.run, prov=record.provenance)
@@ -425,9 +447,127 @@ def bind_parent_checkpoint(record: RunRecord, parent: PlannedParent, sha256: str
     return bound
 
 
-def stage_transfer_of(config: RunConfig) -> Any:
+def stage_transfer_of(config: RunConfig) -> BranchTransfer | None:
     """The stage transfer of a child config, or None."""
     return next((t for t in config.transfer if t.parent is not None), None)
+
+
+def pending_stage(config: RunConfig) -> BranchTransfer | None:
+    """The stage transfer of a planned child whose parent checkpoint is not bound yet, or None."""
+    t = stage_transfer_of(config)
+    return t if t is not None and t.checkpoint_sha256 is None else None
+
+
+def pending_paths(config: RunConfig) -> list[str]:
+    """The config paths that are pending in ``config``: an unbound stage's checkpoint_sha256."""
+    return [
+        f"transfer[{i}].checkpoint_sha256"
+        for i, t in enumerate(config.transfer)
+        if t.parent is not None and t.checkpoint_sha256 is None
+    ]
+
+
+def parent_dir_of(t: BranchTransfer) -> str | None:
+    """``_parents/<id>``: the parent's run dir (relative to the records dir) a stage names.
+
+    None where ``checkpoint`` (a location, outside the hash) is not the final checkpoint of
+    a parent folder named by the stage's parent hash: a hand-edited path is never followed.
+    """
+    match = _STAGE_CHECKPOINT.match(t.checkpoint)
+    if match is None or t.parent is None or not match.group(1).endswith("-" + t.parent[:16]):
+        return None
+    return f"{PARENTS_DIR}/{match.group(1)}"
+
+
+def stage_parent(records: Path, t: BranchTransfer) -> ParentCheckpoint:
+    """The trained checkpoint of the parent the stage ``t`` names under ``records``, or why not.
+
+    The parent's record must be there and have the config hash the child names: another
+    parent in its folder is never given to the child.
+    """
+    rel = parent_dir_of(t)
+    if rel is None:
+        return ParentCheckpoint(
+            problem=f"is not where the stage's parent lies (checkpoint {t.checkpoint!r}, expected "
+            f"{PARENTS_DIR}/<robot>-{str(t.parent)[:16]}/{FINAL_CHECKPOINT})"
+        )
+    run = RunDir(Path(records) / rel)
+    if not run.record.is_file():
+        return ParentCheckpoint(
+            problem=f"has no record under {records}: it was never planned there"
+        )
+    try:
+        held = read_record(run.record).config_hash
+    except UserError as err:
+        return ParentCheckpoint(problem=f"does not verify ({err})")
+    if held != t.parent:
+        return ParentCheckpoint(
+            problem=f"holds a record of config {held[:12]}, not the parent {str(t.parent)[:12]} "
+            "this run names"
+        )
+    return _trained_checkpoint(run)
+
+
+def waiting_line(records: Path, record: RunRecord, t: BranchTransfer) -> str:
+    """One line for a child whose parent has not given its checkpoint: which parent, how to train it."""
+    from ablate.spec.sweep.load import sweep_file_for
+
+    why = stage_parent(records, t).problem or "has not trained yet"
+    sweep = record.run.sweep if record.run is not None else None
+    how = (
+        f"`ablate launch {sweep_file_for(sweep)} --records {records}` (with the --budget it was "
+        "planned with) trains the parent first, then binds its checkpoint into its children"
+        if sweep is not None
+        else "`ablate launch` of its sweep trains the parent first, then its children"
+    )
+    return (
+        f"waits for its parent {parent_dir_of(t) or t.checkpoint} (config {str(t.parent)[:12]}), "
+        f"which {why}; "
+        f"{how}"
+    )
+
+
+def bind_at_start(run: RunDir) -> RunRecord:
+    """The run's record, its parent's checkpoint bound into it first where it is pending.
+
+    Called before a child trains (a launch worker, ``ablate train``), under the run's lock:
+    the sha256 of the parent's final checkpoint, as the parent's trainer recorded it, is
+    written into the child's stage transfer (record.json rewritten atomically; its config
+    hash, run id and provenance unchanged). A parent that has not trained, failed, or whose
+    checkpoint changed is a UserError: one line naming the parent and how to train it.
+    """
+    record = read_record(run.record)
+    t = pending_stage(record.config)
+    if t is None:
+        return record
+    checkpoint = stage_parent(run.records_dir, t)
+    if checkpoint.sha256 is None:
+        raise UserError(waiting_line(run.records_dir, record, t), file=str(run.path))
+    assert t.parent is not None
+    bound = _bound(record, t.parent, checkpoint.sha256)
+    write_record(run.path, bound)
+    return bound
+
+
+def binding_problem(records: Path, record: RunRecord) -> str | None:
+    """Why a bound child is not a child of the parent under ``records`` as it is now (None: it is).
+
+    A child bound to the parent's checkpoint sha256 X, where the parent's folder now holds a
+    trained checkpoint Y (retrained, or trained on another machine), started from weights
+    that are not this parent's: it cannot pass as the planned child. A parent not trained
+    here (or absent) proves nothing either way and is no problem.
+    """
+    t = stage_transfer_of(record.config)
+    if t is None or t.checkpoint_sha256 is None:
+        return None
+    now = stage_parent(records, t).sha256
+    if now is None or now == t.checkpoint_sha256:
+        return None
+    return (
+        f"was bound to parent checkpoint sha256 {t.checkpoint_sha256[:12]}, but "
+        f"{parent_dir_of(t)} now holds {now[:12]} (the parent was trained again, or on another "
+        "machine): it started from other weights than this parent's"
+    )
 
 
 __all__ = [
@@ -443,5 +583,13 @@ __all__ = [
     "parent_checkpoint",
     "bind_parent_checkpoint",
     "stage_transfer_of",
+    "PENDING",
+    "pending_stage",
+    "pending_paths",
+    "parent_dir_of",
+    "stage_parent",
+    "waiting_line",
+    "bind_at_start",
+    "binding_problem",
     "with_file",
 ]

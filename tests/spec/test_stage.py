@@ -1,4 +1,4 @@
-"""Parent stages at plan time: the parent planned first, its hash in every child, no sha256 yet."""
+"""Parent stages at plan time: the parent planned first, its hash in every child, its sha256 pending."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import yaml
 from ablate.errors import UserError
 from ablate.spec.diff import diff_records
 from ablate.spec.lock import check_locks, lock_sweep
-from ablate.spec.record import config_hash
+from ablate.spec.record import config_hash, read_record
 from ablate.spec.stage import bind_parent_checkpoint, stage_transfer_of
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 from tests.helpers import REPO, ablate
@@ -75,17 +75,23 @@ def test_binding_the_checkpoint_keeps_the_hash_and_the_lock_holds_the_parent(
     assert "seed" in paths and "transfer[0].parent" in paths and "run_id" in paths
 
 
-def test_materialize_writes_a_child_record_only_once_the_parent_has_trained(
+def test_materialize_writes_every_child_its_record_with_the_parent_checkpoint_pending(
     tmp_path: Path,
 ) -> None:
     plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke", seeds=1)
     dirs = materialize(plan, tmp_path)
     assert plan.parent is not None
     assert (plan.parent.run_dir(tmp_path).record).is_file()
-    for d in dirs:
-        assert not (d / "record.json").exists()
+    for run, d in zip(plan.runs, dirs, strict=True):
+        record = read_record(d)
+        assert (record.config_hash, record.run_id) == (run.config_hash, d.name)
+        t = stage_transfer_of(record.config)
+        assert t is not None and (t.parent, t.checkpoint_sha256) == (plan.parent.config_hash, None)
         status = json.loads((d / "status.json").read_text())
         assert (status["state"], status["parent"]) == ("planned", plan.parent.rel_dir)
+    before = {d: (d / "record.json").read_bytes() for d in dirs}
+    materialize(plan, tmp_path)  # the parent has not trained: nothing to bind, no byte changes
+    assert {d: (d / "record.json").read_bytes() for d in dirs} == before
 
 
 @pytest.mark.parametrize(

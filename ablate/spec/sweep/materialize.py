@@ -17,16 +17,18 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
     second call changes no byte, and a run already running or done is never touched.
     Returns the run directories, in plan order.
 
-    With a parent stage, its record goes to ``<records>/_parents/<id>/``; a child's record
-    is written once the parent's final checkpoint exists and verifies (its sha256 is then
-    bound into the child's stage transfer); until then the child's run dir holds only its
-    status.json (``planned``, ``parent: _parents/<id>``), and a later call writes the record.
+    With a parent stage, its record goes to ``<records>/_parents/<id>/`` and every child
+    gets its complete record at once: the parent named by its config hash, the checkpoint's
+    sha256 pending (null) until the parent has trained. Once the parent's final checkpoint
+    exists and verifies, a call binds its sha256 into each planned child's record (its
+    config hash unchanged) and refuses a child bound to other parent bytes. A child's
+    status.json also says ``parent: _parents/<id>``.
     """
     from ablate.spec.stage import bind_parent_checkpoint, parent_checkpoint, stage_transfer_of
 
     records_dir = Path(records_dir)
     dirs: list[Path] = []
-    pending: list[tuple[RunDir, RunRecord | None, int, str | None]] = []
+    pending: list[tuple[RunDir, RunRecord, int, str | None]] = []
     sha256: str | None = None
     if plan.parent is not None:
         prd = plan.parent.run_dir(records_dir)
@@ -39,14 +41,14 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
     for run in plan.runs:
         rd = RunDir(records_dir / plan.sweep.name / run.run_id)
         dirs.append(rd.path)
-        record: RunRecord | None = run.record
+        record: RunRecord = run.record
         parent_dir = None
         if plan.parent is not None:
             parent_dir = plan.parent.rel_dir
-            record = (
-                None if sha256 is None else bind_parent_checkpoint(run.record, plan.parent, sha256)
-            )
-        if rd.record.exists() and plan.parent is not None and sha256 is not None:
+            if sha256 is not None:
+                record = bind_parent_checkpoint(run.record, plan.parent, sha256)
+        needed = _check_existing(rd, run.config_hash)
+        if not needed and plan.parent is not None and sha256 is not None and rd.record.exists():
             existing = read_record(rd.path)
             pinned = stage_transfer_of(existing.config)
             if pinned is not None and pinned.checkpoint_sha256 not in (None, sha256):
@@ -56,16 +58,18 @@ def materialize(plan: Plan, records_dir: Path) -> list[Path]:
                     "elsewhere?); remove this run dir to plan it from the parent as it is",
                     file=str(rd.record),
                 )
-        if not _check_existing(rd, run.config_hash):
+            # a planned child, its parent trained since: bound now, before it can start
+            planned = rd.read_status_lenient().state == "planned"
+            needed = planned and pinned is not None and pinned.checkpoint_sha256 is None
+        if not needed:
             continue
         pending.append((rd, record, run.record.config.budget.iterations, parent_dir))
     # Checked everything first: a refusal above leaves nothing half-materialised.
     for rd, record, iterations, parent_dir in pending:
-        if record is not None:
-            write_record(rd.path, record)
+        write_record(rd.path, record)
         if rd.read_status() is None:
             extra = {}
-            if parent_dir is not None:  # a child: its size, for progress before its record exists
+            if parent_dir is not None:  # a child: which parent it waits for, and its size
                 steps = run_steps.get(rd.path.name)
                 extra = {"parent": parent_dir, "env_steps_total": steps}
             rd.write_status("planned", iteration=0, iterations=iterations, reason=None, **extra)
@@ -84,6 +88,6 @@ def _check_existing(rd: RunDir, config_hash: str) -> bool:
             )
         return False
     status = rd.read_status()
-    # a run that started elsewhere without its record here is left alone; a waiting child
-    # (planned, no record yet) gets its record once its parent has trained
+    # a run that started elsewhere without its record here is left alone; a child planned
+    # before children had records (planned, no record) gets its record now
     return status is None or status.state == "planned"
