@@ -13,6 +13,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
 from tests.helpers import REPO
@@ -235,3 +236,87 @@ def test_two_launches_sharing_a_run_train_it_once(reference, tmp_path: Path) -> 
         final = "checkpoints/final.safetensors"
         assert (run / final).stat().st_ino == (twin / final).stat().st_ino  # one training, linked
         assert_same_training(run, twin)
+
+
+def trained_elsewhere(parent: Path) -> str:
+    """Make ``parent`` a parent of the same config trained on another machine: other bytes.
+
+    Training is bit-identical on one machine only (docs/record.md, "Stages"), so another
+    platform's parent is stood in for by nudging one tensor of its final checkpoint and
+    sealing the manifest as that trainer would have: the parent verifies, its bytes differ.
+    Returns the new checkpoint's sha256.
+    """
+    from safetensors import safe_open
+    from safetensors.numpy import save_file
+
+    final = parent / "checkpoints" / "final.safetensors"
+    with safe_open(str(final), "np") as f:
+        metadata = f.metadata()
+        tensors = {k: f.get_tensor(k) for k in f.keys()}
+    first = sorted(tensors)[0]
+    tensors[first] = tensors[first] + 1e-3
+    save_file(tensors, str(final), metadata=metadata)
+    sha = _sha(final)
+    state = status(parent)
+    state["artifacts"]["checkpoints/final.safetensors"] = sha
+    if state.get("checkpoint_sha256"):
+        state["checkpoint_sha256"] = sha
+    (parent / "status.json").write_text(json.dumps(state))
+    return sha
+
+
+@pytest.mark.slow
+def test_a_child_binds_its_parent_at_start_and_report_refuses_other_parent_weights(
+    reference, tmp_path: Path
+) -> None:
+    records = copy_records(reference[0], tmp_path)  # this machine: parent X, both arms from X
+    x = status(parent_dir(records))["artifacts"]["checkpoints/final.safetensors"]
+    # another machine: the sweep planned first (children pending), its parent trained there
+    elsewhere = tmp_path / "elsewhere"
+    planned = ablate("plan", SWEEPS / "critic_only.yaml", *SMOKE, "--records", elsewhere)
+    assert planned.returncode == 0, planned.stderr
+    shutil.rmtree(parent_dir(elsewhere))  # planned there; trained, with other bytes:
+    shutil.copytree(parent_dir(records), elsewhere / "_parents" / parent_dir(records).name)
+    y = trained_elsewhere(parent_dir(elsewhere))
+    assert y != x
+    (child,) = (elsewhere / "critic_only").glob("critic_only-per_branch-s1-*")
+    before = json.loads((child / "record.json").read_text())
+    assert before["config"]["transfer"][0]["checkpoint_sha256"] is None
+    trained = ablate("train", child)  # binds the parent's checkpoint, then trains from it
+    assert trained.returncode == 0, trained.stderr
+    after = json.loads((child / "record.json").read_text())
+    assert after["config"]["transfer"][0]["checkpoint_sha256"] == y
+    before["config"]["transfer"][0]["checkpoint_sha256"] = y
+    assert after == before  # nothing else changed: config hash, run id, provenance
+    # its records merged into this machine's: one arm from X, the other from Y
+    mine = run_dirs(records)[child.name]
+    shutil.rmtree(mine)
+    shutil.copytree(child, mine)
+    report = ablate("report", "critic_only", "--records", records)
+    assert report.returncode == 2
+    (line,) = report.stderr.splitlines()
+    assert "were trained from different parent weights" in line
+    assert f"checkpoint sha256 {x[:12]} vs {y[:12]}" in line or f"{y[:12]} vs {x[:12]}" in line
+    check = ablate("check", SWEEPS / "critic_only.yaml", "--records", records)
+    assert check.returncode == 1
+    (bad,) = [x for x in check.stdout.splitlines() if x.startswith("bad run:")]
+    assert str(mine / "record.json") in bad
+    assert f"bound to parent checkpoint sha256 {y[:12]}" in bad and f"now holds {x[:12]}" in bad
+
+
+@pytest.mark.slow
+def test_report_refuses_children_whose_parent_was_retrained_with_other_weights(
+    reference, tmp_path: Path
+) -> None:
+    records = copy_records(reference[0], tmp_path)
+    x = status(parent_dir(records))["artifacts"]["checkpoints/final.safetensors"]
+    y = trained_elsewhere(parent_dir(records))  # the parent retrained: other bytes, verified
+    report = ablate("report", "critic_only", "--records", records)
+    assert report.returncode == 2
+    (line,) = report.stderr.splitlines()
+    assert f"was bound to parent checkpoint sha256 {x[:12]}" in line
+    assert f"now holds {y[:12]}" in line and "restore the parent that trained them" in line
+    # and no launch binds or reuses a child across the two parents
+    again = launch_smoke(records)
+    assert again.returncode == 2
+    assert "pins the parent checkpoint sha256" in again.stderr
