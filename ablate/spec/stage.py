@@ -18,8 +18,10 @@ sweeps naming the same parent share it), and gives every child one more transfer
 *stage transfer*: ``{branch, parent: <parent config hash>, checkpoint:
 _parents/<id>/checkpoints/final.safetensors, checkpoint_sha256: null, frozen,
 frozen_actions}``. The parent's
-hash is in each child's hash; the checkpoint's sha256 is bound once the parent has trained
-(``bind_parent_checkpoint``), outside the hash (docs/record.md says why).
+hash is in each child's hash; the checkpoint's sha256 is outside it (docs/record.md says
+why): *pending* (null) in a planned child's record, bound into the record at start once the
+parent has trained (``bind_parent_checkpoint`` at plan/launch, ``bind_at_start`` before a
+child trains), and checked against the parent's folder by readers (``binding_problem``).
 
 No torch: imported by plan, lock and check.
 """

@@ -53,8 +53,8 @@ def test_flags_are_flags_and_every_option_says_what_it_takes() -> None:
 
 
 def _unstaged(tmp_path: Path) -> Path:
-    """critic_only without its parent stage: these tests are about the CLI, not stages,
-    and a waiting child has no record to order or to log yet."""
+    """critic_only without its parent stage: these tests are about the CLI, not stages
+    (a child waits for its parent, shown ``waiting``, not ``planned``)."""
     data = yaml.safe_load(SWEEP.read_text())
     data.pop("parent", None)
     path = tmp_path / "sweeps" / "critic_only.yaml"
