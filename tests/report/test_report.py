@@ -368,6 +368,7 @@ def test_walking_is_trained_only_where_the_runs_own_curriculum_commanded_it(make
         "checkpoint": f"{parent_dir}/checkpoints/final.safetensors",
         "parent": rec.config_hash,
         "frozen": True,
+        "checkpoint_sha256": "ab" * 32,  # a done child is bound to its parent's weights
     }
     records = make_sweep(
         {"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]},
