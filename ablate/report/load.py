@@ -163,20 +163,21 @@ def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> 
     children must be bound to one checkpoint, the one their parent's folder holds now.
     """
     done = [r for r in runs if r.state == "done"]
-    bound: dict[str, RunData] = {}
+    bound: dict[str, dict[str, RunData]] = {}  # parent config hash -> sha256 -> first run
     for r in done:
         t = stage_transfer_of(r.record.config)
-        if t is not None and t.checkpoint_sha256 is not None:
-            bound.setdefault(t.checkpoint_sha256, r)
-    if len(bound) > 1:
-        (sha_a, a), (sha_b, b) = list(bound.items())[:2]
-        raise UserError(
-            f"runs {a.run_id} and {b.run_id} were trained from different parent weights "
-            f"(checkpoint sha256 {sha_a[:12]} vs {sha_b[:12]}, one parent config): children of "
-            "a parent retrained or trained elsewhere are not one condition; a report pools the "
-            "children of one parent checkpoint",
-            file=str(root),
-        )
+        if t is not None and t.parent is not None and t.checkpoint_sha256 is not None:
+            bound.setdefault(t.parent, {}).setdefault(t.checkpoint_sha256, r)
+    for parent, by_sha in bound.items():
+        if len(by_sha) > 1:
+            (sha_a, a), (sha_b, b) = list(by_sha.items())[:2]
+            raise UserError(
+                f"runs {a.run_id} and {b.run_id} were trained from different weights of one "
+                f"parent config {parent[:12]} (checkpoint sha256 {sha_a[:12]} vs {sha_b[:12]}): "
+                "children of a parent retrained or trained elsewhere are not one condition; a "
+                "report pools the children of one parent checkpoint",
+                file=str(root),
+            )
     for r in done:
         problem = binding_problem(records, r.record)
         if problem is not None:

@@ -295,7 +295,7 @@ def test_a_child_binds_its_parent_at_start_and_report_refuses_other_parent_weigh
     report = ablate("report", "critic_only", "--records", records)
     assert report.returncode == 2
     (line,) = report.stderr.splitlines()
-    assert "were trained from different parent weights" in line
+    assert "were trained from different weights of one parent config" in line
     assert f"checkpoint sha256 {x[:12]} vs {y[:12]}" in line or f"{y[:12]} vs {x[:12]}" in line
     check = ablate("check", SWEEPS / "critic_only.yaml", "--records", records)
     assert check.returncode == 1
