@@ -320,3 +320,19 @@ def test_report_refuses_children_whose_parent_was_retrained_with_other_weights(
     again = launch_smoke(records)
     assert again.returncode == 2
     assert "pins the parent checkpoint sha256" in again.stderr
+
+
+def test_a_worker_given_a_child_of_an_untrained_parent_writes_nothing(tmp_path: Path) -> None:
+    from ablate.run.worker import execute_run
+    from ablate.spec.sweep import load_sweep, materialize, plan_sweep
+
+    plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke", seeds=1)
+    child = materialize(plan, tmp_path)[0]
+    before = {p.name: p.read_bytes() for p in child.iterdir() if p.is_file()}
+    outcome = execute_run(child)
+    assert outcome.result == "failed"
+    assert (
+        outcome.reason is not None and "waits for its parent _parents/humanoid-" in outcome.reason
+    )
+    after = {p.name: p.read_bytes() for p in child.iterdir() if p.is_file()}
+    assert {k: v for k, v in after.items() if k != ".run.lock"} == before

@@ -154,18 +154,3 @@ def test_the_drift_gate_verifies_planned_children_and_refuses_an_edited_one(
     assert bad.returncode == 1
     (line,) = [x for x in bad.stdout.splitlines() if x.startswith("bad run:")]
     assert str(child / "record.json") in line and "config_hash" in line
-
-
-def test_a_worker_given_a_child_of_an_untrained_parent_writes_nothing(tmp_path: Path) -> None:
-    from ablate.run.worker import execute_run
-
-    plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke", seeds=1)
-    child = materialize(plan, tmp_path)[0]
-    before = {p.name: p.read_bytes() for p in child.iterdir() if p.is_file()}
-    outcome = execute_run(child)
-    assert outcome.result == "failed"
-    assert (
-        outcome.reason is not None and "waits for its parent _parents/humanoid-" in outcome.reason
-    )
-    after = {p.name: p.read_bytes() for p in child.iterdir() if p.is_file()}
-    assert {k: v for k, v in after.items() if k != ".run.lock"} == before
