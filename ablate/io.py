@@ -22,6 +22,7 @@ import hashlib
 import json
 import os
 import signal
+import stat
 import tempfile
 import time
 from collections.abc import Mapping
@@ -36,6 +37,8 @@ RUN_STATES: tuple[str, ...] = ("planned", "running", "done", "failed")
 
 #: status.json is small; anything bigger is not one of ours.
 STATUS_MAX_BYTES = 1 << 20
+#: record.json: a resolved config and its provenance are tens of KB
+RECORD_MAX_BYTES = 4 << 20
 
 # --------------------------------------------------------------------------- fault injection
 
@@ -114,8 +117,9 @@ def fsync_file(path: Path) -> None:
 
 
 def sha256_file(path: Path) -> str:
+    """sha256 of a regular file's bytes, streamed (UnreadableFile for a FIFO, a device, ...)."""
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    with os.fdopen(open_regular(path, what="file"), "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
@@ -163,8 +167,102 @@ def confined(root: Path, target: Path) -> Path:
 # --------------------------------------------------------------------------- run directories
 
 
+# --------------------------------------------------------------------------- reads
+
+
 class BrokenFile(UserError):
-    """A file ablate wrote is unreadable or not what ablate writes (truncated, edited, replaced)."""
+    """A file that is not what it should be: too big, truncated, edited, replaced, unreadable."""
+
+
+class UnreadableFile(BrokenFile):
+    """A file whose bytes the system will not give as a regular file's: a FIFO, a device, a
+    socket, a directory, permission denied, an I/O error. Its content is unknown, not wrong."""
+
+
+def _kind(mode: int) -> str | None:
+    """What a file of this mode is, where it is not a regular file (None where it is one)."""
+    if stat.S_ISREG(mode):
+        return None
+    kinds = (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISLNK, "a symbolic link"),
+    )
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
+def _unreadable(path: Path, exc: OSError, what: str) -> UnreadableFile:
+    if isinstance(exc, PermissionError):
+        return UnreadableFile(
+            f"cannot be read: permission denied; ablate needs read access to the {what}",
+            file=str(path),
+        )
+    return UnreadableFile(f"cannot be read as a {what} ({exc.strerror})", file=str(path))
+
+
+def open_regular(path: Path, *, what: str, links: bool = True) -> int:
+    """A file descriptor open for reading on ``path``, which must be a regular file.
+
+    UnreadableFile (one line naming the file and what it is) for a FIFO, a device, a socket
+    or a directory, and for permission denied; FileNotFoundError passes through. Nothing that
+    is not a regular file is opened (opening a device can act); the open itself is
+    O_NONBLOCK, so a FIFO swapped in after the check cannot block it, and the descriptor is
+    checked again. ``links=False``: a symbolic link is refused too (O_NOFOLLOW).
+    """
+    try:
+        mode = (os.stat if links else os.lstat)(path).st_mode
+        kind = _kind(mode)
+        if kind is None:
+            nofollow = 0 if links else os.O_NOFOLLOW
+            fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | nofollow)
+            kind = _kind(os.fstat(fd).st_mode)
+            if kind is None:
+                os.set_blocking(fd, True)
+                return fd
+            os.close(fd)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise _unreadable(path, exc, what) from None
+    raise UnreadableFile(f"is {kind}; a {what} is a regular file", file=str(path))
+
+
+def read_bounded(path: Path, *, limit: int, what: str, links: bool = True) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them; never blocks.
+
+    Reads ``limit + 1`` bytes at most whatever the file's size says (a file that grows, or
+    one whose stat lies, cannot make it read more): BrokenFile when there are more than
+    ``limit``. UnreadableFile for what :func:`open_regular` refuses; FileNotFoundError when
+    absent.
+    """
+    fd = open_regular(path, what=what, links=links)
+    try:
+        size = os.fstat(fd).st_size
+        if size > limit:
+            raise BrokenFile(
+                f"is {size:,} bytes; a {what} is at most {limit:,} bytes", file=str(path)
+            )
+        chunks: list[bytes] = []
+        left = limit + 1
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+    except OSError as exc:
+        raise _unreadable(path, exc, what) from None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if len(data) > limit:
+        raise BrokenFile(
+            f"holds more than {limit:,} bytes; a {what} is at most {limit:,} bytes", file=str(path)
+        )
+    return data
 
 
 def _refuse_constant(name: str) -> float:
@@ -172,23 +270,29 @@ def _refuse_constant(name: str) -> float:
 
 
 def read_small_json(path: Path, *, limit: int, what: str) -> Any:
-    """Parse a JSON file ablate wrote; BrokenFile (one line naming it) when it is not one."""
+    """Parse a JSON file ablate wrote; BrokenFile (one line naming it) when it is not one,
+    UnreadableFile when it cannot be read (:func:`read_bounded`); FileNotFoundError when absent."""
     if path.is_symlink():
         raise BrokenFile(
             f"is a symbolic link (to {os.readlink(path)}); ablate reads no links in a run directory",
             file=str(path),
         )
+    data = read_bounded(path, limit=limit, what=what, links=False)
     try:
-        size = path.stat().st_size
-        if size > limit:
-            raise BrokenFile(f"is {size} bytes; a {what} is at most {limit}", file=str(path))
-        text = path.read_bytes().decode("utf-8")
-        return json.loads(text, parse_constant=_refuse_constant)
-    except FileNotFoundError:
-        raise
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) else str(exc).splitlines()[0]
+        return json.loads(data.decode("utf-8"), parse_constant=_refuse_constant)
+    except (UnicodeDecodeError, ValueError) as exc:
+        why = str(exc).splitlines()[0]
         raise BrokenFile(f"is not a readable {what} ({why})", file=str(path)) from None
+
+
+def peek_json(path: Path, *, limit: int = RECORD_MAX_BYTES, what: str = "JSON file") -> Any:
+    """A run-dir JSON file's content where it can be read as one, None otherwise (absent,
+    unreadable, a link, too big, not JSON). For views and orderings that go on past one bad
+    file; whatever decides verifies the file instead (:func:`ablate.run.verify.verify_done`)."""
+    try:
+        return read_small_json(path, limit=limit, what=what)
+    except (OSError, BrokenFile):
+        return None
 
 
 _STATUS_INTS = ("iteration", "iterations", "attempt", "level", "pid", "env_steps_total")

@@ -16,13 +16,13 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import RECORD_MAX_BYTES, RunDir, atomic_write_text, read_small_json
 
 FIXED_COLUMNS = ("run_id", "value", "seed", "state")
 
 
 def _identity(run: RunDir) -> tuple[Any, Any]:
-    record = json.loads(run.record.read_text())
+    record = read_small_json(run.record, limit=RECORD_MAX_BYTES, what="record.json")
     varied = (record.get("run") or {}).get("varied") or {}
     return varied.get("value"), record["config"].get("seed")
 

@@ -37,7 +37,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ablate.io import RunDir, atomic_write_json
+from ablate.io import RunDir, atomic_write_json, peek_json
 
 if TYPE_CHECKING:
     from ablate.spec.sweep import Plan
@@ -146,7 +146,7 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
             status = RunDir(status_file.parent).read_status_lenient()
             if status.state != "done":
                 continue
-            config = json.loads((status_file.parent / "record.json").read_text())["config"]
+            config = peek_json(status_file.parent / "record.json", what="record.json")["config"]
             key = shape_key(config)
             if key not in keys:
                 continue

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
-from ablate.io import RunDir
+from ablate.io import RunDir, peek_json
 from ablate.run.verify import verify_done
 
 # Resolution errors that only say the robot model is not at hand.
@@ -54,7 +53,7 @@ def done_without_model(
         if not verify_done(run).ok:  # reused only when its files prove it done
             continue
         try:
-            record = json.loads(path.read_text())
+            record = peek_json(path, what="record.json")
             value = record["run"]["varied"]["value"]
             config = record["config"]
         except (OSError, ValueError, KeyError, TypeError):

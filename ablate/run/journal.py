@@ -16,7 +16,6 @@ not written anywhere: it is whoever holds the run's OS file lock (``.run.lock``,
 
 from __future__ import annotations
 
-import json
 import shutil
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, contextmanager
@@ -25,7 +24,7 @@ from typing import Literal
 
 from filelock import FileLock, Timeout
 
-from ablate.io import RunDir
+from ablate.io import RunDir, peek_json
 
 #: What a run looks like from disk. ``interrupted`` is ``running`` without a lock holder;
 #: ``corrupt``: its files fail verification (see :mod:`ablate.run.verify`), so it is not done.
@@ -82,7 +81,7 @@ def hold_claim(run: RunDir, config_hash: str) -> AbstractContextManager[bool]:
 
 def _record_hash(run: RunDir) -> str | None:
     try:
-        value = json.loads(run.record.read_text())["config_hash"]
+        value = peek_json(run.record, what="record.json")["config_hash"]
     except (OSError, ValueError, KeyError, TypeError):
         return None
     return value if isinstance(value, str) else None

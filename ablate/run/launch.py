@@ -27,7 +27,6 @@ the sha256 its trainer recorded, stops the children with one line naming it.
 
 from __future__ import annotations
 
-import json
 import time
 from collections import deque
 from collections.abc import Callable
@@ -38,7 +37,7 @@ from typing import Any
 from filelock import FileLock
 
 from ablate.errors import UserError
-from ablate.io import RunDir
+from ablate.io import RunDir, peek_json
 from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
@@ -269,9 +268,8 @@ def _note_parent_use(records: Path, sweep: str, parent_id: str, trained_here: bo
 
     path = records / sweep / PARENTS_NOTE
     with FileLock(records / sweep / ".materialize.lock"):
-        try:
-            note = json.loads(path.read_text())
-        except (OSError, ValueError):
+        note = peek_json(path, what=PARENTS_NOTE)
+        if not isinstance(note, dict):
             note = {}
         if parent_id not in note:
             note[parent_id] = {"trained_by_this_sweep": trained_here}
@@ -374,7 +372,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
 
 def _parent_reused(records: Path, sweep: str, parent_id: str) -> bool:
     try:
-        note = json.loads((records / sweep / PARENTS_NOTE).read_text())
+        note = peek_json(records / sweep / PARENTS_NOTE, what=PARENTS_NOTE)
         return not note[parent_id]["trained_by_this_sweep"]
     except (OSError, ValueError, KeyError, TypeError):
         return False

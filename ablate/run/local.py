@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
-from ablate.io import RunDir
+from ablate.io import BrokenFile, RunDir, open_regular
 from ablate.run.journal import hold_run_lock, write_failure
 from ablate.run.worker import THREAD_ENV, RunOutcome
 
@@ -42,9 +42,19 @@ class _Worker:
         """What the worker printed outside a run's log, and the end of that run's log."""
         self.stderr.seek(0)
         text = self.stderr.read()[-4000:].decode("utf-8", "replace")
-        if self.run is not None and (self.run.path / "worker.log").exists():
-            text += (self.run.path / "worker.log").read_bytes()[-4000:].decode("utf-8", "replace")
+        if self.run is not None:
+            text += _log_tail(self.run.path / "worker.log", 4000)
         return text
+
+
+def _log_tail(path: Path, size: int) -> str:
+    """The last ``size`` bytes of a run's log as text; empty when it is absent or not a file."""
+    try:
+        with os.fdopen(open_regular(path, what="worker log"), "rb") as f:
+            f.seek(max(f.seek(0, os.SEEK_END) - size, 0))
+            return f.read(size).decode("utf-8", "replace")
+    except (OSError, BrokenFile):
+        return ""
 
 
 class LocalPool:

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError
 
 from ablate.errors import UserError
+from ablate.io import RECORD_MAX_BYTES, read_bounded
 from ablate.spec.schema import RunSpec
 
 
@@ -46,27 +47,23 @@ MAX_YAML_BYTES = 256 * 1024
 MAX_YAML_VALUES = 100_000
 MAX_YAML_DEPTH = 32
 MAX_JSON_BYTES = 256 << 20
-MAX_RECORD_BYTES = 4 << 20
+MAX_RECORD_BYTES = RECORD_MAX_BYTES
 
 
-def read_text_file(path: Path, *, what: str = "file", limit: int | None = None) -> str:
-    """The file's text, or a UserError saying why it cannot be had (``limit``: most bytes)."""
+def read_text_file(path: Path, *, what: str = "file", limit: int = MAX_JSON_BYTES) -> str:
+    """The file's text, or a UserError saying why it cannot be had (``limit``: most bytes).
+
+    Read through :func:`ablate.io.read_bounded`: a regular file only (a FIFO, a device, a
+    socket or a directory is refused, naming what it is, and never blocks), at most
+    ``limit`` bytes whatever its size says. Those refusals are BrokenFile (UnreadableFile
+    where the system will not give the bytes), UserErrors naming the file.
+    """
     name = str(path)
     try:
-        if limit is not None:
-            size = path.stat().st_size
-            if size > limit:
-                raise UserError(
-                    f"is {size:,} bytes; a {what} is at most {limit:,} bytes", file=name
-                )
-        data = path.read_bytes()
+        data = read_bounded(path, limit=limit, what=what)
     except FileNotFoundError:
         raise UserError(f"no such {what}", file=name) from None
-    except IsADirectoryError:
-        raise UserError(f"is a directory, expected a {what}", file=name) from None
-    except PermissionError:
-        raise UserError(f"cannot read {what}: permission denied", file=name) from None
-    except OSError as exc:
+    except OSError as exc:  # ENOTDIR, ELOOP: a path that cannot lead to a file
         raise UserError(f"cannot read {what}: {exc.strerror}", file=name) from None
     if b"\0" in data:
         raise UserError(f"is a binary file, expected a {what} (UTF-8 text)", file=name)

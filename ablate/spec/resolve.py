@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ablate.errors import UserError
+from ablate.io import BrokenFile, read_bounded, sha256_file
 from ablate.spec import contacts, curricula, robots, structure, terms
 from ablate.spec.schema import (
     BRANCHES,
@@ -65,14 +66,19 @@ class MjcfInfo:
         )
 
 
+#: An MJCF is read whole before MuJoCo parses it (its sha256 is the record's): a robot's
+#: model is tens to hundreds of KB; anything past this bound is not one.
+MAX_MJCF_BYTES = 16 << 20
+
+
 def read_mjcf(path: Path, *, field: str = "robot.mjcf") -> MjcfInfo:
     """Parse an MJCF (no mesh compilation) and list its hinge joints and bodies."""
     try:
-        data = path.read_bytes()
+        data = read_bounded(path, limit=MAX_MJCF_BYTES, what="robot model (MJCF)")
     except FileNotFoundError:
         raise UserError(f"MJCF file {path} does not exist", field=field) from None
-    except IsADirectoryError:
-        raise UserError(f"{path} is a directory, not an MJCF file", field=field) from None
+    except BrokenFile as err:  # a FIFO, a device, a directory, too big: never read on
+        raise UserError(f"{path}: {err.message}", field=field) from None
     except OSError as exc:
         raise UserError(f"cannot read MJCF file {path}: {exc.strerror}", field=field) from None
     import mujoco  # heavy-ish; only resolution needs it
@@ -437,7 +443,9 @@ def _resolve_transfer(spec: RunSpec, base_dir: Path | None) -> tuple[BranchTrans
             continue
         path = _locate(t.checkpoint, base_dir)
         try:
-            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+            digest = sha256_file(path)  # streamed, a regular file only
+        except BrokenFile as err:
+            raise UserError(f"{path}: {err.message}", field=f"transfer[{i}].checkpoint") from None
         except OSError:
             raise UserError(
                 f"checkpoint {path} cannot be read", field=f"transfer[{i}].checkpoint"

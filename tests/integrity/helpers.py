@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,8 @@ LOCK_FILES = (".run.lock", ".materialize.lock")
 
 
 def tree(root: Path) -> dict[str, Any]:
-    """Every entry under ``root``: file -> (sha256, mtime_ns), link -> its target (lock files aside)."""
+    """Every entry under ``root``: file -> (sha256, mtime_ns), link -> its target, a FIFO or
+    device -> its type and inode (lock files aside)."""
     out: dict[str, Any] = {}
     for dirpath, dirnames, filenames in os.walk(root):
         for name in dirnames + [f for f in filenames if f not in LOCK_FILES]:
@@ -27,6 +29,9 @@ def tree(root: Path) -> dict[str, Any]:
                 out[rel] = ("link", os.readlink(p))
             elif p.is_dir():
                 out[rel] = ("dir",)
+            elif not p.is_file():  # a planted FIFO or device: its identity, never its bytes
+                st = p.stat()
+                out[rel] = ("special", stat.S_IFMT(st.st_mode), st.st_ino, st.st_mtime_ns)
             else:
                 out[rel] = (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
     return out

@@ -78,12 +78,15 @@ def test_unreadable_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Non
     path = tmp_path / "secret.yaml"
     path.write_text("{}\n")
     path.chmod(0)
-    if os.geteuid() == 0:  # root reads a mode-0 file; make the read fail as it would for a user
+    if os.geteuid() == 0:  # root reads a mode-0 file; make the open fail as it would for a user
+        real_open = os.open
 
-        def denied(self: Path) -> bytes:
-            raise PermissionError(13, "Permission denied", str(self))
+        def denied(file: object, flags: int, *args: object, **kwargs: object) -> int:
+            if Path(str(file)) == path:
+                raise PermissionError(13, "Permission denied", str(file))
+            return real_open(file, flags, *args, **kwargs)  # type: ignore[arg-type]
 
-        monkeypatch.setattr(Path, "read_bytes", denied)
+        monkeypatch.setattr(os, "open", denied)
     with pytest.raises(UserError, match="permission denied"):
         load_spec(path)
 
