@@ -21,21 +21,44 @@ from ablate.spec.schema import RunSpec
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice (PyYAML would silently keep the last)."""
+    """SafeLoader that refuses a key written twice (PyYAML would silently keep the last).
+
+    Merge keys (``<<: *base``) behave as YAML defines them: the merged mappings' keys come
+    first, a key written in the mapping itself overrides them, and of several merged
+    mappings the first that holds a key gives it. Only keys written explicitly twice in
+    one mapping are refused.
+    """
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _construct_mapping(
     loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
 ) -> dict[Any, Any]:
-    loader.flatten_mapping(node)
-    out: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue
         key = loader.construct_object(key_node, deep=deep)
-        if key in out:
+        try:
+            given_twice = key in seen
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key is a {type(key).__name__}, not a scalar", key_node.start_mark
+            ) from None
+        if given_twice:
             raise yaml.constructor.ConstructorError(
                 None, None, f"key '{key}' is given twice", key_node.start_mark
             )
-        out[key] = loader.construct_object(value_node, deep=deep)
+        seen.add(key)
+    # merged pairs first, then the mapping's own: a later pair wins, as the spec says
+    loader.flatten_mapping(node)
+    out: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        out[loader.construct_object(key_node, deep=deep)] = loader.construct_object(
+            value_node, deep=deep
+        )
     return out
 
 

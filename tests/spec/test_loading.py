@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from ablate.errors import UserError
-from ablate.spec.loading import load_spec
+from ablate.spec.loading import load_spec, load_yaml, validate_model
+from ablate.spec.schema import RunSpec
 
 
 @pytest.mark.parametrize(
@@ -101,3 +102,41 @@ def test_yaml_1_1_floats_without_dot_are_numbers(tmp_path: Path) -> None:
     path = tmp_path / "spec.yaml"
     path.write_text("optimizer: {learning_rate: 3e-4}\n")  # PyYAML reads this as a string
     assert load_spec(path).optimizer.learning_rate == 3e-4
+
+
+def _yaml(tmp_path: Path, text: str) -> dict[str, object]:
+    path = tmp_path / "doc.yaml"
+    path.write_text(text)
+    return load_yaml(path)
+
+
+def test_a_merge_key_then_an_override_is_yaml_and_the_override_wins(tmp_path: Path) -> None:
+    text = "base: &base {n_envs: 8, rollout_steps: 16}\nbudget:\n  <<: *base\n  n_envs: 32\n"
+    assert _yaml(tmp_path, text)["budget"] == {"n_envs": 32, "rollout_steps": 16}
+
+
+def test_of_several_merged_mappings_the_first_gives_a_key(tmp_path: Path) -> None:
+    text = "a: &a {gamma: 0.9}\nb: &b {gamma: 0.5, epochs: 2}\nppo:\n  <<: [*a, *b]\n"
+    assert _yaml(tmp_path, text)["ppo"] == {"gamma": 0.9, "epochs": 2}
+
+
+def test_a_key_written_twice_beside_a_merge_is_still_refused(tmp_path: Path) -> None:
+    path = tmp_path / "doc.yaml"
+    path.write_text("base: &base {n_envs: 8}\nbudget:\n  <<: *base\n  n_envs: 32\n  n_envs: 64\n")
+    with pytest.raises(UserError) as exc:
+        load_yaml(path)
+    assert str(exc.value) == (
+        f"{path}: YAML syntax error at line 5, column 3: key 'n_envs' is given twice"
+    )
+
+
+def test_a_merged_spec_validates_with_the_override(tmp_path: Path) -> None:
+    path = tmp_path / "spec.yaml"
+    path.write_text(
+        "small: &small {n_envs: 8, rollout_steps: 16, iterations: 3}\n"
+        "budget:\n  <<: *small\n  iterations: 5\n"
+    )
+    data = load_yaml(path)
+    del data["small"]
+    spec = validate_model(RunSpec, data, file=str(path))
+    assert (spec.budget.n_envs, spec.budget.iterations) == (8, 5)
