@@ -272,7 +272,11 @@ def _refuse_constant(name: str) -> float:
 def read_small_json(path: Path, *, limit: int, what: str) -> Any:
     """Parse a JSON file ablate wrote; BrokenFile (one line naming it) when it is not one,
     UnreadableFile when it cannot be read (:func:`read_bounded`); FileNotFoundError when absent."""
-    if path.is_symlink():
+    try:
+        is_link = path.is_symlink()
+    except OSError as exc:  # its folder cannot be searched
+        raise _unreadable(path, exc, what) from None
+    if is_link:
         raise BrokenFile(
             f"is a symbolic link (to {os.readlink(path)}); ablate reads no links in a run directory",
             file=str(path),

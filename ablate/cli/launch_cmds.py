@@ -164,10 +164,12 @@ def status(
     ),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
-    """Print the progress table of a sweep from its run directories.
+    """Print the progress table of a sweep from its run directories: every run it planned.
 
-    Exit code 0 while every run is planned, waiting, running, interrupted (a relaunch
-    resumes it), done or reused; 1 when any is failed, corrupt or blocked (it needs you).
+    Exit code 0 when every run is done (or reused) and verified, with any evaluation
+    verified too; 1 when any needs you (failed, corrupt, blocked, missing, unreadable,
+    deleted, a corrupt evaluation); 3 while runs are under way (planned, waiting, running,
+    interrupted: a launch carries on) and none needs you; 2 for a bad argument.
     """
     from ablate.run.lookup import status_of
 
@@ -180,8 +182,7 @@ def status(
         from ablate.run.progress import render_table
 
         Console().print(render_table(progress))
-    if progress.unhealthy:
-        raise typer.Exit(1)
+    raise typer.Exit(progress.exit_code)
 
 
 @bench_app.command("launch")

@@ -309,25 +309,33 @@ def check(
 def verify_records(records: Path) -> list[Any]:
     """One RecordCheck per run directory under ``records``: the whole integrity chain.
 
-    Hashes files (records, artifacts, eval.json); loads no model, imports no torch.
+    Every run dir counts: one that cannot be read, has lost its status.json or was deleted
+    (its sweep's journal names it) is a failed check; a path that is not a records dir is refused (exit 2). Hashes
+    files (records, artifacts, eval.json, eval.mcap); loads no model, imports no torch.
     """
     from ablate.errors import UserError
     from ablate.evaluate.binding import verified_eval
     from ablate.io import RunDir
+    from ablate.run.lookup import run_dirs_under
     from ablate.run.verify import state_of
     from ablate.spec.lock import RecordCheck
 
     checks = []
-    for record in sorted(Path(records).glob("*/*/record.json")):
-        run = RunDir(record.parent)
-        verdict = state_of(run)
-        error = verdict.problem if verdict.state == "corrupt" else None
-        if error is None and verdict.ok:
-            try:
-                verified_eval(run, verdict)
-            except UserError as err:
-                error = str(err)
-        checks.append(RecordCheck(str(record), error is None, error))
+    for path in run_dirs_under(Path(records)):
+        run = RunDir(path)
+        if not path.exists() and not path.is_symlink():
+            error: str | None = f"{path}: is gone, though its sweep's journal names it as planned"
+        else:
+            verdict = state_of(run)
+            error = (
+                verdict.problem if verdict.state in ("corrupt", "unreadable", "missing") else None
+            )
+            if error is None and verdict.ok:
+                try:
+                    verified_eval(run, verdict)
+                except UserError as err:
+                    error = str(err)
+        checks.append(RecordCheck(str(run.record), error is None, error))
     return checks
 
 

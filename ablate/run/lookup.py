@@ -10,7 +10,15 @@ from pathlib import Path
 
 from ablate.errors import UserError
 from ablate.io import RunDir
-from ablate.run.progress import SweepProgress, parents_of, runs_in, sweep_progress
+from ablate.run.progress import (
+    PARENTS_DIR,
+    SweepProgress,
+    is_run_dir,
+    parents_of,
+    planned_ids,
+    runs_in,
+    sweep_progress,
+)
 from ablate.run.verify import verify_done
 from ablate.spec.sweep.load import YAML_SUFFIXES, load_sweep, named_sweep, sweep_file_for
 
@@ -37,9 +45,15 @@ def sweep_runs(sweep: Path | str, records: Path) -> tuple[str, list[RunDir]]:
 
 def status_of(sweep: Path | str, records: Path) -> SweepProgress:
     """The progress of a sweep from disk, in plan order, its parent stages first; ``sweep``
-    is a sweep file or a name."""
+    is a sweep file or a name.
+
+    Every run a launch planned is a row (the sweep's journal names them): one whose run
+    dir was deleted is ``deleted``, one that cannot be read ``unreadable``, one without a
+    status.json ``missing``; a done run's evaluation is verified (eval.json bound to the
+    run, eval.mcap of the sha256 it binds).
+    """
     name, runs = sweep_runs(sweep, records)
-    return sweep_progress(name, parents_of(records, runs) + runs)
+    return sweep_progress(name, parents_of(records, runs) + runs, with_eval=True)
 
 
 def run_dirs_for(target: str, records: Path) -> list[Path]:
@@ -78,3 +92,52 @@ def split_done(dirs: list[Path], *, target: str) -> tuple[list[Path], list[Path]
     if not done:
         raise UserError(f"no run of this sweep is done yet ({len(dirs)} runs)", file=target)
     return done, [d for d in dirs if d not in done]
+
+
+def run_dirs_under(records: Path) -> list[Path]:
+    """Every run directory of the records dir ``records``, sorted: ``<sweep>/<run>/`` and
+    ``_parents/<id>/`` on disk (one that cannot be looked into among them), and the runs a
+    sweep's journal names whose directory is gone (paths that do not exist).
+
+    UserError (``--records``, exit 2) where ``records`` is not a records dir: absent, not a
+    folder, not readable, or holding no run directory (a gate that checked nothing must not
+    pass), saying what it is instead where it is a sweep's folder or a run's.
+    """
+    where = str(records)
+    hint = "give the records dir that `ablate launch` or `ablate plan --records` wrote"
+    try:
+        entries = sorted(records.iterdir())
+    except FileNotFoundError:
+        raise UserError(f"{where}: no such folder; {hint}", file="--records") from None
+    except NotADirectoryError:
+        raise UserError(
+            f"{where}: is a file, not a records dir; {hint}", file="--records"
+        ) from None
+    except OSError as exc:
+        raise UserError(
+            f"{where}: cannot be read ({exc.strerror}); ablate needs read access to it",
+            file="--records",
+        ) from None
+    found: list[Path] = []
+    for sweep_dir in entries:
+        if sweep_dir.name.startswith(".") or not sweep_dir.is_dir():
+            continue  # .claims, a stray file
+        try:
+            runs = [p for p in sorted(sweep_dir.iterdir()) if is_run_dir(p)]
+        except PermissionError:
+            found.append(sweep_dir)  # a folder that cannot be listed: its runs are unknown
+            continue
+        names = {p.name for p in runs}
+        planned = set() if sweep_dir.name == PARENTS_DIR else planned_ids(sweep_dir)
+        found += runs + [sweep_dir / i for i in sorted(planned - names)]
+    if not found:
+        if (records / "record.json").exists() or (records / "status.json").exists():
+            what = (
+                f"is a run directory; give the records dir two levels up, {records.parent.parent}"
+            )
+        elif any(is_run_dir(p) for p in entries if p.is_dir()):
+            what = f"is one sweep's folder; give the records dir above it, {records.parent}"
+        else:
+            what = f"holds no run directory (<records>/<sweep>/<run>/record.json); {hint}"
+        raise UserError(f"{where}: {what}", file="--records")
+    return sorted(found)

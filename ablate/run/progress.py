@@ -8,21 +8,38 @@ another node, or by a launcher that died, shows the same thing.
 from __future__ import annotations
 
 import json
+import stat
 import sys
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
-from ablate.io import RunDir
+from ablate.io import BrokenFile, RunDir, UnreadableFile, peek_json, read_small_json
 from ablate.run.journal import display
 
 #: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
 PARENTS_NOTE = "parents.json"
 PARENTS_DIR = "_parents"  # = ablate.spec.stage.PARENTS_DIR (not imported: no pydantic here)
-#: states after which a run needs a user (retry, relaunch, a fixed parent): ``ablate status``
-#: exits 1 when any run is in one, so a script or CI job that polls it notices
-UNHEALTHY = ("failed", "corrupt", "blocked")
+#: ``<records>/<sweep>/analysis_journal.json`` (= ablate.report.preregistration.JOURNAL):
+#: every launch notes the run ids it planned there, so a run dir deleted since is counted
+JOURNAL = "analysis_journal.json"
+JOURNAL_MAX_BYTES = 64 << 20
+#: states of a run that is done and verified; ``ablate status`` exits 0 only when every
+#: planned run is in one
+SETTLED = ("done", "reused")
+#: states that a launch carries on from without a user: ``ablate status`` exits 3 while
+#: a run is in one and none needs a user
+UNDER_WAY = ("planned", "waiting", "running", "interrupted")
+#: states after which a run needs a user (retry, relaunch, a fixed parent, its files back,
+#: read access): ``ablate status`` exits 1 when any run is in one of these, or in a state
+#: this module does not know, so a script or CI job that polls it notices
+UNHEALTHY = ("failed", "corrupt", "blocked", "missing", "unreadable", "deleted")
+#: every state, in the order counts are shown
+STATES = (*UNDER_WAY, *SETTLED, *UNHEALTHY)
+#: what a done run's evaluation is: ``evaluated`` (eval.json bound to the run, eval.mcap of
+#: its recorded sha256), ``corrupt`` (either fails that), None (not evaluated)
+EvalState = str | None
 
 
 @dataclass(frozen=True)
@@ -41,6 +58,9 @@ class RunProgress:
     env_steps_total: int | None
     reason: str | None
     attempt: int | None
+    #: a done run's evaluation (``evaluated``, ``corrupt``; None: none, or not looked at)
+    eval: EvalState = None
+    eval_reason: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -62,27 +82,38 @@ class SweepProgress:
         return sum(r.state == state for r in self.runs)
 
     @property
+    def states(self) -> tuple[str, ...]:
+        """Every known state, then any other a row holds (each counted; none dropped)."""
+        others = sorted({r.state for r in self.runs} - set(STATES))
+        return (*STATES, *others)
+
+    @property
     def unhealthy(self) -> tuple[RunProgress, ...]:
-        """Runs that will not finish without a user's action: failed, corrupt, blocked."""
-        return tuple(r for r in self.runs if r.state in UNHEALTHY)
+        """Runs that will not finish without a user's action (a state of UNHEALTHY, or one not
+        known here), and done runs whose evaluation does not verify."""
+        known = (*SETTLED, *UNDER_WAY)
+        return tuple(r for r in self.runs if r.state not in known or r.eval == "corrupt")
+
+    @property
+    def settled(self) -> bool:
+        """Whether every run is done (or reused) and verified."""
+        return all(r.state in SETTLED for r in self.runs)
+
+    @property
+    def exit_code(self) -> int:
+        """``ablate status``'s: 0 every run done and verified, 1 any needs a user, 3 under way."""
+        if self.unhealthy:
+            return 1
+        return 0 if self.settled else 3
 
     def to_json(self) -> dict[str, Any]:
-        states = (
-            "planned",
-            "waiting",
-            "running",
-            "interrupted",
-            "done",
-            "reused",
-            "failed",
-            "blocked",
-            "corrupt",
-        )
-        counts = {s: self.count(s) for s in states}
+        counts = {s: self.count(s) for s in self.states}
         return {
             "sweep": self.sweep,
             "total": self.total,
             **counts,
+            "evaluated": sum(r.eval == "evaluated" for r in self.runs),
+            "eval_corrupt": sum(r.eval == "corrupt" for r in self.runs),
             "eta_s": self.eta_s,
             "runs": [r.to_json() for r in self.runs],
         }
@@ -95,7 +126,7 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
     """(iterations, total env steps) from the record; records are immutable, so cached."""
     if run.path not in _TOTALS_CACHE:
         try:
-            config = json.loads(run.record.read_text())["config"]
+            config = peek_json(run.record, what="record.json")["config"]
             budget = config.get("budget", {})
             iterations = budget.get("iterations")
             total = config.get("derived", {}).get("total_env_steps")
@@ -109,9 +140,32 @@ def _totals(run: RunDir) -> tuple[int | None, int | None]:
     return _TOTALS_CACHE[run.path]
 
 
-def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
+def _gone(run: RunDir) -> tuple[str, str] | None:
+    """(state, why) where the run dir itself is not there to read: ``deleted``, or
+    ``unreadable`` where something else has its name (None: it is a directory)."""
+    try:
+        mode = run.path.stat().st_mode
+    except FileNotFoundError:
+        return "deleted", (
+            f"{run.path}: is gone, though the sweep planned it (its {JOURNAL} or a child names it); "
+            "launch the sweep again to plan and run it"
+        )
+    except OSError:
+        return None  # the sweep dir cannot be searched: verify says unreadable
+    if not stat.S_ISDIR(mode):
+        return "unreadable", f"{run.path}: is not a directory; a run directory is one"
+    return None
+
+
+def run_progress(
+    run: RunDir, *, reused_parent: bool = False, with_eval: bool = False
+) -> RunProgress:
+    """One row; ``with_eval``: a done run's eval.json and eval.mcap are verified too."""
+    gone = _gone(run)
     status = run.read_status_lenient()
-    if status.state == "planned" and status.parent and not run.record.exists():
+    if gone is not None:
+        state, why = gone
+    elif status.state == "planned" and status.parent and not run.record.exists():
         state, why = "waiting", None  # a child whose record waits for its parent's checkpoint
     else:
         state, why = display(run, cached=True)
@@ -140,9 +194,24 @@ def run_progress(run: RunDir, *, reused_parent: bool = False) -> RunProgress:
         level=status.level,
         env_steps=steps,
         env_steps_total=total,
-        reason=one_line(why) if state in ("failed", "corrupt") else None,
+        reason=one_line(why) if state not in (*SETTLED, *UNDER_WAY) else None,
         attempt=status.attempt,
+        **(_evaluation(run) if with_eval and state in SETTLED else {}),
     )
+
+
+def _evaluation(run: RunDir) -> dict[str, Any]:
+    """A done run's ``eval`` and ``eval_reason``: its eval.json checked against the run and
+    eval.mcap against the sha256 eval.json binds (:func:`ablate.evaluate.binding.verified_eval`)."""
+    from ablate.errors import UserError
+    from ablate.evaluate.binding import verified_eval
+    from ablate.run.verify import verify_done
+
+    try:
+        found = verified_eval(run, verify_done(run, cached=True))
+    except UserError as err:
+        return {"eval": "corrupt", "eval_reason": one_line(str(err))}
+    return {"eval": None if found is None else "evaluated"}
 
 
 def one_line(reason: str | None, limit: int = 1000) -> str | None:
@@ -157,15 +226,21 @@ def one_line(reason: str | None, limit: int = 1000) -> str | None:
     return first if len(first) <= limit else first[: limit - 3] + "..."
 
 
-def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None) -> SweepProgress:
+def sweep_progress(
+    sweep: str, runs: list[RunDir], *, workers: int | None = None, with_eval: bool = False
+) -> SweepProgress:
     """Rows in ``runs`` order. A parent's row says ``reused`` where this sweep did not train it;
-    a waiting child's says ``blocked`` once its parent has failed."""
+    a waiting child's says ``blocked`` once its parent has failed. ``with_eval``: see
+    :func:`run_progress` (``ablate status``; the live view of a launch does not)."""
     note = _parents_note(runs, sweep)
     views = []
     for r in runs:
         is_parent = r.path.parent.name == PARENTS_DIR
-        reused = is_parent and note.get(r.path.name, {}).get("trained_by_this_sweep") is False
-        views.append(run_progress(r, reused_parent=reused))
+        entry = note.get(r.path.name)
+        reused = (
+            is_parent and isinstance(entry, dict) and entry.get("trained_by_this_sweep") is False
+        )
+        views.append(run_progress(r, reused_parent=reused, with_eval=with_eval))
     parent_failed = any(
         v.state == "failed" for v in views if v.run_id.startswith(PARENTS_DIR + "/")
     )
@@ -178,11 +253,8 @@ def sweep_progress(sweep: str, runs: list[RunDir], *, workers: int | None = None
 def _parents_note(runs: list[RunDir], sweep: str) -> dict[str, Any]:
     for r in runs:
         if r.path.parent.name == sweep:
-            try:
-                note = json.loads((r.path.parent / PARENTS_NOTE).read_text())
-                return note if isinstance(note, dict) else {}
-            except (OSError, ValueError):
-                return {}
+            note = peek_json(r.path.parent / PARENTS_NOTE, what=PARENTS_NOTE)
+            return note if isinstance(note, dict) else {}
     return {}
 
 
@@ -220,12 +292,18 @@ def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) ->
     root = records / sweep
     if not root.is_dir():
         return []
-    # children waiting for their parent have a status.json and no record yet
-    dirs = [
-        p
-        for p in sorted(root.iterdir())
-        if (p / "record.json").exists() or (p / "status.json").exists()
-    ]
+    try:
+        entries = sorted(root.iterdir())
+    except OSError as exc:
+        raise UnreadableFile(
+            f"cannot be listed ({exc.strerror}); ablate needs read access to a sweep's folder",
+            file=str(root),
+        ) from None
+    # children waiting for their parent have a status.json and no record yet; a folder
+    # that cannot be looked into may be a run: it is shown, as unreadable
+    on_disk = [p for p in entries if is_run_dir(p)]
+    named = {p.name for p in on_disk}
+    dirs = on_disk + [root / i for i in sorted(planned_ids(root)) if i not in named]
     keys = {p: _plan_key(p) for p in dirs}
     order = [_canonical(v) for v in values] if values is not None else []
     for _, value, _ in sorted(keys.values()):
@@ -239,6 +317,41 @@ def runs_in(records: Path, sweep: str, values: tuple[Any, ...] | None = None) ->
     ]
 
 
+def is_run_dir(path: Path) -> bool:
+    """Whether a sweep folder's entry is a run directory: it holds a record or a status, or
+    it is a folder that cannot be looked into."""
+    try:
+        if not path.is_dir():
+            return False
+        return (path / "record.json").exists() or (path / "status.json").exists()
+    except PermissionError:
+        return True
+
+
+def planned_ids(sweep_dir: Path) -> set[str]:
+    """The run ids every launch of the sweep planned, from its journal (empty without one).
+
+    A journal that cannot be read is refused (BrokenFile naming it): without it, a deleted
+    run dir would go uncounted.
+    """
+    try:
+        doc = read_small_json(sweep_dir / JOURNAL, limit=JOURNAL_MAX_BYTES, what="analysis journal")
+    except FileNotFoundError:
+        return set()
+    entries = doc.get("entries") if isinstance(doc, dict) else None
+    if not isinstance(entries, list):
+        raise BrokenFile(
+            "is not an ablate analysis journal (no entries list)", file=str(sweep_dir / JOURNAL)
+        )
+    return {
+        i
+        for e in entries
+        if isinstance(e, dict) and isinstance(e.get("run_ids"), list)
+        for i in e["run_ids"]
+        if isinstance(i, str) and i and "/" not in i and i not in (".", "..")
+    }
+
+
 def _canonical(value: Any) -> str:
     return json.dumps(value, sort_keys=True)
 
@@ -246,14 +359,16 @@ def _canonical(value: Any) -> str:
 def _plan_key(run_dir: Path) -> tuple[str, str, int]:
     """(when the record was written, the varied value as JSON, seed) from record.json."""
     try:
-        record = json.loads((run_dir / "record.json").read_text())
+        record = peek_json(run_dir / "record.json", what="record.json")
+        if not isinstance(record, dict):
+            return ("", _canonical(None), 0)
         varied = (record.get("run") or {}).get("varied") or {}
         return (
             str(record["provenance"]["created_utc"]),
             _canonical(varied.get("value")),
             int(record["config"].get("seed") or 0),
         )
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return ("", _canonical(None), 0)
 
 
@@ -264,7 +379,8 @@ def parents_of(records: Path, runs: list[RunDir]) -> list[RunDir]:
         parent = r.read_status_lenient().parent
         if parent is not None and parent not in seen:
             seen.append(parent)
-    return [RunDir(records / p) for p in seen if (records / p / "status.json").exists()]
+    # a parent named but not on disk is shown, as deleted: its children cannot start
+    return [RunDir(records / p) for p in seen if ".." not in Path(p).parts]
 
 
 # --------------------------------------------------------------------------- rendering
@@ -289,16 +405,19 @@ _STYLE = {
     "reused": "green",
     "waiting": "dim",
     "blocked": "red",
+    "missing": "red",
+    "unreadable": "red",
+    "deleted": "red",
 }
 
 
 def render_table(progress: SweepProgress) -> Any:
     """A rich renderable: one row per run, done of total and the ETA, then each failure's reason."""
     from rich.console import Group
-    from rich.markup import escape
     from rich.table import Table
     from rich.text import Text
 
+    # Text objects, never markup: a state or a run id is shown as it is, whatever it holds
     table = Table(title=f"sweep {progress.sweep}", caption=summary_line(progress), expand=False)
     table.add_column("run", no_wrap=True)
     table.add_column("state", no_wrap=True, min_width=11)
@@ -307,18 +426,20 @@ def render_table(progress: SweepProgress) -> Any:
     for r in progress.runs:
         total = "?" if r.iterations is None else str(r.iterations)
         table.add_row(
-            r.run_id,
-            f"[{_STYLE.get(r.state, '')}]{r.state}[/]",
+            Text(r.run_id),
+            Text(r.state, style=_STYLE.get(r.state, "")),
             f"{r.iteration}/{total}",
             "" if r.fps is None else f"{r.fps:,.0f}",
             "" if r.level is None else str(r.level),
         )
     reasons = [
-        Text.from_markup(
-            f"[{_STYLE[r.state]}]{r.state}[/] {escape(r.run_id)}: {escape(r.reason or '')}"
-        )
+        Text.assemble((r.state, _STYLE.get(r.state, "")), f" {r.run_id}: {r.reason}")
         for r in progress.runs
-        if r.state in ("failed", "corrupt")
+        if r.reason is not None
+    ] + [
+        Text.assemble(("eval corrupt", "magenta"), f" {r.run_id}: {r.eval_reason}")
+        for r in progress.runs
+        if r.eval == "corrupt"
     ]
     return Group(table, *reasons)
 
@@ -326,9 +447,13 @@ def render_table(progress: SweepProgress) -> Any:
 def summary_line(progress: SweepProgress) -> str:
     done = progress.count("done") + progress.count("reused")
     parts = [f"{done}/{progress.total} done"]
-    for state in ("reused", "running", "failed", "corrupt", "interrupted", "blocked"):
-        if progress.count(state):
+    for state in progress.states:
+        if state not in ("done", "planned", "waiting") and progress.count(state):
             parts.append(f"{progress.count(state)} {state}")
+    for eval_state, says in (("evaluated", "evaluated"), ("corrupt", "with a corrupt eval")):
+        n = sum(r.eval == eval_state for r in progress.runs)
+        if n:
+            parts.append(f"{n} {says}")
     if any(progress.count(s) for s in ("planned", "waiting", "running", "interrupted")):
         parts.append(f"ETA {_fmt_duration(progress.eta_s)}")
     return ", ".join(parts)

@@ -21,17 +21,20 @@ loads no model).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from ablate.errors import UserError
-from ablate.io import BrokenFile, RunDir, RunStatus, link_in, sha256_file
+from ablate.io import BrokenFile, RunDir, RunStatus, UnreadableFile, link_in, sha256_file
 
 #: What a reader sees of a run directory, before the lock decides running vs interrupted.
 #: ``corrupt``: its files fail verification (the reason says which and why); not done.
-Verified = Literal["planned", "running", "done", "failed", "corrupt", "missing"]
+#: ``unreadable``: the system will not give its files (permission denied, a FIFO or a
+#: device where a file belongs): what they hold is unknown. ``missing``: no status.json.
+Verified = Literal["planned", "running", "done", "failed", "corrupt", "missing", "unreadable"]
 
 FINAL = "checkpoints/final.safetensors"
 TELEMETRY = "telemetry.mcap"
@@ -65,6 +68,8 @@ def _record_problem(run: RunDir) -> tuple[str | None, str | None]:
         return f"{run.record}: is a symbolic link; a record is a regular file in its run dir", None
     try:
         record = read_record(run.record)
+    except UnreadableFile:
+        raise  # not a wrong record: one the system does not give (verify_done says unreadable)
     except UserError as err:
         return str(err), None
     if record.run is not None:
@@ -113,9 +118,9 @@ def artifact_problem(run: RunDir, status: RunStatus, config_hash: str | None) ->
         link = link_in(run.path, path)
         if link is not None:
             return f"{link}: is a symbolic link; a run's artifacts are regular files in it"
-        if not path.is_file():
+        if not path.exists():
             return f"{path}: is missing; the run is marked done with it"
-        got = sha256_file(path)
+        got = sha256_file(path)  # UnreadableFile where it is a FIFO, a device, a directory
         if got != digest:
             return (
                 f"{path}: sha256 {got[:12]} differs from the {digest[:12]} recorded when the run "
@@ -141,15 +146,45 @@ def _signature(run: RunDir, artifacts: Mapping[str, str] | None) -> tuple[Any, .
     return tuple(out)
 
 
+def _access_problem(run: RunDir) -> str | None:
+    """Why the system will not let this run's directory be examined (None: it will)."""
+    try:
+        run.status.lstat()  # fails with EACCES where the run dir cannot be searched
+        os.listdir(run.path)  # and where it cannot be listed
+    except FileNotFoundError:
+        return None
+    except PermissionError:
+        return f"{run.path}: cannot be read: permission denied; ablate needs read access to it"
+    except NotADirectoryError:
+        return f"{run.path}: is not a directory; a run directory is one"
+    except OSError as exc:
+        return f"{run.path}: cannot be read ({exc.strerror})"
+    return None
+
+
 def verify_done(run_dir: Path | RunDir, *, cached: bool = False) -> Verdict:
     """What ``run_dir``'s files prove; see the module docstring. Never raises on bad files.
 
+    ``unreadable`` where the system will not give a file the verdict rests on (the run
+    dir, status.json, record.json, an artifact); ``corrupt`` where a file's content is wrong.
     ``cached``: reuse the last verdict while no file it rests on changed identity (size,
     mtime, inode): for a live view redrawn every second. Decisions never use the cache.
     """
     run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
+    problem = _access_problem(run)
+    if problem is not None:
+        return Verdict("unreadable", problem)
+    try:
+        return _verify_done(run, cached=cached)
+    except UnreadableFile as err:
+        return Verdict("unreadable", str(err))
+
+
+def _verify_done(run: RunDir, *, cached: bool) -> Verdict:
     try:
         status = run.read_status()
+    except UnreadableFile:
+        raise
     except BrokenFile as err:
         return Verdict("corrupt", str(err))
     if status is None:
@@ -180,11 +215,17 @@ def state_of(run: RunDir, *, cached: bool = False) -> Verdict:
             signature = _signature(run, None)[1:]
             hit = _RECORD_CACHE.get(run.path)
             if hit is None or hit[0] != signature:
-                hit = (signature, _record_problem(run)[0])
+                try:
+                    hit = (signature, _record_problem(run)[0])
+                except UnreadableFile as err:
+                    return Verdict("unreadable", str(err), verdict.status)
                 _RECORD_CACHE[run.path] = hit
             problem = hit[1]
         else:
-            problem, _ = _record_problem(run)
+            try:
+                problem, _ = _record_problem(run)
+            except UnreadableFile as err:
+                return Verdict("unreadable", str(err), verdict.status)
         if problem is not None:
             return Verdict("corrupt", problem, verdict.status)
     return verdict

@@ -72,7 +72,7 @@ def test_plan_diff_lock_check_show_status_never_import_torch_or_ray(
         (("lock", str(sweep)), 0),
         (("check", str(sweep), "--records", str(records)), 0),
         (("diff", "sweeps/paper/s6u.yaml", "sweeps/paper/s6s.yaml"), 1),
-        (("status", plan["sweep"], "--records", str(records), "--json"), 0),
+        (("status", plan["sweep"], "--records", str(records), "--json"), 3),  # planned: under way
         (("show", run_id, "--records", str(records)), 0),
     ]
     assert "ablate.spec.schema" in modules and not heavy(modules, ("torch", "ray")), "plan"

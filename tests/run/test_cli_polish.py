@@ -72,8 +72,10 @@ def test_status_lists_runs_in_plan_order(tmp_path: Path) -> None:
     # the parent stage leads (its children wait on it), then the arms in plan order
     stages = [plan.parent.rel_dir] if plan.parent is not None else []
     for target in (str(sweep), "critic_only"):
-        shown = launch_json(ablate("status", target, "--records", tmp_path, "--json"))
+        result = ablate("status", target, "--records", tmp_path, "--json")
+        shown = launch_json(result)
         assert [r["run_id"] for r in shown["runs"]] == stages + expected, target
+        assert result.returncode == 3, result.stderr  # planned runs: under way, none needs a user
     table = ablate("status", sweep, "--records", tmp_path).stdout
     assert [table.index(run_id) for run_id in expected] == sorted(
         table.index(run_id) for run_id in expected
