@@ -45,6 +45,10 @@ cases:
   - {name: 50 KB description, generate: long_description, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "description: string should have at most 4000 characters"}
   - {name: sweep name too long for the file system, generate: long_name, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "name: string should have at most 100 characters"}
   - {name: sweep name too long at launch, generate: long_name, args: [launch, $SWEEP, --records, $RECORDS, --allow-dirty], exit: 2, message: "name: string should have at most 100 characters"}
+  - {name: yaml merge key overridden, generate: merge_override, args: [plan, $SWEEP, --no-estimate], exit: 0, message: "varied: critic.topology"}
+  - {name: yaml key twice beside a merge key, generate: merge_twice, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "key 'iterations' is given twice"}
+  - {name: a device as the sweep, args: [plan, /dev/null, --records, $RECORDS], exit: 2, message: "/dev/null: is a character device; a sweep YAML file is a regular file"}
+  - {name: a directory as the sweep, args: [plan, $TMP, --records, $RECORDS], exit: 2, message: "is a directory; a sweep YAML file is a regular file"}
   - {name: too many values, generate: many_values, args: [plan, $SWEEP, --records, $RECORDS], exit: 2, message: "has 101 values; a sweep varies one field over at most 100"}
 
   # ---------------------------------------------------------------- broken status.json / eval.json
@@ -57,6 +61,17 @@ cases:
   - {name: string metric in eval.json, setup: string_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: standing.validated_reach_rate: is 'high'; allowed: a number or null"}
   - {name: non-object eval.json, setup: list_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: is not a JSON object (got list)"}
   - {name: truncated eval.json, setup: truncate_eval, args: [report, critic_only, --records, $RECORDS], exit: 2, message: "eval.json: is not a readable eval.json"}
+
+  - {name: status.json deleted (status), setup: delete_status, args: [status, critic_only, --records, $RECORDS], exit: 1, message: "5/6 done, 1 missing"}
+  - {name: status.json deleted (check), setup: delete_status, args: [check, --sweeps-dir, $RECORDS, --records, $RECORDS], exit: 1, message: "status.json: is missing"}
+  - {name: corrupt eval.mcap (status), setup: flip_eval_mcap, args: [status, critic_only, --records, $RECORDS], exit: 1, message: "1 with a corrupt eval"}
+  - {name: corrupt eval.mcap (check), setup: flip_eval_mcap, args: [check, --sweeps-dir, $RECORDS, --records, $RECORDS], exit: 1, message: "eval.mcap: has sha256"}
+
+  # ---------------------------------------------------------------- check --records on what is not a records dir
+  - {name: check records that do not exist, setup: empty_dir, args: [check, --sweeps-dir, $TMP/empty, --records, $TMP/nowhere], exit: 2, message: "nowhere: no such folder; give the records dir"}
+  - {name: check records that are a file, setup: empty_dir, args: [check, --sweeps-dir, $TMP/empty, --records, $SWEEP], exit: 2, message: "sweep.yaml: is a file, not a records dir"}
+  - {name: check records that hold no run, setup: empty_dir, args: [check, --sweeps-dir, $TMP/empty, --records, $TMP/empty], exit: 2, message: "empty: holds no run directory"}
+  - {name: check a sweep folder as records, setup: empty_dir, args: [check, --sweeps-dir, $TMP/empty, --records, $RECORDS/critic_only], exit: 2, message: "is one sweep's folder; give the records dir above it"}
 
   # ---------------------------------------------------------------- paths
   - {name: eval through .. out of the records dir, setup: outside_run, args: [eval, $RUN/../../../outside/x, --records, $RECORDS], exit: 2, message: "contains '..'"}

@@ -71,6 +71,17 @@ def _generate(kind: str, path: Path) -> None:
         text += "description: " + "x" * 50_000 + "\n"
     elif kind == "long_name":
         text = text.replace("name: corpus", "name: " + "n" * 300)
+    elif kind in ("merge_override", "merge_twice"):  # a budget merged from an anchor
+        data = {k: v for k, v in BASE_SWEEP.items() if k != "base"}
+        base = {k: v for k, v in BASE_SWEEP["base"].items() if k != "budget"}
+        text = yaml.safe_dump(data | {"base": base}, sort_keys=False)
+        twice = "    iterations: 4\n" if kind == "merge_twice" else ""
+        text = text.replace(
+            "base:\n",
+            "base:\n  budget:\n    <<: {n_envs: 8, rollout_steps: 16, iterations: 3, "
+            "checkpoint_every: 3}\n    iterations: 6\n" + twice,
+            1,
+        )
     elif kind == "many_values":
         data = dict(BASE_SWEEP, vary={"ppo.gamma": [0.5 + i / 1000 for i in range(101)]})
         text = yaml.safe_dump(data, sort_keys=False)
@@ -119,6 +130,14 @@ def _tamper(kind: str, case_dir: Path, records: Path, run: Path) -> None:
         evaljson.write_text("[]")
     elif kind == "truncate_eval":
         evaljson.write_bytes(evaljson.read_bytes()[:30])
+    elif kind == "delete_status":
+        status.unlink()
+    elif kind == "flip_eval_mcap":
+        data = bytearray((run / "eval.mcap").read_bytes())
+        data[len(data) // 2] ^= 0xFF
+        (run / "eval.mcap").write_bytes(bytes(data))
+    elif kind == "empty_dir":
+        (case_dir / "empty").mkdir()
     elif kind == "outside_run":  # a planted copy of a run outside the records dir
         shutil.copytree(run, case_dir / "outside" / "x")
     elif kind == "record_symlink":
