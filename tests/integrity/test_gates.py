@@ -353,3 +353,36 @@ def test_status_shows_a_run_dir_it_cannot_read_as_unreadable(
         f"{forbidden}: cannot be read: permission denied; ablate needs read access to it"
     )
     assert tree(records.parent) == before
+
+
+# --------------------------------------------------------------------------- a real launch
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_status_of_a_launched_sweep_file_counts_a_deleted_run(reference, tmp_path: Path) -> None:
+    """The issue's case on a real launch: one run dir removed, `status SWEEP.yaml` said all done."""
+    from tests.helpers import ablate
+    from tests.run.helpers import SWEEP as SWEEP_FILE
+    from tests.run.helpers import run_dirs
+
+    records = tmp_path / "records"
+    shutil.copytree(reference[0], records)
+    victim = sorted(run_dirs(records).values())[0]
+    shutil.rmtree(victim)
+    before = tree(records)
+    result = ablate("status", SWEEP_FILE, "--records", records, "--json")
+    assert result.returncode == 1, result.stderr
+    shown = json.loads(result.stdout)
+    # the parent stage and the 2 runs the launch planned, one of them gone
+    assert (shown["total"], shown["done"], shown["deleted"]) == (3, 2, 1)
+    assert {r["run_id"]: r["state"] for r in shown["runs"]}[victim.name] == "deleted"
+    table = ablate("status", SWEEP_FILE, "--records", records)
+    assert table.returncode == 1 and "2/3 done, 1 deleted" in table.stdout
+    checked = ablate("check", "--sweeps-dir", tmp_path / "none", "--records", records)
+    assert checked.returncode == 2  # no such sweeps dir: the gate refuses to check nothing
+    (tmp_path / "none").mkdir()
+    checked = ablate("check", "--sweeps-dir", tmp_path / "none", "--records", records)
+    assert checked.returncode == 1, checked.stdout + checked.stderr
+    assert checked.stdout.splitlines()[-1].endswith(f"2/3 run directories verify under {records}")
+    assert tree(records) == before
