@@ -295,6 +295,8 @@ def evaluate_run(
                 f"is marked done but does not verify ({verdict.problem}); relaunch to rerun it",
                 file=str(run.path),
             )
+        if verdict.state == "unreadable":
+            raise UserError(f"cannot be verified: {verdict.problem}", file=str(run.path))
         raise UserError(f"run is {verdict.state}, not done; train it first", file=str(run.path))
     config = record.config
     protocol = config.evaluation

@@ -106,6 +106,8 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
                 f"does not verify: {verdict.problem}; relaunch the sweep to rerun it",
                 file=str(run.path),
             )
+        if verdict.state == "unreadable":  # what it holds is unknown: no report without it
+            raise UserError(f"cannot be verified: {verdict.problem}", file=str(run.path))
         varied.add(rec.run.varied.path)
         runs.append(
             RunData(

@@ -151,3 +151,33 @@ def test_a_link_is_refused_where_links_are_not_followed(tmp_path: Path) -> None:
     assert read_bounded(link, limit=10, what="file") == b"{}"
     with pytest.raises(UnreadableFile, match="is a symbolic link; a status.json is a regular"):
         read_bounded(link, limit=10, what="status.json", links=False)
+
+
+# --------------------------------------------------------------------------- planted in a run dir
+
+
+@pytest.fixture(scope="module")
+def fabricated(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from tests.integrity.helpers import fabricated_records
+
+    return fabricated_records(tmp_path_factory.mktemp("bounds") / "records")
+
+
+@pytest.mark.parametrize("command", ["report", "eval"])
+def test_a_fifo_planted_as_status_json_is_refused_by_report_and_eval(
+    command: str, fabricated: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    records = tmp_path / "records"
+    shutil.copytree(fabricated, records)
+    run = sorted(p for p in (records / "critic_only").iterdir() if p.is_dir())[0]
+    (run / "status.json").unlink()
+    fifo = _fifo(run / "status.json")
+    target = "critic_only" if command == "report" else str(run)
+    _refused(
+        [command, target, "--records", str(records)],
+        tmp_path,
+        f"{run}: cannot be verified: {fifo}: is a FIFO (named pipe); a status.json is a "
+        "regular file",
+    )
