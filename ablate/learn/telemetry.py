@@ -46,7 +46,7 @@ from typing import IO, Any
 
 from mcap.writer import CompressionType, Writer
 
-from ablate.io import fault_point, fsync_file
+from ablate.io import fault_point, fsync_file, open_regular
 
 TOPIC = "/train/iteration"
 SCHEMA_NAME = "ablate.TrainIteration"
@@ -155,6 +155,6 @@ def read_telemetry(path: Path) -> list[dict[str, Any]]:
     """All ``/train/iteration`` messages of a telemetry file, in order."""
     from mcap.reader import make_reader
 
-    with open(path, "rb") as f:
+    with os.fdopen(open_regular(path, what="telemetry file"), "rb") as f:  # never a FIFO
         reader = make_reader(f)
         return [json.loads(m.data) for _, _, m in reader.iter_messages(topics=[TOPIC])]

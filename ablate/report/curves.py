@@ -8,6 +8,7 @@ them into numpy arrays of shape (iterations,) and aligns runs on their iteration
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ablate.errors import UserError
+from ablate.io import open_regular
 
 TOPIC = "/train/iteration"
 
@@ -61,11 +63,13 @@ def read_messages(path: Path) -> list[dict[str, Any]]:
     from mcap.reader import make_reader
 
     try:
-        with open(path, "rb") as f:
+        with os.fdopen(open_regular(path, what="telemetry file"), "rb") as f:
             reader = make_reader(f)
             return [json.loads(m.data) for _, _, m in reader.iter_messages(topics=[TOPIC])]
     except FileNotFoundError:
         raise UserError("does not exist; was the run trained?", file=str(path)) from None
+    except UserError:
+        raise  # not a regular file, permission denied: already one line naming it
     except Exception as exc:  # a truncated or foreign file: say which
         raise UserError(
             f"is not a readable telemetry MCAP ({type(exc).__name__}: {exc})", file=str(path)

@@ -177,6 +177,10 @@ def from_history(records: Path, keys: set[str]) -> dict[str, Throughput]:
     return out
 
 
+#: the throughput cache holds one small entry per machine and run shape
+CACHE_MAX_BYTES = 16 << 20
+
+
 def cache_file() -> Path:
     root = os.environ.get("ABLATE_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME")
     base = Path(root) if root else Path.home() / ".cache"
@@ -189,7 +193,7 @@ def _cache_key(key: str) -> str:
 
 def from_cache(keys: set[str]) -> dict[str, Throughput]:
     try:
-        entries = json.loads(cache_file().read_text())
+        entries = peek_json(cache_file(), limit=CACHE_MAX_BYTES, what="throughput cache")
     except (OSError, ValueError):
         return {}
     out = {}
@@ -213,7 +217,7 @@ def from_cache(keys: set[str]) -> dict[str, Throughput]:
 def _store(measured: dict[str, Throughput]) -> None:
     path = cache_file()
     try:
-        entries = json.loads(path.read_text())
+        entries = peek_json(path, limit=CACHE_MAX_BYTES, what="throughput cache")
         if not isinstance(entries, dict):
             entries = {}
     except (OSError, ValueError):

@@ -28,7 +28,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_text
+from ablate.io import BrokenFile, RunDir, atomic_write_text, sha256_file
 from ablate.spec.loading import MAX_RECORD_BYTES, load_spec, read_json_file, validate_model
 from ablate.spec.schema import RunConfig
 
@@ -187,12 +187,12 @@ def _git_info() -> GitInfo:
     untracked = (_git("ls-files", "--others", "--exclude-standard", "-z") or b"").split(b"\0")
     changed = digest.digest() != hashlib.sha256(b"").digest()
     for name in sorted(u for u in untracked if u):
-        try:
-            content = (_repo_root() / name.decode()).read_bytes()
-        except OSError:
+        try:  # streamed, a regular file only: an untracked FIFO or device is no content
+            content_sha256 = bytes.fromhex(sha256_file(_repo_root() / name.decode()))
+        except (OSError, BrokenFile):
             continue
         changed = True
-        digest.update(b"\0untracked\0" + name + b"\0" + hashlib.sha256(content).digest())
+        digest.update(b"\0untracked\0" + name + b"\0" + content_sha256)
     return GitInfo(
         commit=head.decode().strip(),
         dirty=changed,
