@@ -513,10 +513,10 @@ class RunDir:
         unknown = set(fields) - {f.name for f in dataclasses.fields(RunStatus)}
         if unknown:
             raise TypeError(f"not RunStatus fields: {', '.join(sorted(unknown))}")
-        current = self._status_json()
         try:
+            current = self._status_json()
             RunStatus.from_json(current, file=str(self.status))
-        except BrokenFile:  # absent or broken: written afresh
+        except BrokenFile:  # absent, broken or unreadable (a FIFO in its place): written afresh
             current = {}
         if state != "done":  # a manifest describes a done run's files, nothing else
             current.pop("artifacts", None)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
 
-from ablate.io import BrokenFile, RunDir, RunStatus
+from ablate.io import BrokenFile, RunDir, RunStatus, UnreadableFile
 
 
 def test_status_reads_typed_and_writes_the_same_mapping(tmp_path: Path) -> None:
@@ -45,3 +46,20 @@ def test_a_status_of_the_wrong_shape_is_a_broken_file(
         run.read_status()
     assert exc.value.field == field
     assert run.read_status_lenient().state is None  # to be rewritten
+
+
+@pytest.mark.timeout(30)
+def test_a_fifo_in_place_of_status_json_is_unreadable_and_written_afresh(tmp_path: Path) -> None:
+    run = RunDir(tmp_path / "sweep" / "run")
+    run.path.mkdir(parents=True)
+    os.mkfifo(run.status)
+    with pytest.raises(UnreadableFile) as exc:
+        run.read_status()  # at once: a FIFO is never opened blocking
+    assert (
+        str(exc.value) == f"{run.status}: is a FIFO (named pipe); a status.json is a regular file"
+    )
+    assert run.read_status_lenient().state is None
+    run.write_status("planned", iteration=0)  # replaced atomically, never read
+    assert run.read_status() == RunStatus(
+        state="planned", iteration=0, updated_unix=run.read_status().updated_unix
+    )
