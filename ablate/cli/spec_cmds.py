@@ -419,11 +419,14 @@ def check(
 def verify_records(records: Path) -> list[Any]:
     """One RecordCheck per run directory under ``records``: the whole integrity chain.
 
-    Hashes files (records, artifacts, eval.json); loads no model, imports no torch.
+    Every run dir counts: one that cannot be read, has lost its status.json or was deleted
+    (its sweep's journal names it) is a failed check; a path that is not a records dir is refused (exit 2). Hashes
+    files (records, artifacts, eval.json, eval.mcap); loads no model, imports no torch.
     """
     from ablate.errors import UserError
     from ablate.evaluate.binding import verified_eval
     from ablate.io import RunDir
+    from ablate.run.lookup import run_dirs_under
     from ablate.run.verify import state_of
     from ablate.spec.loading import read_json_file
     from ablate.spec.lock import RecordCheck
@@ -432,30 +435,39 @@ def verify_records(records: Path) -> list[Any]:
     from ablate.trainers.record import foreign_from_dict, is_foreign_data
 
     checks = []
-    for record in sorted(Path(records).glob("*/*/record.json")):
-        run = RunDir(record.parent)
+    for path in run_dirs_under(Path(records)):
+        run = RunDir(path)
+        if not path.exists() and not path.is_symlink():
+            error: str | None = f"{path}: is gone, though its sweep's journal names it as planned"
+            checks.append(RecordCheck(str(run.record), False, error))
+            continue
         try:
-            data = read_json_file(record, what="record.json")
-        except UserError as err:
-            checks.append(RecordCheck(str(record), False, str(err)))
-            continue
-        if is_foreign_data(data):  # an imported run: its record verifies and binds to its study
-            from ablate.trainers.study import bound_to_study
-
+            has_record = run.record.is_file()
+        except OSError:  # a run dir that cannot be entered: state_of says unreadable
+            has_record = False
+        if has_record:
             try:
-                bound_to_study(foreign_from_dict(data, file=str(record)), record)
+                data = read_json_file(run.record, what="record.json")
             except UserError as err:
-                checks.append(RecordCheck(str(record), False, str(err)))
+                checks.append(RecordCheck(str(run.record), False, str(err)))
                 continue
-            checks.append(RecordCheck(str(record), True))
-            continue
+            if is_foreign_data(data):  # an imported run: its record verifies and binds to its study
+                from ablate.trainers.study import bound_to_study
+
+                try:
+                    bound_to_study(foreign_from_dict(data, file=str(run.record)), run.record)
+                except UserError as err:
+                    checks.append(RecordCheck(str(run.record), False, str(err)))
+                    continue
+                checks.append(RecordCheck(str(run.record), True))
+                continue
         verdict = state_of(run)
-        error = verdict.problem if verdict.state == "corrupt" else None
-        if error is None:
+        error = verdict.problem if verdict.state in ("corrupt", "unreadable", "missing") else None
+        if error is None and has_record:
             try:
                 # a child bound to other parent bytes than its parent's folder holds
-                problem = binding_problem(Path(records), read_record(record))
-                error = None if problem is None else f"{record}: {problem}"
+                problem = binding_problem(Path(records), read_record(run.record))
+                error = None if problem is None else f"{run.record}: {problem}"
             except UserError as err:
                 error = str(err)
         if error is None and verdict.ok:
@@ -463,7 +475,7 @@ def verify_records(records: Path) -> list[Any]:
                 verified_eval(run, verdict)
             except UserError as err:
                 error = str(err)
-        checks.append(RecordCheck(str(record), error is None, error))
+        checks.append(RecordCheck(str(run.record), error is None, error))
     return checks
 
 

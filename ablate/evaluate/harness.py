@@ -300,6 +300,8 @@ def evaluate_run(
         t = pending_stage(record.config)
         if t is not None and verdict.state == "planned":
             raise UserError(waiting_line(run.records_dir, record, t), file=str(run.path))
+        if verdict.state == "unreadable":
+            raise UserError(f"cannot be verified: {verdict.problem}", file=str(run.path))
         raise UserError(f"run is {verdict.state}, not done; train it first", file=str(run.path))
     config = record.config
     protocol = config.evaluation

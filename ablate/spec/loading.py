@@ -16,25 +16,49 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticCustomError
 
 from ablate.errors import UserError
+from ablate.io import RECORD_MAX_BYTES, read_bounded
 from ablate.spec.schema import RunSpec
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice (PyYAML would silently keep the last)."""
+    """SafeLoader that refuses a key written twice (PyYAML would silently keep the last).
+
+    Merge keys (``<<: *base``) behave as YAML defines them: the merged mappings' keys come
+    first, a key written in the mapping itself overrides them, and of several merged
+    mappings the first that holds a key gives it. Only keys written explicitly twice in
+    one mapping are refused.
+    """
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _construct_mapping(
     loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
 ) -> dict[Any, Any]:
-    loader.flatten_mapping(node)
-    out: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue
         key = loader.construct_object(key_node, deep=deep)
-        if key in out:
+        try:
+            given_twice = key in seen
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key is a {type(key).__name__}, not a scalar", key_node.start_mark
+            ) from None
+        if given_twice:
             raise yaml.constructor.ConstructorError(
                 None, None, f"key '{key}' is given twice", key_node.start_mark
             )
-        out[key] = loader.construct_object(value_node, deep=deep)
+        seen.add(key)
+    # merged pairs first, then the mapping's own: a later pair wins, as the spec says
+    loader.flatten_mapping(node)
+    out: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        out[loader.construct_object(key_node, deep=deep)] = loader.construct_object(
+            value_node, deep=deep
+        )
     return out
 
 
@@ -46,27 +70,23 @@ MAX_YAML_BYTES = 256 * 1024
 MAX_YAML_VALUES = 100_000
 MAX_YAML_DEPTH = 32
 MAX_JSON_BYTES = 256 << 20
-MAX_RECORD_BYTES = 4 << 20
+MAX_RECORD_BYTES = RECORD_MAX_BYTES
 
 
-def read_text_file(path: Path, *, what: str = "file", limit: int | None = None) -> str:
-    """The file's text, or a UserError saying why it cannot be had (``limit``: most bytes)."""
+def read_text_file(path: Path, *, what: str = "file", limit: int = MAX_JSON_BYTES) -> str:
+    """The file's text, or a UserError saying why it cannot be had (``limit``: most bytes).
+
+    Read through :func:`ablate.io.read_bounded`: a regular file only (a FIFO, a device, a
+    socket or a directory is refused, naming what it is, and never blocks), at most
+    ``limit`` bytes whatever its size says. Those refusals are BrokenFile (UnreadableFile
+    where the system will not give the bytes), UserErrors naming the file.
+    """
     name = str(path)
     try:
-        if limit is not None:
-            size = path.stat().st_size
-            if size > limit:
-                raise UserError(
-                    f"is {size:,} bytes; a {what} is at most {limit:,} bytes", file=name
-                )
-        data = path.read_bytes()
+        data = read_bounded(path, limit=limit, what=what)
     except FileNotFoundError:
         raise UserError(f"no such {what}", file=name) from None
-    except IsADirectoryError:
-        raise UserError(f"is a directory, expected a {what}", file=name) from None
-    except PermissionError:
-        raise UserError(f"cannot read {what}: permission denied", file=name) from None
-    except OSError as exc:
+    except OSError as exc:  # ENOTDIR, ELOOP: a path that cannot lead to a file
         raise UserError(f"cannot read {what}: {exc.strerror}", file=name) from None
     if b"\0" in data:
         raise UserError(f"is a binary file, expected a {what} (UTF-8 text)", file=name)
