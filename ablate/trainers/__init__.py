@@ -16,7 +16,9 @@ from ablate.trainers.base import Adapter, ForeignDump, IgnoredField
 __all__ = ["ADAPTER_MODULES", "Adapter", "ForeignDump", "IgnoredField", "adapter", "detect_kind"]
 
 #: kind -> module; detection tries them in this order.
-ADAPTER_MODULES: dict[str, str] = {}
+ADAPTER_MODULES: dict[str, str] = {
+    "rl_zoo3": "ablate.trainers.rl_zoo3",
+}
 
 
 def adapter(kind: str) -> Adapter:

@@ -1,0 +1,104 @@
+"""Run directories written by the real trainers during the test run, once per session.
+
+Every fixture here trains for real with a smoke budget (rl-zoo3 PPO on CartPole-v1, mjlab
+on its Cartpole task, CPU only) into a temp dir; nothing is hand-written. Each fixture's
+wall time is printed in the terminal summary. A trainer that is not installed skips its
+tests with the reason.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+#: fixture name -> wall seconds, for the terminal summary.
+FIXTURE_WALL_S: dict[str, float] = {}
+
+#: rl-zoo3's smoke budget: PPO's CartPole-v1 rollout is 8 envs x 32 steps, so two updates.
+ZOO_TIMESTEPS = 512
+ZOO_LR_BASE = 0.001
+ZOO_LR_ARM = 0.003
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    if FIXTURE_WALL_S:
+        terminalreporter.write_sep("-", "real-trainer fixtures (wall s)")
+        for name, seconds in FIXTURE_WALL_S.items():
+            terminalreporter.write_line(f"{name}: {seconds:.1f}")
+
+
+@dataclass(frozen=True)
+class ZooRun:
+    """One rl-zoo3 training: its log folder's name, seed and ``-params`` overrides."""
+
+    name: str
+    seed: int
+    hyperparams: tuple[str, ...] = ()
+
+
+def _zoo_command(run: ZooRun) -> list[str]:
+    return [
+        sys.executable, "-m", "rl_zoo3.train",
+        "--algo", "ppo", "--env", "CartPole-v1",
+        "-n", str(ZOO_TIMESTEPS), "--seed", str(run.seed),
+        "-f", run.name, "-tb", f"{run.name}/tb",
+        "--eval-freq", "256", "--eval-episodes", "2",
+        "--num-threads", "1", "--device", "cpu", "--verbose", "0",
+        *(("--hyperparams", *run.hyperparams) if run.hyperparams else ()),
+    ]  # fmt: skip
+
+
+def _train_zoo(base: Path, run: ZooRun) -> Path:
+    result = subprocess.run(
+        _zoo_command(run),
+        cwd=base,
+        env={**os.environ, "CUDA_VISIBLE_DEVICES": ""},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    return base / run.name / "ppo" / "CartPole-v1_1"
+
+
+def train_zoo_runs(base: Path, runs: Iterable[ZooRun]) -> dict[str, Path]:
+    """Train ``runs`` two at a time (one torch thread each); name -> its run directory."""
+    runs = list(runs)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        dirs = list(pool.map(lambda r: _train_zoo(base, r), runs))
+    return {run.name: d for run, d in zip(runs, dirs, strict=True)}
+
+
+def _lr(value: float) -> tuple[str, ...]:
+    return (f"learning_rate:{value}",)
+
+
+#: A 3-vs-3 study varying learning_rate, one run varying two hyperparameters, and a
+#: repeat of base seed 1 (bitwise determinism).
+ZOO_RUNS: tuple[ZooRun, ...] = (
+    *(ZooRun(f"base-s{s}", s, _lr(ZOO_LR_BASE)) for s in (1, 2, 3)),
+    *(ZooRun(f"arm-s{s}", s, _lr(ZOO_LR_ARM)) for s in (1, 2, 3)),
+    ZooRun("two-s1", 1, (*_lr(ZOO_LR_ARM), "n_epochs:5")),
+    ZooRun("repeat-base-s1", 1, _lr(ZOO_LR_BASE)),
+)
+
+
+@pytest.fixture(scope="session")
+def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Run directories of ``ZOO_RUNS`` trained by ``python -m rl_zoo3.train``."""
+    if importlib.util.find_spec("rl_zoo3") is None:
+        pytest.skip("rl_zoo3 is not installed (pip install -e '.[rl_zoo3]')")
+    base = tmp_path_factory.mktemp("rl_zoo3")
+    start = time.perf_counter()
+    dirs = train_zoo_runs(base, ZOO_RUNS)
+    FIXTURE_WALL_S[f"zoo_runs ({len(ZOO_RUNS)} runs)"] = time.perf_counter() - start
+    return dirs

@@ -1,0 +1,38 @@
+"""What the trainer tests share: a dump's leaves by dotted path, less its ignored paths."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ablate.trainers.base import ForeignDump
+
+
+def leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
+    """Every leaf of a JSON tree by dotted path (list items by index; {} and [] are leaves)."""
+    if isinstance(tree, dict) and tree:
+        out: dict[str, Any] = {}
+        for key, value in tree.items():
+            out.update(leaves(value, f"{prefix}.{key}" if prefix else str(key)))
+        return out
+    if isinstance(tree, list) and tree:
+        out = {}
+        for index, value in enumerate(tree):
+            out.update(leaves(value, f"{prefix}.{index}"))
+        return out
+    return {prefix: tree}
+
+
+def _is_ignored(path: str, dump: ForeignDump) -> bool:
+    return any(path == f.path or path.startswith(f.path + ".") for f in dump.ignored)
+
+
+def compared_leaves(dump: ForeignDump) -> dict[str, Any]:
+    """``config`` and ``derived`` (as ``derived.*``) leaves that are not ignored."""
+    found = {**leaves(dump.config), **leaves(dump.derived, "derived")}
+    return {p: v for p, v in found.items() if not _is_ignored(p, dump)}
+
+
+def differing(a: ForeignDump, b: ForeignDump) -> set[str]:
+    """The compared paths whose values differ (or that only one dump has)."""
+    left, right = compared_leaves(a), compared_leaves(b)
+    return {p for p in left.keys() | right.keys() if left.get(p, ...) != right.get(p, ...)}
