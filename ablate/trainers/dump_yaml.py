@@ -2,9 +2,14 @@
 
 Trainers dump their configs with Python YAML tags that neither ``yaml.safe_load`` nor a
 plain loader reads: mjlab / Isaac Lab write ``!!python/tuple`` and ``!!python/name:mod.fn``,
-rl-zoo3 writes its hyperparameters as ``!!python/object/apply:collections.OrderedDict``.
+rl-zoo3 writes its hyperparameters as ``!!python/object/apply:collections.OrderedDict``;
+mjlab 1.6 also writes ``!!python/object/apply:builtins.slice`` and its own enums as
+``!!python/object/apply:mjlab.actuator.actuator.TransmissionType [joint]``.
 An adapter names the tags its trainer writes; each becomes plain data (a tuple a list, a
-name tag its dotted string, an OrderedDict a dict). Every other Python tag, and every tag
+name tag its dotted string, an OrderedDict a dict). ``apply`` names the callables whose
+``!!python/object/apply:`` calls a dump may hold (an exact dotted name, or a package prefix
+ending in ``.``); each such call becomes the string ``name(arg, ...)`` of its scalar
+arguments, never called. Every other Python tag, and every tag
 no constructor knows, is refused with one line naming the file, the line and the tag.
 Nothing is ever imported, executed or unpickled.
 """
@@ -29,6 +34,7 @@ _PY = "tag:yaml.org,2002:python/"
 _TUPLE = _PY + "tuple"
 _NAME = _PY + "name:"
 _ORDERED_DICT = _PY + "object/apply:collections.OrderedDict"
+_APPLY = _PY + "object/apply:"
 
 #: The tags an adapter may allow, by the short name it writes them with.
 DUMP_TAGS: dict[str, str] = {
@@ -71,7 +77,23 @@ def _ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
     return out
 
 
-def _loader(allowed: frozenset[str]) -> type[yaml.SafeLoader]:
+def _applies(callable_name: str, apply: frozenset[str]) -> bool:
+    return callable_name in apply or any(
+        p.endswith(".") and callable_name.startswith(p) for p in apply
+    )
+
+
+def _call_text(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> str:
+    """``name(arg, ...)``: a call of scalar arguments as text (a slice's bounds, an enum's value)."""
+    args = loader.construct_sequence(node) if isinstance(node, yaml.SequenceNode) else None
+    if args is None or not all(a is None or isinstance(a, str | int | float | bool) for a in args):
+        raise _Refused(
+            _APPLY + suffix + " (arguments other than a list of scalars)", node.start_mark.line + 1
+        )
+    return f"{suffix}({', '.join(repr(a) for a in args)})"
+
+
+def _loader(allowed: frozenset[str], apply: frozenset[str] = frozenset()) -> type[yaml.SafeLoader]:
     class DumpLoader(yaml.SafeLoader):
         pass
 
@@ -81,6 +103,15 @@ def _loader(allowed: frozenset[str]) -> type[yaml.SafeLoader]:
         DumpLoader.add_multi_constructor(_NAME, _name)
     if _ORDERED_DICT in allowed:
         DumpLoader.add_constructor(_ORDERED_DICT, _ordered_dict)
+
+    if apply:
+
+        def apply_call(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> Any:
+            if not _applies(suffix, apply):
+                raise _Refused(_APPLY + suffix, node.start_mark.line + 1)
+            return _call_text(loader, suffix, node)
+
+        DumpLoader.add_multi_constructor(_APPLY, apply_call)
 
     def refuse(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> Any:
         raise _Refused(_PY + suffix, node.start_mark.line + 1)
@@ -98,19 +129,34 @@ def _short(tag: str) -> str:
     return "!!" + tag.removeprefix("tag:yaml.org,2002:")
 
 
-def load_dump_yaml(path: Path, *, tags: Iterable[str] = (), what: str = "config dump") -> Any:
-    """Parse one dump file; ``tags``: the short names (``DUMP_TAGS`` keys) it may hold.
+def load_dump_yaml(
+    path: Path, *, tags: Iterable[str] = (), apply: Iterable[str] = (), what: str = "config dump"
+) -> Any:
+    """Parse one dump file; ``tags``: the short names (``DUMP_TAGS`` keys) it may hold;
+    ``apply``: the callables its ``!!python/object/apply:`` calls may name (``.``-ended: a
+    package prefix).
 
     Returns plain data (dicts, lists, str, int, float, bool, None). A refused tag, a YAML
     syntax error, an oversized or over-deep document is a UserError naming the file.
     """
+    tags = tuple(tags)
     allowed = frozenset(DUMP_TAGS[t] for t in tags)
+    applied = frozenset(apply)
     path = Path(path)
     text = read_text_file(path, what=what, limit=MAX_DUMP_BYTES)
     try:
-        data = yaml.load(text, Loader=_loader(allowed))  # noqa: S506 - a SafeLoader subclass
+        data = yaml.load(text, Loader=_loader(allowed, applied))  # noqa: S506 - a SafeLoader subclass
     except _Refused as exc:
-        allowed_text = ", ".join(_short(DUMP_TAGS[t]) for t in sorted(tags)) or "none"
+        allowed_text = (
+            ", ".join(
+                [_short(DUMP_TAGS[t]) for t in sorted(tags)]
+                + [
+                    f"!!python/object/apply:{a}{'*' if a.endswith('.') else ''}"
+                    for a in sorted(applied)
+                ]
+            )
+            or "none"
+        )
         raise UserError(
             f"line {exc.line}: tag {_short(exc.tag)} is not read (nothing in a dump is "
             f"executed or unpickled); Python tags allowed in a {what}: {allowed_text}",
