@@ -18,6 +18,10 @@ __all__ = ["ADAPTER_MODULES", "Adapter", "ForeignDump", "IgnoredField", "adapter
 #: kind -> module; detection tries them in this order.
 ADAPTER_MODULES: dict[str, str] = {
     "rl_zoo3": "ablate.trainers.rl_zoo3",
+    # both read params/{env,agent}.yaml; each detects only its own (Isaac Lab's sim
+    # config names a device, or it pickles params/*.pkl)
+    "isaaclab": "ablate.trainers.isaaclab",
+    "mjlab": "ablate.trainers.mjlab",
 }
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -19,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from tests.helpers import REPO
 
 #: fixture name -> wall seconds, for the terminal summary.
 FIXTURE_WALL_S: dict[str, float] = {}
@@ -101,4 +104,109 @@ def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     start = time.perf_counter()
     dirs = train_zoo_runs(base, ZOO_RUNS)
     FIXTURE_WALL_S[f"zoo_runs ({len(ZOO_RUNS)} runs)"] = time.perf_counter() - start
+    return dirs
+
+
+#: mjlab's smoke budget on the CPU: Cartpole-Balance, 2 envs x 8 steps, one iteration.
+MJLAB_TASK = "Mjlab-Cartpole-Balance"
+MJLAB_WEIGHT_ARM = 2.0
+
+
+def mjlab_train_command() -> Path | None:
+    """mjlab's ``train`` in its own venv (scripts/bootstrap.sh makes ``.venv-mjlab``:
+    mjlab pins mujoco 3.x, ablate's own tests mujoco 4.x), or ``$ABLATE_MJLAB_TRAIN``."""
+    found = os.environ.get("ABLATE_MJLAB_TRAIN")
+    path = Path(found) if found else REPO / ".venv-mjlab" / "bin" / "train"
+    return path if path.is_file() else None
+
+
+@dataclass(frozen=True)
+class MjlabRun:
+    """One mjlab training: its log root's name, seed and extra tyro overrides."""
+
+    name: str
+    seed: int
+    overrides: tuple[str, ...] = ()
+
+
+def _train_mjlab(train: Path, base: Path, run: MjlabRun) -> Path:
+    command = [
+        str(train), MJLAB_TASK,
+        "--gpu-ids", "None", "--agent.logger", "tensorboard",
+        "--env.scene.num-envs", "2", "--agent.num-steps-per-env", "8",
+        "--agent.max-iterations", "1", "--agent.seed", str(run.seed),
+        "--log-root", run.name, *run.overrides,
+    ]  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    result = subprocess.run(
+        command,
+        cwd=base,
+        env={**env, "CUDA_VISIBLE_DEVICES": "", "OMP_NUM_THREADS": "1"},
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    (run_dir,) = (base / run.name / "cartpole").iterdir()
+    return run_dir
+
+
+def _weight(value: float) -> tuple[str, ...]:
+    return ("--env.rewards.smooth-reward.weight", str(value))
+
+
+MJLAB_RUNS: tuple[MjlabRun, ...] = (
+    MjlabRun("base-s1", 1),
+    MjlabRun("arm-s1", 1, _weight(MJLAB_WEIGHT_ARM)),
+    MjlabRun("two-s1", 1, (*_weight(MJLAB_WEIGHT_ARM), "--agent.algorithm.entropy-coef", "0.02")),
+    MjlabRun("repeat-base-s1", 1),
+)
+
+
+@pytest.fixture(scope="session")
+def mjlab_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Run directories of ``MJLAB_RUNS`` trained by mjlab's ``train`` on the CPU."""
+    train = mjlab_train_command()
+    if train is None:
+        pytest.skip("mjlab is not installed (scripts/bootstrap.sh makes .venv-mjlab)")
+    base = tmp_path_factory.mktemp("mjlab")
+    start = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        dirs = list(pool.map(lambda r: _train_mjlab(train, base, r), MJLAB_RUNS))
+    FIXTURE_WALL_S[f"mjlab_runs ({len(MJLAB_RUNS)} runs)"] = time.perf_counter() - start
+    return {run.name: d for run, d in zip(MJLAB_RUNS, dirs, strict=True)}
+
+
+@pytest.fixture(scope="session")
+def isaaclab_runs(
+    mjlab_runs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, Path]:
+    """Isaac Lab run directories in its train script's layout, dumped the way it dumps
+    (``write_isaaclab_layout.py`` in mjlab's venv, on mjlab's real Cartpole config), with the
+    ``git/`` state rsl_rl wrote in a real mjlab run (the same rsl_rl code Isaac Lab calls)."""
+    train = mjlab_train_command()
+    assert train is not None  # mjlab_runs skipped otherwise
+    python = train.parent / "python"
+    script = Path(__file__).with_name("write_isaaclab_layout.py")
+    base = tmp_path_factory.mktemp("isaaclab") / "logs" / "rsl_rl" / "cartpole"
+    layouts = {
+        "base-s1": ("1",),
+        "arm-s1": ("1", f"smooth_reward={MJLAB_WEIGHT_ARM}"),
+        "base-s2": ("2",),
+    }
+    dirs = {name: base / f"2026-01-01_00-00-0{index}_{name}" for index, name in enumerate(layouts)}
+    start = time.perf_counter()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    specs = [",".join((str(dirs[name]), *args)) for name, args in layouts.items()]
+    result = subprocess.run(
+        [str(python), str(script), MJLAB_TASK, *specs],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-4000:]
+    for run_dir in dirs.values():
+        shutil.copytree(mjlab_runs["base-s1"] / "git", run_dir / "git")
+    FIXTURE_WALL_S[f"isaaclab_runs ({len(layouts)} dumps)"] = time.perf_counter() - start
     return dirs
