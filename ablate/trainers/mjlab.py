@@ -170,12 +170,14 @@ class ManagerBasedAdapter:
             },
         }
         if git:
-            provenance["git_diff_sha256"] = {
-                name: hashlib.sha256(text.encode("utf-8")).hexdigest() for name, text in git.items()
+            # compared by diff: two runs of different code are not one config
+            provenance["git"] = {
+                name: {
+                    "commit": _git_commit(text),
+                    "sha256": hashlib.sha256(text.encode("utf-8")).hexdigest(),
+                }
+                for name, text in git.items()
             }
-            commits = {name: c for name, text in git.items() if (c := _git_commit(text))}
-            if commits:
-                provenance["git_commit"] = commits
         return ForeignDump(
             kind=self.kind,
             config=config,

@@ -18,7 +18,9 @@ yaml's ``n_timesteps`` even when ``-n`` replaced it: the budget that ran is
 used is in the record. Values SB3 could not write as JSON are base64 cloudpickles there:
 they are never decoded; only the JSON attributes SB3 wrote beside them (a schedule's
 ``val``, a space's ``low``/``high``) are kept, with the ``:type:`` string.
-Ignored paths in ``derived`` are written ``derived.KEY``.
+Left out of ``derived``: what restates a yaml field (``_total_timesteps``, the budget;
+``lr_schedule``, built from ``learning_rate``) and the learner's state at save time
+(counters, the last observation, episode buffers, the start time).
 """
 
 from __future__ import annotations
@@ -60,13 +62,9 @@ _ARGS_IGNORED: tuple[tuple[str, str], ...] = (
     ("wandb_tags", "W&B labels"),
 )
 
-_DERIVED_IGNORED: tuple[tuple[str, str], ...] = (
-    (
-        "_total_timesteps",
-        "the budget that ran: args.n_timesteps (-n), else hyperparams.n_timesteps",
-    ),
-    ("lr_schedule", "the schedule SB3 builds from hyperparams.learning_rate"),
-)
+#: ``data`` entries that restate a yaml field: the budget that ran (args.n_timesteps, else
+#: hyperparams.n_timesteps) and the schedule SB3 builds from hyperparams.learning_rate.
+_RESTATED = frozenset({"_total_timesteps", "lr_schedule"})
 
 #: ``data`` entries that are the learner's state when it was saved, not its parameters
 #: (counters, the last observation, episode buffers, the start time): left out of ``derived``.
@@ -154,8 +152,8 @@ def _system_info(archive: zipfile.ZipFile) -> dict[str, str]:
     return versions
 
 
-def _model_data(zip_path: Path) -> tuple[dict[str, Any], bytes, dict[str, str]]:
-    """The saved model's ``data`` JSON, its bytes, and the package versions the zip names."""
+def _model_data(zip_path: Path) -> tuple[dict[str, Any], dict[str, str]]:
+    """The saved model's ``data`` JSON and the package versions the zip names."""
     name = str(zip_path)
     try:
         with zipfile.ZipFile(zip_path) as archive:
@@ -186,7 +184,7 @@ def _model_data(zip_path: Path) -> tuple[dict[str, Any], bytes, dict[str, str]]:
         raise UserError(f"'data' is not JSON ({exc})", file=name) from None
     if not isinstance(data, dict):
         raise UserError("'data' is not a JSON object of parameters", file=name)
-    return data, raw, versions
+    return data, versions
 
 
 def _mapping(data: Any, path: Path) -> dict[str, Any]:
@@ -219,13 +217,13 @@ class RlZoo3Adapter:
         )
         args = _mapping(load_dump_yaml(args_path, tags=_TAGS, what="rl-zoo3 args.yml"), args_path)
         zip_path = run_dir / f"{params.name}.zip"
-        data, raw, versions = _model_data(zip_path)
+        data, versions = _model_data(zip_path)
 
         in_yaml = set(hyperparams) | set(args)
         derived = {
             k: _json_part(v)
             for k, v in data.items()
-            if k not in in_yaml and k not in _TRAINING_STATE
+            if k not in in_yaml and k not in _TRAINING_STATE and k not in _RESTATED
         }
 
         ignored = [IgnoredField(f"args.{k}", why) for k, why in _ARGS_IGNORED if k in args]
@@ -237,19 +235,16 @@ class RlZoo3Adapter:
                     "the zoo yaml's budget, replaced by -n: the budget that ran is args.n_timesteps",
                 )
             )
-        ignored += [
-            IgnoredField(f"derived.{k}", why) for k, why in _DERIVED_IGNORED if k in derived
-        ]
 
         provenance: dict[str, Any] = {
             "dump_sha256": {
                 str(config_path.relative_to(run_dir)): _sha256(config_path.read_bytes()),
                 str(args_path.relative_to(run_dir)): _sha256(args_path.read_bytes()),
-                f"{zip_path.name}:data": _sha256(raw),
+                zip_path.name: _sha256(zip_path.read_bytes()),
             },
         }
         if versions:
-            provenance["packages"] = versions
+            provenance["versions"] = versions
         command = params / "command.txt"
         if command.is_file():
             provenance["command"] = command.read_text(encoding="utf-8", errors="replace")[:4096]

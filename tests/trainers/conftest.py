@@ -53,7 +53,8 @@ def _zoo_command(run: ZooRun) -> list[str]:
         sys.executable, "-m", "rl_zoo3.train",
         "--algo", "ppo", "--env", "CartPole-v1",
         "-n", str(ZOO_TIMESTEPS), "--seed", str(run.seed),
-        "-f", run.name, "-tb", f"{run.name}/tb",
+        # TensorBoard inside the run's own folder, where ablate import finds its metrics
+        "-f", run.name, "-tb", f"{run.name}/ppo/CartPole-v1_1",
         "--eval-freq", "256", "--eval-episodes", "2",
         "--num-threads", "1", "--device", "cpu", "--verbose", "0",
         *(("--hyperparams", *run.hyperparams) if run.hyperparams else ()),

@@ -14,6 +14,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 from ablate.errors import UserError
 from ablate.trainers import detect_kind
 from ablate.trainers.mjlab import ISAACLAB, MJLAB
+from tests.helpers import ablate
 from tests.trainers.conftest import MJLAB_WEIGHT_ARM
 from tests.trainers.helpers import differing
 
@@ -46,23 +47,35 @@ def test_an_mjlab_record_holds_both_dumps_whole_with_git_state(
     ignored = {f.path for f in dump.ignored}
     assert {"agent.experiment_name", "agent.run_name", "agent.logger", "env.seed"} <= ignored
     assert set(dump.provenance["dump_sha256"]) == {"params/env.yaml", "params/agent.yaml"}
-    (diff_name,) = dump.provenance["git_diff_sha256"]
+    ((diff_name, git),) = dump.provenance["git"].items()
     assert diff_name.startswith("git/") and diff_name.endswith(".diff")
-    assert len(dump.provenance["git_commit"][diff_name]) == 40
+    assert len(git["commit"]) == 40 and len(git["sha256"]) == 64
 
 
-def test_mjlab_runs_differing_in_one_reward_weight_differ_in_that_field(
+def test_mjlab_runs_differing_in_one_reward_weight_are_comparable(
     mjlab_runs: dict[str, Path],
 ) -> None:
     base, arm = MJLAB.read(mjlab_runs["base-s1"]), MJLAB.read(mjlab_runs["arm-s1"])
     assert arm.config["env"]["rewards"]["smooth_reward"]["weight"] == MJLAB_WEIGHT_ARM
     # their run folders' timestamps and names differ, but no dumped field but the weight
     assert differing(base, arm) == {_WEIGHT}
+    done = ablate("diff", mjlab_runs["base-s1"], mjlab_runs["arm-s1"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (
+        f"comparable: exactly one field differs: {_WEIGHT}: 1.0 vs {MJLAB_WEIGHT_ARM} (mjlab)"
+        in done.stdout
+    )
+    assert "ignored: env.seed: the train script's copy of agent.seed" in done.stdout
 
 
-def test_mjlab_runs_differing_in_two_fields_name_both(mjlab_runs: dict[str, Path]) -> None:
-    base, two = MJLAB.read(mjlab_runs["base-s1"]), MJLAB.read(mjlab_runs["two-s1"])
-    assert differing(base, two) == {_WEIGHT, "agent.algorithm.entropy_coef"}
+def test_mjlab_runs_differing_in_two_fields_are_refused_naming_both(
+    mjlab_runs: dict[str, Path],
+) -> None:
+    done = ablate("diff", mjlab_runs["base-s1"], mjlab_runs["two-s1"])
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert (
+        f"refused: 2 fields differ (mjlab): agent.algorithm.entropy_coef, {_WEIGHT}" in done.stdout
+    )
 
 
 def _scalars(run_dir: Path) -> dict[str, list[float]]:
@@ -125,6 +138,9 @@ def test_an_unset_seed_is_read_as_unset(mjlab_runs: dict[str, Path], tmp_path: P
         path.write_text(re.sub(r"^seed: 1$", "seed: null", text, count=1, flags=re.M))
     dump = MJLAB.read(copy)
     assert dump.seed_path == "agent.seed" and dump.config["agent"]["seed"] is None
+    done = ablate("diff", mjlab_runs["base-s1"], copy)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "seed: unset in b (agent.seed is null)" in done.stdout
 
 
 def test_isaaclab_dumps_differing_in_one_reward_weight_differ_in_that_field(
@@ -139,9 +155,24 @@ def test_isaaclab_dumps_differing_in_one_reward_weight_differ_in_that_field(
         ":cartpole_smooth_reward"
     )
     assert differing(base, arm) == {_WEIGHT}
-    assert "git_commit" in base.provenance
+    assert base.provenance["git"]
+    done = ablate("diff", isaaclab_runs["base-s1"], isaaclab_runs["arm-s1"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"comparable: exactly one field differs: {_WEIGHT}: 1.0 vs" in done.stdout
+    assert "ignored: env.log_dir: the run's own folder" in done.stdout
 
 
 def test_isaaclab_seed_differences_are_the_seed_field(isaaclab_runs: dict[str, Path]) -> None:
     base1, base2 = ISAACLAB.read(isaaclab_runs["base-s1"]), ISAACLAB.read(isaaclab_runs["base-s2"])
     assert differing(base1, base2) == {"agent.seed"}
+    done = ablate("diff", isaaclab_runs["base-s1"], isaaclab_runs["base-s2"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "exactly one field differs: the seed (agent.seed): 1 vs 2" in done.stdout
+
+
+def test_an_mjlab_run_and_an_isaaclab_run_are_refused_in_one_line(
+    mjlab_runs: dict[str, Path], isaaclab_runs: dict[str, Path]
+) -> None:
+    done = ablate("diff", mjlab_runs["base-s1"], isaaclab_runs["base-s1"])
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "refused: a is a mjlab run, b is an isaaclab run" in done.stdout

@@ -1,8 +1,10 @@
-"""rl-zoo3 run directories trained for real in the session (tests/trainers/conftest.py)."""
+"""rl-zoo3 run directories trained for real in the session (tests/trainers/conftest.py):
+the adapter's record, ``ablate diff``/``show`` on them, and a 3-vs-3 study imported."""
 
 from __future__ import annotations
 
 import io
+import json
 import shutil
 import zipfile
 from pathlib import Path
@@ -13,10 +15,12 @@ import pytest
 from ablate.errors import UserError
 from ablate.trainers import detect_kind
 from ablate.trainers.rl_zoo3 import ADAPTER
+from tests.helpers import ablate
 from tests.trainers.conftest import ZOO_LR_ARM, ZOO_LR_BASE, ZOO_TIMESTEPS
-from tests.trainers.helpers import differing
 
 pytestmark = pytest.mark.slow
+
+METRIC = "rollout/ep_rew_mean:last"
 
 
 def test_a_run_directory_is_detected_as_rl_zoo3(zoo_runs: dict[str, Path]) -> None:
@@ -38,10 +42,11 @@ def test_the_record_holds_the_hyperparameters_the_budget_that_ran_and_sb3_defaul
     assert dump.derived["vf_coef"] == 0.5
     assert dump.derived["max_grad_norm"] == 0.5
     assert dump.derived["normalize_advantage"] is True
-    assert dump.derived["_total_timesteps"] == ZOO_TIMESTEPS
     assert "vf_coef" not in dump.config["hyperparams"]
+    # what restates a yaml field or is the learner's state is left out
+    assert not {"learning_rate", "seed", "_total_timesteps", "num_timesteps"} & dump.derived.keys()
     # cloudpickles are never decoded: only the JSON SB3 wrote beside them
-    assert not any(":serialized:" in str(v) for v in dump.derived.values())
+    assert ":serialized:" not in json.dumps(dump.derived)
     assert dump.derived["observation_space"]["_shape"] == [4]
     assert dump.seed_path == "args.seed" and dump.config["args"]["seed"] == 1
     assert {"log_folder", "tensorboard_log", "uuid", "device"} <= {
@@ -50,27 +55,47 @@ def test_the_record_holds_the_hyperparameters_the_budget_that_ran_and_sb3_defaul
     assert set(dump.provenance["dump_sha256"]) == {
         "CartPole-v1/config.yml",
         "CartPole-v1/args.yml",
-        "CartPole-v1.zip:data",
+        "CartPole-v1.zip",
     }
-    assert dump.provenance["packages"]["Stable-Baselines3"]
+    assert dump.provenance["versions"]["Stable-Baselines3"]
 
 
-def test_runs_differing_in_one_hyperparameter_differ_in_one_compared_field(
+def test_show_prints_the_derived_sb3_defaults(zoo_runs: dict[str, Path]) -> None:
+    done = ablate("show", zoo_runs["base-s1"])
+    assert done.returncode == 0, done.stderr
+    assert "rl_zoo3 run (a foreign run ablate did not train)" in done.stdout
+    derived = [line for line in done.stdout.splitlines() if line.endswith("# derived")]
+    assert any(line.strip().startswith("vf_coef: 0.5") for line in derived), derived
+    assert any(line.strip().startswith("max_grad_norm: 0.5") for line in derived), derived
+
+
+def test_runs_differing_in_one_hyperparameter_are_comparable(zoo_runs: dict[str, Path]) -> None:
+    done = ablate("diff", zoo_runs["base-s1"], zoo_runs["arm-s1"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (
+        "comparable: exactly one field differs: "
+        f"hyperparams.learning_rate: {ZOO_LR_BASE} vs {ZOO_LR_ARM} (rl_zoo3)"
+    ) in done.stdout
+    # the -params overrides and the log folders differ too: shown ignored, with reasons
+    assert "ignored: args.hyperparams: the -params overrides" in done.stdout
+    assert "ignored: args.log_folder: where the run was saved" in done.stdout
+
+
+def test_runs_differing_in_two_hyperparameters_are_refused_naming_both(
     zoo_runs: dict[str, Path],
 ) -> None:
-    base, arm = ADAPTER.read(zoo_runs["base-s1"]), ADAPTER.read(zoo_runs["arm-s1"])
-    assert arm.config["hyperparams"]["learning_rate"] == ZOO_LR_ARM
-    assert differing(base, arm) == {"hyperparams.learning_rate"}
+    done = ablate("diff", zoo_runs["base-s1"], zoo_runs["two-s1"])
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert (
+        "refused: 2 fields differ (rl_zoo3): hyperparams.learning_rate, hyperparams.n_epochs"
+        in done.stdout
+    )
 
 
-def test_runs_differing_in_two_hyperparameters_name_both(zoo_runs: dict[str, Path]) -> None:
-    base, two = ADAPTER.read(zoo_runs["base-s1"]), ADAPTER.read(zoo_runs["two-s1"])
-    assert differing(base, two) == {"hyperparams.learning_rate", "hyperparams.n_epochs"}
-
-
-def test_a_different_seed_is_the_seed_field(zoo_runs: dict[str, Path]) -> None:
-    base1, base2 = ADAPTER.read(zoo_runs["base-s1"]), ADAPTER.read(zoo_runs["base-s2"])
-    assert differing(base1, base2) == {"args.seed"}
+def test_a_different_seed_is_named_the_seed(zoo_runs: dict[str, Path]) -> None:
+    done = ablate("diff", zoo_runs["base-s1"], zoo_runs["base-s2"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "exactly one field differs: the seed (args.seed): 1 vs 2" in done.stdout
 
 
 def _zip_entries(model: Path, names: tuple[str, ...]) -> dict[str, bytes]:
@@ -87,26 +112,44 @@ def test_two_same_seed_runs_on_the_cpu_are_bitwise_identical(zoo_runs: dict[str,
     a, b = np.load(first / "evaluations.npz"), np.load(again / "evaluations.npz")
     for key in ("timesteps", "results", "ep_lengths"):
         assert np.array_equal(a[key], b[key]), key
-    assert differing(ADAPTER.read(first), ADAPTER.read(again)) == set()
+    done = ablate("diff", first, again)
+    assert done.returncode == 0 and "comparable: no field differs" in done.stdout, done.stdout
     # and a different seed trains other weights: the comparison can fail
     other = _zip_entries(zoo_runs["base-s2"] / "CartPole-v1.zip", weights)
     assert other != _zip_entries(first / "CartPole-v1.zip", weights)
 
 
-def test_a_python_object_tag_in_a_copied_dump_is_refused_with_file_line_and_tag(
-    zoo_runs: dict[str, Path], tmp_path: Path
-) -> None:
-    copy = tmp_path / "CartPole-v1_1"
-    shutil.copytree(zoo_runs["base-s1"], copy)
+def _planted(run_dir: Path, tmp_path: Path) -> tuple[Path, Path, int]:
+    """A copy of a real run whose config.yml gains a !!python/object tag (its line)."""
+    copy = tmp_path / "planted" / "CartPole-v1_1"
+    shutil.copytree(run_dir, copy)
     config = copy / "CartPole-v1" / "config.yml"
     text = config.read_text()
     config.write_text(text + "- - env_wrapper\n  - !!python/object/apply:os.system ['true']\n")
-    line = text.count("\n") + 2
+    return copy, config, text.count("\n") + 2
+
+
+def test_a_python_object_tag_in_a_copied_dump_is_refused_with_one_line(
+    zoo_runs: dict[str, Path], tmp_path: Path
+) -> None:
+    copy, config, line = _planted(zoo_runs["base-s1"], tmp_path)
     with pytest.raises(UserError) as caught:
         ADAPTER.read(copy)
-    message = str(caught.value)
-    assert "\n" not in message
-    assert message.startswith(f"{config}: line {line}: tag !!python/object/apply:os.system")
+    assert str(caught.value).startswith(
+        f"{config}: line {line}: tag !!python/object/apply:os.system is not read"
+    )
+    done = ablate("diff", zoo_runs["base-s1"], copy)
+    assert done.returncode == 2, done.stdout + done.stderr
+    (message,) = done.stderr.strip().splitlines()
+    assert message.startswith(f"ablate: error: {config}: line {line}: tag !!python/object")
+    records = tmp_path / "records"
+    done = ablate(
+        "import", zoo_runs["base-s1"], copy, "--sweep", "x", "--records", records,
+        "--metric", METRIC,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+    assert not records.exists()
 
 
 def test_a_model_without_its_parameter_entry_is_refused(
@@ -123,3 +166,50 @@ def test_a_model_without_its_parameter_entry_is_refused(
     model.write_bytes(kept.getvalue())
     with pytest.raises(UserError, match="holds no 'data' entry"):
         ADAPTER.read(copy)
+
+
+@pytest.fixture(scope="module")
+def zoo_study(zoo_runs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The 3-vs-3 learning-rate study, imported with a TensorBoard metric."""
+    records = tmp_path_factory.mktemp("zoo_records")
+    runs = [zoo_runs[f"{arm}-s{s}"] for arm in ("base", "arm") for s in (1, 2, 3)]
+    done = ablate("import", *runs, "--sweep", "zoo-lr", "--records", records, "--metric", METRIC)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (
+        f"varied hyperparams.learning_rate = {ZOO_LR_BASE} | {ZOO_LR_ARM} "
+        f"(baseline {ZOO_LR_BASE}); seeds 1, 2, 3"
+    ) in done.stdout
+    return records
+
+
+def test_an_imported_3_vs_3_study_reports_per_arm_statistics_registered_after_the_runs(
+    zoo_study: Path,
+) -> None:
+    done = ablate("report", "zoo-lr", "--records", zoo_study, "--json")
+    assert done.returncode == 0, done.stdout + done.stderr
+    report = json.loads(done.stdout)
+    assert report["registered"] == "after the runs"
+    assert report["arms"] == [str(ZOO_LR_BASE), str(ZOO_LR_ARM)]
+    values = report["values"][METRIC]
+    for arm in report["arms"]:
+        assert [r["seed"] for r in values[arm]] == [1, 2, 3]
+        # one value per run, read from the run's own TensorBoard events
+        assert all(np.isfinite(r["value"]) for r in values[arm])
+    (cmp,) = [c for c in report["comparisons"] if c["metric"] == METRIC]
+    assert cmp["x"]["n"] == 3 and cmp["y"]["n"] == 3
+    assert cmp["min_permutation_p"] == pytest.approx(0.1)
+    text = ablate("report", "zoo-lr", "--records", zoo_study).stdout
+    assert "analysis registered after the runs" in text
+
+
+def test_a_study_with_a_run_varying_two_hyperparameters_is_refused(
+    zoo_runs: dict[str, Path], tmp_path: Path
+) -> None:
+    records = tmp_path / "records"
+    done = ablate(
+        "import", zoo_runs["base-s1"], zoo_runs["arm-s2"], zoo_runs["two-s1"],
+        "--sweep", "x", "--records", records, "--metric", METRIC,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "hyperparams.n_epochs" in done.stdout
+    assert not records.exists()
