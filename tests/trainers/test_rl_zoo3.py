@@ -213,3 +213,21 @@ def test_a_study_with_a_run_varying_two_hyperparameters_is_refused(
     assert done.returncode == 1, done.stdout + done.stderr
     assert "hyperparams.n_epochs" in done.stdout
     assert not records.exists()
+
+
+def test_lock_then_check_fails_on_a_new_run_that_moved_an_unvaried_hyperparameter(
+    zoo_runs: dict[str, Path], zoo_study: Path, tmp_path: Path
+) -> None:
+    records = tmp_path / "records"
+    shutil.copytree(zoo_study, records)
+    study = records / "zoo-lr"
+    assert ablate("lock", study).returncode == 0
+    done = ablate("check", study)
+    assert done.returncode == 0, done.stdout + done.stderr
+    # a new run of the study's config at its varied field's other value: no drift
+    done = ablate("check", study, "--run", zoo_runs["repeat-base-s1"])
+    assert done.returncode == 0, done.stdout + done.stderr
+    # n_epochs moved: drift, named, even though learning_rate (the varied field) moved too
+    done = ablate("check", study, "--run", zoo_runs["two-s1"])
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "config.hyperparams.n_epochs: locked 20, current 5" in done.stdout
