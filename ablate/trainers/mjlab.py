@@ -16,8 +16,9 @@ of its configs: tuples, functions (``!!python/name:``), slices and mjlab enums
 ``class_to_dict`` turns callables into ``module:name`` strings first, so its dump holds
 only tuples among the Python tags (slices and its own enums are allowed as for mjlab).
 
-The seed is ``agent.seed``; both scripts copy it into ``env.seed``, which is then ignored
-as that copy (compared when the two differ).
+The seed is ``agent.seed``; both scripts copy it into ``env.seed``, and mjlab's scene copies
+``scene.num_envs`` and ``scene.env_spacing`` into its terrain before the dump: a copy equal to
+its source is ignored as that copy (compared when the two differ).
 """
 
 from __future__ import annotations
@@ -68,6 +69,23 @@ _ISAACLAB_IGNORED: tuple[tuple[str, str], ...] = (
     ("env.viewer", "the viewer's camera, not the simulation"),
 )
 
+#: (copy, source, reason): values the train script or the scene copies from another field
+#: before the dump; a copy equal to its source is ignored (compared when the two differ), so
+#: that one setting is one field.
+_COPIES: tuple[tuple[str, str, str], ...] = (
+    ("env.seed", "agent.seed", "the train script's copy of agent.seed (env.seed = agent.seed)"),
+    (
+        "env.scene.terrain.num_envs",
+        "env.scene.num_envs",
+        "the scene's copy of env.scene.num_envs into its terrain",
+    ),
+    (
+        "env.scene.terrain.env_spacing",
+        "env.scene.env_spacing",
+        "the scene's copy of env.scene.env_spacing into its terrain",
+    ),
+)
+
 #: Isaac Lab's sim config names its device; mjlab's is chosen at run time, never dumped.
 _SIM_DEVICE = re.compile(r"^sim:\n(?:[ \t].*\n|\n)*?  device:", re.M)
 
@@ -82,13 +100,21 @@ def _mapping(data: Any, path: Path) -> dict[str, Any]:
     return {str(k): v for k, v in data.items()}
 
 
-def _has(tree: dict[str, Any], dotted: str) -> bool:
+_MISSING = object()
+
+
+def _get(tree: dict[str, Any], dotted: str) -> Any:
+    """The value at a dotted path of dict keys, or ``_MISSING``."""
     node: Any = tree
     for part in dotted.split("."):
         if not isinstance(node, dict) or part not in node:
-            return False
+            return _MISSING
         node = node[part]
-    return True
+    return node
+
+
+def _has(tree: dict[str, Any], dotted: str) -> bool:
+    return _get(tree, dotted) is not _MISSING
 
 
 def _git_files(run_dir: Path) -> dict[str, str]:
@@ -156,12 +182,10 @@ class ManagerBasedAdapter:
         ignored = [IgnoredField(p, why) for p, why in self.ignored if _has(config, p)]
         if agent.get("resume") is False:
             ignored += [IgnoredField(p, why) for p, why in _RESUME_IGNORED if _has(config, p)]
-        if "seed" in env and env.get("seed") == agent.get("seed"):
-            ignored.append(
-                IgnoredField(
-                    "env.seed", "the train script's copy of agent.seed (env.seed = agent.seed)"
-                )
-            )
+        for copy, source, why in _COPIES:
+            value = _get(config, copy)
+            if value is not _MISSING and value == _get(config, source):
+                ignored.append(IgnoredField(copy, why))
 
         git = _git_files(run_dir)
         provenance: dict[str, Any] = {

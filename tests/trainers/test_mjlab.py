@@ -46,6 +46,8 @@ def test_an_mjlab_record_holds_both_dumps_whole_with_git_state(
     assert dump.seed_path == "agent.seed" and agent["seed"] == 1 and env["seed"] == 1
     ignored = {f.path for f in dump.ignored}
     assert {"agent.experiment_name", "agent.run_name", "agent.logger", "env.seed"} <= ignored
+    # the scene copied num_envs into its terrain before the dump: one setting, one field
+    assert env["scene"]["terrain"]["num_envs"] == 2 and "env.scene.terrain.num_envs" in ignored
     assert set(dump.provenance["dump_sha256"]) == {"params/env.yaml", "params/agent.yaml"}
     ((diff_name, git),) = dump.provenance["git"].items()
     assert diff_name.startswith("git/") and diff_name.endswith(".diff")
