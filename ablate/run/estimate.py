@@ -364,11 +364,15 @@ def plan_estimate(
     def to_do(run_dir: RunDir) -> bool:
         return run_dir.read_status_lenient().state not in settled
 
-    todo = [
-        run.record.config.model_dump(mode="json")
-        for run in plan.runs
-        if to_do(RunDir(records / plan.sweep.name / run.run_id))
-    ]
+    # a value's runs differ in their seed only (ablate.spec.sweep.plan): one dump per value
+    dumped: dict[str, dict[str, Any]] = {}
+    todo = []
+    for run in plan.runs:
+        if to_do(RunDir(records / plan.sweep.name / run.run_id)):
+            key = json.dumps(run.value, sort_keys=True)
+            if key not in dumped:
+                dumped[key] = run.record.config.model_dump(mode="json")
+            todo.append(dict(dumped[key], seed=run.seed))
     parent = plan.parent
     first = []
     if parent is not None and to_do(parent.run_dir(records)):

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ablate.errors import UserError
 from ablate.spec.analysis import Analysis, arm_label
@@ -52,6 +52,10 @@ MAX_NAME = 100
 MAX_DESCRIPTION = 4000
 MAX_VALUES = 100  # varied values of one sweep
 MAX_SEEDS = 1000
+#: runs one sweep plans: values x seeds, plus its parent stage; checked before any is resolved
+MAX_RUNS = 2000
+#: spec sections training does not read: a sweep varying one would train every arm alike
+NOT_TRAINED = ("evaluation",)
 #: where a sweep named without its file is looked for (relative: run from the repository root)
 SWEEPS_DIR = Path("sweeps")
 YAML_SUFFIXES = (".yaml", ".yml")
@@ -73,7 +77,8 @@ class SweepFile(Frozen):
         default_factory=dict, description="inline spec, or overrides of extends"
     )
     vary: dict[str, list[Any]] = Field(
-        description="exactly one dotted field path -> two or more distinct values"
+        description="exactly one dotted field path -> an ordered list of two or more distinct "
+        "values (the first is the baseline unless analysis.baseline names another)"
     )
     seeds: list[int] | int = Field(description="list of seeds, or a count N meaning 1..N")
     budgets: dict[str, dict[str, Any]] = Field(
@@ -88,6 +93,22 @@ class SweepFile(Frozen):
         None,
         description="a parent stage (ablate/spec/stage.py): spec, base or run; budgets; branch; frozen",
     )
+
+    @field_validator("vary", mode="before")
+    @classmethod
+    def _values_are_lists(cls, vary: Any) -> Any:
+        # pydantic would take a set (YAML !!set) as a list in the order of its hashes, which
+        # changes with the interpreter's hash seed: the baseline and the direction with it
+        if isinstance(vary, dict):
+            for path, values in vary.items():
+                if not isinstance(values, list):
+                    kind = _collection_kind(values)
+                    raise field_error(
+                        str(path),
+                        f"is {kind}; give the values as a list, e.g. [a, b]: their order decides "
+                        "the baseline (the first) and the direction of the comparison",
+                    )
+        return vary
 
     @model_validator(mode="after")
     def _one_varied_field(self) -> SweepFile:
@@ -110,6 +131,26 @@ class SweepFile(Frozen):
             )
         if len(values) < 2:
             raise field_error(where, f"needs two or more distinct values, got {len(values)}")
+        section = varied.split(".", 1)[0].split("[", 1)[0]
+        if section in NOT_TRAINED:
+            raise field_error(
+                where,
+                f"is an {section} field, which training does not read: every arm would train "
+                "the same policy; a sweep varies what is trained (an evaluation-only study is "
+                "not a training sweep)",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _runs_bounded(self) -> SweepFile:
+        runs = len(self.values) * len(self.seed_list) + (self.parent is not None)
+        if runs > MAX_RUNS:
+            raise field_error(
+                "seeds",
+                f"{len(self.values)} values x {len(self.seed_list)} seeds"
+                + (" + 1 parent" if self.parent is not None else "")
+                + f" is {runs} runs; a sweep plans at most {MAX_RUNS}",
+            )
         return self
 
     @model_validator(mode="after")
@@ -269,6 +310,15 @@ def load_sweep(path: Path) -> Sweep:
         analysis=_resolved_analysis(sf.analysis, sf.values, file=file),
         parent=stage,
     )
+
+
+def _collection_kind(values: Any) -> str:
+    """What a vary entry that is not a list is, in the words of YAML."""
+    if isinstance(values, set | frozenset):
+        return "a set (YAML !!set), which has no order"
+    if isinstance(values, dict):
+        return "a mapping ({a, b} in YAML is a mapping with null values), not a list"
+    return f"a single {type(values).__name__} value, not a list"
 
 
 def _check_values(base: dict[str, Any], sf: SweepFile, *, file: str) -> None:

@@ -8,9 +8,10 @@ resolution derives from it).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,14 +32,20 @@ from ablate.spec.record import (
     RunInfo,
     RunRecord,
     Varied,
+    canonical_json,
+    config_hash,
+    hashed_view,
     is_location,
-    make_record,
     provenance,
 )
 from ablate.spec.resolve import resolve
-from ablate.spec.schema import RunSpec
+from ablate.spec.schema import RunConfig, RunSpec
 from ablate.spec.stage import PlannedParent, check_compatible, plan_parent, with_stage
-from ablate.spec.sweep.load import MAX_SEEDS, NO_BUDGET, Sweep
+from ablate.spec.sweep.design import check_design
+from ablate.spec.sweep.load import MAX_RUNS, MAX_SEEDS, NO_BUDGET, Sweep
+
+# stands for the seed in a config's canonical JSON while the text around it is built
+_SEED_MARK = "\u0000seed\u0000"
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,14 @@ def _unresolved_base(
         seed_list = tuple(range(1, seeds + 1))
     else:
         seed_list = sweep.seeds
+    runs = len(sweep.values) * len(seed_list) + (sweep.parent is not None)
+    if runs > MAX_RUNS:  # before anything is resolved: a plan's cost is its runs
+        parent = " + 1 parent" if sweep.parent is not None else ""
+        raise UserError(
+            f"{len(sweep.values)} values x {len(seed_list)} seeds{parent} is {runs} runs; "
+            f"a sweep plans at most {MAX_RUNS}",
+            file="--seeds",
+        )
     budget_name = budget if budget is not None else sweep.default_budget
     if budget_name == NO_BUDGET:
         budget_name = None
@@ -192,100 +207,144 @@ def plan_sweep(
         except UserError as err:
             raise with_file(err, file) from None
     runs: list[PlannedRun] = []
-    specs: dict[tuple[int, int], dict[str, Any]] = {}
+    specs: list[dict[str, Any]] = []  # per value index: its spec at the first seed
+    configs: list[dict[str, Any]] = []  # per value index: its config's JSON at the first seed
+    first_seed = seed_list[0]
     for vi, value in enumerate(sweep.values):
         with_value = override(
             data, sweep.varied, value, file=file, field_prefix=f"vary.{sweep.varied}"
         )
+        # Resolution does not read the seed: one resolution per value, each seed's record
+        # derived from it (tests/spec/test_design_checks.py holds it to per-seed resolution).
+        spec = RunSpec.model_validate(dict(with_value, seed=first_seed))
+        specs.append(spec_dump(spec))
+        try:
+            config = resolve(spec, base_dir=sweep.base_dir)
+        except UserError as err:
+            raise with_file(err, file) from None
+        if parent is not None and vi == 0:
+            check_compatible(parent, config, file=file)
+        configs.append(config.model_dump(mode="json"))
+        hash_at = _seed_hasher(config, configs[vi], checked=vi == 0)
+        value_json = leaf(specs[vi], sweep.varied)
+        varied = Varied(path=sweep.varied, value=value_json)
         for seed in seed_list:
-            spec_data = dict(with_value, seed=seed)
-            spec = RunSpec.model_validate(spec_data)
-            specs[(vi, seed)] = spec_dump(spec)
-            try:
-                config = resolve(spec, base_dir=sweep.base_dir)
-            except UserError as err:
-                raise with_file(err, file) from None
-            if parent is not None and not runs:
-                check_compatible(parent, config, file=file)
-            rec = make_record(config, prov=prov)
-            value_json = leaf(specs[(vi, seed)], sweep.varied)
-            run_id = run_id_for(sweep.name, value_json, seed, rec.config_hash)
-            rec = rec.model_copy(
-                update={
-                    "run": RunInfo(
-                        run_id=run_id,
-                        sweep=sweep.name,
-                        varied=Varied(path=sweep.varied, value=value_json),
-                    )
-                }
+            seeded = config if seed == first_seed else config.model_copy(update={"seed": seed})
+            digest = hash_at(seed)
+            run_id = run_id_for(sweep.name, value_json, seed, digest)
+            rec = RunRecord(
+                config=seeded,
+                config_hash=digest,
+                provenance=prov,
+                run=RunInfo(run_id=run_id, sweep=sweep.name, varied=varied),
             )
             runs.append(PlannedRun(run_id=run_id, seed=seed, value=value_json, record=rec))
 
-    differing = _assert_single_variable(sweep, runs, specs, seed_list)
-    held = _held_constant(sweep.varied, runs)
+    per_seed = len(seed_list)
+    check_design(
+        file=file,
+        varied=sweep.varied,
+        values=sweep.values,
+        runs=[(i // per_seed, r.seed, r.run_id, r.config_hash) for i, r in enumerate(runs)],
+        labels=[leaf(s, sweep.varied) for s in specs],
+        configs=configs,
+    )
+    flat_configs = [dict(flatten(c)) for c in configs]
+    differing = _assert_single_variable(sweep, first_seed, flat_configs, specs)
+    held = _held_constant(sweep.varied, flat_configs)
     return Plan(
         sweep=sweep,
         varied=sweep.varied,
-        values=tuple(
-            leaf(specs[(vi, seed_list[0])], sweep.varied) for vi in range(len(sweep.values))
-        ),
+        values=tuple(leaf(s, sweep.varied) for s in specs),
         seeds=seed_list,
         budget=budget_name,
         sets=tuple(sets),
         runs=runs,
         held_constant=held,
         total_env_steps=sum(r.record.config.derived.total_env_steps for r in runs),
-        differing=differing,
+        # every seed's runs differ from each other as the first seed's do: they are its copies
+        differing={str(seed): differing for seed in seed_list},
         parent=parent,
     )
 
 
-def _flat_config(run: PlannedRun) -> dict[str, Any]:
-    return dict(flatten(run.record.config.model_dump(mode="json")))
+def _seed_hasher(
+    config: RunConfig, dumped: dict[str, Any], *, checked: bool
+) -> Callable[[int], str]:
+    """``seed -> config_hash`` of ``config`` with that seed, its canonical JSON built once.
+
+    The seed is a top-level integer of the hashed view, so a seed's canonical JSON is the
+    text before the seed, the seed's digits, and the text after it: sha256 is fed the
+    first part once. ``checked``: the first seed's hash is checked against
+    :func:`config_hash` (a plan checks its first value's; tests hold every seed's to it).
+    """
+    view = hashed_view(dumped)  # ``dumped``: config.model_dump(mode="json"), a copy is hashed
+    view["seed"] = _SEED_MARK
+    before, mark, after = canonical_json(view).partition(canonical_json(_SEED_MARK))
+    if not mark or canonical_json(_SEED_MARK) in after:
+        raise RuntimeError("planning bug: the seed's place in the canonical config is not one")
+    head = hashlib.sha256(before.encode("utf-8"))
+    tail = after.encode("utf-8")
+
+    def hash_at(seed: int) -> str:
+        digest = head.copy()
+        digest.update(canonical_json(seed).encode("utf-8") + tail)
+        return digest.hexdigest()
+
+    if config.seed is None or (checked and hash_at(config.seed) != config_hash(config)):
+        raise RuntimeError("planning bug: a seed's hash differs from its config's config_hash")
+    return hash_at
+
+
+def _same_key(value: Any) -> Any:
+    """What tells two config leaves apart as their canonical JSON does (``1`` is not ``1.0``
+    nor ``true``), without writing JSON for every scalar."""
+    if isinstance(value, list | dict):
+        return canonical(value)
+    return type(value), repr(value)
 
 
 def _assert_single_variable(
     sweep: Sweep,
-    runs: list[PlannedRun],
-    specs: dict[tuple[int, int], dict[str, Any]],
-    seeds: tuple[int, ...],
-) -> dict[str, list[str]]:
-    """Runs with one seed differ in the varied field and in nothing a user wrote besides.
+    seed: int,
+    flat_configs: list[dict[str, Any]],
+    specs: list[dict[str, Any]],
+) -> list[str]:
+    """The runs of one seed (one per value) differ in the varied field and in nothing a user
+    wrote besides. Every other seed's runs are copies of these with that seed.
 
-    Returns, per seed, the config paths that differ (the varied field, and what
-    resolution fills from it: derived sizes, joint lists of another robot, ...).
+    Returns the config paths that differ (the varied field, and what resolution fills from
+    it: derived sizes, joint lists of another robot, ...).
     """
-    n_values = len(sweep.values)
-    out: dict[str, list[str]] = {}
-    for seed in seeds:
-        flat_specs = [dict(flatten(specs[(vi, seed)])) for vi in range(n_values)]
-        spec_paths = set().union(*flat_specs)
-        for p in spec_paths:
-            vals = {canonical(f.get(p)) for f in flat_specs}
-            if len(vals) > 1 and not under(p, sweep.varied):
-                raise RuntimeError(
-                    f"planning bug: runs of seed {seed} differ in {p}, not only in {sweep.varied}"
-                )
-        configs = [_flat_config(r) for r in runs if r.seed == seed]
-        differ = sorted(
-            p for p in set().union(*configs) if len({canonical(c.get(p)) for c in configs}) > 1
-        )
-        for p in differ:
-            # derived, or filled by resolution where the spec said None (or had no such leaf)
-            filled = p.startswith("derived.") or any(f.get(p) is None for f in flat_specs)
-            if not (under(p, sweep.varied) or filled or is_location(p)):
-                raise RuntimeError(f"planning bug: resolved runs of seed {seed} differ in {p}")
-        out[str(seed)] = differ
-    return out
+    flat_specs = [dict(flatten(s)) for s in specs]
+    for p in set().union(*flat_specs):
+        vals = {_same_key(f.get(p)) for f in flat_specs}
+        if len(vals) > 1 and not under(p, sweep.varied):
+            raise RuntimeError(
+                f"planning bug: runs of seed {seed} differ in {p}, not only in {sweep.varied}"
+            )
+    differ = sorted(_differing_paths(flat_configs))
+    for p in differ:
+        # derived, or filled by resolution where the spec said None (or had no such leaf)
+        filled = p.startswith("derived.") or any(f.get(p) is None for f in flat_specs)
+        if not (under(p, sweep.varied) or filled or is_location(p)):
+            raise RuntimeError(f"planning bug: resolved runs of seed {seed} differ in {p}")
+    return differ
 
 
-def _held_constant(varied: str, runs: list[PlannedRun]) -> int:
-    configs = [_flat_config(r) for r in runs]
-    paths = set().union(*configs)
+def _differing_paths(flat: list[dict[str, Any]]) -> set[str]:
+    """The leaf paths whose value is not the same in every one of ``flat``."""
+    return {p for p in set().union(*flat) if len({_same_key(f.get(p)) for f in flat}) > 1}
+
+
+def _held_constant(varied: str, flat_configs: list[dict[str, Any]]) -> int:
+    """Config fields equal in every run: seeds' runs are the first seed's copies, so the
+    first seed's (one per value) decide; derived, seed and locations are not counted."""
+    differ = _differing_paths(flat_configs)
     held = 0
-    for p in paths:
+    for p in set().union(*flat_configs):
         if p.startswith("derived.") or p == "seed" or under(p, varied) or is_location(p):
             continue
-        if len({canonical(c.get(p)) for c in configs}) == 1:
+        if p not in differ:
             held += 1
     return held
