@@ -159,7 +159,7 @@ def test_launch_and_lock_refuse_it_before_writing(
     sweep = _sweep(tmp_path, vary)
     before = _tree(tmp_path)
     args = (
-        ("launch", sweep, "--records", tmp_path / "records", "--allow-dirty", "--quiet")
+        ("launch", sweep, "--records", tmp_path / "records", "--allow-dirty")
         if command == "launch"
         else ("lock", sweep)
     )

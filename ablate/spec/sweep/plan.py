@@ -175,9 +175,10 @@ def unresolved_specs(
         with_value = override(
             data, sweep.varied, value, file=sweep.file, field_prefix=f"vary.{sweep.varied}"
         )
+        # validated once per value: a seed's spec is that one with its seed
+        spec = spec_dump(RunSpec.model_validate(dict(with_value, seed=seed_list[0])))
         for seed in seed_list:
-            spec = spec_dump(RunSpec.model_validate(dict(with_value, seed=seed)))
-            out.append((leaf(spec, sweep.varied), seed, spec))
+            out.append((leaf(spec, sweep.varied), seed, dict(spec, seed=seed)))
     return budget_name, out
 
 
