@@ -250,9 +250,7 @@ def plan_sweep(
         labels=[leaf(s, sweep.varied) for s in specs],
         configs=configs,
     )
-    flat_configs = [dict(flatten(c)) for c in configs]
-    differing = _assert_single_variable(sweep, first_seed, flat_configs, specs)
-    held = _held_constant(sweep.varied, flat_configs)
+    differing, held = _assert_single_variable(sweep, first_seed, configs, specs)
     return Plan(
         sweep=sweep,
         varied=sweep.varied,
@@ -308,44 +306,66 @@ def _same_key(value: Any) -> Any:
 def _assert_single_variable(
     sweep: Sweep,
     seed: int,
-    flat_configs: list[dict[str, Any]],
+    configs: list[dict[str, Any]],
     specs: list[dict[str, Any]],
-) -> list[str]:
-    """The runs of one seed (one per value) differ in the varied field and in nothing a user
-    wrote besides. Every other seed's runs are copies of these with that seed.
+) -> tuple[list[str], int]:
+    """The runs of one seed (one per value, as JSON) differ in the varied field and in
+    nothing a user wrote besides. Every other seed's runs are copies of these with that seed.
 
     Returns the config paths that differ (the varied field, and what resolution fills from
-    it: derived sizes, joint lists of another robot, ...).
+    it: derived sizes, joint lists of another robot, ...), and how many config fields are
+    held constant (derived, seed and locations not counted).
     """
-    flat_specs = [dict(flatten(s)) for s in specs]
-    for p in set().union(*flat_specs):
-        vals = {_same_key(f.get(p)) for f in flat_specs}
-        if len(vals) > 1 and not under(p, sweep.varied):
+    _, spec_differ, _ = _compared(specs)
+    for p in spec_differ:
+        if not under(p, sweep.varied):
             raise RuntimeError(
                 f"planning bug: runs of seed {seed} differ in {p}, not only in {sweep.varied}"
             )
-    differ = sorted(_differing_paths(flat_configs))
-    for p in differ:
+    paths, differ, _ = _compared(configs)
+    # the specs' leaves in the sections where resolved runs differ: what resolution filled
+    _, _, flat_specs = _compared(specs, only={_section(p) for p in differ})
+    for p in sorted(differ):
         # derived, or filled by resolution where the spec said None (or had no such leaf)
         filled = p.startswith("derived.") or any(f.get(p) is None for f in flat_specs)
         if not (under(p, sweep.varied) or filled or is_location(p)):
             raise RuntimeError(f"planning bug: resolved runs of seed {seed} differ in {p}")
-    return differ
+    held = sum(
+        1
+        for p in paths - differ
+        if not (p.startswith("derived.") or p == "seed" or under(p, sweep.varied))
+        and not is_location(p)
+    )
+    return sorted(differ), held
 
 
-def _differing_paths(flat: list[dict[str, Any]]) -> set[str]:
-    """The leaf paths whose value is not the same in every one of ``flat``."""
-    return {p for p in set().union(*flat) if len({_same_key(f.get(p)) for f in flat}) > 1}
+def _section(path: str) -> str:
+    """The top-level key a flattened path lies under (``ppo.gamma``, ``transfer[0].branch``)."""
+    return re.split(r"[.\[]", path, maxsplit=1)[0]
 
 
-def _held_constant(varied: str, flat_configs: list[dict[str, Any]]) -> int:
-    """Config fields equal in every run: seeds' runs are the first seed's copies, so the
-    first seed's (one per value) decide; derived, seed and locations are not counted."""
-    differ = _differing_paths(flat_configs)
-    held = 0
-    for p in set().union(*flat_configs):
-        if p.startswith("derived.") or p == "seed" or under(p, varied) or is_location(p):
+def _compared(
+    data: list[dict[str, Any]], *, only: set[str] | None = None
+) -> tuple[set[str], set[str], list[dict[str, Any]]]:
+    """(every leaf path, the paths whose value is not the same in every one of ``data``, and
+    per item its flattened leaves of the sections compared leaf by leaf), as
+    :func:`ablate.spec.paths.flatten` names them; a leaf absent from one item counts as
+    null there. A top-level section equal in all items (one canonical JSON) is not
+    compared leaf by leaf, unless ``only`` names the sections to look at (then each is).
+    """
+    paths: set[str] = set()
+    differ: set[str] = set()
+    flat: list[dict[str, Any]] = [{} for _ in data]
+    keys = set().union(*data) if only is None else only
+    for key in sorted(keys):
+        sections = [d.get(key) for d in data]
+        if only is None and len({canonical(s) for s in sections}) == 1:
+            paths.update(p for p, _ in flatten(sections[0], key))
             continue
-        if p not in differ:
-            held += 1
-    return held
+        leaves = [dict(flatten(s, key)) for s in sections]
+        here = set().union(*leaves)
+        paths |= here
+        differ |= {p for p in here if len({_same_key(f.get(p)) for f in leaves}) > 1}
+        for f, section in zip(flat, leaves, strict=True):
+            f.update(section)
+    return paths, differ, flat
