@@ -202,7 +202,7 @@ def test_a_seeds_record_is_its_own_resolution(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_the_largest_allowed_design_plans_in_seconds(tmp_path: Path) -> None:
     """2 values x 1000 seeds, the most runs a sweep plans (MAX_RUNS): seconds, where every run
-    resolved on its own took 41 s (docs/launch.md states the figures)."""
+    resolved on its own took 41 s (docs/record.md states the figures)."""
     sweep = _sweep(tmp_path, "  critic.topology: [unified, per_branch]\n")
     sweep.write_text(sweep.read_text().replace("seeds: 2", "seeds: 1000"))
     started = time.monotonic()
