@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from ablate.spec.record import config_hash
 from ablate.spec.resolve import resolve
@@ -17,7 +18,7 @@ from ablate.spec.schema import RunSpec
 from ablate.spec.sweep import load_sweep, plan_sweep
 from ablate.spec.sweep.load import MAX_RUNS
 from tests.helpers import ablate
-from tests.spec.helpers import write
+from tests.spec.helpers import SWEEPS, write
 
 HEAD = """\
 name: t
@@ -210,3 +211,31 @@ def test_the_largest_allowed_design_plans_in_seconds(tmp_path: Path) -> None:
     took = time.monotonic() - started
     assert len(plan.runs) == MAX_RUNS
     assert took < 20, f"planning {MAX_RUNS} runs took {took:.1f} s"
+
+
+def test_the_parent_stage_counts_as_a_run(tmp_path: Path) -> None:
+    """critic_only (a parent stage, 2 values) at 1000 seeds is 2001 runs: refused, in the
+    file and with --seeds."""
+    data = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    assert data["parent"] is not None and len(next(iter(data["vary"].values()))) == 2
+    data["parent"]["spec"] = str(SWEEPS / "parents" / "loco_humanoid.yaml")
+    sweep = tmp_path / "staged.yaml"
+    sweep.write_text(yaml.safe_dump(data, sort_keys=False))
+    before = _tree(tmp_path)
+    refused = ablate("plan", sweep, "--seeds", "1000", "--records", tmp_path / "records")
+    assert refused.returncode == 2
+    assert refused.stderr == (
+        "ablate: error: --seeds: 2 values x 1000 seeds + 1 parent is 2001 runs; a sweep plans "
+        f"at most {MAX_RUNS}\n"
+    )
+    assert _tree(tmp_path) == before
+    data["seeds"] = 1000
+    sweep.write_text(yaml.safe_dump(data, sort_keys=False))
+    before = _tree(tmp_path)
+    in_file = ablate("plan", sweep, "--records", tmp_path / "records")
+    assert in_file.returncode == 2
+    assert in_file.stderr == (
+        f"ablate: error: {sweep}: seeds: 2 values x 1000 seeds + 1 parent is 2001 runs; a sweep "
+        f"plans at most {MAX_RUNS}\n"
+    )
+    assert _tree(tmp_path) == before
