@@ -190,7 +190,10 @@ def plan_sweep(
     sets: Sequence[str] = (),
     prov: Provenance | None = None,
 ) -> Plan:
-    """Resolve every run of ``sweep``: values x seeds, in that order (value-major).
+    """Resolve every run of ``sweep``: values x seeds, in that order (value-major); each
+    value resolved once, its seeds' records derived. A design whose arms cannot be told
+    apart is refused (:func:`ablate.spec.sweep.design.check_design`) before it is returned,
+    so before anything is written.
 
     ``seeds``: override with 1..N. ``budget``: a named budget (default: the sweep's
     ``default_budget``). ``sets``: ``PATH=VALUE`` overrides, applied after the budget.
