@@ -30,13 +30,12 @@ from ablate.sim.curriculum import Curriculum
 from ablate.sim.frame import Bindings, Frame, gather, to_world
 from ablate.sim.linalg import norm
 from ablate.sim.model import SimModel, build_model
-from ablate.sim.observations import OBS_TERMS  # the terms' definitions: the names a record may use
 from ablate.sim.reaching import TaskLevel, reach_outcomes, sample_palm_dirs, sample_targets
-from ablate.sim.rewards import REWARDS  # the terms' definitions: the names a record may use
 from ablate.sim.step_report import COUNTERS, StepCounts, StepReport
 from ablate.sim.support import PelvisSupport
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, RunConfig
+from ablate.spec.terms import check_term_names
 
 # A persistent batch keeps one MjData per env, so that the stage computed after each step
 # (positions and velocities, for the observations) is where the next step starts, free;
@@ -96,7 +95,11 @@ class LocoManipBatchEnv:
             persistent=nbytes <= PERSISTENT_MEMORY_BYTES,
         )
         self.b = Bindings(self.batch)
-        self._check_terms()
+        # a stored record may name a term this version no longer has
+        check_term_names(
+            {br: getattr(config.observations, br) for br in BRANCHES},
+            {br: getattr(config.rewards, br) for br in BRANCHES},
+        )
 
         derived = config.derived
         self.obs_terms = {br: tuple(getattr(derived, br).obs_terms) for br in BRANCHES}
@@ -587,20 +590,3 @@ class LocoManipBatchEnv:
             out = np.empty((ids.size, self.obs_dims[br]), np.float32)
             self._observe(inputs, br, out)
             self._obs[br][ids] = out
-
-    # ------------------------------------------------------------------ checks
-
-    def _check_terms(self) -> None:
-        for br in BRANCHES:
-            for name in getattr(self.config.observations, br):
-                if name not in OBS_TERMS:
-                    raise UserError(
-                        f"unknown observation term {name!r}; known: {', '.join(sorted(OBS_TERMS))}",
-                        field=f"observations.{br}",
-                    )
-            for name in getattr(self.config.rewards, br):
-                if name not in REWARDS[br]:
-                    raise UserError(
-                        f"unknown {br} reward term {name!r}; known: {', '.join(sorted(REWARDS[br]))}",
-                        field=f"rewards.{br}.{name}",
-                    )

@@ -15,34 +15,30 @@ import numpy as np
 
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BranchName
+from ablate.spec.terms import OBS_TERM_CODES
 
-# one code per observation term (every name of observations.OBS_TERMS)
-CODES: dict[str, int] = {
-    name: code
-    for code, name in enumerate(
-        (
-            "base_lin_vel",
-            "base_ang_vel",
-            "projected_gravity",
-            "base_height",
-            "commands",
-            "gait_phase",
-            "joint_pos",
-            "joint_vel",
-            "joint_vel_step",
-            "loco_joint_pos",
-            "loco_joint_vel",
-            "arm_joint_pos",
-            "arm_joint_vel",
-            "last_action",
-            "ee_pos",
-            "target_pos",
-            "target_delta",
-            "target_palm_dir",
-            "reach_time",
-        )
-    )
-}
+# one code per observation term: the table's (ablate.spec.terms)
+CODES: dict[str, int] = OBS_TERM_CODES
+# the codes the pass dispatches on, as module constants (numba freezes them when compiling)
+BASE_LIN_VEL = CODES["base_lin_vel"]
+BASE_ANG_VEL = CODES["base_ang_vel"]
+PROJECTED_GRAVITY = CODES["projected_gravity"]
+BASE_HEIGHT = CODES["base_height"]
+COMMANDS = CODES["commands"]
+GAIT_PHASE = CODES["gait_phase"]
+JOINT_POS = CODES["joint_pos"]
+JOINT_VEL = CODES["joint_vel"]
+JOINT_VEL_STEP = CODES["joint_vel_step"]
+LOCO_JOINT_POS = CODES["loco_joint_pos"]
+LOCO_JOINT_VEL = CODES["loco_joint_vel"]
+ARM_JOINT_POS = CODES["arm_joint_pos"]
+ARM_JOINT_VEL = CODES["arm_joint_vel"]
+LAST_ACTION = CODES["last_action"]
+EE_POS = CODES["ee_pos"]
+TARGET_POS = CODES["target_pos"]
+TARGET_DELTA = CODES["target_delta"]
+TARGET_PALM_DIR = CODES["target_palm_dir"]
+REACH_TIME = CODES["reach_time"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -61,7 +57,7 @@ def _observe(  # pragma: no cover - compiled
     """Write the (m, d) float32 observation of one branch, ``codes`` in order, into ``out``.
 
     ``joint_pos``/``joint_vel``/``act`` are the loco branch's, ``arm_*`` the arm's; the
-    branch's own (codes 6, 7, 8, 13) are picked by ``arm_branch``.
+    branch's own (``JOINT_POS``, ``JOINT_VEL``, ``JOINT_VEL_STEP``, ``LAST_ACTION``) are picked by ``arm_branch``.
     """
     m = out.shape[0]
     lo, hi = np.float32(-clip), np.float32(clip)
@@ -72,50 +68,50 @@ def _observe(  # pragma: no cover - compiled
         col = 0
         for k in range(codes.shape[0]):
             c = codes[k]
-            if c == 0:
+            if c == BASE_LIN_VEL:
                 col = _put(out, i, col, lin_vel[i])
-            elif c == 1:
+            elif c == BASE_ANG_VEL:
                 col = _put(out, i, col, ang_vel[i])
-            elif c == 2:
+            elif c == PROJECTED_GRAVITY:
                 col = _put(out, i, col, gravity[i])
-            elif c == 3:
+            elif c == BASE_HEIGHT:
                 out[i, col] = np.float32(height[i])
                 col += 1
-            elif c == 4:
+            elif c == COMMANDS:
                 col = _put(out, i, col, commands[i])
-            elif c == 5:
+            elif c == GAIT_PHASE:
                 out[i, col] = np.float32(gait_sin[i])
                 out[i, col + 1] = np.float32(gait_cos[i])
                 col += 2
-            elif c == 6:
+            elif c == JOINT_POS:
                 col = _put(out, i, col, own_pos[i])
-            elif c == 7:
+            elif c == JOINT_VEL:
                 col = _put(out, i, col, own_vel[i])
-            elif c == 8:
+            elif c == JOINT_VEL_STEP:
                 for j in range(own_vel.shape[1]):
                     out[i, col + j] = np.float32(own_vel[i, j] * policy_dt)
                 col += own_vel.shape[1]
-            elif c == 9:
+            elif c == LOCO_JOINT_POS:
                 col = _put(out, i, col, joint_pos[i])
-            elif c == 10:
+            elif c == LOCO_JOINT_VEL:
                 col = _put(out, i, col, joint_vel[i])
-            elif c == 11:
+            elif c == ARM_JOINT_POS:
                 col = _put(out, i, col, arm_joint_pos[i])
-            elif c == 12:
+            elif c == ARM_JOINT_VEL:
                 col = _put(out, i, col, arm_joint_vel[i])
-            elif c == 13:
+            elif c == LAST_ACTION:
                 col = _put(out, i, col, own_act[i])
-            elif c == 14:
+            elif c == EE_POS:
                 col = _put(out, i, col, ee[i])
-            elif c == 15:
+            elif c == TARGET_POS:
                 col = _put(out, i, col, target[i])
-            elif c == 16:
+            elif c == TARGET_DELTA:
                 for j in range(3):
                     out[i, col + j] = np.float32(target[i, j] - ee[i, j])
                 col += 3
-            elif c == 17:
+            elif c == TARGET_PALM_DIR:
                 col = _put(out, i, col, palm_cmd[i])
-            else:  # reach_time (c == 18)
+            else:  # REACH_TIME
                 out[i, col] = np.float32(np.float64(steps[i]) / np.float64(timeout_steps))
                 col += 1
         for j in range(out.shape[1]):

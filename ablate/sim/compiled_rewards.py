@@ -1,20 +1,22 @@
 """The reward terms of ``ablate.sim.rewards``, all of a step's in three calls, the same bits.
 
 ``rewards.py`` states each term as numpy over the envs; that is the definition, and a
-test holds this module to it bit for bit. Evaluated term by term it costs ~23 ufunc
-calls of a few microseconds each per step (about 0.27 ms of a G1 step's 0.8 ms outside
-the physics), where the arithmetic is a few hundred flops. Here one compiled pass (numba)
+test holds this module to it bit for bit. Term by term, numpy's per-call dispatch costs
+more than the arithmetic (docs/task.md has the figures). Here one compiled pass (numba)
 computes every term's value, or the argument of its exponential, for every env; numpy's
 own ``exp`` then runs once over all the arguments; a second pass applies what follows
-the exponential, the record's weights and each branch's sum.
+the exponential, the record's weights and each branch's sum. Which term a row is, and
+whether it is exponential, comes from the term table (``ablate.spec.terms``); the passes
+dispatch on its codes, one ``if`` per term, the form in which numba compiles a dispatch on
+a value it cannot know at compile time into a jump without an indirect call.
 
-Why the exponential stays numpy's: on this machine's AVX-512 numpy evaluates ``exp`` with
-its own vector code, which differs from the C library's (what compiled code calls) in the
-last bit of ~5% of arguments; the same holds for ``tanh`` and ``arccos``, so those two stay
-numpy's too. Each is lane-independent (an element's result does not depend on its
-neighbours), so one call over all the arguments gives each the bits of the term's own call.
-The rest is IEEE arithmetic in the definition's order, with no contraction into fused
-multiply-adds (numba's default); sums over an axis follow numpy's order (``compiled_sums``).
+Why the exponential stays numpy's: with AVX-512, numpy evaluates ``exp`` with its own
+vector code, which differs from the C library's (what compiled code calls) in the last bit
+of some arguments; the same holds for ``tanh`` and ``arccos``, so those two stay numpy's
+too. Each is lane-independent (an element's result does not depend on its neighbours), so
+one call over all the arguments gives each the bits of the term's own call. The rest is
+IEEE arithmetic in the definition's order, with no contraction into fused multiply-adds
+(numba's default); sums over an axis follow numpy's order (``compiled_sums``).
 """
 
 from __future__ import annotations
@@ -26,70 +28,39 @@ from ablate.sim.compiled_sums import _envs_inner, _row_sum
 from ablate.sim.reaching import palm_angle
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, BranchName
+from ablate.spec.terms import REWARD_TERM_ROWS, REWARD_TERM_TABLE
 
-# one code per (branch, term), the rows' meaning in the compiled passes
+# one code per (branch, term), the rows' meaning in the compiled passes: the table's
 CODES: dict[str, dict[str, int]] = {
-    "loco": {
-        name: code
-        for code, name in enumerate(
-            (
-                "vx",
-                "vy",
-                "vyaw",
-                "height",
-                "orientation",
-                "gait",
-                "com_stability",
-                "leg_posture",
-                "standing_still",
-                "foot_stability",
-                "action_rate",
-                "jerk",
-                "energy",
-                "alive",
-                "lin_vel_z",
-                "ang_vel_xy",
-                "swing_lift",
-                "hip_pos",
-                "foot_slip",
-                "swing_height",
-            )
-        )
-    },
-    "arm": {
-        name: 100 + code
-        for code, name in enumerate(
-            (
-                "distance",
-                "reaching",
-                "final_push",
-                "smooth",
-                "palm_orient",
-                "action_rate",
-                "jerk",
-                "workspace_violation",
-                "alive",
-                "gripper",
-            )
-        )
-    },
+    br: {name: row.code for name, row in rows.items()} for br, rows in REWARD_TERM_ROWS.items()
 }
-
 # the terms whose value is (a function of) an exponential, computed by numpy between the passes
-_EXP_CODES = frozenset(
-    CODES["loco"][n]
-    for n in (
-        "vx",
-        "vy",
-        "vyaw",
-        "height",
-        "orientation",
-        "com_stability",
-        "leg_posture",
-        "standing_still",
-        "foot_stability",
-    )
-) | frozenset(CODES["arm"][n] for n in ("reaching", "smooth", "palm_orient"))
+_EXP_CODES = frozenset(t.code for t in REWARD_TERM_TABLE if t.exponential)
+
+# the codes the passes dispatch on, as module constants (numba freezes them when compiling)
+_L, _A = CODES["loco"], CODES["arm"]
+VX, VY, VYAW, HEIGHT, ORIENTATION = _L["vx"], _L["vy"], _L["vyaw"], _L["height"], _L["orientation"]
+GAIT, COM_STABILITY, LEG_POSTURE = _L["gait"], _L["com_stability"], _L["leg_posture"]
+STANDING_STILL, FOOT_STABILITY, FOOT_SLIP = (
+    _L["standing_still"],
+    _L["foot_stability"],
+    _L["foot_slip"],
+)
+ACTION_RATE, JERK, ENERGY, ALIVE = _L["action_rate"], _L["jerk"], _L["energy"], _L["alive"]
+LIN_VEL_Z, ANG_VEL_XY, SWING_LIFT = _L["lin_vel_z"], _L["ang_vel_xy"], _L["swing_lift"]
+HIP_POS, SWING_HEIGHT = _L["hip_pos"], _L["swing_height"]
+DISTANCE, REACHING, FINAL_PUSH, SMOOTH = (
+    _A["distance"],
+    _A["reaching"],
+    _A["final_push"],
+    _A["smooth"],
+)
+PALM_ORIENT, ARM_ACTION_RATE, ARM_JERK = _A["palm_orient"], _A["action_rate"], _A["jerk"]
+WORKSPACE_VIOLATION, ARM_ALIVE, GRIPPER = (
+    _A["workspace_violation"],
+    _A["alive"],
+    _A["gripper"],
+)
 
 # indices into the per-step parameter vector (record fields and the level's thresholds)
 (
@@ -142,55 +113,56 @@ def _first_pass(  # pragma: no cover - compiled
     for k in range(codes.shape[0]):
         c = codes[k]
         out = exp_args[exp_rows[k]] if exp_rows[k] >= 0 else values[k]
-        if c == 0:  # vx
+        if c == VX:
             for i in range(n):
                 d = lin_vel[i, 0] - commands[i, 0]
                 out[i] = -(d * d) / p[P_VELOCITY]
-        elif c == 1:  # vy
+        elif c == VY:
             for i in range(n):
                 d = lin_vel[i, 1] - commands[i, 1]
                 out[i] = -(d * d) / p[P_VELOCITY]
-        elif c == 2:  # vyaw
+        elif c == VYAW:
             for i in range(n):
                 d = ang_vel[i, 2] - commands[i, 2]
                 out[i] = -(d * d) / p[P_VELOCITY]
-        elif c == 3:  # height
+        elif c == HEIGHT:
             for i in range(n):
                 d = height[i] - p[P_NOMINAL_HEIGHT]
                 out[i] = -(d * d) / p[P_HEIGHT]
-        elif c == 4:  # orientation
+        elif c == ORIENTATION:
             for i in range(n):
                 g0, g1 = gravity[i, 0], gravity[i, 1]
                 out[i] = -(g0 * g0 + g1 * g1) / p[P_ORIENTATION]
-        elif c == 5:  # gait
+        elif c == GAIT:
             for i in range(n):
                 both = _f(contact[i, 0] == wanted[i, 0]) + _f(contact[i, 1] == wanted[i, 1])
                 out[i] = both / 2.0
-        elif c == 6:  # com_stability
+        elif c == COM_STABILITY:
             for i in range(n):
                 dx = com[i, 0] - (feet[i, 0, 0] + feet[i, 1, 0]) / 2.0
                 dy = com[i, 1] - (feet[i, 0, 1] + feet[i, 1, 1]) / 2.0
                 out[i] = -(dx * dx + dy * dy) / p[P_COM]
-        elif c == 7:  # leg_posture
+        elif c == LEG_POSTURE:
             for i in range(n):
                 for j in range(nl):
                     scratch[j] = joint_pos[i, j] * joint_pos[i, j]
                 out[i] = -_row_sum(scratch[:nl], seq_joint) / p[P_LEG]
-        elif c == 8:  # standing_still (times the standing mask after the exponential)
+        elif c == STANDING_STILL:  # times the standing mask after the exponential
             for i in range(n):
                 v0, v1 = lin_vel[i, 0], lin_vel[i, 1]
                 out[i] = -(v0 * v0 + v1 * v1) / p[P_STILL]
-        elif c == 9 or c == 18:  # foot_stability, foot_slip: the feet in contact's speed^2
+        elif c == FOOT_STABILITY or c == FOOT_SLIP:  # the feet in contact's speed^2
             for i in range(n):
                 s0, s1 = speed[i, 0], speed[i, 1]
                 slip = _f(contact[i, 0]) * (s0 * s0) + _f(contact[i, 1]) * (s1 * s1)
-                out[i] = -slip / p[P_SLIP] if c == 9 else slip
-        elif c == 10 or c == 11 or c == 105 or c == 106:  # action_rate, jerk of either branch
-            a, a1, a2 = (act, prev, prev2) if c < 100 else (arm_act, arm_prev, arm_prev2)
+                out[i] = -slip / p[P_SLIP] if c == FOOT_STABILITY else slip
+        elif c == ACTION_RATE or c == JERK or c == ARM_ACTION_RATE or c == ARM_JERK:
+            loco = c == ACTION_RATE or c == JERK
+            a, a1, a2 = (act, prev, prev2) if loco else (arm_act, arm_prev, arm_prev2)
             m = a.shape[1]
-            seq = seq_act if c < 100 else seq_arm
+            seq = seq_act if loco else seq_arm
             for i in range(n):
-                if c == 10 or c == 105:
+                if c == ACTION_RATE or c == ARM_ACTION_RATE:
                     for j in range(m):
                         d = a[i, j] - a1[i, j]
                         scratch[j] = d * d
@@ -199,20 +171,20 @@ def _first_pass(  # pragma: no cover - compiled
                         d = (a[i, j] - 2.0 * a1[i, j]) + a2[i, j]
                         scratch[j] = d * d
                 out[i] = _row_sum(scratch[:m], seq)
-        elif c == 12:  # energy
+        elif c == ENERGY:
             for i in range(n):
                 out[i] = power[i]
-        elif c == 13 or c == 108:  # alive
+        elif c == ALIVE or c == ARM_ALIVE:
             for i in range(n):
                 out[i] = 1.0
-        elif c == 14:  # lin_vel_z
+        elif c == LIN_VEL_Z:
             for i in range(n):
                 out[i] = lin_vel[i, 2] * lin_vel[i, 2]
-        elif c == 15:  # ang_vel_xy
+        elif c == ANG_VEL_XY:
             for i in range(n):
                 w0, w1 = ang_vel[i, 0], ang_vel[i, 1]
                 out[i] = w0 * w0 + w1 * w1
-        elif c == 16:  # swing_lift
+        elif c == SWING_LIFT:
             for i in range(n):
                 v = -0.0  # numpy's pairwise sum starts from -0.0
                 for f in range(2):
@@ -223,26 +195,26 @@ def _first_pass(  # pragma: no cover - compiled
                         r = 1.0
                     v += _f(not wanted[i, f]) * r
                 out[i] = v
-        elif c == 17:  # hip_pos
+        elif c == HIP_POS:
             for i in range(n):
                 for j in range(nh):
                     q = joint_pos[i, hip_index[j]]
                     scratch[j] = q * q
                 out[i] = _row_sum(scratch[:nh], seq_hip)
-        elif c == 19:  # swing_height
+        elif c == SWING_HEIGHT:
             for i in range(n):
                 v = -0.0
                 for f in range(2):
                     d = lift[i, f] - p[P_SWING_HEIGHT]
                     v += _f(not contact[i, f]) * (d * d)
                 out[i] = v
-        elif c == 100:  # distance
+        elif c == DISTANCE:
             for i in range(n):
                 out[i] = 1.0 - tanh_dist[i]
-        elif c == 101:  # reaching: 1 / (1 + exp(.)) after the exponential
+        elif c == REACHING:  # 1 / (1 + exp(.)) after the exponential
             for i in range(n):
                 out[i] = (dist[i] - p[P_THRESHOLD]) / p[P_SHARPNESS]
-        elif c == 102:  # final_push
+        elif c == FINAL_PUSH:
             for i in range(n):
                 r = (prev_dist[i] - dist[i]) / p[P_PUSH_PROGRESS]
                 if r < 0.0:
@@ -250,21 +222,21 @@ def _first_pass(  # pragma: no cover - compiled
                 elif r > 1.0:
                     r = 1.0
                 out[i] = _f(dist[i] < p[P_PUSH_RADIUS]) * r
-        elif c == 103:  # smooth
+        elif c == SMOOTH:
             for i in range(n):
                 for j in range(nr):
                     d = arm_act[i, j] - arm_prev[i, j]
                     scratch[j] = d * d
                 out[i] = -_row_sum(scratch[:nr], seq_arm) / p[P_SMOOTH]
-        elif c == 104:  # palm_orient (its zero without orientation is the second pass's)
+        elif c == PALM_ORIENT:  # its zero without orientation is the second pass's
             for i in range(n):
                 out[i] = -(palm_angle[i] * palm_angle[i]) / p[P_PALM]
-        elif c == 107:  # workspace_violation
+        elif c == WORKSPACE_VIOLATION:
             for i in range(n):
                 e0, e1, e2 = ee[i, 0], ee[i, 1], ee[i, 2]
                 r2 = ((-0.0 + e0 * e0) + e1 * e1) + e2 * e2
                 out[i] = _f(np.sqrt(r2) > p[P_WORKSPACE])
-        else:  # gripper (c == 109)
+        else:  # GRIPPER
             for i in range(n):
                 out[i] = 0.0
 
@@ -283,11 +255,11 @@ def _second_pass(  # pragma: no cover - compiled
             row = exp_rows[k]
             if row >= 0:
                 e = exp_values[row, i]
-                if c == 8:  # standing_still
+                if c == STANDING_STILL:
                     e = _f(standing[i]) * e
-                elif c == 101:  # reaching
+                elif c == REACHING:
                     e = 1.0 / (1.0 + e)
-                elif c == 104 and not use_orientation:
+                elif c == PALM_ORIENT and not use_orientation:
                     e = 0.0
                 values[k, i] = e
             w = values[k, i] * coefs[k]

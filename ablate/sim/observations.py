@@ -10,7 +10,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ablate.sim.terms import TermInputs
+from ablate.sim.terms import TermInputs, bind_to_table
+from ablate.spec.terms import OBS_TERM_SIZES
 
 ObsTerm = Callable[[TermInputs, str], np.ndarray]
 
@@ -22,7 +23,7 @@ def _gait(t: TermInputs, b: str) -> np.ndarray:
     return out
 
 
-OBS_TERMS: dict[str, ObsTerm] = {
+_DEFINITIONS: dict[str, ObsTerm] = {
     "base_lin_vel": lambda t, b: t.frame.lin_vel,
     "base_ang_vel": lambda t, b: t.frame.ang_vel,
     "projected_gravity": lambda t, b: t.frame.gravity,
@@ -45,6 +46,8 @@ OBS_TERMS: dict[str, ObsTerm] = {
     "target_palm_dir": lambda t, b: t.palm_cmd,
     "reach_time": lambda t, b: (t.steps_since_spawn / t.level.timeout_steps)[:, None],
 }
+
+OBS_TERMS: dict[str, ObsTerm] = bind_to_table("observation", _DEFINITIONS, OBS_TERM_SIZES)
 
 
 def observe(

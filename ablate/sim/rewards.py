@@ -1,4 +1,4 @@
-"""Reward terms per branch: every name of ``ablate.spec.terms.REWARD_TERMS``, vectorised.
+"""Reward terms per branch, vectorised: the numpy definition of each row of ``ablate.spec.terms.REWARD_TERM_TABLE``.
 
 Each term maps ``TermInputs`` to an (m,) unweighted value; the env multiplies by
 the record's weight (``config.rewards.<branch>.<term>``). Tracking terms are
@@ -16,7 +16,8 @@ import numpy as np
 
 from ablate.sim.linalg import norm
 from ablate.sim.reaching import palm_angle
-from ablate.sim.terms import TermInputs
+from ablate.sim.terms import TermInputs, bind_to_table
+from ablate.spec.terms import REWARD_TERM_ROWS
 
 RewardTerm = Callable[[TermInputs], np.ndarray]
 
@@ -55,7 +56,7 @@ def _com_stability(t: TermInputs) -> np.ndarray:
     )
 
 
-LOCO_REWARDS: dict[str, RewardTerm] = {
+_LOCO_DEFINITIONS: dict[str, RewardTerm] = {
     "vx": lambda t: np.exp(
         -np.square(t.frame.lin_vel[:, 0] - t.commands[:, 0]) / t.kernels.velocity_sigma
     ),
@@ -110,7 +111,7 @@ LOCO_REWARDS: dict[str, RewardTerm] = {
     ).sum(axis=1),
 }
 
-ARM_REWARDS: dict[str, RewardTerm] = {
+_ARM_DEFINITIONS: dict[str, RewardTerm] = {
     "distance": lambda t: 1.0 - np.tanh(t.dist / t.kernels.distance_scale),
     # a smooth step at the position threshold: ~1 inside, ~0 well outside
     "reaching": lambda t: (
@@ -141,4 +142,6 @@ ARM_REWARDS: dict[str, RewardTerm] = {
     "gripper": lambda t: np.zeros(t.dist.shape[0]),
 }
 
+LOCO_REWARDS = bind_to_table("loco reward", _LOCO_DEFINITIONS, REWARD_TERM_ROWS["loco"])
+ARM_REWARDS = bind_to_table("arm reward", _ARM_DEFINITIONS, REWARD_TERM_ROWS["arm"])
 REWARDS: dict[str, dict[str, RewardTerm]] = {"loco": LOCO_REWARDS, "arm": ARM_REWARDS}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -51,3 +52,22 @@ class TermInputs:
     kernels: RewardKernels  # config.task.reward_kernels
     standing_command: float  # config.task.standing_command
     policy_dt: float  # derived.policy_dt, s: one control step
+
+
+def bind_to_table(
+    kind: str, definitions: dict[str, Callable[..., np.ndarray]], names: Iterable[str]
+) -> dict[str, Callable[..., np.ndarray]]:
+    """``definitions`` in the order of the term table's ``names``; refuses a missing or extra one.
+
+    The table (``ablate.spec.terms``) is what a record may name; a definition it lacks, or a
+    name without one, is a programming error, caught when the module is imported.
+    """
+    names = tuple(names)
+    missing = sorted(set(names) - set(definitions))
+    extra = sorted(set(definitions) - set(names))
+    if missing or extra:
+        raise ImportError(
+            f"{kind} definitions out of step with ablate.spec.terms: "
+            f"missing {missing}, not in the table {extra}"
+        )
+    return {name: definitions[name] for name in names}

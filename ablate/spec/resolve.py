@@ -399,11 +399,7 @@ def _check_terms(spec: RunSpec) -> None:
     for branch in BRANCHES:
         names = getattr(spec.observations, branch)
         for i, name in enumerate(names):
-            if name not in terms.OBS_TERM_SIZES:
-                raise UserError(
-                    f"unknown observation term '{name}'; allowed: {_allowed(sorted(terms.OBS_TERM_SIZES))}",
-                    field=f"observations.{branch}[{i}]",
-                )
+            terms.check_observation_term(branch, i, name)
             if name in names[:i]:
                 raise UserError(
                     f"observation term '{name}' is listed twice",
@@ -413,13 +409,8 @@ def _check_terms(spec: RunSpec) -> None:
             raise UserError(
                 "a branch needs at least one observation term", field=f"observations.{branch}"
             )
-        allowed = terms.REWARD_TERMS[branch]
         for name in getattr(spec.rewards, branch):
-            if name not in allowed:
-                raise UserError(
-                    f"unknown {branch} reward term '{name}'; allowed: {_allowed(sorted(allowed))}",
-                    field=f"rewards.{branch}.{name}",
-                )
+            terms.check_reward_term(branch, name)
 
 
 def _resolve_transfer(spec: RunSpec, base_dir: Path | None) -> tuple[BranchTransfer, ...]:

@@ -26,6 +26,8 @@ cases:
   - {name: eval steps 1e12, args: [plan, $SWEEP, --set, evaluation.steps_per_mode=1000000000000, --records, $RECORDS], exit: 2, message: "evaluation.steps_per_mode: input should be less than or equal to 10000000"}
   - {name: negative eval seed, args: [plan, $SWEEP, --set, evaluation.seed=-1, --records, $RECORDS], exit: 2, message: "evaluation.seed: input should be greater than or equal to 0"}
   - {name: bool reward weight via --set, args: [plan, $SWEEP, --set, rewards.loco.vx=true, --records, $RECORDS], exit: 2, message: "must be a number, not a boolean"}
+  - {name: unknown reward term via --set, args: [plan, $SWEEP, --set, rewards.loco.speed=1.0, --records, $RECORDS], exit: 2, message: "rewards.loco.speed: unknown loco reward term 'speed'; allowed: action_rate, alive, ang_vel_xy"}
+  - {name: unknown observation term via --set, args: [plan, $SWEEP, --set, "observations.arm=[ee_pos, hand_speed]", --records, $RECORDS], exit: 2, message: "observations.arm[1]: unknown observation term 'hand_speed'; allowed: arm_joint_pos, arm_joint_vel"}
   - {name: --seeds huge, args: [plan, $SWEEP, --seeds, "100000000", --records, $RECORDS], exit: 2, message: "--seeds: must be 1 to 1000"}
 
   # ---------------------------------------------------------------- numbers in YAML
