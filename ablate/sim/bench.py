@@ -124,12 +124,12 @@ def _time_physics(env, states: list[np.ndarray]) -> float:
     """Seconds to replay the logged states through the env's batch: physics and nothing else.
 
     Each logged state holds that step's controls and support wrench; each call is the env's
-    (``LocoManipBatchEnv._physics``). Rows that a step left unchanged but for those inputs
+    (``ablate.sim.step.physics.advance``). Rows that a step left unchanged but for those inputs
     continue from the stages of the last call, as in the env; a row the env reset in between
     does not (in the env its reset paid that pass). The env's own state is restored
     afterwards so that it continues where it was.
     """
-    from ablate.sim.batch_env import STEP_STAGE
+    from ablate.sim.step.physics import STEP_STAGE
 
     batch, decimation, state = env.batch, env.decimation, env.batch.state
     saved = state.copy()

@@ -1,6 +1,6 @@
 """What a step writes before its physics, compiled: the controls and the support's wrench.
 
-``_apply_actions`` and the support's ``wrench`` were ~20 small numpy calls per step (a clip,
+As numpy, the controls and the support's ``wrench`` are ~20 small calls per step (a clip,
 slices, products, two column writes, a concatenate; maxima, negations, scaled sums). Each
 value here is formed as they formed it (``nominal + scale * action`` after the clip;
 ``max(k (h0 - h) - d vz, 0)``, ``k_up tilt - d_up omega``, times the strength), so the

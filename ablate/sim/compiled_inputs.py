@@ -1,7 +1,7 @@
 """The joints' and feet's per-step quantities that the terms read, compiled, numpy's bits.
 
-``LocoManipBatchEnv._inputs`` formed them with a dozen small numpy calls (slices, a norm,
-comparisons); here one numba call writes all three. Each value is formed as numpy formed
+As numpy they are a dozen small calls (slices, a norm, comparisons); here one numba call
+writes all three. Each value is formed as numpy formed
 it: ``contact`` compares the height with ``z0 + margin``, ``speed`` is ``sqrt(dx^2 + dy^2)``
 (a two-element row sum, whose order numpy and this share) over ``dt``, ``lift`` the height
 less ``z0``; the joints' positions, velocities and power (``frame.gather``'s) are formed

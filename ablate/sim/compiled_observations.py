@@ -1,8 +1,7 @@
 """Both branches' observations in one compiled pass, the bits of ``observations.observe``.
 
 ``observations.py`` defines each term as numpy; ``observe`` writes them one column block
-at a time (~20 slice assignments per step, each a few microseconds of dispatch for a few
-hundred bytes). Here one numba call writes every block of both branches: the same float64
+at a time, each a slice assignment whose dispatch outweighs its few hundred bytes. Here one numba call writes every block of both branches: the same float64
 values (``joint_vel_step``'s product, ``target_delta``'s difference and ``reach_time``'s
 quotient formed as the definitions form them), each rounded to float32 as numpy's cast
 rounds, then clipped in float32. A test holds the two to the same bits.

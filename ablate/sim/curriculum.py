@@ -17,7 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from ablate.spec.schema import CurriculumLevel
+from ablate.spec.schema import CurriculumLevel, CurriculumSpec
 
 
 class Curriculum:
@@ -47,6 +47,12 @@ class Curriculum:
         self._fall_log: deque[tuple[int, int]] = deque()
         self._window_steps = 0
         self._window_falls = 0
+
+    @classmethod
+    def of(cls, spec: CurriculumSpec) -> Curriculum:
+        """The curriculum of a resolved record (``config.curriculum``: its levels are set)."""
+        assert spec.levels is not None
+        return cls(spec.levels, spec.start_level, spec.window, fall_window=spec.fall_window)
 
     @property
     def reach_rate(self) -> float:
