@@ -7,8 +7,8 @@ computes every term's value, or the argument of its exponential, for every env; 
 own ``exp`` then runs once over all the arguments; a second pass applies what follows
 the exponential, the record's weights and each branch's sum. Which term a row is, and
 whether it is exponential, comes from the term table (``ablate.spec.terms``); the passes
-dispatch on its codes, one ``if`` per term, the form in which numba compiles a dispatch on
-a value it cannot know at compile time into a jump without an indirect call.
+dispatch on its codes, one ``if`` per term: a plain branch that numba compiles and inlines
+like any other, where a table of compiled functions would be an indirect call per term.
 
 Why the exponential stays numpy's: with AVX-512, numpy evaluates ``exp`` with its own
 vector code, which differs from the C library's (what compiled code calls) in the last bit
