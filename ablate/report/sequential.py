@@ -51,6 +51,7 @@ from ablate.report.design import (
 from ablate.report.stats import min_permutation_p
 
 Boundary = Literal["obrien_fleming", "pocock"]
+Decision = Literal["efficacy", "futility", "continue", "none"]
 BOUNDARIES: tuple[str, ...] = ("obrien_fleming", "pocock")
 
 #: Grid of the continuation density, points per unit sd of the score process: the nominal
@@ -176,7 +177,7 @@ class LookDecision:
     seeds_per_arm: int
     level: float
     p: float
-    decision: Literal["efficacy", "futility", "continue", "none"]
+    decision: Decision
 
 
 def decide_look(
@@ -412,6 +413,33 @@ def operating_characteristics(
     )
 
 
+def decide_one(
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    level: float,
+    last: bool,
+    n_tests: int = 1,
+    alternative: Alternative = "two-sided",
+    futility: float | None = None,
+) -> tuple[Decision, float]:
+    """The rule at one look for one study's per-seed values x (n,), y (n,): (decision, p)."""
+    eff, fut, p = decide_look(
+        x[None, :],
+        y[None, :],
+        level=level,
+        last=last,
+        n_tests=n_tests,
+        alternative=alternative,
+        futility=futility,
+        sign=-1.0 if alternative == "less" else 1.0,
+    )
+    decision: Decision = (
+        "efficacy" if eff[0] else "futility" if fut[0] else "none" if last else "continue"
+    )
+    return decision, float(p[0])
+
+
 def apply_looks(
     x: np.ndarray,
     y: np.ndarray,
@@ -428,27 +456,20 @@ def apply_looks(
     Returns the decisions up to the look that stops (or every look the data cover).
     """
     levels = nominal_levels(looks, boundary, alpha, alternative)
-    sign = 1.0 if alternative != "less" else -1.0
     out: list[LookDecision] = []
     for k, (n, level) in enumerate(zip(looks, levels, strict=True)):
         if x.size < n or y.size < n:
             break
-        last = k + 1 == len(looks)
-        eff, fut, p = decide_look(
-            x[None, :n],
-            y[None, :n],
+        decision, p = decide_one(
+            x[:n],
+            y[:n],
             level=level,
-            last=last,
+            last=k + 1 == len(looks),
             n_tests=n_tests,
             alternative=alternative,
             futility=futility,
-            sign=sign,
         )
-        decision: Literal["efficacy", "futility", "continue", "none"]
-        decision = (
-            "efficacy" if eff[0] else "futility" if fut[0] else "none" if last else "continue"
-        )
-        out.append(LookDecision(k + 1, n, level, float(p[0]), decision))
+        out.append(LookDecision(k + 1, n, level, p, decision))
         if decision != "continue":
             break
     return out

@@ -148,7 +148,7 @@ def launch_by_looks(options: Any) -> LooksSummary:
 
     from ablate.evaluate.binding import verified_eval
     from ablate.evaluate.harness import evaluate_run
-    from ablate.report.sequential import decide_look, nominal_levels
+    from ablate.report.sequential import decide_one, nominal_levels
     from ablate.run.launch import launch
     from ablate.run.lookup import run_dirs_for
     from ablate.run.verify import state_of
@@ -194,19 +194,13 @@ def launch_by_looks(options: Any) -> LooksSummary:
                 f"and {y.size} of {other}"
             )
             return summary
-        last = k + 1 == len(seq.looks)
-        eff, fut, p = decide_look(
-            x[None, :],
-            y[None, :],
+        decision, p = decide_one(
+            x,
+            y,
             level=levels[k],
-            last=last,
-            n_tests=1,
+            last=k + 1 == len(seq.looks),
             alternative=analysis.alternative,
             futility=seq.futility,
-            sign=-1.0 if analysis.alternative == "less" else 1.0,
-        )
-        decision = (
-            "efficacy" if eff[0] else "futility" if fut[0] else "none" if last else "continue"
         )
         entry = LookEntry(
             look=k + 1,
@@ -215,7 +209,7 @@ def launch_by_looks(options: Any) -> LooksSummary:
             baseline=baseline,
             other=other,
             level=levels[k],
-            p=float(p[0]),
+            p=p,
             difference=float(y.mean() - x.mean()),
             decision=decision,
             runs=dict(sorted(evals.items())),
