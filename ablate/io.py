@@ -18,18 +18,20 @@ for status writes; ``<boundary>#k`` stops at the k-th crossing instead of the fi
 from __future__ import annotations
 
 import dataclasses
+import glob
 import hashlib
 import json
 import os
+import secrets
+import shutil
 import signal
-import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ablate.errors import UserError
+from ablate.errors import FileFault, UserError
 
 RunState = Literal["planned", "running", "done", "failed"]
 RUN_STATES: tuple[str, ...] = ("planned", "running", "done", "failed")
@@ -65,6 +67,12 @@ def fault_point(boundary: str) -> None:
 
 
 # --------------------------------------------------------------------------- writes
+#
+# Every write below turns the OSError a full disk, a read-only filesystem or a missing
+# permission raises into a FileFault (ablate.errors): one line naming the path, what was
+# being written and what to do; nothing half-written stays behind. Files are created with
+# mode 0o666 and folders with 0o777, less the user's umask (0644 and 0755 under the usual
+# 022), so the team sharing a records dir can read it.
 
 
 def _fsync_dir(folder: Path) -> None:
@@ -75,23 +83,67 @@ def _fsync_dir(folder: Path) -> None:
         os.close(dir_fd)
 
 
-def atomic_write_bytes(path: Path, data: bytes, *, boundary: str | None = None) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def make_dirs(folder: Path) -> None:
+    """``mkdir -p folder`` (mode 0o777 less the umask); a FileFault naming where it failed."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FileFault.of(exc, doing=f"create the directory {folder}") from None
+
+
+def _new_file(folder: Path, name: str) -> tuple[int, Path]:
+    """A fresh ``.<name>.<random>.tmp`` in ``folder``, open for writing: (fd, path).
+
+    Not ``tempfile.mkstemp``: its files are 0600 whatever the umask; these get 0o666 less it.
+    """
+    while True:
+        tmp = folder / f".{name}.{secrets.token_hex(4)}.tmp"
+        try:
+            flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+
+
+def _write_temp(folder: Path, name: str, data: bytes) -> Path:
+    """``data`` in a fresh fsynced temporary file beside ``folder / name``; removed on failure."""
+    fd, tmp = _new_file(folder, name)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        _unlink_quietly(tmp)
         raise
-    _fsync_dir(path.parent)
+    return tmp
+
+
+def _unlink_quietly(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def atomic_write_bytes(path: Path, data: bytes, *, boundary: str | None = None) -> None:
+    make_dirs(path.parent)
+    try:
+        tmp = _write_temp(path.parent, path.name, data)
+        try:
+            os.replace(tmp, path)
+        except BaseException:
+            _unlink_quietly(tmp)
+            raise
+        _fsync_dir(path.parent)
+    except OSError as exc:
+        raise FileFault.of(exc, doing=f"write {path.name}", path=path) from None
     fault_point(boundary or path.name)
+
+
+def json_bytes(obj: Any) -> bytes:
+    """The bytes ablate writes for a JSON document: indented, keys sorted, no NaN, a newline."""
+    return (json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
 
 
 def atomic_write_text(path: Path, text: str, *, boundary: str | None = None) -> None:
@@ -99,8 +151,174 @@ def atomic_write_text(path: Path, text: str, *, boundary: str | None = None) -> 
 
 
 def atomic_write_json(path: Path, obj: Any, *, boundary: str | None = None) -> None:
-    text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
-    atomic_write_text(path, text, boundary=boundary)
+    atomic_write_bytes(path, json_bytes(obj), boundary=boundary)
+
+
+def write_files(folder: Path, files: Mapping[str, bytes]) -> None:
+    """Write ``files`` (name -> bytes) into ``folder`` as a set, in their order.
+
+    Every file goes to a temporary one first; only when all are on disk are they renamed
+    over their targets, in order (put the file that binds the others last). A full disk or
+    any other fault while writing leaves ``folder`` as it was. Each name is a fault boundary.
+    """
+    make_dirs(folder)
+    for name in files:  # what a writer killed between its renames left
+        for stale in folder.glob(f".{glob.escape(name)}.*.tmp"):
+            if stale.is_file() and not stale.is_symlink():
+                _unlink_quietly(stale)
+    temps: dict[str, Path] = {}
+    try:
+        try:
+            for name, data in files.items():
+                temps[name] = _write_temp(folder, name, data)
+        except OSError as exc:
+            name = next(n for n in files if n not in temps)
+            raise FileFault.of(exc, doing=f"write {name}", path=folder / name) from None
+        for name, tmp in list(temps.items()):
+            try:
+                os.replace(tmp, folder / name)
+                _fsync_dir(folder)
+            except OSError as exc:
+                raise FileFault.of(exc, doing=f"write {name}", path=folder / name) from None
+            del temps[name]
+            fault_point(name)
+    finally:
+        for tmp in temps.values():
+            _unlink_quietly(tmp)
+
+
+def replace_dir(target: Path, files: Mapping[str, bytes], *, what: str) -> bool:
+    """Make ``target`` a directory holding exactly ``files`` (name -> bytes), swapped in whole.
+
+    The files are written into a temporary directory beside ``target``, fsynced, and the
+    two directories are exchanged (``renameat2(RENAME_EXCHANGE)`` where the filesystem has
+    it, else two renames, between which ``target`` is briefly absent), then the old one is
+    removed: a reader sees the old set or the new one, never a mixture, and a failure leaves
+    the old set in place. ``target`` already holding exactly these bytes is left untouched
+    (nothing written: a read-only disk is no obstacle). Returns whether it wrote.
+    ``what`` names the set in a FileFault (``"the report"``).
+    """
+    if target.is_symlink():
+        raise UserError(
+            f"is a symbolic link (to {os.readlink(target)}); ablate writes {what} in place of "
+            "no link: remove it",
+            file=str(target),
+        )
+    if _holds_exactly(target, files):
+        return False
+    parent = target.parent
+    make_dirs(parent)
+    _remove_stale(parent, target.name)
+    staging = parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
+    try:
+        try:
+            staging.mkdir()
+            for name, data in files.items():
+                with open(staging / name, "wb") as f:
+                    f.write(data)
+                    f.flush()
+                    os.fsync(f.fileno())
+            _fsync_dir(staging)
+        except OSError as exc:
+            raise FileFault.of(exc, doing=f"write {what}", path=target) from None
+        try:
+            if not target.exists():
+                os.rename(staging, target)
+            elif not _exchange(staging, target):
+                old = parent / f".{target.name}.{secrets.token_hex(4)}.old"
+                os.rename(target, old)
+                os.rename(staging, target)
+                staging = old
+            _fsync_dir(parent)
+        except OSError as exc:
+            raise FileFault.of(exc, doing=f"swap in {what}", path=target) from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)  # the new set on failure, else the old one
+    return True
+
+
+def _holds_exactly(folder: Path, files: Mapping[str, bytes]) -> bool:
+    if not folder.is_dir():
+        return False
+    try:
+        present = {p.name for p in folder.iterdir()}
+        if present != set(files):
+            return False
+        return all(
+            (folder / n).is_file() and (folder / n).read_bytes() == data
+            for n, data in files.items()
+        )
+    except OSError:
+        return False  # unreadable: rewritten (or the write says why not)
+
+
+def _remove_stale(parent: Path, name: str) -> None:
+    """Staging folders a killed writer left beside ``parent / name``."""
+    try:
+        stale = [p for p in parent.iterdir() if p.name.startswith(f".{name}.")]
+    except OSError:
+        return
+    for p in stale:
+        if p.suffix in (".tmp", ".old") and p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux ``renameat2``); False where the system cannot."""
+    import ctypes
+    import errno
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_uint,
+    ]
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def check_records_dir(records: Path) -> None:
+    """A FileFault (exit 2) now, before any work, where ``records`` or a folder above it is a
+    file: ``--records`` must name a directory (or where one is to be created)."""
+    import errno
+
+    for candidate in (records, *records.parents):
+        if candidate.is_file():
+            raise FileFault(
+                errno.ENOTDIR,
+                os.strerror(errno.ENOTDIR),
+                str(candidate),
+                f"use {records} as the records directory",
+            )
+
+
+def check_writable(folder: Path, *, doing: str) -> None:
+    """A FileFault now, before any work, where ``folder`` cannot be written (read-only
+    filesystem, no permission); where it can, the write itself still says what went wrong."""
+    import errno
+
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(folder))
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise OSError(errno.EACCES, os.strerror(errno.EACCES), str(folder))
+    except OSError as exc:
+        raise FileFault.of(exc, doing=doing) from None
 
 
 def fsync_file(path: Path) -> None:

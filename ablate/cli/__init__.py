@@ -55,16 +55,28 @@ app.add_typer(export_cmds.export_app, name="export")
 
 
 def main() -> None:
-    """Entry point: bad input (``UserError``) is one line on stderr and exit code 2, no traceback.
+    """Entry point: every error a user can act on is one line on stderr, no traceback.
 
-    typer/click usage errors (unknown option, missing argument) keep click's exit code 2.
+    Bad input (``UserError``) exits 2; the filesystem refusing a read or write
+    (``FileFault``, raised at ablate's read and write boundaries) exits 1, or 2 for a path
+    of the wrong kind. An ``OSError`` no boundary named is the last line of defence: the
+    same one line, naming its path and the command. typer/click usage errors (unknown
+    option, missing argument) keep click's exit code 2.
     """
     import sys
 
-    from ablate.errors import UserError
+    from ablate.errors import FileFault, UserError
 
     try:
         app()
-    except UserError as err:
+    except (UserError, FileFault) as err:
+        print(f"ablate: error: {err}", file=sys.stderr)
+        sys.exit(err.exit_code)
+    except BrokenPipeError:  # the reader of stdout went away (`ablate status | head`)
+        sys.exit(1)
+    except OSError as exc:
+        command = next((a for a in sys.argv[1:] if not a.startswith("-")), None)
+        doing = f"access it for `ablate {command}`" if command else "access it"
+        err = FileFault.of(exc, doing=doing)
         print(f"ablate: error: {err}", file=sys.stderr)
         sys.exit(err.exit_code)

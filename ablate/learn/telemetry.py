@@ -100,7 +100,7 @@ class TelemetryWriter:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         # O_NOFOLLOW: a planted symbolic link must not make this write outside the run dir
-        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o644)
+        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o666)
         self._file: IO[bytes] = os.fdopen(fd, "wb")
         # small chunks: a killed process loses at most one chunk of messages
         self._writer = Writer(self._file, chunk_size=32 * 1024, compression=CompressionType.ZSTD)
