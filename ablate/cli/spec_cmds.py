@@ -61,6 +61,10 @@ def plan(
     from ablate.report.preregistration import design_lines, plan_design
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 
+    if records is not None:
+        from ablate.io import check_records_dir
+
+        check_records_dir(records)
     p = plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=sets)
     feas, left_out = plan_design(p, pilot=pilot)
     estimate = None

@@ -38,7 +38,7 @@ from typing import Any
 from filelock import FileLock
 
 from ablate.errors import UserError
-from ablate.io import RunDir
+from ablate.io import RunDir, check_records_dir, make_dirs
 from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
@@ -171,6 +171,9 @@ class Prepared:
     parent: RunDir | None
     runs: list[RunDir]
     refused: dict[str, str] = field(default_factory=dict)
+    #: every planned run (the parent stage's too) was done and verified before anything was
+    #: written: nothing is materialised, journalled, locked or run
+    settled: bool = False
 
     @property
     def shown(self) -> list[RunDir]:
@@ -206,7 +209,7 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         if done is None:
             raise
         # every run is done: no parent stage to run, no plan to bind children with
-        return Prepared(sweep.name, None, None, done, {})
+        return Prepared(sweep.name, None, None, done, {}, settled=True)
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     refused = refused_records(plan, options.records)
@@ -224,22 +227,50 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
             dirs.append(plan.parent.run_dir(options.records))
         states = [d.read_status_lenient().state for d in dirs]
         planned(sum(state not in settled for state in states) - len(refused))
-    # Two launches materialising at once must not both find a record missing and both
-    # write it: the second would rewrite a record whose run the first already started.
     sweep_dir = options.records / sweep.name
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    with FileLock(sweep_dir / ".materialize.lock"):
-        kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
-        paths = sweep_mod.materialize(kept, options.records)
-        # The analysis is journalled before any run of this launch starts (issue 10).
-        from ablate.report.preregistration import plan_design, record_analysis
-
-        record_analysis(
-            sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
-        )
     parent = plan.parent.run_dir(options.records) if plan.parent is not None else None
     runs = [RunDir(sweep_dir / r.run_id) for r in plan.runs]
+    every = [*runs, *filter(None, [parent])]
+    # status.json first (cheap); the files' hashes only when every one says done
+    if (
+        not refused
+        and all(r.read_status_lenient().state == "done" for r in every)
+        and all(state_of(r).state == "done" for r in every)
+    ):
+        # A finished sweep's launch writes nothing (no lock, no journal entry: no run starts
+        # after it), so it also succeeds on a read-only records dir.
+        return Prepared(sweep.name, plan, parent, runs, {}, settled=True)
+    # Two launches materialising at once must not both find a record missing and both
+    # write it: the second would rewrite a record whose run the first already started.
+    new_dirs = [d for d in (options.records, sweep_dir) if not d.exists()]
+    make_dirs(sweep_dir)
+    try:
+        with FileLock(sweep_dir / ".materialize.lock"):
+            new_dirs += [r.path for r in every if not r.path.exists()]
+            if parent is not None and not parent.path.parent.exists():
+                new_dirs.append(parent.path.parent)
+            kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
+            paths = sweep_mod.materialize(kept, options.records)
+            # The analysis is journalled before any run of this launch starts (issue 10).
+            from ablate.report.preregistration import plan_design, record_analysis
+
+            record_analysis(
+                sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+            )
+    except OSError:
+        # a full disk (or another fault) while the records were first written: what this
+        # launch created goes, so the records dir is as it was and a relaunch starts afresh
+        _remove_new_dirs(new_dirs)
+        raise
     return Prepared(sweep.name, kept, parent, runs, refused)
+
+
+def _remove_new_dirs(new_dirs: list[Path]) -> None:
+    """Remove the directories a failed materialisation created (deepest first)."""
+    import shutil
+
+    for d in sorted(new_dirs, key=lambda p: len(p.parts), reverse=True):
+        shutil.rmtree(d, ignore_errors=True)
 
 
 def bind_children(options: LaunchOptions, prepared: Prepared) -> str | None:
@@ -282,6 +313,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     """Run every planned run of ``options.sweep`` that is not done; see the module docstring."""
     if options.workers is not None and options.workers < 1:
         raise UserError(f"--workers {options.workers}: must be at least 1")
+    check_records_dir(options.records)
     workers = options.workers or default_workers()
     started = time.monotonic()
     pool = open_pool(options.backend, workers, options.address)  # refuses before any write
@@ -313,7 +345,11 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                     )
                 )
 
-            if prepared.parent is not None:
+            if prepared.settled:  # every run done: nothing to run (nor to write)
+                if prepared.parent is not None:
+                    name = prepared.parent.path.name
+                    parent_reused = _parent_reused(options.records, prepared.sweep, name)
+            elif prepared.parent is not None:
                 run_stage([prepared.parent])
                 name = prepared.parent.path.name
                 trained_here = outcomes.get(name) is not None and outcomes[name].result == "done"
@@ -321,7 +357,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                 if summary.blocked_by is None:
                     _note_parent_use(options.records, prepared.sweep, name, trained_here)
                     parent_reused = _parent_reused(options.records, prepared.sweep, name)
-            if summary.blocked_by is None:
+            if summary.blocked_by is None and not prepared.settled:
                 run_stage(prepared.runs)
             else:
                 view.update(sweep_progress(prepared.sweep, prepared.shown, workers=workers))
