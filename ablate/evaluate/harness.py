@@ -28,7 +28,7 @@ import numpy as np
 from ablate.errors import UserError
 from ablate.evaluate import metrics
 from ablate.evaluate.protocol import EVAL_SCHEMA_VERSION, protocol_dict, protocol_hash
-from ablate.io import RunDir, atomic_write_bytes, atomic_write_json
+from ablate.io import RunDir, check_writable, json_bytes, write_files
 from ablate.numerics import numerics_platform
 from ablate.spec.record import read_record
 
@@ -254,7 +254,7 @@ class _Renderer:
         return self.renderer.render().copy()
 
 
-def _strip_png(frames: list[tuple[str, np.ndarray]], path: Path) -> None:
+def _strip_png(frames: list[tuple[str, np.ndarray]]) -> bytes:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -271,7 +271,7 @@ def _strip_png(frames: list[tuple[str, np.ndarray]], path: Path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def evaluate_run(
@@ -302,6 +302,8 @@ def evaluate_run(
     unknown = [m for m in modes if m not in ("standing", "walking")]
     if unknown:
         raise UserError(f"unknown mode {unknown[0]!r}; allowed: standing, walking", field="--mode")
+    # a read-only disk or a missing permission is said now, not after the evaluation's work
+    check_writable(run.path, doing="write eval.json and eval.mcap into the run directory")
     torch.set_num_threads(1)
     policy = load_policy(run.path)
     log = _McapLog()
@@ -325,12 +327,17 @@ def evaluate_run(
     out["target_sequence_sha256"] = hashes.pop() if len(hashes) == 1 else sorted(hashes)
     mcap = log.finish()
     out["eval_mcap_sha256"] = hashlib.sha256(mcap).hexdigest()
-    atomic_write_bytes(run.output(run.eval_mcap), mcap)
+    files = {run.eval_mcap.name: mcap}
     if frames:
-        _strip_png(frames, run.output(run.path / "eval_render.png"))
+        files["eval_render.png"] = _strip_png(frames)
         out["render"] = "eval_render.png"
     # sealed: run id, config hash, checkpoint and protocol hashes bind it to this run, and
     # content_sha256 covers every metric (ablate.evaluate.binding.check_eval verifies)
     out = seal(out)
-    atomic_write_json(run.output(run.eval_json), out)
+    files[run.eval_json.name] = json_bytes(out)
+    for name in files:
+        run.output(run.path / name)
+    # as a set: a full disk leaves the run's earlier evaluation as it was; eval.json, which
+    # binds the others, goes in last
+    write_files(run.path, files)
     return out

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_json, atomic_write_text
+from ablate.io import RunDir, json_bytes, replace_dir
 from ablate.report import stats
 from ablate.report.compare import Comparison, compare
 from ablate.report.load import SweepData, read_sweep
@@ -331,17 +331,18 @@ def make_report(
 
         files.update(fig.draw_all(sweep, report))
         report["figures"] = sorted(files)
-    # Figures, then report.json, then report.md last: a report.md on disk means a complete report.
-    for fname, data in files.items():
-        from ablate.io import atomic_write_bytes
-
-        atomic_write_bytes(out_dir / fname, data)
-    atomic_write_json(out_dir / "report.json", report)
     markdown_text = render_markdown(report)
     from ablate.report.html import render_html
 
-    atomic_write_text(out_dir / "report.html", render_html(report, markdown_text, files))
-    atomic_write_text(out_dir / "report.md", markdown_text)
+    html = render_html(report, markdown_text, files)
+    # One set, swapped in whole (ablate.io.replace_dir): never a new report.json beside an
+    # old report.md; a report equal to the one on disk writes nothing.
+    files |= {
+        "report.json": json_bytes(report),
+        "report.html": html.encode("utf-8"),
+        "report.md": markdown_text.encode("utf-8"),
+    }
+    replace_dir(out_dir, files, what="the report")
     report["out_dir"] = str(out_dir)
     return report
 
