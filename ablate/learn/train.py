@@ -18,7 +18,7 @@ from pathlib import Path
 
 import torch as th
 
-from ablate.errors import UserError
+from ablate.errors import FileFault, UserError
 from ablate.io import RunDir, atomic_write_json, atomic_write_text
 from ablate.learn.actor_critic import MultiBranchActorCritic
 from ablate.learn.checkpoint import branch_keys, load_checkpoint, sha256_file
@@ -146,7 +146,8 @@ def train_run(run_dir: Path, *, sim_threads: int = 1) -> None:
             reason = str(exc)
         else:  # one short line; the whole story is in traceback.txt
             first = (str(exc).splitlines() or [""])[0][:200]
-            reason = f"{type(exc).__name__}: {first}"
+            # a FileFault (a full disk) is one line naming its path and what to do already
+            reason = str(exc) if isinstance(exc, FileFault) else f"{type(exc).__name__}: {first}"
             if runner is not None and runner.current_iteration >= 0:
                 reason = f"at iteration {runner.current_iteration}: {reason}"
         atomic_write_text(run.output(run.traceback), traceback.format_exc())

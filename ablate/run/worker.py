@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ablate.errors import UserError
+from ablate.errors import FileFault, UserError
 from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, atomic_write_text
 from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_failure
 from ablate.run.reuse import find_donor, take_from
@@ -159,7 +159,7 @@ def _journal_exception(run: RunDir, err: Exception) -> None:
         if not run.traceback.exists():
             atomic_write_text(run.output(run.traceback), text)
         return
-    if isinstance(err, UserError):  # one line that names the file already
+    if isinstance(err, UserError | FileFault):  # one line that names the file already
         reason = str(err).splitlines()[0][:500]
     else:
         reason = f"{type(err).__name__}: {err}".splitlines()[0][:500]
