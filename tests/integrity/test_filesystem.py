@@ -218,6 +218,29 @@ def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path, repo:
 
 
 @pytest.mark.slow
+def test_a_full_disk_mid_training_fails_the_run_with_the_reason(reference, tmpfs) -> None:
+    """The records fit, the parent's checkpoint does not: it fails, saying so, and the children
+    wait; with room again, ``--retry-failed`` ends every run done, bit-identical."""
+    from tests.run.helpers import SMOKE, assert_same_training, launch_json, run_dirs, status
+    from tests.run.helpers import SWEEP as SMOKE_SWEEP
+
+    records = tmpfs(size="600k")
+    args = ["launch", SMOKE_SWEEP, *SMOKE, "--records", records, "--allow-dirty", "--workers", "1"]
+    cut = ablate(*args, "--json")
+    assert cut.returncode == 1 and "Traceback" not in cut.stderr, cut.stderr[-3000:]
+    (parent,) = (records / "_parents").iterdir()
+    reason = status(parent)["reason"]
+    assert status(parent)["state"] == "failed" and NO_SPACE in reason and "free space" in reason
+    assert "blocked" in {r["result"] for r in launch_json(cut)["runs"]}
+    subprocess.run(["mount", "-o", "remount,size=64m", str(records)], check=True)
+    again = ablate(*args, "--retry-failed", "--json")
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert launch_json(again)["done"] == 3
+    for run_id, run in run_dirs(records).items():
+        assert_same_training(run, run_dirs(reference[0])[run_id])
+
+
+@pytest.mark.slow
 def test_launch_with_every_run_done_writes_nothing(reference, tmpfs) -> None:
     from tests.run.helpers import SMOKE
     from tests.run.helpers import SWEEP as SMOKE_SWEEP
