@@ -2,7 +2,10 @@
 
 Every layer that writes into a run directory goes through here, so that no
 completed file is ever left half-written: content goes to a temporary file in the
-same folder, is fsynced, and is renamed over the target.
+same folder, is fsynced, and is renamed over the target. Files that belong together are
+written as a set (:func:`write_files`: all on disk before any is renamed in) or as a
+folder swapped in whole (:func:`replace_dir`: the report). A write the filesystem refuses
+(a full disk, a read-only mount, no permission) is a ``FileFault``: one line, no traceback.
 
 A run directory is written only inside itself: a target that is a symbolic link, or
 lies under one, is refused (:func:`confined`), so a planted link cannot make ablate
