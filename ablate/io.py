@@ -207,6 +207,10 @@ def replace_dir(target: Path, files: Mapping[str, bytes], *, what: str) -> bool:
             "no link: remove it",
             file=str(target),
         )
+    if target.exists() and not target.is_dir():
+        raise UserError(
+            f"is not a directory; ablate writes {what} there: remove it", file=str(target)
+        )
     if _holds_exactly(target, files):
         return False
     parent = target.parent
@@ -230,7 +234,11 @@ def replace_dir(target: Path, files: Mapping[str, bytes], *, what: str) -> bool:
             elif not _exchange(staging, target):
                 old = parent / f".{target.name}.{secrets.token_hex(4)}.old"
                 os.rename(target, old)
-                os.rename(staging, target)
+                try:
+                    os.rename(staging, target)
+                except OSError:
+                    os.rename(old, target)  # the old set back in place
+                    raise
                 staging = old
             _fsync_dir(parent)
         except OSError as exc:

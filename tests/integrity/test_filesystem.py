@@ -307,8 +307,17 @@ def test_a_launched_sweep_is_readable_by_the_team(reference) -> None:
         assert mode & 0o044 == 0o044, (str(path.relative_to(records)), oct(mode))
 
 
-def test_replace_dir_swaps_a_set_in_whole_and_leaves_an_equal_one_alone(tmp_path: Path) -> None:
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
+def test_replace_dir_swaps_a_set_in_whole_and_leaves_an_equal_one_alone(
+    tmp_path: Path, exchange: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Both ways of swapping: the atomic exchange, and the two renames a filesystem without it
+    (NFS) gets."""
+    import ablate.io
     from ablate.io import replace_dir
+
+    if not exchange:
+        monkeypatch.setattr(ablate.io, "_exchange", lambda a, b: False)
 
     target = tmp_path / "report"
     assert replace_dir(target, {"report.json": b"1", "report.md": b"one"}, what="the report")
