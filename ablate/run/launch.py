@@ -38,7 +38,7 @@ from typing import Any
 from filelock import FileLock
 
 from ablate.errors import UserError
-from ablate.io import RunDir, check_records_dir, make_dirs
+from ablate.io import RunDir, check_records_dir, check_writable, make_dirs
 from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
@@ -242,6 +242,9 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         return Prepared(sweep.name, plan, parent, runs, {}, settled=True)
     # Two launches materialising at once must not both find a record missing and both
     # write it: the second would rewrite a record whose run the first already started.
+    # a read-only records dir is said now, in one line, not by the first lock or record
+    existing = next(p for p in (sweep_dir, *sweep_dir.parents) if p.exists())
+    check_writable(existing, doing=f"write the records of sweep {sweep.name} there")
     new_dirs = [d for d in (options.records, sweep_dir) if not d.exists()]
     make_dirs(sweep_dir)
     try:

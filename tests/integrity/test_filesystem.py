@@ -206,6 +206,18 @@ def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path, 
 
 
 @pytest.mark.slow
+def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf, repo) -> None:
+    records = tmpfs()
+    sweep = [repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "1"]
+    assert ablate("plan", *sweep, "--records", records, "--no-estimate").returncode == 0
+    remount_read_only(records)
+    before = tree(records)
+    result = ablate("launch", *sweep, "--records", records, "--allow-dirty")
+    assert_one_line_error(result, 1, str(records / "critic_only"), READ_ONLY, "read-write")
+    assert tree(records) == before
+
+
+@pytest.mark.slow
 def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path, repo: Path) -> None:
     records = tmpfs(size="40k")  # room for a few records, not for 7 runs' and the journal
     before = tree(records)
