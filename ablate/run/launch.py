@@ -19,6 +19,10 @@ Order of events, each a guarantee:
    not trained (``ablate.run.reuse``);
 4. summarise: exit 0 when every run is done, 1 otherwise.
 
+A sweep whose every run is already done and verified is summarised without writing
+anything (no lock, no journal entry), so it relaunches on a read-only records dir; a
+filesystem fault while the records are first written removes what this launch created.
+
 A sweep with a parent stage runs in two stages: the parent first (reused when done), then,
 once its final checkpoint exists and verifies, the children's records are written with its
 sha256 bound and the children run. A parent that fails, or whose checkpoint no longer has
@@ -240,13 +244,13 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         # A finished sweep's launch writes nothing (no lock, no journal entry: no run starts
         # after it), so it also succeeds on a read-only records dir.
         return Prepared(sweep.name, plan, parent, runs, {}, settled=True)
-    # Two launches materialising at once must not both find a record missing and both
-    # write it: the second would rewrite a record whose run the first already started.
-    # a read-only records dir is said now, in one line, not by the first lock or record
+    # A read-only records dir is said now, in one line, not by the first lock or record.
     existing = next(p for p in (sweep_dir, *sweep_dir.parents) if p.exists())
     check_writable(existing, doing=f"write the records of sweep {sweep.name} there")
     new_dirs = [d for d in (options.records, sweep_dir) if not d.exists()]
     make_dirs(sweep_dir)
+    # Two launches materialising at once must not both find a record missing and both
+    # write it: the second would rewrite a record whose run the first already started.
     try:
         with FileLock(sweep_dir / ".materialize.lock"):
             new_dirs += [r.path for r in every if not r.path.exists()]
