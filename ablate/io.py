@@ -29,7 +29,8 @@ import secrets
 import shutil
 import signal
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -301,6 +302,23 @@ def _exchange(a: Path, b: Path) -> bool:
     if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
         return False
     raise OSError(err, os.strerror(err), str(b))
+
+
+@contextmanager
+def undone_on_fault(*folders: Path) -> Iterator[list[Path]]:
+    """Remove, on an OSError (a full disk) inside the block, each of ``folders`` that did not
+    exist when it began: what the block first wrote goes, the records dir is as it was.
+
+    Yields the list of those folders; the block adds any it learns of later (deepest
+    are removed first).
+    """
+    new = [f for f in folders if not f.exists()]
+    try:
+        yield new
+    except OSError:
+        for folder in sorted(new, key=lambda p: len(p.parts), reverse=True):
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
 
 
 def check_records_dir(records: Path) -> None:

@@ -81,7 +81,18 @@ def plan(
     before: set[Path] = set()
     if records is not None:
         before = {d for d in (records / p.sweep.name).glob("*") if (d / "record.json").exists()}
-        dirs = materialize(p, records)
+        from ablate.io import undone_on_fault
+
+        made = [
+            records,
+            records / p.sweep.name,
+            *(records / p.sweep.name / r.run_id for r in p.runs),
+        ]
+        if p.parent is not None:
+            parent = p.parent.run_dir(records).path
+            made += [parent.parent, parent]
+        with undone_on_fault(*made):  # a full disk: what this plan wrote goes
+            dirs = materialize(p, records)
     if as_json:
         out = p.summary()
         if records is not None:

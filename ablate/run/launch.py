@@ -42,7 +42,7 @@ from typing import Any
 from filelock import FileLock
 
 from ablate.errors import UserError
-from ablate.io import RunDir, check_records_dir, check_writable, make_dirs
+from ablate.io import RunDir, check_records_dir, check_writable, make_dirs, undone_on_fault
 from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
@@ -247,11 +247,12 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
     # A read-only records dir is said now, in one line, not by the first lock or record.
     existing = next(p for p in (sweep_dir, *sweep_dir.parents) if p.exists())
     check_writable(existing, doing=f"write the records of sweep {sweep.name} there")
-    new_dirs = [d for d in (options.records, sweep_dir) if not d.exists()]
-    make_dirs(sweep_dir)
-    # Two launches materialising at once must not both find a record missing and both
-    # write it: the second would rewrite a record whose run the first already started.
-    try:
+    # A fault (a full disk) while the records are first written removes what this launch
+    # created, so the records dir is as it was and a relaunch starts afresh.
+    with undone_on_fault(options.records, sweep_dir) as new_dirs:
+        make_dirs(sweep_dir)
+        # Two launches materialising at once must not both find a record missing and both
+        # write it: the second would rewrite a record whose run the first already started.
         with FileLock(sweep_dir / ".materialize.lock"):
             new_dirs += [r.path for r in every if not r.path.exists()]
             if parent is not None and not parent.path.parent.exists():
@@ -264,20 +265,7 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
             record_analysis(
                 sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
             )
-    except OSError:
-        # a full disk (or another fault) while the records were first written: what this
-        # launch created goes, so the records dir is as it was and a relaunch starts afresh
-        _remove_new_dirs(new_dirs)
-        raise
     return Prepared(sweep.name, kept, parent, runs, refused)
-
-
-def _remove_new_dirs(new_dirs: list[Path]) -> None:
-    """Remove the directories a failed materialisation created (deepest first)."""
-    import shutil
-
-    for d in sorted(new_dirs, key=lambda p: len(p.parts), reverse=True):
-        shutil.rmtree(d, ignore_errors=True)
 
 
 def bind_children(options: LaunchOptions, prepared: Prepared) -> str | None:

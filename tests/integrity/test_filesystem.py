@@ -227,6 +227,12 @@ def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path, repo:
     )  # fmt: skip
     assert_one_line_error(result, 1, str(records), NO_SPACE)
     assert tree(records) == before, "the launch left part of its records behind"
+    planned = ablate(
+        "plan", repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "3",
+        "--records", records, "--no-estimate",
+    )  # fmt: skip
+    assert_one_line_error(planned, 1, str(records), NO_SPACE)
+    assert tree(records) == before, "the plan left part of its records behind"
 
 
 @pytest.mark.slow
