@@ -67,6 +67,10 @@ def plan(
     from ablate.spec.sweep import load_sweep, materialize, plan_sweep
     from ablate.study.looks import check_sequential
 
+    if records is not None:
+        from ablate.io import check_records_dir
+
+        check_records_dir(records)
     loaded = load_sweep(sweep)
     check_sequential(loaded, seeds)
     p = plan_sweep(loaded, seeds=seeds, budget=budget, sets=sets)
@@ -86,7 +90,18 @@ def plan(
     before: set[Path] = set()
     if records is not None:
         before = {d for d in (records / p.sweep.name).glob("*") if (d / "record.json").exists()}
-        dirs = materialize(p, records)
+        from ablate.io import undone_on_fault
+
+        made = [
+            records,
+            records / p.sweep.name,
+            *(records / p.sweep.name / r.run_id for r in p.runs),
+        ]
+        if p.parent is not None:
+            parent = p.parent.run_dir(records).path
+            made += [parent.parent, parent]
+        with undone_on_fault(*made):  # a full disk: what this plan wrote goes
+            dirs = materialize(p, records)
     if as_json:
         out = p.summary()
         if records is not None:

@@ -19,6 +19,10 @@ Order of events, each a guarantee:
    not trained (``ablate.run.reuse``);
 4. summarise: exit 0 when every run is done, 1 otherwise.
 
+A sweep whose every run is already done and verified is summarised without writing
+anything (no lock, no journal entry), so it relaunches on a read-only records dir; a
+filesystem fault while the records are first written removes what this launch created.
+
 A sweep with a parent stage runs in two stages: the parent first (reused when done), then,
 once its final checkpoint exists and verifies, the children's records are written with its
 sha256 bound and the children run. A parent that fails, or whose checkpoint no longer has
@@ -37,7 +41,14 @@ from typing import Any
 from filelock import FileLock
 
 from ablate.errors import UserError
-from ablate.io import RunDir, peek_json
+from ablate.io import (
+    RunDir,
+    check_records_dir,
+    check_writable,
+    make_dirs,
+    peek_json,
+    undone_on_fault,
+)
 from ablate.run.finished import MODEL_FIELDS, done_without_model
 from ablate.run.journal import busy_elsewhere
 from ablate.run.pools import Backend, Pool, default_workers, open_pool
@@ -170,6 +181,9 @@ class Prepared:
     parent: RunDir | None
     runs: list[RunDir]
     refused: dict[str, str] = field(default_factory=dict)
+    #: every planned run (the parent stage's too) was done and verified before anything was
+    #: written: nothing is materialised, journalled, locked or run
+    settled: bool = False
 
     @property
     def shown(self) -> list[RunDir]:
@@ -205,7 +219,7 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         if done is None:
             raise
         # every run is done: no parent stage to run, no plan to bind children with
-        return Prepared(sweep.name, None, None, done, {})
+        return Prepared(sweep.name, None, None, done, {}, settled=True)
     refuse_drift(options.sweep)
     refuse_dirty(options.allow_dirty)
     refused = refused_records(plan, options.records)
@@ -223,21 +237,40 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
             dirs.append(plan.parent.run_dir(options.records))
         states = [d.read_status_lenient().state for d in dirs]
         planned(sum(state not in settled for state in states) - len(refused))
-    # Two launches materialising at once must not both find a record missing and both
-    # write it: the second would rewrite a record whose run the first already started.
     sweep_dir = options.records / sweep.name
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    with FileLock(sweep_dir / ".materialize.lock"):
-        kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
-        paths = sweep_mod.materialize(kept, options.records)
-        # The analysis is journalled before any run of this launch starts (issue 10).
-        from ablate.report.preregistration import plan_design, record_analysis
-
-        record_analysis(
-            sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
-        )
     parent = plan.parent.run_dir(options.records) if plan.parent is not None else None
     runs = [RunDir(sweep_dir / r.run_id) for r in plan.runs]
+    every = [*runs, *filter(None, [parent])]
+    # status.json first (cheap); the files' hashes only when every one says done
+    if (
+        not refused
+        and all(r.read_status_lenient().state == "done" for r in every)
+        and all(state_of(r).state == "done" for r in every)
+    ):
+        # A finished sweep's launch writes nothing (no lock, no journal entry: no run starts
+        # after it), so it also succeeds on a read-only records dir.
+        return Prepared(sweep.name, plan, parent, runs, {}, settled=True)
+    # A read-only records dir is said now, in one line, not by the first lock or record.
+    existing = next(p for p in (sweep_dir, *sweep_dir.parents) if p.exists())
+    check_writable(existing, doing=f"write the records of sweep {sweep.name} there")
+    # A fault (a full disk) while the records are first written removes what this launch
+    # created, so the records dir is as it was and a relaunch starts afresh.
+    with undone_on_fault(options.records, sweep_dir) as new_dirs:
+        make_dirs(sweep_dir)
+        # Two launches materialising at once must not both find a record missing and both
+        # write it: the second would rewrite a record whose run the first already started.
+        with FileLock(sweep_dir / ".materialize.lock"):
+            new_dirs += [r.path for r in every if not r.path.exists()]
+            if parent is not None and not parent.path.parent.exists():
+                new_dirs.append(parent.path.parent)
+            kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
+            paths = sweep_mod.materialize(kept, options.records)
+            # The analysis is journalled before any run of this launch starts (issue 10).
+            from ablate.report.preregistration import plan_design, record_analysis
+
+            record_analysis(
+                sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+            )
     return Prepared(sweep.name, kept, parent, runs, refused)
 
 
@@ -280,6 +313,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
     """Run every planned run of ``options.sweep`` that is not done; see the module docstring."""
     if options.workers is not None and options.workers < 1:
         raise UserError(f"--workers {options.workers}: must be at least 1")
+    check_records_dir(options.records)
     workers = options.workers or default_workers()
     started = time.monotonic()
     pool = open_pool(options.backend, workers, options.address)  # refuses before any write
@@ -311,7 +345,11 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                     )
                 )
 
-            if prepared.parent is not None:
+            if prepared.settled:  # every run done: nothing to run (nor to write)
+                if prepared.parent is not None:
+                    name = prepared.parent.path.name
+                    parent_reused = _parent_reused(options.records, prepared.sweep, name)
+            elif prepared.parent is not None:
                 run_stage([prepared.parent])
                 name = prepared.parent.path.name
                 trained_here = outcomes.get(name) is not None and outcomes[name].result == "done"
@@ -319,7 +357,7 @@ def launch(options: LaunchOptions) -> LaunchSummary:
                 if summary.blocked_by is None:
                     _note_parent_use(options.records, prepared.sweep, name, trained_here)
                     parent_reused = _parent_reused(options.records, prepared.sweep, name)
-            if summary.blocked_by is None:
+            if summary.blocked_by is None and not prepared.settled:
                 run_stage(prepared.runs)
             else:
                 view.update(sweep_progress(prepared.sweep, prepared.shown, workers=workers))
