@@ -73,7 +73,7 @@ def test_walking_is_covered_only_by_levels_whose_commands_span_the_protocols() -
 
 
 def test_the_shipped_studies_levels_against_their_protocols() -> None:
-    """What the README says: the G1 studies' levels include their protocols' conditions (the
+    """What docs/results.md says: the G1 studies' levels include their protocols' conditions (the
     walking one's in both modes); the humanoid study's stop at targets of 0.38 m, short of
     the protocol's (the paper's) 0.40 m."""
     from pathlib import Path
