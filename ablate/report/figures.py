@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from ablate.metric_catalogue import METRIC_BY_KEY
 from ablate.report.curves import CURVE_RANGE, CURVES, band, read_curves
 from ablate.report.load import SweepData
-from ablate.report.metrics import METRIC_BY_KEY
 
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 

@@ -28,6 +28,41 @@ import numpy as np
 from ablate.spec.schema import RunConfig, RunSpec
 
 
+def compiled_signatures() -> int:
+    """How many type signatures the step's compiled functions hold in this process.
+
+    A pass compiles (or loads from numba's on-disk cache) once per new combination of its
+    arguments' types and layouts, e.g. the first reset of a single env; a benchmark round
+    that saw this number grow timed a compilation, not the step. It lives here, with its
+    one user, so that the compiled modules never import back the module they import.
+    """
+    import numba.core.registry
+
+    from ablate.sim import (
+        compiled_controls,
+        compiled_inputs,
+        compiled_observations,
+        compiled_reaching,
+        compiled_rewards,
+        compiled_sums,
+    )
+
+    modules = (
+        compiled_controls,
+        compiled_inputs,
+        compiled_observations,
+        compiled_reaching,
+        compiled_rewards,
+        compiled_sums,
+    )
+    return sum(
+        len(f.signatures)
+        for module in modules
+        for f in vars(module).values()
+        if isinstance(f, numba.core.registry.CPUDispatcher)
+    )
+
+
 @dataclass(frozen=True)
 class EnvBench:
     robot: str
@@ -191,7 +226,6 @@ def bench_env(
     do not.
     """
     from ablate.sim.batch_env import LocoManipBatchEnv
-    from ablate.sim.compiled_sums import compiled_signatures
 
     env = LocoManipBatchEnv(config, seed=seed, n_envs=n_envs, n_threads=n_threads)
     env.reset()

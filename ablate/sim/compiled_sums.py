@@ -7,10 +7,7 @@ tree, then the rest) and as a run of whole-column adds where the other axis is i
 
 from __future__ import annotations
 
-import sys
-
 import numba
-import numba.core.registry
 import numpy as np
 
 
@@ -64,34 +61,3 @@ def _row_sum(x: np.ndarray, sequential: bool) -> float:  # pragma: no cover - co
 def _envs_inner(x: np.ndarray) -> bool:  # pragma: no cover - compiled
     """Whether numpy's reduction over axis 1 of (m, k) ``x`` runs with the envs innermost."""
     return x.shape[0] > 1 and x.strides[0] < x.strides[1]
-
-
-def compiled_signatures() -> int:
-    """How many type signatures the step's compiled functions hold in this process.
-
-    A pass compiles (or loads from numba's on-disk cache) once per new combination of its
-    arguments' types and layouts, e.g. the first reset of a single env; a benchmark whose
-    round saw this number grow timed a compilation, not the step (``ablate.sim.bench``).
-    """
-    from ablate.sim import (
-        compiled_controls,
-        compiled_inputs,
-        compiled_observations,
-        compiled_reaching,
-        compiled_rewards,
-    )
-
-    modules = (
-        compiled_controls,
-        compiled_inputs,
-        compiled_observations,
-        compiled_reaching,
-        compiled_rewards,
-        sys.modules[__name__],
-    )
-    return sum(
-        len(f.signatures)
-        for module in modules
-        for f in vars(module).values()
-        if isinstance(f, numba.core.registry.CPUDispatcher)
-    )

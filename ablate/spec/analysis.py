@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from ablate.report.metrics import DEFAULT_SECONDARY, HEADLINE, all_metric_names, metric_def
+from ablate.metric_catalogue import DEFAULT_SECONDARY, HEADLINE, all_metric_names, metric_def
 from ablate.spec.record import canonical_json
 from ablate.spec.schema import Frozen
 
