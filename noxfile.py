@@ -1,9 +1,10 @@
-"""nox sessions: tests, lint, typecheck, gate.
+"""nox sessions: tests, fast, lint, typecheck, gate.
 
 Every session that imports ablate installs torch==2.13.0 first, so that installing
 ablate's dependencies can never pull in another torch build; then ablate itself with its
 dev and ray extras. ``nox -s gate`` is the drift gate CI runs: every locked sweep under
-sweeps/ re-resolved with the current code and compared with its lock.
+sweeps/ re-resolved with the current code and compared with its lock. ``nox -s fast`` is
+the tier to run before every commit: the suite without the tests marked ``slow``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,15 @@ def tests(session: nox.Session) -> None:
     """The whole suite (the README's test command)."""
     install(session)
     session.run("python", "-m", "pytest", "-q", "-p", "no:cacheprovider", *session.posargs)
+
+
+@nox.session(python=PYTHON)
+def fast(session: nox.Session) -> None:
+    """The suite without the tests marked slow (training, launches, Ray, fault cuts, browser)."""
+    install(session)
+    session.run(
+        "python", "-m", "pytest", "-q", "-p", "no:cacheprovider", "-m", "not slow", *session.posargs
+    )
 
 
 @nox.session(python=PYTHON)

@@ -59,6 +59,7 @@ def heavy(modules: set[str], roots: tuple[str, ...]) -> list[str]:
     return sorted(m for m in modules if m.split(".")[0] in roots)[:5]
 
 
+@pytest.mark.slow
 def test_plan_diff_lock_check_show_status_never_import_torch_or_ray(
     tmp_path: Path, g1_mjcf: Path
 ) -> None:

@@ -39,6 +39,7 @@ def _policies(config):
     return still, arm_out
 
 
+@pytest.mark.slow
 def test_accounting_agrees_with_the_env_and_is_deterministic(config):
     still, arm_out = _policies(config)
     r = evaluate_mode(config, arm_out, "walking")
@@ -128,6 +129,7 @@ def test_g1_protocol_evaluation_accounts_like_the_env(g1_mjcf):
     assert r["targets"] + r["targets_cut_by_episode_end"] == env["targets"] >= 1
 
 
+@pytest.mark.slow
 def test_cli_eval_runs_the_modes_the_record_names(tmp_path):
     """`ablate eval RUN` evaluates `evaluation.modes` (here standing only); `--mode` overrides."""
     import json

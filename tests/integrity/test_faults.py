@@ -76,6 +76,7 @@ def _states_after_cut(records: Path) -> dict[str, str]:
 
 
 @pytest.mark.parametrize("boundary", [b for b, _ in BOUNDARIES])
+@pytest.mark.slow
 def test_a_cut_at_each_write_boundary_loses_nothing(
     boundary: str, reference, tmp_path: Path
 ) -> None:
@@ -110,6 +111,7 @@ def test_a_cut_at_each_write_boundary_loses_nothing(
     print(f"FAULT {boundary:24s} after cut: {sorted(states.values())}  relaunch: {ran}  -> ok")
 
 
+@pytest.mark.slow
 def test_a_cut_during_eval_accepts_no_half_evaluation(reference, tmp_path: Path) -> None:
     """Cut after eval.mcap: no eval.json, the run still verifies; after eval.json: it is complete and bound."""
     import shutil

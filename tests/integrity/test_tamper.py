@@ -131,6 +131,7 @@ def test_every_reader_refuses_a_tamper(
     assert tree(records) == before  # readers write nothing
 
 
+@pytest.mark.slow
 def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
     reference, tmp_path: Path
 ) -> None:
@@ -161,6 +162,7 @@ def test_a_done_run_with_empty_telemetry_is_rerun_by_a_plain_launch(
     ).read_bytes()[:8]
 
 
+@pytest.mark.slow
 def test_one_corrupted_record_fails_its_own_run_not_the_sweep(reference, tmp_path: Path) -> None:
     from tests.run.helpers import launch_json, launch_smoke, run_dirs
 

@@ -7,10 +7,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.integrity.helpers import run_cli, tree
 from tests.run.helpers import REPO, ablate, assert_same_training, run_dirs
 
 
+@pytest.mark.slow
 def test_train_refuses_a_run_whose_lock_another_process_holds(reference, tmp_path: Path) -> None:
     records = tmp_path / "records"
     shutil.copytree(reference[0], records)
@@ -41,6 +44,7 @@ def test_train_refuses_a_run_whose_lock_another_process_holds(reference, tmp_pat
         holder.wait()
 
 
+@pytest.mark.slow
 def test_train_force_says_what_it_overwrites_and_retrains_to_the_same_bytes(
     reference, tmp_path: Path
 ) -> None:

@@ -22,6 +22,7 @@ def _arms(sweep: str, seed: int = 1) -> list[RunConfig]:
 
 
 @pytest.mark.parametrize("sweep", SHIPPED)
+@pytest.mark.slow
 def test_each_pair_of_each_sweep_parts_first_at_the_critic(sweep: str) -> None:
     a, b = _arms(sweep)
     result = audit_pair(a, b)
@@ -48,6 +49,7 @@ def test_seeds_that_differ_part_at_the_first_reset() -> None:
     assert result.n_envs == 2
 
 
+@pytest.mark.slow
 def test_cli_audits_a_sweeps_seed_pair() -> None:
     out = subprocess.run(
         [
@@ -71,6 +73,7 @@ def test_cli_audits_a_sweeps_seed_pair() -> None:
     assert data["a"].startswith("critic_only-unified-s1-")
 
 
+@pytest.mark.slow
 def test_cli_refuses_a_sweep_without_seed() -> None:
     out = subprocess.run(
         [sys.executable, "-m", "ablate", "audit", str(REPO / "sweeps" / "critic_only.yaml")],

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from tests.helpers import REPO
@@ -27,6 +28,7 @@ def ablate(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_train_from_spec_on_g1(tmp_path: Path, g1_mjcf: Path) -> None:
     spec = tmp_path / "g1.yaml"
     robot = {"name": "unitree_g1_23dof", "mjcf": str(g1_mjcf)}

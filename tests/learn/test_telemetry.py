@@ -17,6 +17,9 @@ from ablate.spec.record import read_record
 from tests.helpers import REPO
 from tests.learn.helpers import smoke_runs
 
+# the two smoke runs (module fixture) are trained once, in the process that runs every test here
+pytestmark = pytest.mark.xdist_group("learn_telemetry")
+
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
@@ -137,6 +140,7 @@ def test_telemetry_mcap_validates_and_runs_on_the_simulation_clock(
                 _strict_json(m.data)
 
 
+@pytest.mark.slow
 def test_eval_mcap_validates_every_message_and_places_each_step_in_time(
     trained: dict[str, Path],
 ) -> None:

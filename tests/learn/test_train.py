@@ -90,6 +90,7 @@ def test_smoke_training_g1(tmp_path: Path, g1_mjcf: Path) -> None:
 
 
 @pytest.mark.parametrize("sim_threads_b", [1, 2], ids=["same-threads", "1-vs-2-physics-threads"])
+@pytest.mark.slow
 def test_rerun_is_bit_identical(tmp_path: Path, sim_threads_b: int) -> None:
     a = smoke_runs(tmp_path / "a")["per_branch"]
     b = smoke_runs(tmp_path / "b")["per_branch"]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from ablate.report.conditions import _conditions, _protocol, short_of
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
@@ -72,6 +74,7 @@ def test_walking_is_covered_only_by_levels_whose_commands_span_the_protocols() -
     assert _short([narrow], mode="walking") == ["commands"]
 
 
+@pytest.mark.slow
 def test_the_shipped_studies_levels_against_their_protocols() -> None:
     """What docs/results.md says: the G1 studies' levels include their protocols' conditions (the
     walking one's in both modes); the humanoid study's stop at targets of 0.38 m, short of

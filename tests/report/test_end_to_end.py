@@ -16,6 +16,9 @@ from ablate.report.build import make_report
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 from tests.helpers import REPO, ablate
 
+# the smoke sweep (module fixture) is trained once, in the process that runs every test here
+pytestmark = pytest.mark.xdist_group("report_end_to_end")
+
 SWEEP_FILE = REPO / "sweeps" / "critic_only.yaml"
 
 
@@ -37,6 +40,7 @@ def smoke_sweep(tmp_path_factory):
     return records, plan.sweep.name, dirs
 
 
+@pytest.mark.slow
 def test_eval_writes_the_issue_fields(smoke_sweep):
     _, _, dirs = smoke_sweep
     data = json.loads((dirs[0] / "eval.json").read_text())
@@ -85,6 +89,7 @@ def test_eval_writes_the_issue_fields(smoke_sweep):
     assert len(hashes) == 1
 
 
+@pytest.mark.slow
 def test_eval_is_bit_identical_on_rerun(smoke_sweep):
     _, _, dirs = smoke_sweep
     before = ((dirs[1] / "eval.json").read_bytes(), (dirs[1] / "eval.mcap").read_bytes())
@@ -92,6 +97,7 @@ def test_eval_is_bit_identical_on_rerun(smoke_sweep):
     assert ((dirs[1] / "eval.json").read_bytes(), (dirs[1] / "eval.mcap").read_bytes()) == before
 
 
+@pytest.mark.slow
 def test_report_on_the_smoke_sweep(smoke_sweep):
     records, name, _ = smoke_sweep
     r = make_report(records, name, baseline="unified")
@@ -119,6 +125,7 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
     }
 
 
+@pytest.mark.slow
 def test_cli_report_and_refusal(smoke_sweep):
     records, name, _ = smoke_sweep
     res = ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
@@ -144,6 +151,7 @@ def _gl_backend_absent() -> str | None:
 
 
 @pytest.mark.skipif(_gl_backend_absent() is not None, reason=str(_gl_backend_absent()))
+@pytest.mark.slow
 def test_cli_eval_render_writes_an_image_strip(smoke_sweep):
     _, _, dirs = smoke_sweep
     # both modes, so the run keeps a complete eval.json for the other tests of this module

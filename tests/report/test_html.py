@@ -45,6 +45,7 @@ def report(make_sweep) -> tuple[dict, Path]:
     return r, Path(r["out_dir"])
 
 
+@pytest.mark.slow
 def test_report_html_is_self_contained_with_the_markdowns_tables_and_figures(report) -> None:
     r, out = report
     text = (out / "report.html").read_text()
@@ -65,6 +66,7 @@ def test_report_html_is_self_contained_with_the_markdowns_tables_and_figures(rep
         assert f'href="../{run["run_id"]}/telemetry.mcap"' in text
 
 
+@pytest.mark.slow
 def test_report_html_renders_in_headless_chromium(report, tmp_path: Path) -> None:
     browser = _browser()
     if browser is None:

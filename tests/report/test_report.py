@@ -14,6 +14,7 @@ from ablate.spec.schema import LOCO_REWARDS_DEFAULT
 from tests.report.helpers import SWEEP, make_run, run_path
 
 
+@pytest.mark.slow
 def test_report_outputs_on_3v3(make_sweep):
     records = make_sweep({"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]})
     r = make_report(records, SWEEP, baseline="unified")
@@ -78,6 +79,7 @@ def test_report_counts_the_platforms_the_runs_were_computed_on(tmp_path):
     assert "- Evaluated on: cpu A (6 runs)." in md
 
 
+@pytest.mark.slow
 def test_report_is_reproducible(make_sweep):
     records = make_sweep({"unified": [0.5, 0.6, 0.7], "per_branch": [0.6, 0.7, 0.9]})
     make_report(records, SWEEP, baseline="unified")
@@ -228,6 +230,7 @@ def test_unmeasurable_metrics_are_left_out_with_the_reason(tmp_path):
     assert "1 env(s) x 3000 steps per mode" in md
 
 
+@pytest.mark.slow
 def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
     import re
 
@@ -246,6 +249,7 @@ def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
         assert 0.0 <= float(lo) <= float(hi) <= 100.0
 
 
+@pytest.mark.slow
 def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
     from ablate.report.preregistration import record_analysis, sweep_design
     from ablate.spec.analysis import Analysis
@@ -418,6 +422,7 @@ def test_falls_are_reported_per_1k_env_steps_whatever_the_protocols_env_count(tm
     assert "| Falls / 1K steps |" in md and "Falls (total over the mode's env steps)" in md
 
 
+@pytest.mark.slow
 def test_a_report_of_12_seeds_per_arm_is_made_with_monte_carlo_p(tmp_path):
     # beyond 11 vs 11 the splits are not enumerated; the report used to end in a ValueError
     for seed in range(12):

@@ -8,6 +8,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import pytest
 import typer
 import yaml
 
@@ -30,6 +31,7 @@ def _commands() -> dict[str, Any]:
     return out
 
 
+@pytest.mark.slow
 def test_flags_are_flags_and_every_option_says_what_it_takes() -> None:
     commands = _commands()
     assert {"plan", "launch", "status", "eval", "report", "bench train"} <= set(commands)
@@ -63,6 +65,7 @@ def _unstaged(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_status_lists_runs_in_plan_order(tmp_path: Path) -> None:
     sweep = _unstaged(tmp_path)
     plan = plan_sweep(load_sweep(sweep), seeds=2, budget="smoke")
@@ -109,6 +112,7 @@ def test_plain_output_prints_each_state_change_once_and_running_for_short_runs(
     ], lines
 
 
+@pytest.mark.slow
 def test_a_real_launch_logs_running_and_done_per_run_and_no_planned_lines(reference) -> None:
     records, first = reference
     for run_id in run_dirs(records):
@@ -117,6 +121,7 @@ def test_a_real_launch_logs_running_and_done_per_run_and_no_planned_lines(refere
     assert " planned" not in first.stdout, first.stdout
 
 
+@pytest.mark.slow
 def test_a_finished_sweep_relaunches_without_its_robot_model(tmp_path: Path) -> None:
     """Nothing to do needs no model: the MJCF the runs were trained on is gone, yet a
     relaunch of the finished sweep says all done, without resolving a single run."""

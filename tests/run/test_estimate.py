@@ -40,6 +40,7 @@ def test_schedule_is_a_list_schedule_over_the_workers() -> None:
     assert schedule_wall([10.0, 10.0, 5.0], 1, 3.0) == pytest.approx(3.0 + 25.0 + 1.0)
 
 
+@pytest.mark.slow
 def test_plan_and_launch_estimate_a_smoke_sweep_within_2x_of_its_measured_time(
     tmp_path: Path,
 ) -> None:
@@ -124,6 +125,7 @@ def _slow_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, st
     return dict(os.environ)
 
 
+@pytest.mark.slow
 def test_a_long_launch_asks_on_a_terminal_and_writes_nothing_when_declined(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -171,6 +173,7 @@ def test_a_long_launch_asks_on_a_terminal_and_writes_nothing_when_declined(
     assert not (records / "critic_only").exists() or not any((records / "critic_only").iterdir())
 
 
+@pytest.mark.slow
 def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -185,6 +188,7 @@ def test_a_long_launch_off_a_terminal_goes_on_and_says_so(
     assert "not asking" not in quiet.stderr and "0 s (all 3 runs done)" in quiet.stdout
 
 
+@pytest.mark.slow
 def test_a_failed_calibration_leaves_the_estimate_unknown_not_the_plan_refused(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

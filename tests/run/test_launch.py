@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
 from tests.run.helpers import (
@@ -31,6 +33,7 @@ from tests.run.helpers import (
 )
 
 
+@pytest.mark.slow
 def test_relaunch_runs_nothing_and_touches_no_file(reference, tmp_path: Path) -> None:
     records, first = reference
     runs = run_dirs(records)
@@ -58,6 +61,7 @@ def test_relaunch_runs_nothing_and_touches_no_file(reference, tmp_path: Path) ->
     assert journal.read_bytes() == journal_bytes  # the same analysis is journalled once
 
 
+@pytest.mark.slow
 def test_status_prints_the_table_from_disk(reference) -> None:
     records, _ = reference
     table = ablate("status", SWEEP, "--records", records)
@@ -72,6 +76,7 @@ def test_status_prints_the_table_from_disk(reference) -> None:
     assert missing.returncode == 2 and missing.stderr.startswith("ablate: error: no runs of sweep")
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill_of_the_launcher(reference, tmp_path: Path) -> None:
     records = tmp_path / "records"
     launcher = start_ablate(
@@ -116,6 +121,7 @@ def test_resume_after_sigkill_of_the_launcher(reference, tmp_path: Path) -> None
         assert_same_training(run, reference_runs[run.name])
 
 
+@pytest.mark.slow
 def test_sigkill_of_one_worker_fails_that_run_only_and_retry_reruns_it(
     reference, tmp_path: Path
 ) -> None:
@@ -159,6 +165,7 @@ def test_sigkill_of_one_worker_fails_that_run_only_and_retry_reruns_it(
     assert_same_training(victim, run_dirs(reference[0])[victim.name])
 
 
+@pytest.mark.slow
 def test_two_concurrent_launches_run_each_run_once(reference, tmp_path: Path) -> None:
     records = tmp_path / "records"
     args = (
@@ -208,6 +215,7 @@ default_budget: smoke
 """
 
 
+@pytest.mark.slow
 def test_a_failing_run_does_not_stop_the_others(tmp_path: Path) -> None:
     sweep = tmp_path / "lr_blowup.yaml"
     sweep.write_text(LR_SWEEP)
@@ -228,6 +236,7 @@ def test_a_failing_run_does_not_stop_the_others(tmp_path: Path) -> None:
     assert "--retry-failed" in drawn
 
 
+@pytest.mark.slow
 def test_drift_from_the_lock_refuses_with_the_field_diff(tmp_path: Path) -> None:
     sweep = tmp_path / "lr_blowup.yaml"
     sweep.write_text(LR_SWEEP)
@@ -254,6 +263,7 @@ def _git(*args: str, cwd: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_dirty_tree_refuses_unless_allowed_and_then_the_records_say_so(tmp_path: Path) -> None:
     # A throwaway checkout of the committed package: its cleanliness is the test's to set.
     checkout = tmp_path / "checkout"
@@ -294,6 +304,7 @@ def test_dirty_tree_refuses_unless_allowed_and_then_the_records_say_so(tmp_path:
         assert git.dirty is True and git.diff_sha256 is not None
 
 
+@pytest.mark.slow
 def test_ray_backend_missing_says_how_to_install(tmp_path: Path) -> None:
     code = (
         "import sys; sys.modules['ray'] = None\n"

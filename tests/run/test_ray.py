@@ -5,9 +5,16 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from tests.run.helpers import assert_same_training, launch_json, launch_smoke, run_dirs, status
 
+# one process runs the Ray tests: each starts a local Ray instance, and two at once compete
+# for its ports and its session directory
+pytestmark = pytest.mark.xdist_group("ray")
 
+
+@pytest.mark.slow
 def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_path: Path) -> None:
     records = tmp_path / "records"
     result = launch_smoke(records, "--backend", "ray", "--workers", "2", "--json")
@@ -29,6 +36,7 @@ def test_ray_backend_runs_the_smoke_sweep_bit_identical_to_local(reference, tmp_
     assert again["ran"] == 0 and again["done"] == 3
 
 
+@pytest.mark.slow
 def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path: Path) -> None:
     import socket
 
@@ -44,6 +52,7 @@ def test_an_address_where_no_cluster_listens_is_refused_before_writing(tmp_path:
     assert not records.exists()
 
 
+@pytest.mark.slow
 def test_killing_the_ray_driver_leaves_its_runs_interrupted_and_a_relaunch_resumes(
     tmp_path: Path,
 ) -> None:

@@ -13,6 +13,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
 from tests.helpers import REPO
@@ -56,6 +57,7 @@ def launch(sweep: Path, records: Path, *extra: str) -> Any:
     return ablate("launch", sweep, *SMOKE, "--records", records, "--allow-dirty", *extra)
 
 
+@pytest.mark.slow
 def test_relaunch_reuses_the_done_parent_and_touches_none_of_its_files(reference) -> None:
     records, first = reference
     parent = parent_dir(records)
@@ -97,6 +99,7 @@ def test_relaunch_reuses_the_done_parent_and_touches_none_of_its_files(reference
     )
 
 
+@pytest.mark.slow
 def test_two_sweeps_naming_the_same_parent_train_it_once(reference, tmp_path: Path) -> None:
     records = copy_records(reference[0], tmp_path)
     parent = parent_dir(records)
@@ -119,6 +122,7 @@ def test_two_sweeps_naming_the_same_parent_train_it_once(reference, tmp_path: Pa
     assert own["runs"][0]["state"] == "done"
 
 
+@pytest.mark.slow
 def test_any_run_done_elsewhere_with_the_same_hash_is_reused(reference, tmp_path: Path) -> None:
     records = copy_records(reference[0], tmp_path)
     donors = run_dirs(records)
@@ -140,6 +144,7 @@ def test_any_run_done_elsewhere_with_the_same_hash_is_reused(reference, tmp_path
     assert [r["state"] for r in table["runs"]] == ["reused"] * 3
 
 
+@pytest.mark.slow
 def test_a_tampered_parent_checkpoint_is_never_given_to_a_child(reference, tmp_path: Path) -> None:
     # The integrity chain reads a done run whose checkpoint no longer has its recorded
     # sha256 as corrupt, and launch trains it again (bit-identical on this machine) before
@@ -162,6 +167,7 @@ def test_a_tampered_parent_checkpoint_is_never_given_to_a_child(reference, tmp_p
         assert t["checkpoint_sha256"] == original
 
 
+@pytest.mark.slow
 def test_a_failed_parent_stops_the_children_with_one_line(tmp_path: Path) -> None:
     spec = yaml.safe_load((SWEEPS / "parents" / "loco_humanoid.yaml").read_text())
     spec["optimizer"] = {"learning_rate": 1.0e30, "schedule": "constant"}
@@ -188,6 +194,7 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow
 def test_two_launches_sharing_a_run_train_it_once(reference, tmp_path: Path) -> None:
     """Two sweeps whose runs have the same records, launched at once: each config trains once.
 

@@ -29,6 +29,7 @@ def _rollout(config, seed: int, n_threads: int, steps: int = 40, n_envs: int = 4
     return trace
 
 
+@pytest.mark.slow
 def test_same_record_and_seed_give_bit_identical_rollouts_at_any_thread_count(robot: str) -> None:
     config = make_config(robot, **{"budget.episode_length_s": 0.3})  # resets inside the rollout
     one = _rollout(config, seed=7, n_threads=1)
@@ -127,6 +128,7 @@ def test_protocol_mode_uses_the_evaluation_task_and_its_own_seed(mode: str) -> N
     assert (near >= config.evaluation.min_target_distance - 1e-9).all()
 
 
+@pytest.mark.slow
 def test_gym_view_passes_check_env(robot: str) -> None:
     env = LocoManipEnv(make_config(robot), seed=0)
     check_env(env, skip_render_check=True)

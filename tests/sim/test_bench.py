@@ -8,12 +8,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ablate.sim.bench import bench_env
 from tests.helpers import REPO
 from tests.sim.configs import make_config
 
 
+@pytest.mark.slow
 def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
     result = bench_env(make_config("humanoid"), n_envs=4, steps=10, rounds=1, n_threads=1)
     out = result.as_dict()
@@ -25,6 +27,7 @@ def test_bench_env_measures_env_physics_and_peer_in_one_run() -> None:
     assert (out["contacts"], out["contact_geoms"]) == ("full", 17)
 
 
+@pytest.mark.slow
 def test_bench_env_cli_prints_json_for_either_robot(g1_mjcf: Path) -> None:
     proc = subprocess.run(
         [
@@ -77,6 +80,7 @@ def test_bench_env_cli_refuses_an_unknown_robot_in_one_line() -> None:
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_bench_env_cli_names_a_missing_mjcf_in_one_line(tmp_path) -> None:
     missing = tmp_path / "nope.xml"
     proc = subprocess.run(

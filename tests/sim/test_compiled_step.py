@@ -126,6 +126,7 @@ def test_every_defined_term_has_a_compiled_code() -> None:
 
 @pytest.mark.parametrize("width", [1, 2, 3, 5, 8, 12, 17, 40])
 @pytest.mark.parametrize("envs_inner", [False, True])
+@pytest.mark.slow
 def test_row_sums_follow_numpys_summation_order(width: int, envs_inner: bool) -> None:
     # 12 and more elements: numpy sums a contiguous row pairwise, a strided one left to right;
     # the two orders give different bits on most rows, so a wrong order fails here

@@ -36,6 +36,7 @@ def _descends(m: mujoco.MjModel, body: int, roots: set[int]) -> bool:
     return False
 
 
+@pytest.mark.slow
 def test_each_mode_changes_exactly_the_geoms_it_names(robot: str) -> None:
     _, sim, full = _bits(robot, "full")
     m = sim.model

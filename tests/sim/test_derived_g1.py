@@ -51,6 +51,7 @@ def _names(m: mujoco.MjModel, kind: str, n: int) -> list[str]:
     return [getattr(m, kind)(i).name for i in range(n)]
 
 
+@pytest.mark.slow
 def test_the_derived_g1_has_the_originals_bodies_joints_inertias_and_limits(g1_mjcf: Path) -> None:
     original = mujoco.MjModel.from_xml_path(str(g1_mjcf))
     derived = mujoco.MjModel.from_xml_path(str(BUNDLED_G1))

@@ -10,10 +10,13 @@ import pkgutil
 import subprocess
 import sys
 
+import pytest
+
 import ablate.sim
 from tests.helpers import REPO
 
 
+@pytest.mark.slow
 def test_importing_everything_under_ablate_sim_imports_no_torch_and_no_sb3() -> None:
     modules = sorted(m.name for m in pkgutil.iter_modules(ablate.sim.__path__))
     assert {"batch_env", "gym_env", "model", "step_report"} <= set(modules)  # the listing works
@@ -33,6 +36,7 @@ def test_importing_everything_under_ablate_sim_imports_no_torch_and_no_sb3() -> 
     assert result.returncode == 0, result.stderr[-2000:]
 
 
+@pytest.mark.slow
 def test_the_probe_sees_torch_where_it_is_imported() -> None:
     # the check above could pass vacuously if the probe never saw torch; the adapter imports it
     probe = (

@@ -79,6 +79,7 @@ def test_an_unknown_joint_names_the_field_and_the_allowed_joints(field: str) -> 
     assert "right_knee" in err.value.message  # the allowed names are listed
 
 
+@pytest.mark.slow
 def test_an_unknown_joint_is_one_line_exit_2_from_the_cli(tmp_path: Path) -> None:
     spec = tmp_path / "run.yaml"
     spec.write_text("seed: 1\nrobot: {name: humanoid}\ncontrol: {kp_joints: {right_ankle: 40.0}}\n")

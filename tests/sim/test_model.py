@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.model import EE_SITE, TARGET_BODY, build_model
@@ -70,6 +71,7 @@ def _hold_still(
     return env.counters["falls"], min_height
 
 
+@pytest.mark.slow
 def test_support_holds_the_robot_up_and_its_absence_lets_it_fall(robot: str) -> None:
     falls, min_height = _hold_still(robot, support=1.0)
     assert falls == 0

@@ -105,6 +105,7 @@ def test_a_record_without_physics_fields_is_refused_not_guessed() -> None:
         build_model(old)
 
 
+@pytest.mark.slow
 def test_the_g1_stands_unsupported_at_the_parents_gains_under_its_defaults() -> None:
     # sweeps/parents/loco_g1.yaml: kp.loco 300, arm zeroed, support 0; the protocol's standing
     # mode with zero actions. Without the armature, 5 ms falls ~38 times in these 3,000 steps.

@@ -18,6 +18,7 @@ def ablate(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess[str]:
     return helpers.ablate(*args, cwd=cwd, env={"ABLATE_G1_MJCF": str(g1_mjcf_path())}, timeout=120)
 
 
+@pytest.mark.slow
 def test_plan_text_json_and_records(tmp_path: Path) -> None:
     sweep = write(tmp_path / "tiny.yaml", SMALL_SWEEP)
     text = ablate("plan", str(sweep), "--budget", "smoke")
@@ -42,6 +43,7 @@ def test_plan_text_json_and_records(tmp_path: Path) -> None:
     assert len(list((tmp_path / "r" / "tiny").glob("*/record.json"))) == 6
 
 
+@pytest.mark.slow
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path: Path) -> None:
     sweep = write(tmp_path / "tiny.yaml", SMALL_SWEEP)
     records = tmp_path / "records"
@@ -76,6 +78,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path: Path) -> None
     assert tampered.stderr.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_diff_exit_codes(tmp_path: Path) -> None:
     a = write(tmp_path / "a.yaml", "seed: 1\n")
     b = write(tmp_path / "b.yaml", "seed: 1\ncritic: {topology: unified}\n")
@@ -95,6 +98,7 @@ def test_diff_exit_codes(tmp_path: Path) -> None:
     assert ignored.returncode == 0 and "ignored: seed" in ignored.stdout
 
 
+@pytest.mark.slow
 def test_unknown_nominal_joint_is_one_line_exit_2(tmp_path: Path) -> None:
     run = write(
         tmp_path / "run.yaml", "robot:\n  nominal_qpos: {right_knee: 0.1, right_wrist: 0.2}\n"
@@ -127,6 +131,7 @@ def test_paper_diff_cli_names_the_confounds(g1_mjcf: Path) -> None:
     assert "derived.arm.action: 12 vs 5" in result.stdout
 
 
+@pytest.mark.slow
 def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
@@ -152,6 +157,7 @@ def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     assert (one["locked"], one["current"]) == (3, 4)
 
 
+@pytest.mark.slow
 def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.yaml", tmp_path / "critic_only.yaml")
     shutil.copytree(REPO / "sweeps" / "parents", tmp_path / "parents")
@@ -167,6 +173,7 @@ def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
     sweep = str(REPO / "sweeps" / "critic_only.yaml")
     three = ablate("plan", sweep, "--budget", "smoke", "--seeds", "3")
@@ -181,6 +188,7 @@ def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
     assert power["power"] >= shipped["target_power"] and power["seeds_needed"] <= 7
 
 
+@pytest.mark.slow
 def test_plan_pilot_measures_the_noise(tmp_path: Path) -> None:
     from tests.report.helpers import make_run
 

@@ -198,6 +198,7 @@ def test_no_implied_differences_where_the_structure_is_equal() -> None:
     assert clip.implied[0].cause == ("ppo.value_clip_scale",)
 
 
+@pytest.mark.slow
 def test_shipped_sweeps_share_arms_as_one_record() -> None:
     """critic_only, network_only and credit_only: an arm two sweeps have is one config hash."""
     hashes: dict[tuple[str, str, int], dict[str, str]] = {}

@@ -96,6 +96,7 @@ def test_records_are_verified(locked: Path, tmp_path: Path) -> None:
     assert report.drift and len(bad) == 1 and "does not match" in (bad[0].error or "")
 
 
+@pytest.mark.slow
 def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
     """The gate itself: sweeps/critic_only.lock.json is what the current code resolves."""
     assert SWEEPS / "critic_only.yaml" in default_locked_sweeps(SWEEPS)
@@ -104,6 +105,7 @@ def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
     assert not drifted, f"relock with `ablate lock sweeps/critic_only.yaml` if intended: {drifted}"
 
 
+@pytest.mark.slow
 def test_lock_is_portable_across_locations(tmp_path: Path) -> None:
     # A lock made in one checkout checks clean in another (the MJCF path is a location).
     shutil.copy(SWEEPS / "critic_only.yaml", tmp_path / "c.yaml")

@@ -54,6 +54,7 @@ def _reordered(value: Any) -> Any:
 
 
 @given(st.dictionaries(st.text(max_size=8), json_values, max_size=6))
+@pytest.mark.slow
 def test_canonical_json_ignores_key_order(data: dict[str, Any]) -> None:
     assert canonical_json(_reordered(data)) == canonical_json(data)
     assert config_hash(_reordered(data)) == config_hash(data)

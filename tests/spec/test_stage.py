@@ -31,6 +31,7 @@ def staged_copy(tmp: Path, name: str = "staged", **parent: object) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_plan_puts_the_parent_first_and_its_hash_in_every_child() -> None:
     plan = plan_sweep(load_sweep(SWEEPS / "critic_only.yaml"), budget="smoke")
     parent = plan.parent
@@ -54,6 +55,7 @@ def test_plan_puts_the_parent_first_and_its_hash_in_every_child() -> None:
     )  # type: ignore[union-attr]
 
 
+@pytest.mark.slow
 def test_binding_the_checkpoint_keeps_the_hash_and_the_lock_holds_the_parent(
     tmp_path: Path,
 ) -> None:
@@ -145,6 +147,7 @@ def test_a_parent_may_be_another_sweeps_run(tmp_path: Path) -> None:
     assert plan.parent is not None and plan.parent.config_hash == donor.config_hash
 
 
+@pytest.mark.slow
 def test_the_fine_tune_study_shares_its_frozen_arm_with_critic_only() -> None:
     # loco_transfer varies transfer[0].frozen; its frozen arm is critic_only's per_branch arm
     for budget in ("smoke", "quick", "none"):
@@ -169,6 +172,7 @@ def test_the_g1_study_is_staged_on_a_g1_parent() -> None:
         assert Path(config.robot.mjcf) == model.resolve()
 
 
+@pytest.mark.slow
 def test_frozen_actions_default_to_sample_and_a_mean_parent_reaches_every_child(
     tmp_path: Path,
 ) -> None:

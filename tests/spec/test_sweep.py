@@ -255,6 +255,7 @@ SCALARS = {
 
 @settings(max_examples=15, deadline=None)
 @given(data=st.data(), path=st.sampled_from(sorted(SCALARS)))
+@pytest.mark.slow
 def test_same_seed_runs_differ_in_the_varied_field_only(
     tmp_path_factory: pytest.TempPathFactory, data: st.DataObject, path: str
 ) -> None:
