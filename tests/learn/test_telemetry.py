@@ -157,8 +157,10 @@ def test_eval_mcap_validates_every_message_and_places_each_step_in_time(
     schema = decoded[0][0]
     jsonschema.Draft202012Validator.check_schema(schema)
     assert "env" in schema["properties"] and schema["additionalProperties"] is False
+    # one validator for every message: jsonschema.validate checks the schema itself each call
+    validator = jsonschema.Draft202012Validator(schema)
     for i, (_, message, log_time, publish_time) in enumerate(decoded):
-        jsonschema.validate(message, schema)
+        validator.validate(message)
         mode_index = protocol.modes.index(message["mode"])
         steps = mode_index * protocol.steps_per_mode + message["step"] + 1
         assert log_time == publish_time == SIM_EPOCH_NS + round(steps * dt * 1e9), i
