@@ -111,6 +111,7 @@ def test_records_are_verified(locked: Path, tmp_path: Path) -> None:
     assert report.drift and len(bad) == 1 and "does not match" in (bad[0].error or "")
 
 
+@pytest.mark.slow
 def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
     """The gate itself: sweeps/critic_only.lock.json is what the current code resolves."""
     assert SWEEPS / "critic_only.yaml" in default_locked_sweeps(SWEEPS)
@@ -119,6 +120,7 @@ def test_shipped_lock_matches_the_code(tmp_path: Path) -> None:
     assert not drifted, f"relock with `ablate lock sweeps/critic_only.yaml` if intended: {drifted}"
 
 
+@pytest.mark.slow
 def test_lock_is_portable_across_locations(tmp_path: Path) -> None:
     # A lock holds no location (the MJCF path, a transfer's checkpoint): one made in one
     # checkout checks clean in another, and a location written into it is not compared.

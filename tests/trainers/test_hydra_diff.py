@@ -10,6 +10,9 @@ import pytest
 from tests.helpers import ablate
 from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
+# one process runs the module, so its module-scoped runs are made once
+pytestmark = pytest.mark.xdist_group("hydra")
+
 pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
 

@@ -16,7 +16,8 @@ from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
 pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
-pytestmark = pytest.mark.slow  # six real jobs and a dozen CLI calls: ~20 s on 2 cores
+# six real jobs and a dozen CLI calls (~20 s on 2 cores), in one process: its fixtures run once
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("import_study")]
 
 METRIC = "Train/mean_reward:mean_last:5"
 

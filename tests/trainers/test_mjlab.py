@@ -18,7 +18,7 @@ from tests.helpers import ablate
 from tests.trainers.conftest import MJLAB_WEIGHT_ARM
 from tests.trainers.helpers import differing
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("mjlab")]  # mjlab_runs trains once
 
 _WEIGHT = "env.rewards.smooth_reward.weight"
 

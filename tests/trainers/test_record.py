@@ -17,6 +17,9 @@ from ablate.trainers.record import (
 )
 from tests.trainers.foreign_runs import run_hydra, write_hydra_app
 
+# one process runs the module, so its module-scoped runs are made once
+pytestmark = pytest.mark.xdist_group("foreign_record")
+
 pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
 

@@ -18,7 +18,7 @@ from ablate.trainers.rl_zoo3 import ADAPTER
 from tests.helpers import ablate
 from tests.trainers.conftest import ZOO_LR_ARM, ZOO_LR_BASE, ZOO_TIMESTEPS
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("rl_zoo3")]  # zoo_runs trains once
 
 METRIC = "rollout/ep_rew_mean:last"
 

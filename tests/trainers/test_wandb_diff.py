@@ -11,7 +11,10 @@ from tests.trainers.foreign_runs import run_wandb_offline
 
 pytest.importorskip("wandb")
 
-pytestmark = pytest.mark.slow  # each offline run starts W&B's service (~3 s on 2 cores)
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.xdist_group("wandb"),
+]  # each offline run starts W&B's service
 
 
 @pytest.fixture(scope="module")
