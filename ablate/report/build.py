@@ -135,7 +135,12 @@ def make_report(
     if metrics and tuple(family) != tuple(analysis.primary):
         deviations.append("the confirmatory family was chosen with --metric, not pre-registered")
     secondary = tuple(m for m in analysis.secondary if m not in family)
-    sweep = read_sweep(Path(records), sweep_name, baseline=base_name)
+    sweep = read_sweep(
+        Path(records),
+        sweep_name,
+        baseline=base_name,
+        pool_parent_weights=analysis.pool_parent_weights,
+    )
     first = sweep.runs[0]
     base = sweep.arms[0]
     analysis = analysis.model_copy(update={"baseline": base, "primary": family})
@@ -327,6 +332,9 @@ def make_report(
         "implied": _implied(sweep, base),
         "figures": [],
     }
+    pooled = {h: shas for h, shas in sweep.parent_weights.items() if len(shas) > 1}
+    if pooled:  # only where the analysis said so before the runs (read_sweep refuses else)
+        report["pooled_parent_weights"] = pooled
     if analysis.sequential is not None:
         from ablate.report.sequential_verdict import sequential_section
 
@@ -670,6 +678,12 @@ def render_markdown(r: dict[str, Any]) -> str:
     else:
         lines.append("- No metric of the confirmatory family could be tested.")
     lines += _beyond_training_lines(r)
+    lines += [
+        f"- Children of parent config `{h[:12]}` pooled across {len(shas)} parent checkpoints "
+        f"({', '.join(f'`{x[:12]}`' for x in shas)}), as the analysis pre-registered "
+        "(`pool_parent_weights: true`)."
+        for h, shas in (r.get("pooled_parent_weights") or {}).items()
+    ]
     lines += [
         f"- {m}: left out, the study cannot measure it: {why}." for m, why in r["excluded"].items()
     ]

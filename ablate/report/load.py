@@ -56,6 +56,8 @@ class SweepData:
     skipped: tuple[tuple[str, str, str], ...] = field(
         default=()
     )  # (run_id, arm, why) of runs not compared
+    # parent config hash -> the checkpoint sha256s its done children were bound to
+    parent_weights: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def arm_runs(self, arm: str) -> list[RunData]:
         return sorted(
@@ -78,8 +80,14 @@ def record_differences(a: RunRecord, b: RunRecord) -> list[str]:
     return [d.path for d in diff_records(a, b).differences]
 
 
-def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> SweepData:
-    """Read every run under ``records/sweep``; check the comparison; baseline arm first."""
+def read_sweep(
+    records: Path, sweep: str, *, baseline: str | None = None, pool_parent_weights: bool = False
+) -> SweepData:
+    """Read every run under ``records/sweep``; check the comparison; baseline arm first.
+
+    ``pool_parent_weights``: the analysis pre-registered pooling children bound to different
+    checkpoints of one parent config (``SweepData.parent_weights`` lists them).
+    """
     root = Path(records) / sweep
     if not root.is_dir():
         raise UserError(f"no sweep {sweep!r} under {records} (expected a folder {root})")
@@ -127,7 +135,7 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
             f"runs vary different fields ({', '.join(sorted(varied))}); a report compares one",
             file=str(root),
         )
-    check_parent_weights(Path(records), runs, root)
+    parent_weights = check_parent_weights(Path(records), runs, root, pool=pool_parent_weights)
     varied_path = varied.pop()
     arms = _arm_order([r.arm for r in runs], baseline, root)
     compared = [r for r in runs if r.done_and_evaluated]
@@ -151,13 +159,19 @@ def read_sweep(records: Path, sweep: str, *, baseline: str | None = None) -> Swe
         for r in runs
         if not r.done_and_evaluated
     ]
-    data = SweepData(sweep, root, varied_path, arms, tuple(compared), tuple(skipped))
+    data = SweepData(
+        sweep, root, varied_path, arms, tuple(compared), tuple(skipped), parent_weights
+    )
     check_comparable(data)
     return data
 
 
-def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> None:
-    """Refuse to pool children trained from different parent weights (UserError).
+def check_parent_weights(
+    records: Path, runs: Sequence[RunData], root: Path, *, pool: bool = False
+) -> dict[str, tuple[str, ...]]:
+    """Refuse to pool children trained from different parent weights (UserError), unless
+    ``pool`` (the analysis's ``pool_parent_weights``); returns parent config hash -> the
+    checkpoint sha256s its done children were bound to.
 
     A stage transfer's checkpoint sha256 is outside the config hash (docs/record.md,
     "Stages"), so two children of one parent config can have started from other bytes: a
@@ -170,6 +184,9 @@ def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> 
         t = stage_transfer_of(r.record.config)
         if t is not None and t.parent is not None and t.checkpoint_sha256 is not None:
             bound.setdefault(t.parent, {}).setdefault(t.checkpoint_sha256, r)
+    weights = {parent: tuple(sorted(by_sha)) for parent, by_sha in bound.items()}
+    if pool:
+        return weights
     for parent, by_sha in bound.items():
         if len(by_sha) > 1:
             (sha_a, a), (sha_b, b) = list(by_sha.items())[:2]
@@ -177,7 +194,8 @@ def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> 
                 f"runs {a.run_id} and {b.run_id} were trained from different weights of one "
                 f"parent config {parent[:12]} (checkpoint sha256 {sha_a[:12]} vs {sha_b[:12]}): "
                 "children of a parent retrained or trained elsewhere are not one condition; a "
-                "report pools the children of one parent checkpoint",
+                "report pools the children of one parent checkpoint (unless the sweep's "
+                "analysis sets pool_parent_weights: true before its runs)",
                 file=str(root),
             )
     for r in done:
@@ -188,6 +206,7 @@ def check_parent_weights(records: Path, runs: Sequence[RunData], root: Path) -> 
                 "dirs), or restore the parent that trained them",
                 file=str(r.dir.path),
             )
+    return weights
 
 
 def _arm_order(labels: Sequence[str], baseline: str | None, root: Path) -> tuple[str, ...]:

@@ -113,14 +113,22 @@ class Analysis(Frozen):
         description="a group-sequential design (looks, boundary, futility); null: the fixed "
         "design, every seed trained",
     )
+    pool_parent_weights: bool = Field(
+        False,
+        description="true: the report pools children of one parent config bound to different "
+        "parent checkpoints (a parent retrained, or trained on several machines) and lists "
+        "them; false: it refuses such a pool",
+    )
 
     @model_serializer(mode="wrap")
     def _fixed_design_unchanged(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
-        # A fixed design serialises (and hashes, locks and journals) as it did before
-        # sequential designs existed, so no existing lock or journal moves.
+        # A fixed design that refuses mixed parent weights serialises (and hashes, locks
+        # and journals) as it did before these fields existed: no existing lock moves.
         out: dict[str, Any] = handler(self)
         if out.get("sequential") is None:
             out.pop("sequential", None)
+        if out.get("pool_parent_weights") is False:
+            out.pop("pool_parent_weights", None)
         return out
 
     @field_validator("primary", "secondary")

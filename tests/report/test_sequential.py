@@ -132,3 +132,12 @@ def test_a_fixed_design_hashes_as_before_and_a_sequential_one_does_not() -> None
     for bad in ([5, 3], [3], [2, 4], [3, 3, 5]):
         with pytest.raises(ValidationError):
             Analysis(sequential={"looks": bad})
+
+
+def test_pooling_parent_weights_is_pre_registered_and_hashed_only_when_asked() -> None:
+    from ablate.spec.analysis import Analysis, analysis_hash
+
+    assert "pool_parent_weights" not in Analysis().model_dump(mode="json")
+    pooled = Analysis(pool_parent_weights=True)
+    assert pooled.model_dump(mode="json")["pool_parent_weights"] is True
+    assert analysis_hash(pooled) != analysis_hash(Analysis())

@@ -308,6 +308,17 @@ def test_a_child_binds_its_parent_at_start_and_report_refuses_other_parent_weigh
     (bad,) = [x for x in check.stdout.splitlines() if x.startswith("bad run:")]
     assert str(mine / "record.json") in bad
     assert f"bound to parent checkpoint sha256 {y[:12]}" in bad and f"now holds {x[:12]}" in bad
+    # a study that pre-registers pooling them gets past the weights: here it stops at the
+    # seeds (one per arm), which shows the pool was not what refused it
+    pooled = tmp_path / "pooled"
+    shutil.copytree(SWEEPS / "parents", pooled / "parents")
+    text = (SWEEPS / "critic_only.yaml").read_text()
+    text = text.replace("  noise_sd: 0.06\n", "  noise_sd: 0.06\n  pool_parent_weights: true\n")
+    (pooled / "critic_only.yaml").write_text(text)
+    report = ablate("report", pooled / "critic_only.yaml", "--records", records)
+    assert report.returncode == 2
+    assert "different weights" not in report.stderr
+    assert "a report needs at least 3 per arm" in report.stderr
 
 
 @pytest.mark.slow
