@@ -6,12 +6,19 @@ transaction log, W&B's message definitions.
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 
 import typer
 
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
+
+
+class AlternativeName(StrEnum):
+    two_sided = "two-sided"
+    greater = "greater"
+    less = "less"
 
 
 @app.command("import")
@@ -37,18 +44,16 @@ def import_cmd(
         None, "--baseline", metavar="VALUE", help="the arm the others are compared with"
     ),
     alpha: float = typer.Option(0.05, "--alpha", help="the family-wise error rate"),
-    alternative: str = typer.Option(
-        "two-sided", "--alternative", help="two-sided, greater or less (other arm - baseline)"
+    alternative: AlternativeName = typer.Option(
+        AlternativeName.two_sided,
+        "--alternative",
+        help="the sign of other arm - baseline the verdict may establish",
     ),
 ) -> None:
     """Import finished runs of another trainer as one study: the varied field found, arms and seeds grouped."""
     from ablate.errors import UserError
     from ablate.trainers.study import ImportRefused, import_runs, read_study
 
-    if alternative not in ("two-sided", "greater", "less"):
-        raise UserError(
-            f"is {alternative!r}; allowed: two-sided, greater, less", file="--alternative"
-        )
     if not 0 < alpha < 1:
         raise UserError(f"is {alpha}; alpha lies between 0 and 1", file="--alpha")
     try:
@@ -60,7 +65,7 @@ def import_cmd(
             json_metrics=list(metric_json),
             baseline=baseline,
             alpha=alpha,
-            alternative=alternative,
+            alternative=alternative.value,
         )
     except ImportRefused as refused:
         for line in refused.lines:

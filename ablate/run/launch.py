@@ -246,6 +246,7 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
         not refused
         and all(r.read_status_lenient().state == "done" for r in every)
         and all(state_of(r).state == "done" for r in every)
+        and not _rebound(options.records, runs)
     ):
         # A finished sweep's launch writes nothing (no lock, no journal entry: no run starts
         # after it), so it also succeeds on a read-only records dir.
@@ -272,6 +273,15 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
                 sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
             )
     return Prepared(sweep.name, kept, parent, runs, refused)
+
+
+def _rebound(records: Path, runs: list[RunDir]) -> bool:
+    """Whether a done child is bound to other parent bytes than its parent's folder holds:
+    the sweep is not finished then, and the materialisation below refuses it in one line."""
+    from ablate.spec.record import read_record
+    from ablate.spec.stage import binding_problem
+
+    return any(binding_problem(records, read_record(r.record)) is not None for r in runs)
 
 
 def bind_children(options: LaunchOptions, prepared: Prepared) -> str | None:

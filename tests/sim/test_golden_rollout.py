@@ -55,9 +55,23 @@ def platform_key() -> str:
     )
 
 
+#: an AVX2 machine's digests (numpy's SIMD X86_V3, MuJoCo 4.2.0), where the code before the
+#: step's speed cuts (1bf5b04) and after them give these same digests
+AVX2_MUJOCO_42: dict[tuple[str, str], str] = {
+    ("humanoid", "default"): "5ffe2e20fc2808c3ca1a2d8783b5a5c2a16527929757da8f140a587d2c19af7b",
+    ("unitree_g1_23dof", "default"): (
+        "df7fdf41db05b52e70ce7f64f5acce54c09f77a4d693e993b0e505f1fa648f7d"
+    ),
+    ("humanoid", "reaching"): "e8dd255fcea107b003674e40d7bf0bc0f7b926b454588b9eaac17929f0c87708",
+    ("unitree_g1_23dof", "reaching"): (
+        "b5e9a36834042d1b335325cf4c9d6edc339d9d8f43d4cbd4cffaac022f9633b2"
+    ),
+}
+
 # per platform: the first, the project's machine of issue 12 (AVX-512), recorded with the code
-# before the step's speed cuts; the second an AVX2 machine (numpy's SIMD X86_V3), where the
-# code before the cuts (1bf5b04) and after them give these same digests
+# before the step's speed cuts; the second an AVX2 machine; the third another AVX2 CPU (other
+# flags) whose rollouts, computed with the code before the env step was split into parts
+# (3b2d93f), equal the second's
 DIGESTS: dict[str, dict[tuple[str, str], str]] = {
     "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1": {
         ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
@@ -72,19 +86,8 @@ DIGESTS: dict[str, dict[tuple[str, str], str]] = {
             "4a76170ad72bdf4af20f5d2a553c250420b5909b673fc81807a4438662a9995e"
         ),
     },
-    "x86_64 cpu 0b055c5f50e5 numpy 2.4.6 mujoco 4.2.0": {
-        ("humanoid", "default"): "5ffe2e20fc2808c3ca1a2d8783b5a5c2a16527929757da8f140a587d2c19af7b",
-        ("unitree_g1_23dof", "default"): (
-            "df7fdf41db05b52e70ce7f64f5acce54c09f77a4d693e993b0e505f1fa648f7d"
-        ),
-        (
-            "humanoid",
-            "reaching",
-        ): "e8dd255fcea107b003674e40d7bf0bc0f7b926b454588b9eaac17929f0c87708",
-        ("unitree_g1_23dof", "reaching"): (
-            "b5e9a36834042d1b335325cf4c9d6edc339d9d8f43d4cbd4cffaac022f9633b2"
-        ),
-    },
+    "x86_64 cpu 0b055c5f50e5 numpy 2.4.6 mujoco 4.2.0": AVX2_MUJOCO_42,
+    "x86_64 cpu 5b91e74f3317 numpy 2.4.6 mujoco 4.2.0": AVX2_MUJOCO_42,
 }
 CASES = sorted({case for digests in DIGESTS.values() for case in digests})
 
@@ -145,6 +148,6 @@ def test_a_short_rollout_keeps_its_recorded_bytes(robot: str, task: str) -> None
 
 
 def test_the_platforms_give_other_bits() -> None:
-    # were they equal, one platform's digests would pin nothing the other's do not
-    first, second = DIGESTS.values()
-    assert all(first[case] != second[case] for case in CASES)
+    # were the AVX-512 and the AVX2 digests equal, one would pin nothing the other does not
+    avx512 = DIGESTS["x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1"]
+    assert all(avx512[case] != AVX2_MUJOCO_42[case] for case in CASES)
