@@ -468,10 +468,12 @@ def _pairing(r: dict[str, Any]) -> list[str]:
             seeds + f"every pair of runs differs only in `{r['varied']}` and the seed "
             "(checked field by field)."
         ]
+    # the blank line ends the paragraph: without it Markdown runs the list into the sentence
     lines = [
         seeds + f"every pair of runs differs in one field, `{r['varied']}`, and the seed "
         f"(checked field by field); `{r['varied']}` implies these differences in the learner "
-        "(`derived.learner`, baseline vs arm):"
+        "(`derived.learner`, baseline vs arm):",
+        "",
     ]
     lines += [f"- {d['what']} (`{d['arm']}`): {d['a']} vs {d['b']}" for d in implied]
     return [*lines, ""]

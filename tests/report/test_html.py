@@ -25,6 +25,7 @@ window.addEventListener("load", () => {
     rows: [...document.querySelectorAll("table")].map(t => t.rows.length),
     verdict: (document.getElementById("verdict") || {}).innerText || null,
     links: [...document.querySelectorAll("table.runs a")].map(a => a.getAttribute("href")),
+    items: [...document.querySelectorAll("li")].map(li => li.innerText),
   });
   document.body.appendChild(out);
 });
@@ -64,6 +65,11 @@ def test_report_html_is_self_contained_with_the_markdowns_tables_and_figures(rep
     for run in r["runs"]:
         assert f'href="../{run["run_id"]}/record.json"' in text
         assert f'href="../{run["run_id"]}/telemetry.mcap"' in text
+    # every Markdown list is a list: each implied difference its own item, not a run-on line
+    assert r["implied"]
+    items = re.findall(r"<li>(.*?)</li>", text, re.S)
+    for d in r["implied"]:
+        assert sum(html.escape(d["what"], quote=False) in item for item in items) >= 1, d
 
 
 @pytest.mark.slow
@@ -96,6 +102,9 @@ def test_report_html_renders_in_headless_chromium(report, tmp_path: Path) -> Non
     assert seen["verdict"] and "Verdict" in seen["verdict"]
     for verdict in r["verdicts"]:
         assert " ".join(verdict.split()[:6]) in " ".join(seen["verdict"].split())
+    # the implied differences laid out as list items, one each
+    for d in r["implied"]:
+        assert any(d["what"] in item for item in seen["items"]), (d, seen["items"])
     # every run links to files that exist
     assert len(seen["links"]) == 4 * len(r["runs"])
     for href in seen["links"]:
