@@ -2,7 +2,9 @@
 
 Every session that imports ablate installs torch==2.13.0 first, so that installing
 ablate's dependencies can never pull in another torch build; then ablate itself with its
-dev and ray extras. ``nox -s gate`` is the drift gate CI runs: every locked sweep under
+dev and ray extras and the foreign trainers the tests run (hydra, wandb, rl_zoo3), every
+install constrained by scripts/constraints.txt as scripts/bootstrap.sh does (mjlab, which
+needs another MuJoCo, lives in bootstrap's .venv-mjlab; its tests skip without it). ``nox -s gate`` is the drift gate CI runs: every locked sweep under
 sweeps/ re-resolved with the current code and compared with its lock. ``nox -s fast`` is
 the tier to run before every commit: the suite without the tests marked ``slow``.
 """
@@ -19,7 +21,7 @@ PYTHON = "3.11"
 
 def install(session: nox.Session) -> None:
     session.install("torch==2.13.0")
-    session.install("-e", ".[dev,ray]")
+    session.install("-e", ".[dev,ray,hydra,wandb,rl_zoo3]", "-c", "scripts/constraints.txt")
 
 
 @nox.session(python=PYTHON)
