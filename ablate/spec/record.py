@@ -319,7 +319,6 @@ def check_labels(record: RunRecord, config: dict[str, Any], *, file: str) -> Non
             file=file,
             field="run.varied.value",
         )
-    from ablate.spec.sweep import run_id_for
 
     if record.config.seed is None:
         raise UserError(
@@ -327,10 +326,22 @@ def check_labels(record: RunRecord, config: dict[str, Any], *, file: str) -> Non
             file=file,
             field="config.seed",
         )
-    expected = run_id_for(run.sweep, run.varied.value, record.config.seed, record.config_hash)
+    check_run_id(run, record.config.seed, record.config_hash, file=file)
+
+
+def check_run_id(
+    run: Any, seed: int, config_hash: str, *, file: str, seed_name: str = "config.seed"
+) -> None:
+    """The run id is the planner's for sweep, varied value, seed and config hash (UserError else).
+
+    ``run``: a record's ``run`` section (``RunInfo``, or a foreign record's of the same shape).
+    """
+    from ablate.spec.sweep import run_id_for
+
+    expected = run_id_for(run.sweep, run.varied.value, seed, config_hash)
     if run.run_id != expected:
         raise UserError(
-            f"is {run.run_id!r}, but sweep, varied value, config.seed and config_hash give "
+            f"is {run.run_id!r}, but sweep, varied value, {seed_name} and config_hash give "
             f"{expected!r}; refusing it",
             file=file,
             field="run.run_id",

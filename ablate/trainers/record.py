@@ -362,7 +362,7 @@ def foreign_from_dict(data: Any, *, file: str) -> ForeignRecord:
 
 def check_foreign_labels(record: ForeignRecord, *, file: str) -> None:
     """An imported run's labels follow from its hashed config (as ablate's own: check_labels)."""
-    from ablate.spec.sweep import run_id_for
+    from ablate.spec.record import check_run_id
 
     run = record.run
     if run is None or run.varied is None:
@@ -388,14 +388,7 @@ def check_foreign_labels(record: ForeignRecord, *, file: str) -> None:
             file=file,
             field=f"config.{record.seed_path}",
         )
-    expected = run_id_for(run.sweep, run.varied.value, seed, record.config_hash)
-    if run.run_id != expected:
-        raise UserError(
-            f"is {run.run_id!r}, but sweep, varied value, seed and config_hash give "
-            f"{expected!r}; refusing it",
-            file=file,
-            field="run.run_id",
-        )
+    check_run_id(run, seed, record.config_hash, file=file, seed_name="seed")
 
 
 def read_foreign_record(path: Path) -> ForeignRecord:
