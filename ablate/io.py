@@ -539,7 +539,7 @@ def read_small_json(path: Path, *, limit: int, what: str) -> Any:
 def peek_json(path: Path, *, limit: int = RECORD_MAX_BYTES, what: str = "JSON file") -> Any:
     """A run-dir JSON file's content where it can be read as one, None otherwise (absent,
     unreadable, a link, too big, not JSON). For views and orderings that go on past one bad
-    file; whatever decides verifies the file instead (:func:`ablate.run.verify.verify_done`)."""
+    file; whatever decides verifies the file instead (:func:`ablate.rundir.verify.verify_done`)."""
     try:
         return read_small_json(path, limit=limit, what=what)
     except (OSError, BrokenFile):

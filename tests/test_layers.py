@@ -48,6 +48,18 @@ def test_the_package_keeps_its_layer_contracts() -> None:
             "imports point down the layers of docs/architecture.md BROKEN",
             "ablate.spec.analysis -> ablate.report.build",
         ),
+        (  # the run-directory layer sits below the launch that uses it
+            "rundir/analysis_journal.py",
+            "from ablate.run import launch  # noqa: F401",
+            "imports point down the layers of docs/architecture.md BROKEN",
+            "ablate.rundir.analysis_journal -> ablate.run.launch",
+        ),
+        (  # rundir and sim share a row: neither imports the other
+            "rundir/verify.py",
+            "from ablate.sim import model  # noqa: F401",
+            "imports point down the layers of docs/architecture.md BROKEN",
+            "ablate.rundir.verify -> ablate.sim.model",
+        ),
         (  # the compiled passes import compiled_sums; it must not import them back
             "sim/compiled_sums.py",
             "from ablate.sim import compiled_rewards  # noqa: F401",

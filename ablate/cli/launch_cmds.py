@@ -68,6 +68,7 @@ def launch(
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
     from ablate.errors import UserError
+    from ablate.report.preregistration import plan_feasibility
     from ablate.run.finished import MODEL_FIELDS
     from ablate.run.launch import LaunchOptions
     from ablate.run.launch import launch as run_launch
@@ -146,6 +147,7 @@ def launch(
                 quiet=as_json,
                 all_or_nothing=all_or_nothing,
                 before_start=before_start,
+                design=plan_feasibility,
             )
         )
     except KeyboardInterrupt:
@@ -214,9 +216,17 @@ def bench_launch(
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Launch overhead: wall time of a fresh sweep against the ideal, sum of run times / workers."""
+    from ablate.report.preregistration import plan_feasibility
     from ablate.run.bench import bench_launch as run_bench
 
-    result = run_bench(sweep, budget=budget, seeds=seeds, workers=workers, sets=tuple(sets))
+    result = run_bench(
+        sweep,
+        budget=budget,
+        seeds=seeds,
+        workers=workers,
+        design=plan_feasibility,
+        sets=tuple(sets),
+    )
     if as_json:
         typer.echo(json.dumps(result, indent=2))
     else:

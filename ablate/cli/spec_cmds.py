@@ -439,10 +439,10 @@ def verify_records(records: Path) -> list[Any]:
     files (records, artifacts, eval.json, eval.mcap); loads no model, imports no torch.
     """
     from ablate.errors import UserError
-    from ablate.evaluate.binding import verified_eval
     from ablate.io import RunDir
     from ablate.run.lookup import run_dirs_under
-    from ablate.run.verify import state_of
+    from ablate.rundir.binding import verified_eval
+    from ablate.rundir.verify import state_of
     from ablate.spec.loading import read_json_file
     from ablate.spec.lock import RecordCheck
     from ablate.spec.record import read_record

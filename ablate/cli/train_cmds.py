@@ -84,7 +84,7 @@ def train(
         raise UserError("does not exist; give a run directory or a run-spec YAML", file=str(target))
 
     from ablate.run.journal import clear_attempt, hold_run_lock
-    from ablate.run.verify import state_of
+    from ablate.rundir.verify import state_of
 
     run = RunDir(run_dir)
     run.check_links()

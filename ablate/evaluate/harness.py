@@ -27,9 +27,9 @@ import numpy as np
 
 from ablate.errors import UserError
 from ablate.evaluate import metrics
-from ablate.evaluate.protocol import EVAL_SCHEMA_VERSION, protocol_dict, protocol_hash
 from ablate.io import RunDir, check_writable, json_bytes, write_files
 from ablate.numerics import numerics_platform
+from ablate.rundir.protocol import EVAL_SCHEMA_VERSION, protocol_dict, protocol_hash
 from ablate.spec.record import read_record
 
 EVAL_TOPIC = "/eval/step"
@@ -280,9 +280,9 @@ def evaluate_run(
     """Evaluate a done run under its record's protocol; writes eval.json, eval.mcap (and eval_render.png)."""
     import torch
 
-    from ablate.evaluate.binding import seal
     from ablate.learn.policy import load_policy
-    from ablate.run.verify import verify_done
+    from ablate.rundir.binding import seal
+    from ablate.rundir.verify import verify_done
 
     run = RunDir(Path(run_dir))
     run.output(run.path)  # no '..': eval writes only inside the run directory
@@ -339,7 +339,7 @@ def evaluate_run(
         files["eval_render.png"] = _strip_png(frames)
         out["render"] = "eval_render.png"
     # sealed: run id, config hash, checkpoint and protocol hashes bind it to this run, and
-    # content_sha256 covers every metric (ablate.evaluate.binding.check_eval verifies)
+    # content_sha256 covers every metric (ablate.rundir.binding.check_eval verifies)
     out = seal(out)
     files[run.eval_json.name] = json_bytes(out)
     for name in files:

@@ -61,7 +61,7 @@ def _per_arm_values(sweep: SweepData, name: str) -> dict[str, list[float | None]
 
 
 def _journal_analysis(records: Path, sweep_name: str) -> Analysis | None:
-    from ablate.report.preregistration import read_journal
+    from ablate.rundir.analysis_journal import read_journal
 
     entries = read_journal(Path(records) / sweep_name)
     return Analysis.model_validate(entries[0]["analysis"]) if entries else None
@@ -115,7 +115,8 @@ def make_report(
     """
     from ablate.report.conditions import RunLevels, compare_conditions
     from ablate.report.curves import read_curves
-    from ablate.report.preregistration import preregistered_entry, sweep_design
+    from ablate.report.preregistration import sweep_design
+    from ablate.rundir.analysis_journal import preregistered_entry
 
     deviations: list[str] = []
     source = "the sweep file"

@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.evaluate.binding import verified_eval
-from ablate.evaluate.protocol import protocol_hash
 from ablate.io import RunDir
-from ablate.run.verify import state_of
+from ablate.rundir.binding import verified_eval
+from ablate.rundir.protocol import protocol_hash
+from ablate.rundir.verify import state_of
 from ablate.spec.record import RunRecord, read_record
 from ablate.spec.stage import binding_problem, pending_stage, stage_transfer_of, waiting_line
 

@@ -3,8 +3,9 @@
 Append-only and hash-chained: each entry holds the analysis hash, the look's statistic,
 level and decision, the run ids it used with each eval.json's ``content_sha256``, the
 previous entry's sha256 and its own. ``ablate launch`` (:mod:`ablate.study.looks`) appends;
-the report (:mod:`ablate.report.sequential_verdict`) reads. Like the analysis journal
-(:mod:`ablate.report.preregistration`), it lives with the report, which reads it.
+the report (:mod:`ablate.report.sequential_verdict`) reads. Unlike the analysis journal
+(:mod:`ablate.rundir.analysis_journal`), which the launch below the report writes, it
+lives with the report: only the study above the report writes it.
 """
 
 from __future__ import annotations

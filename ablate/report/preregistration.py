@@ -1,11 +1,8 @@
-"""The sweep's analysis journal, the design of a sweep, and a pilot's noise estimate.
+"""The design of a sweep before it runs, and a pilot's noise estimate.
 
-``<records>/<sweep>/analysis_journal.json`` is appended to by ``ablate launch`` after its
-refusals and before any run starts: the analysis hash, the analysis itself, the runs the
-launch covers, how many of them had already started, and the design's feasibility. A
-launch with the same analysis over the same runs adds nothing (a relaunch changes no
-byte). The report compares the analysis it applies with the first entry recorded
-before any of its runs started.
+``ablate plan`` prints the design, ``ablate launch`` prints it and hands
+:func:`plan_feasibility` to the launch, which journals its result
+(:mod:`ablate.rundir.analysis_journal`) before any run starts.
 
 No torch: ``ablate plan`` and ``ablate launch`` use it before anything is trained.
 """
@@ -14,17 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
-from ablate.io import RunDir, atomic_write_json
+from ablate.io import RunDir
 from ablate.report import design
-from ablate.spec.analysis import Analysis, analysis_hash, arm_label
+from ablate.spec.analysis import Analysis, arm_label
 from ablate.spec.loading import read_json_file
-
-JOURNAL = "analysis_journal.json"
 
 
 @dataclass(frozen=True)
@@ -174,71 +168,6 @@ def plan_design(
     return feas, left_out
 
 
-# --------------------------------------------------------------------------- the journal
-
-
-def read_journal(sweep_dir: Path) -> list[dict[str, Any]]:
-    path = Path(sweep_dir) / JOURNAL
-    if not path.is_file():
-        return []
-    doc = read_json_file(path, what="analysis journal")
-    if not isinstance(doc, dict) or not isinstance(doc.get("entries"), list):
-        raise UserError("is not an ablate analysis journal (no entries list)", file=str(path))
-    return doc["entries"]
-
-
-def record_analysis(
-    sweep_dir: Path,
-    analysis: Analysis,
-    run_dirs: list[Path],
-    feasibility: design.Feasibility,
-    *,
-    budget: str | None,
-) -> dict[str, Any]:
-    """Append the analysis to the journal unless its last entry for these runs has the same hash."""
-    run_ids = sorted(Path(d).name for d in run_dirs)
-    started_ids = sorted(
-        Path(d).name for d in run_dirs if RunDir(Path(d)).read_state() not in (None, "planned")
-    )
-    started = len(started_ids)
-    h = analysis_hash(analysis)
-    entries = read_journal(sweep_dir)
-    same_runs = [e for e in entries if e.get("run_ids") == run_ids]
-    if same_runs and same_runs[-1].get("analysis_hash") == h:
-        return same_runs[-1]
-    entry = {
-        "recorded_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "analysis_hash": h,
-        "analysis": analysis.model_dump(mode="json"),
-        "budget": budget,
-        "run_ids": run_ids,
-        "runs_started_before": started,
-        "started_run_ids": started_ids,
-        "before_first_run": started == 0,
-        "exploratory": feasibility.exploratory,
-        "design": feasibility.to_json(),
-    }
-    atomic_write_json(Path(sweep_dir) / JOURNAL, {"entries": [*entries, entry]})
-    return entry
-
-
-def preregistered_entry(sweep_dir: Path, run_ids: list[str]) -> dict[str, Any] | None:
-    """The first journal entry that covers all of ``run_ids`` and was recorded before any of
-    them started.
-
-    A launch that adds seeds to a sweep whose first seeds are done journals its analysis with
-    those done runs as started; the new seeds' report still finds that entry, because it
-    names which runs had started. An entry older than that list only counts if no run of its
-    launch had started.
-    """
-    wanted = set(run_ids)
-    for e in read_journal(sweep_dir):
-        if not wanted <= set(e.get("run_ids", ())):
-            continue
-        started = e.get("started_run_ids")
-        fixed_before = (
-            not wanted & set(started) if isinstance(started, list) else e.get("before_first_run")
-        )
-        if fixed_before:
-            return e
-    return None
+def plan_feasibility(plan: Any) -> design.Feasibility:
+    """The feasibility a launch journals for ``plan`` (its design, the family as the report keeps it)."""
+    return plan_design(plan)[0]

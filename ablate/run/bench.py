@@ -13,13 +13,24 @@ from __future__ import annotations
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ablate.rundir.analysis_journal import Design
 
 
 def bench_launch(
-    sweep: Path, *, budget: str, seeds: int, workers: int, sets: tuple[str, ...] = ()
+    sweep: Path,
+    *,
+    budget: str,
+    seeds: int,
+    workers: int,
+    design: Callable[[Any], Design],
+    sets: tuple[str, ...] = (),
 ) -> dict[str, Any]:
+    """``design``: what the launch journals (:attr:`ablate.run.launch.LaunchOptions.design`)."""
     from ablate.run.launch import LaunchOptions, launch
 
     load_before = os.getloadavg()[0]
@@ -35,6 +46,7 @@ def bench_launch(
                 records=Path(records),
                 allow_dirty=True,
                 quiet=True,
+                design=design,
             )
         )
         wall = time.monotonic() - started

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from ablate.io import RunDir, peek_json
-from ablate.run.verify import verify_done
+from ablate.rundir.verify import verify_done
 
 # Resolution errors that only say the robot model is not at hand.
 MODEL_FIELDS = frozenset({"robot.mjcf", "robot.mjcf_sha256"})

@@ -9,7 +9,7 @@ not written anywhere: it is whoever holds the run's OS file lock (``.run.lock``,
 - ``running`` with the lock free: its worker died (SIGKILL, reboot): *interrupted*;
   the next claim starts it again from scratch, which the trainer's determinism makes
   bit-identical to an uninterrupted run;
-- ``done`` is final once verified (:func:`ablate.run.verify.verify_done`: the manifest's
+- ``done`` is final once verified (:func:`ablate.rundir.verify.verify_done`: the manifest's
   hashes match the files): never claimed again, its files never touched again. A ``done``
   whose files fail verification is *corrupt*: not done, so the next claim reruns it.
 """
@@ -27,7 +27,7 @@ from filelock import FileLock, Timeout
 from ablate.io import RunDir, peek_json
 
 #: What a run looks like from disk. ``interrupted`` is ``running`` without a lock holder;
-#: ``corrupt``: its files fail verification (see :mod:`ablate.run.verify`), so it is not done.
+#: ``corrupt``: its files fail verification (see :mod:`ablate.rundir.verify`), so it is not done.
 DisplayState = Literal["planned", "running", "interrupted", "done", "failed", "corrupt", "missing"]
 
 
@@ -112,7 +112,7 @@ def lock_is_held(run: RunDir) -> bool:
 def display(run: RunDir, *, cached: bool = False) -> tuple[DisplayState, str | None]:
     """(state, why) as a reader should see it: ``running`` split into alive and interrupted,
     ``done`` verified (``corrupt`` with the reason otherwise). ``cached``: see verify_done."""
-    from ablate.run.verify import state_of
+    from ablate.rundir.verify import state_of
 
     verdict = state_of(run, cached=cached)
     if verdict.state == "running":
@@ -135,7 +135,7 @@ def clear_attempt(run: RunDir, *, overwrite_done: bool = False) -> None:
 
     A symbolic link among the outputs is refused (UserError naming it), never followed.
     """
-    from ablate.run.verify import verify_done
+    from ablate.rundir.verify import verify_done
 
     if not overwrite_done and verify_done(run).ok:
         raise RuntimeError(f"{run.path}: refusing to clear a done run")

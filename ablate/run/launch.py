@@ -7,11 +7,11 @@ Order of events, each a guarantee:
    then says dirty);
 2. materialise every planned record (``record.json`` + ``status.json`` planned), so every
    run is frozen before any starts, and journal the sweep's analysis and its design's
-   feasibility (``analysis_journal.json``, :mod:`ablate.report.preregistration`); a run
+   feasibility (``analysis_journal.json``, :mod:`ablate.rundir.analysis_journal`); a run
    whose record on disk does not verify (tampered, another config, a link) fails alone,
    with one line, and nothing of it is written, unless ``all_or_nothing`` refuses the
    whole launch for it;
-3. run each run that is not verified done (:func:`ablate.run.verify.verify_done`: a
+3. run each run that is not verified done (:func:`ablate.rundir.verify.verify_done`: a
    ``done`` whose files fail their hashes is corrupt and rerun), at most ``workers`` at
    once; a run another launch holds is waited for, never run twice; a failed run is left
    failed unless ``retry_failed``;
@@ -60,8 +60,9 @@ from ablate.run.progress import (
 )
 from ablate.run.refusals import refuse_dirty, refuse_drift, refused_records
 from ablate.run.reuse import reuse
-from ablate.run.verify import state_of
 from ablate.run.worker import RunOutcome
+from ablate.rundir.analysis_journal import Design
+from ablate.rundir.verify import state_of
 from ablate.spec.stage import PARENTS_DIR
 
 
@@ -84,6 +85,10 @@ class LaunchOptions:
     # Told the plan once the refusals have passed, before anything is written or started
     # (the CLI prints the estimated wall time there and may ask to go on).
     before_start: Callable[[Any], None] | None = None
+    # The design the analysis journal records, computed from the plan by the report's
+    # statistics (ablate.report.preregistration.plan_feasibility), which sit above the
+    # launch; a launch that writes records needs it.
+    design: Callable[[Any], Design] | None = None
 
 
 @dataclass
@@ -267,12 +272,22 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
             kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
             paths = sweep_mod.materialize(kept, options.records)
             # The analysis is journalled before any run of this launch starts (issue 10).
-            from ablate.report.preregistration import plan_design, record_analysis
+            from ablate.rundir.analysis_journal import record_analysis
 
             record_analysis(
-                sweep_dir, sweep.analysis, list(paths), plan_design(plan)[0], budget=plan.budget
+                sweep_dir,
+                sweep.analysis,
+                list(paths),
+                _design_of(options)(plan),
+                budget=plan.budget,
             )
     return Prepared(sweep.name, kept, parent, runs, refused)
+
+
+def _design_of(options: LaunchOptions) -> Callable[[Any], Design]:
+    if options.design is None:
+        raise TypeError("LaunchOptions.design is required: the launch journals the sweep's design")
+    return options.design
 
 
 def _rebound(records: Path, runs: list[RunDir]) -> bool:

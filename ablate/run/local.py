@@ -196,7 +196,7 @@ def journal_lost_worker(run: RunDir, how: str, log_tail: str) -> RunOutcome:
     with hold_run_lock(run) as claimed:
         if not claimed:  # it died before claiming, and another launch holds the run
             return RunOutcome(run_id, "busy")
-        from ablate.run.verify import verify_done
+        from ablate.rundir.verify import verify_done
 
         if verify_done(run).ok:  # died after journalling done (while writing its outcome)
             return RunOutcome(run_id, "done")

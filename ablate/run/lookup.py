@@ -19,7 +19,7 @@ from ablate.run.progress import (
     runs_in,
     sweep_progress,
 )
-from ablate.run.verify import verify_done
+from ablate.rundir.verify import verify_done
 from ablate.spec.sweep.load import YAML_SUFFIXES, load_sweep, named_sweep, sweep_file_for
 
 

@@ -30,7 +30,7 @@ from ablate.run.journal import display
 #: ``<records>/<sweep>/parents.json``: per parent id, whether this sweep's launch trained it.
 PARENTS_NOTE = "parents.json"
 PARENTS_DIR = "_parents"  # = ablate.spec.stage.PARENTS_DIR (not imported: no pydantic here)
-#: ``<records>/<sweep>/analysis_journal.json`` (= ablate.report.preregistration.JOURNAL):
+#: ``<records>/<sweep>/analysis_journal.json`` (= ablate.rundir.analysis_journal.JOURNAL):
 #: every launch notes the run ids it planned there, so a run dir deleted since is counted
 JOURNAL = "analysis_journal.json"
 JOURNAL_MAX_BYTES = 64 << 20
@@ -241,10 +241,10 @@ def run_progress(
 
 def _evaluation(run: RunDir) -> dict[str, Any]:
     """A done run's ``eval`` and ``eval_reason``: its eval.json checked against the run and
-    eval.mcap against the sha256 eval.json binds (:func:`ablate.evaluate.binding.verified_eval`)."""
+    eval.mcap against the sha256 eval.json binds (:func:`ablate.rundir.binding.verified_eval`)."""
     from ablate.errors import UserError
-    from ablate.evaluate.binding import verified_eval
-    from ablate.run.verify import verify_done
+    from ablate.rundir.binding import verified_eval
+    from ablate.rundir.verify import verify_done
 
     try:
         found = verified_eval(run, verify_done(run, cached=True))

@@ -24,7 +24,7 @@ from ablate.errors import FileFault, UserError
 from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, atomic_write_text
 from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_failure
 from ablate.run.reuse import find_donor, take_from
-from ablate.run.verify import state_of, verify_done
+from ablate.rundir.verify import state_of, verify_done
 from ablate.spec.record import RunRecord, read_record
 from ablate.spec.stage import bind_at_start, pending_stage
 

@@ -8,7 +8,7 @@ design. Secondary metrics are reported and labelled exploratory, never given a v
 
 It is part of the lock (:mod:`ablate.spec.lock`), so editing it after the lock is drift,
 and ``ablate launch`` journals its hash before the first run starts
-(:mod:`ablate.report.preregistration`). No torch: the plan/lock/check path reads it.
+(:mod:`ablate.rundir.analysis_journal`). No torch: the plan/lock/check path reads it.
 """
 
 from __future__ import annotations

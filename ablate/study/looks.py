@@ -116,9 +116,9 @@ def _arm_values(
     dirs: list[Path], metric: str, seeds: int
 ) -> tuple[dict[str, list[float]], dict[str, str]]:
     """Per arm, the metric of seeds 1..``seeds`` (seed order), and each run's eval sha256."""
-    from ablate.evaluate.binding import verified_eval
     from ablate.report.build import _value
-    from ablate.run.verify import state_of
+    from ablate.rundir.binding import verified_eval
+    from ablate.rundir.verify import state_of
     from ablate.spec.analysis import arm_label
     from ablate.spec.record import read_record
 
@@ -146,12 +146,12 @@ def launch_by_looks(options: Any) -> LooksSummary:
     """Run a sequential sweep's looks (``options``: ablate.run.launch.LaunchOptions, no seeds)."""
     import numpy as np
 
-    from ablate.evaluate.binding import verified_eval
     from ablate.evaluate.harness import evaluate_run
     from ablate.report.sequential import decide_one, nominal_levels
     from ablate.run.launch import launch
     from ablate.run.lookup import run_dirs_for
-    from ablate.run.verify import state_of
+    from ablate.rundir.binding import verified_eval
+    from ablate.rundir.verify import state_of
     from ablate.spec.analysis import analysis_hash, arm_label
     from ablate.spec.sweep import load_sweep
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ablate.evaluate.harness import candidate_targets, evaluate_mode
-from ablate.evaluate.protocol import protocol_hash
+from ablate.rundir.protocol import protocol_hash
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import EvalProtocol, RunSpec
 

@@ -102,7 +102,7 @@ def _eval(run: Path) -> dict[str, Any]:
 
 
 def _tamper(kind: str, case_dir: Path, records: Path, run: Path) -> None:
-    from ablate.evaluate.binding import seal
+    from ablate.rundir.binding import seal
 
     status, evaljson = run / "status.json", run / "eval.json"
     if kind == "truncate_status":

@@ -23,7 +23,7 @@ import pytest
 
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
-from ablate.run.verify import verify_done
+from ablate.rundir.verify import verify_done
 from tests.run.helpers import (
     SMOKE,
     SWEEP,
@@ -116,7 +116,7 @@ def test_a_cut_during_eval_accepts_no_half_evaluation(reference, tmp_path: Path)
     """Cut after eval.mcap: no eval.json, the run still verifies; after eval.json: it is complete and bound."""
     import shutil
 
-    from ablate.evaluate.binding import verified_eval
+    from ablate.rundir.binding import verified_eval
 
     records = tmp_path / "records"
     shutil.copytree(reference[0], records)

@@ -17,10 +17,10 @@ from pathlib import Path
 import pytest
 
 from ablate.errors import UserError
-from ablate.evaluate.binding import seal
 from ablate.io import RunDir
 from ablate.report.load import read_sweep
 from ablate.run.progress import run_progress
+from ablate.rundir.binding import seal
 from tests.integrity.helpers import fabricated_records, run_cli, tree
 
 
@@ -191,7 +191,7 @@ def test_one_corrupted_record_fails_its_own_run_not_the_sweep(reference, tmp_pat
 def test_a_done_run_named_relative_to_where_one_stands_verifies(
     fabricated: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from ablate.run.verify import verify_done
+    from ablate.rundir.verify import verify_done
 
     # `cd records/<sweep>; ablate eval <run_id>` or `cd <run>; ablate eval .`: the path has
     # no parent of its own, and the record's sweep and run id are still checked

@@ -10,9 +10,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ablate.evaluate.binding import seal
-from ablate.evaluate.protocol import protocol_hash
 from ablate.io import RunDir, atomic_write_bytes, atomic_write_json, sha256_file
+from ablate.rundir.binding import seal
+from ablate.rundir.protocol import protocol_hash
 from ablate.spec.record import RunInfo, Varied, make_record, write_record
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec

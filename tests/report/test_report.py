@@ -7,9 +7,9 @@ import json
 import pytest
 
 from ablate.errors import UserError
-from ablate.evaluate.binding import seal
 from ablate.io import atomic_write_json
 from ablate.report.build import make_report
+from ablate.rundir.binding import seal
 from ablate.spec.schema import LOCO_REWARDS_DEFAULT
 from tests.report.helpers import SWEEP, make_run, run_path
 
@@ -251,7 +251,8 @@ def test_no_printed_interval_of_a_rate_leaves_the_unit_interval(make_sweep):
 
 @pytest.mark.slow
 def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
-    from ablate.report.preregistration import record_analysis, sweep_design
+    from ablate.report.preregistration import sweep_design
+    from ablate.rundir.analysis_journal import record_analysis
     from ablate.spec.analysis import Analysis
 
     records = _two_metric_sweep(tmp_path, n=5)
@@ -279,12 +280,8 @@ def test_the_analysis_journalled_before_the_first_run_is_compared(tmp_path):
 def test_seeds_added_after_done_ones_keep_their_preregistration(tmp_path):
     """A launch that adds seeds journals its analysis while the first seeds are done: the
     new seeds' runs were fixed before they started, the done ones were not."""
-    from ablate.report.preregistration import (
-        JOURNAL,
-        preregistered_entry,
-        record_analysis,
-        sweep_design,
-    )
+    from ablate.report.preregistration import sweep_design
+    from ablate.rundir.analysis_journal import JOURNAL, preregistered_entry, record_analysis
     from ablate.spec.analysis import Analysis
 
     records = _two_metric_sweep(tmp_path, n=5)

@@ -15,9 +15,9 @@ import hashlib
 from pathlib import Path
 from typing import Any
 
-from ablate.evaluate.protocol import protocol_hash
 from ablate.io import BrokenFile, RunDir, read_small_json, sha256_file
-from ablate.run.verify import Verdict
+from ablate.rundir.protocol import protocol_hash
+from ablate.rundir.verify import Verdict
 from ablate.spec.record import canonical_json, read_record
 
 EVAL_MAX_BYTES = 16 << 20
@@ -66,7 +66,7 @@ def _numbers_where_numbers_go(data: dict[str, Any], file: str) -> None:
 def check_eval(run: RunDir, data: dict[str, Any], verdict: Verdict) -> None:
     """Refuse (BrokenFile naming eval.json and the field) an eval.json that is not this run's.
 
-    ``verdict`` is the run's own (:func:`ablate.run.verify.verify_done`); it must be done.
+    ``verdict`` is the run's own (:func:`ablate.rundir.verify.verify_done`); it must be done.
     Checked in order: every metric a number, the content hash (a hand edit), run id and
     config hash (copied from another run), the checkpoint sha256 (another policy), the
     protocol hash (another protocol), and eval.mcap's sha256 (the per-step log the metrics

@@ -13,7 +13,7 @@ A run is ``done`` only when its files say so and prove it:
 :func:`verify_done` says whether all of that holds (a :class:`Verdict` with the first
 reason it does not); launch, status, ``check --records``, eval and report ask it before
 they use a run. ``eval.json`` is bound to its run by
-:func:`ablate.evaluate.binding.check_eval`.
+:func:`ablate.rundir.binding.check_eval`.
 
 stdlib + the spec layer: no torch, no mujoco (``check --records`` hashes files, it
 loads no model).
