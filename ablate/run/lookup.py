@@ -20,7 +20,8 @@ from ablate.run.progress import (
     sweep_progress,
 )
 from ablate.rundir.verify import verify_done
-from ablate.spec.sweep.load import YAML_SUFFIXES, load_sweep, named_sweep, sweep_file_for
+from ablate.spec.loading import YAML_SUFFIXES, sweep_file_for
+from ablate.spec.sweep.load import load_sweep, named_sweep
 
 
 def sweep_runs(sweep: Path | str, records: Path) -> tuple[str, list[RunDir]]:

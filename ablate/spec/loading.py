@@ -33,6 +33,21 @@ class _StrictLoader(yaml.SafeLoader):
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
+#: where a sweep named without its file is looked for (relative: run from the repository root)
+SWEEPS_DIR = Path("sweeps")
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+def sweep_file_for(target: str | Path, sweeps_dir: Path = SWEEPS_DIR) -> Path:
+    """The file a sweep argument names: a shipped sweep's name (``critic_only``) is
+    ``sweeps/critic_only.yaml``; anything else is the path it says."""
+    path = Path(target)
+    shipped = sweeps_dir / f"{target}.yaml"
+    if path.suffix not in YAML_SUFFIXES and shipped.is_file():
+        return shipped
+    return path
+
+
 def _construct_mapping(
     loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
 ) -> dict[Any, Any]:

@@ -30,6 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ablate.errors import UserError
 from ablate.io import BrokenFile, RunDir, atomic_write_text, sha256_file
 from ablate.spec.loading import MAX_RECORD_BYTES, load_spec, read_json_file, validate_model
+from ablate.spec.overrides import canonical
 from ablate.spec.schema import RunConfig
 
 __all__ = [
@@ -329,6 +330,20 @@ def check_labels(record: RunRecord, config: dict[str, Any], *, file: str) -> Non
     check_run_id(run, record.config.seed, record.config_hash, file=file)
 
 
+def run_id_for(sweep: str, value: Any, seed: int, config_hash: str) -> str:
+    """``<sweep>-<varied-value>-s<seed>-<hash8>``; the value made filename-safe."""
+    if isinstance(value, str):
+        text = value
+    elif isinstance(value, bool) or value is None:
+        text = json.dumps(value)
+    elif isinstance(value, int | float):
+        text = repr(value)
+    else:
+        text = canonical(value)
+    slug = re.sub(r"[^A-Za-z0-9.]+", "_", text).strip("_") or "value"
+    return f"{sweep}-{slug[:40]}-s{seed}-{config_hash[:8]}"
+
+
 def check_run_id(
     run: Any, seed: int, config_hash: str, *, file: str, seed_name: str = "config.seed"
 ) -> None:
@@ -336,8 +351,6 @@ def check_run_id(
 
     ``run``: a record's ``run`` section (``RunInfo``, or a foreign record's of the same shape).
     """
-    from ablate.spec.sweep import run_id_for
-
     expected = run_id_for(run.sweep, run.varied.value, seed, config_hash)
     if run.run_id != expected:
         raise UserError(

@@ -39,18 +39,15 @@ from pydantic import Field
 
 from ablate.errors import UserError
 from ablate.io import RunDir, sha256_file
-from ablate.spec.loading import load_spec, validate_model, with_file
-from ablate.spec.overrides import canonical, deep_merge, override, relocate, validated
+from ablate.spec.loading import load_spec, sweep_file_for, validate_model, with_file
+from ablate.spec.overrides import deep_merge, override, relocate, validated
 from ablate.spec.record import (
-    Provenance,
-    RunInfo,
     RunRecord,
     make_record,
     read_record,
     write_record,
 )
-from ablate.spec.resolve import resolve
-from ablate.spec.schema import BranchName, BranchTransfer, Frozen, RunConfig, RunSpec
+from ablate.spec.schema import BranchName, BranchTransfer, Frozen, RunConfig
 
 #: Where parents live in a records dir (a sweep name cannot start with ``_``).
 PARENTS_DIR = "_parents"
@@ -241,7 +238,7 @@ def load_parent(
                     field=f"parent.budgets.{name}.{p}",
                 )
             if data is not None:
-                data = _parent_override(data, p, v, file=file, label=f"parent.budgets.{name}.{p}")
+                data = parent_override(data, p, v, file=file, label=f"parent.budgets.{name}.{p}")
     return ParentStage(
         file=file,
         source=source,
@@ -256,7 +253,7 @@ def load_parent(
     )
 
 
-def _parent_override(
+def parent_override(
     data: dict[str, Any], path: str, value: Any, *, file: str, label: str
 ) -> dict[str, Any]:
     return override(data, path, value, file=file, field_prefix="", label=label)
@@ -286,77 +283,6 @@ def placeholder_transfer(stage: ParentStage) -> dict[str, Any]:
         "frozen": stage.frozen,
         "frozen_actions": stage.frozen_actions,
     }
-
-
-# --------------------------------------------------------------------------- planning
-
-
-def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> PlannedParent:
-    """Resolve the parent for the sweep budget ``budget`` (None: no budget overrides)."""
-    if stage.run is not None:
-        config = _referenced_config(stage, budget=budget, prov=prov)
-    else:
-        assert stage.base is not None
-        data = stage.base
-        if budget is not None and stage.budgets is not None:
-            for p, v in stage.budgets[budget].items():
-                data = _parent_override(
-                    data, p, v, file=stage.file, label=f"parent.budgets.{budget}.{p}"
-                )
-        try:
-            config = resolve(RunSpec.model_validate(data), base_dir=stage.base_dir)
-        except UserError as err:
-            if err.file is not None:
-                raise
-            field = f"parent.{err.field}" if err.field else "parent"
-            raise UserError(err.message, file=stage.file, field=field) from None
-    record = make_record(config, prov=prov)
-    run_id = parent_run_id(config, record.config_hash)
-    record = record.model_copy(update={"run": RunInfo(run_id=run_id, sweep=PARENTS_DIR)})
-    return PlannedParent(
-        run_id=run_id,
-        record=record,
-        branch=stage.branch,
-        frozen=stage.frozen,
-        frozen_actions=stage.frozen_actions,
-        source=stage.source,
-    )
-
-
-def _referenced_config(stage: ParentStage, *, budget: str | None, prov: Provenance) -> RunConfig:
-    from ablate.spec.sweep import load_sweep, plan_sweep
-
-    ref = stage.run
-    assert ref is not None and stage.run_base_dir is not None
-    path = Path(ref.sweep)
-    if not path.is_absolute():
-        path = stage.run_base_dir / path
-    other = load_sweep(path)
-    if other.parent is not None:
-        raise UserError(
-            f"{path} has a parent stage of its own; one stage is supported",
-            file=stage.file,
-            field="parent.run.sweep",
-        )
-    name = ref.budget if ref.budget is not None else budget
-    if name is not None and name not in other.budgets:
-        raise UserError(
-            f"{path} has no budget {name!r}; allowed: {', '.join(other.budgets) or '(none)'} "
-            "(set parent.run.budget)",
-            file=stage.file,
-            field="parent.run.budget",
-        )
-    plan = plan_sweep(other, budget=name or "none", prov=prov)
-    for r in plan.runs:
-        if r.seed == ref.seed and canonical(r.value) == canonical(ref.value):
-            return r.record.config
-    values = ", ".join(canonical(v) for v in plan.values)
-    raise UserError(
-        f"{path} has no run with value {ref.value!r} and seed {ref.seed}; values: {values}; "
-        f"seeds: {', '.join(map(str, plan.seeds))}",
-        file=stage.file,
-        field="parent.run",
-    )
 
 
 def check_compatible(parent: PlannedParent, child: RunConfig, *, file: str) -> None:
@@ -512,8 +438,6 @@ def stage_parent(records: Path, t: BranchTransfer) -> ParentCheckpoint:
 
 def waiting_line(records: Path, record: RunRecord, t: BranchTransfer) -> str:
     """One line for a child whose parent has not given its checkpoint: which parent, how to train it."""
-    from ablate.spec.sweep.load import sweep_file_for
-
     why = stage_parent(records, t).problem or "has not trained yet"
     sweep = record.run.sweep if record.run is not None else None
     how = (
@@ -578,7 +502,6 @@ __all__ = [
     "PlannedParent",
     "ParentCheckpoint",
     "load_parent",
-    "plan_parent",
     "with_stage",
     "placeholder_transfer",
     "check_compatible",

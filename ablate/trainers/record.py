@@ -24,7 +24,7 @@ Hydra's overrides, W&B's program and args, ...), ``read_utc``.
 
 ``run`` labels an imported run (``<records>/<sweep>/<run_id>/record.json``): like ablate's
 labels it is outside the hash and must follow from it: the varied value is the config's
-value at the varied path and the run id is ``ablate.spec.sweep.run_id_for(sweep, value,
+value at the varied path and the run id is ``ablate.spec.record.run_id_for(sweep, value,
 seed, config_hash)``. Records are written atomically and verified on every read.
 
 stdlib + pydantic; no torch, no trainer package.

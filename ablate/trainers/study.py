@@ -277,7 +277,7 @@ def import_runs(
     UserError for bad input (exit 2), ImportRefused for a set that is no one-field study
     (exit 1); in both cases nothing is written.
     """
-    from ablate.spec.sweep.plan import run_id_for
+    from ablate.spec.record import run_id_for
     from ablate.trainers.lookup import read_foreign_dir
     from ablate.trainers.metrics import parse_json_metric, parse_tb_metric
 

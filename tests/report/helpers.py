@@ -13,10 +13,9 @@ from typing import Any
 from ablate.io import RunDir, atomic_write_bytes, atomic_write_json, sha256_file
 from ablate.rundir.binding import seal
 from ablate.rundir.protocol import protocol_hash
-from ablate.spec.record import RunInfo, Varied, make_record, write_record
+from ablate.spec.record import RunInfo, Varied, make_record, run_id_for, write_record
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunSpec
-from ablate.spec.sweep import run_id_for
 
 SWEEP = "critic_only"
 ARMS = ("unified", "per_branch")

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from ablate.errors import UserError
 from ablate.io import RunDir
-from ablate.spec.record import read_record
-from ablate.spec.sweep import load_sweep, materialize, plan_sweep, run_id_for
+from ablate.spec.record import read_record, run_id_for
+from ablate.spec.sweep import load_sweep, materialize, plan_sweep
 from tests.spec.helpers import SMALL_SWEEP, SWEEPS, write
 
 

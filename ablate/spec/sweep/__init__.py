@@ -5,7 +5,7 @@ Three jobs, a module each: :mod:`.load` reads and validates a sweep file (``load
 :mod:`.materialize` writes the plan's run directories (``materialize``).
 """
 
-from ablate.spec.loading import dotted
+from ablate.spec.loading import dotted, sweep_file_for
 from ablate.spec.overrides import parse_set
 from ablate.spec.sweep.load import (
     NO_BUDGET,
@@ -13,10 +13,9 @@ from ablate.spec.sweep.load import (
     SweepFile,
     load_sweep,
     named_sweep,
-    sweep_file_for,
 )
 from ablate.spec.sweep.materialize import materialize
-from ablate.spec.sweep.plan import Plan, PlannedRun, plan_sweep, run_id_for, unresolved_specs
+from ablate.spec.sweep.plan import Plan, PlannedRun, plan_sweep, unresolved_specs
 
 __all__ = [
     "SweepFile",
@@ -30,7 +29,6 @@ __all__ = [
     "materialize",
     "unresolved_specs",
     "parse_set",
-    "run_id_for",
     "dotted",
     "NO_BUDGET",
 ]

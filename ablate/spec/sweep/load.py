@@ -29,7 +29,15 @@ from pydantic import Field, field_validator, model_validator
 
 from ablate.errors import UserError
 from ablate.spec.analysis import Analysis, arm_label
-from ablate.spec.loading import field_error, load_spec, load_yaml, validate_model, with_file
+from ablate.spec.loading import (
+    YAML_SUFFIXES,
+    field_error,
+    load_spec,
+    load_yaml,
+    sweep_file_for,
+    validate_model,
+    with_file,
+)
 from ablate.spec.overrides import (
     canonical,
     deep_merge,
@@ -56,9 +64,6 @@ MAX_SEEDS = 1000
 MAX_RUNS = 2000
 #: spec sections training does not read: a sweep varying one would train every arm alike
 NOT_TRAINED = ("evaluation",)
-#: where a sweep named without its file is looked for (relative: run from the repository root)
-SWEEPS_DIR = Path("sweeps")
-YAML_SUFFIXES = (".yaml", ".yml")
 
 
 class SweepFile(Frozen):
@@ -240,16 +245,6 @@ class Sweep:
     @property
     def base_dir(self) -> Path | None:
         return self.path.parent if self.path else None
-
-
-def sweep_file_for(target: str | Path, sweeps_dir: Path = SWEEPS_DIR) -> Path:
-    """The file a sweep argument names: a shipped sweep's name (``critic_only``) is
-    ``sweeps/critic_only.yaml``; anything else is the path it says."""
-    path = Path(target)
-    shipped = sweeps_dir / f"{target}.yaml"
-    if path.suffix not in YAML_SUFFIXES and shipped.is_file():
-        return shipped
-    return path
 
 
 def named_sweep(target: str) -> tuple[str, Sweep | None]:

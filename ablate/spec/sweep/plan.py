@@ -9,10 +9,10 @@ resolution derives from it).
 from __future__ import annotations
 
 import hashlib
-import json
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ablate.errors import UserError
@@ -36,13 +36,23 @@ from ablate.spec.record import (
     config_hash,
     hashed_view,
     is_location,
+    make_record,
     provenance,
+    run_id_for,
 )
 from ablate.spec.resolve import resolve
 from ablate.spec.schema import RunConfig, RunSpec
-from ablate.spec.stage import PlannedParent, check_compatible, plan_parent, with_stage
+from ablate.spec.stage import (
+    PARENTS_DIR,
+    ParentStage,
+    PlannedParent,
+    check_compatible,
+    parent_override,
+    parent_run_id,
+    with_stage,
+)
 from ablate.spec.sweep.design import check_design
-from ablate.spec.sweep.load import MAX_RUNS, MAX_SEEDS, NO_BUDGET, Sweep
+from ablate.spec.sweep.load import MAX_RUNS, MAX_SEEDS, NO_BUDGET, Sweep, load_sweep
 
 # stands for the seed in a config's canonical JSON while the text around it is built
 _SEED_MARK = "\u0000seed\u0000"
@@ -98,20 +108,6 @@ class Plan:
                 for r in self.runs
             ],
         }
-
-
-def run_id_for(sweep: str, value: Any, seed: int, config_hash: str) -> str:
-    """``<sweep>-<varied-value>-s<seed>-<hash8>``; the value made filename-safe."""
-    if isinstance(value, str):
-        text = value
-    elif isinstance(value, bool) or value is None:
-        text = json.dumps(value)
-    elif isinstance(value, int | float):
-        text = repr(value)
-    else:
-        text = canonical(value)
-    slug = re.sub(r"[^A-Za-z0-9.]+", "_", text).strip("_") or "value"
-    return f"{sweep}-{slug[:40]}-s{seed}-{config_hash[:8]}"
 
 
 def _unresolved_base(
@@ -267,6 +263,72 @@ def plan_sweep(
         # every seed's runs differ from each other as the first seed's do: they are its copies
         differing={str(seed): differing for seed in seed_list},
         parent=parent,
+    )
+
+
+def plan_parent(stage: ParentStage, *, budget: str | None, prov: Provenance) -> PlannedParent:
+    """Resolve the parent for the sweep budget ``budget`` (None: no budget overrides)."""
+    if stage.run is not None:
+        config = _referenced_config(stage, budget=budget, prov=prov)
+    else:
+        assert stage.base is not None
+        data = stage.base
+        if budget is not None and stage.budgets is not None:
+            for p, v in stage.budgets[budget].items():
+                data = parent_override(
+                    data, p, v, file=stage.file, label=f"parent.budgets.{budget}.{p}"
+                )
+        try:
+            config = resolve(RunSpec.model_validate(data), base_dir=stage.base_dir)
+        except UserError as err:
+            if err.file is not None:
+                raise
+            field = f"parent.{err.field}" if err.field else "parent"
+            raise UserError(err.message, file=stage.file, field=field) from None
+    record = make_record(config, prov=prov)
+    run_id = parent_run_id(config, record.config_hash)
+    record = record.model_copy(update={"run": RunInfo(run_id=run_id, sweep=PARENTS_DIR)})
+    return PlannedParent(
+        run_id=run_id,
+        record=record,
+        branch=stage.branch,
+        frozen=stage.frozen,
+        frozen_actions=stage.frozen_actions,
+        source=stage.source,
+    )
+
+
+def _referenced_config(stage: ParentStage, *, budget: str | None, prov: Provenance) -> RunConfig:
+    ref = stage.run
+    assert ref is not None and stage.run_base_dir is not None
+    path = Path(ref.sweep)
+    if not path.is_absolute():
+        path = stage.run_base_dir / path
+    other = load_sweep(path)
+    if other.parent is not None:
+        raise UserError(
+            f"{path} has a parent stage of its own; one stage is supported",
+            file=stage.file,
+            field="parent.run.sweep",
+        )
+    name = ref.budget if ref.budget is not None else budget
+    if name is not None and name not in other.budgets:
+        raise UserError(
+            f"{path} has no budget {name!r}; allowed: {', '.join(other.budgets) or '(none)'} "
+            "(set parent.run.budget)",
+            file=stage.file,
+            field="parent.run.budget",
+        )
+    plan = plan_sweep(other, budget=name or "none", prov=prov)
+    for r in plan.runs:
+        if r.seed == ref.seed and canonical(r.value) == canonical(ref.value):
+            return r.record.config
+    values = ", ".join(canonical(v) for v in plan.values)
+    raise UserError(
+        f"{path} has no run with value {ref.value!r} and seed {ref.seed}; values: {values}; "
+        f"seeds: {', '.join(map(str, plan.seeds))}",
+        file=stage.file,
+        field="parent.run",
     )
 
 
