@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+from ablate.cli.options import records_option
+
 # composed into the `ablate` app, as `ablate export`, by ablate/cli/__init__.py
 export_app = typer.Typer(
     help="A sweep's data for other tools (spreadsheets).", no_args_is_help=True
@@ -15,9 +17,7 @@ export_app = typer.Typer(
 @export_app.command("csv")
 def export_csv_cmd(
     sweep: str = typer.Argument(..., help="sweep file or sweep name"),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     out: Path | None = typer.Option(
         None, "--out", metavar="FILE", help="default: <records>/<sweep>/telemetry.csv"
     ),

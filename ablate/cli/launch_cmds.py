@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from ablate.cli.options import budget_option, seeds_option, sets_option
+from ablate.cli.options import budget_option, records_option, seeds_option, sets_option
 
 if TYPE_CHECKING:
     from ablate.spec.sweep.plan import Plan
@@ -43,9 +43,7 @@ def launch(
         metavar="HOST:PORT|auto",
         help="Ray: join this cluster (default: start a local one)",
     ),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     retry_failed: bool = typer.Option(
         False, "--retry-failed", help="run failed runs again, from scratch"
     ),
@@ -67,37 +65,9 @@ def launch(
 
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
-    from ablate.errors import UserError
-    from ablate.report.preregistration import plan_feasibility
-    from ablate.run.finished import MODEL_FIELDS
     from ablate.run.launch import LaunchOptions
-    from ablate.run.launch import launch as run_launch
     from ablate.run.pools import default_workers
-    from ablate.spec.sweep import load_sweep
-    from ablate.study.looks import check_sequential
-
-    loaded = load_sweep(sweep)
-    check_sequential(loaded, seeds)
-    sequential = None
-    try:
-        feas, left_out = _design(sweep, seeds, budget, sets)
-    except UserError as err:
-        if err.field not in MODEL_FIELDS:
-            raise
-        # The plan needs the robot model, which is not at hand; a finished sweep needs
-        # none, and the launch says which it is (done, or this same error).
-        feas, left_out = None, []
-    if feas is not None:
-        from ablate.report.preregistration import design_lines, sequential_design
-
-        sequential = sequential_design(loaded.analysis, feas)
-        if not as_json:
-            for line in design_lines(feas, left_out):
-                typer.echo(line)
-            for line in sequential.lines() if sequential is not None else []:
-                typer.echo(line)
-            if feas.exploratory:
-                typer.echo("launching anyway: the sweep's journal marks it exploratory")
+    from ablate.study.launch import launch_design, launch_study
 
     def before_start(plan: Plan) -> None:
         import time
@@ -127,58 +97,43 @@ def launch(
                 err=True,
             )
 
-    if loaded.analysis.sequential is not None:
-        from ablate.study.looks import launch_by_looks
-
-        run_launch = launch_by_looks  # type: ignore[assignment]
+    options = LaunchOptions(
+        sweep=sweep,
+        seeds=seeds,
+        budget=budget,
+        sets=tuple(sets),
+        backend=backend.value,  # type: ignore[arg-type]
+        workers=workers,
+        address=address,
+        records=records,
+        retry_failed=retry_failed,
+        allow_dirty=allow_dirty,
+        quiet=as_json,
+        all_or_nothing=all_or_nothing,
+        before_start=before_start,
+    )
+    design = launch_design(options)
+    if design is not None and not as_json:
+        for line in design.lines():
+            typer.echo(line)
     try:
-        summary = run_launch(
-            LaunchOptions(
-                sweep=sweep,
-                seeds=seeds,
-                budget=budget,
-                sets=tuple(sets),
-                backend=backend.value,  # type: ignore[arg-type]
-                workers=workers,
-                address=address,
-                records=records,
-                retry_failed=retry_failed,
-                allow_dirty=allow_dirty,
-                quiet=as_json,
-                all_or_nothing=all_or_nothing,
-                before_start=before_start,
-                design=plan_feasibility,
-            )
-        )
+        summary = launch_study(options)
     except KeyboardInterrupt:
         # The pool has stopped its workers; their runs are interrupted, not failed.
         typer.echo("ablate: interrupted; launch the same sweep again to resume", err=True)
         raise typer.Exit(130) from None
     if as_json:
-        design = None if feas is None else feas.to_json() | {"left_out": left_out}
-        if design is not None:
-            design["sequential"] = sequential.to_json() if sequential is not None else None
-        out = summary.to_json() | {"design": design}
+        out = summary.to_json() | {"design": design.to_json() if design is not None else None}
         typer.echo(json.dumps(out, indent=2))
     else:
         typer.echo(summary.text())
     raise typer.Exit(summary.exit_code)
 
 
-def _design(sweep: Path, seeds: int | None, budget: str | None, sets: list[str]) -> tuple:
-    """What the design can show, said before anything is started (refusals come from the plan)."""
-    from ablate.report.preregistration import plan_design
-    from ablate.spec.sweep import load_sweep, plan_sweep
-
-    return plan_design(plan_sweep(load_sweep(sweep), seeds=seeds, budget=budget, sets=tuple(sets)))
-
-
 @app.command()
 def status(
     sweep: str = typer.Argument("sweeps/critic_only.yaml", help="sweep file or sweep name"),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
 ) -> None:
     """Print the progress table of a sweep from its run directories: every run it planned.

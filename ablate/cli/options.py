@@ -1,4 +1,5 @@
-"""Options that several commands take, declared once (``ablate plan`` and ``ablate launch``).
+"""Options that several commands take, declared once (``--records`` by every command that
+reads or writes a records dir; ``--seeds``, ``--budget`` and ``--set`` by plan and launch).
 
 A leaf module: it imports typer only, so a ``*_cmds`` module may import it without
 importing another command module.
@@ -6,9 +7,19 @@ importing another command module.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import typer
+
+#: the records dir a command reads or writes unless ``--records`` says another
+RECORDS_DEFAULT = Path("run_records")
+
+
+def records_option(help: str = "records directory", *, also: bool = False) -> Any:
+    """``--records DIR``; ``also``: a records dir the command also writes or checks when given
+    (default None: it does not), else the one it works in (default ``run_records``)."""
+    return typer.Option(None if also else RECORDS_DEFAULT, "--records", metavar="DIR", help=help)
 
 
 def seeds_option() -> Any:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import typer
 
+from ablate.cli.options import records_option
+
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
 
@@ -28,9 +30,7 @@ def eval_cmd(
         "--mode",
         help="protocol modes to run (default: the record's evaluation.modes)",
     ),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     as_json: bool = typer.Option(False, "--json", help="print the eval.json of each run as JSON"),
     render: bool = typer.Option(
         False, "--render", help="also write eval_render.png (offscreen MuJoCo)"
@@ -48,7 +48,7 @@ def eval_cmd(
     ):
         # No display: MuJoCo's offscreen renderer through OSMesa (Debian: libosmesa6).
         os.environ["MUJOCO_GL"] = "osmesa"
-    from ablate.evaluate.harness import evaluate_run
+    from ablate.evaluate.harness import eval_line, evaluate_run
     from ablate.run.lookup import run_dirs_for, split_done
 
     dirs = run_dirs_for(target, records)
@@ -68,15 +68,7 @@ def eval_cmd(
         out = evaluate_run(d, modes, render=render)
         results[d.name] = out
         if not as_json:
-            parts = []
-            for m in out["modes"]:
-                r = out[m]
-                vrr = r["validated_reach_rate"]
-                parts.append(
-                    f"{m}: validated {r['validated']}/{r['targets']} "
-                    f"({'n/a' if vrr is None else f'{100 * vrr:.1f}%'}), falls {r['falls']}"
-                )
-            typer.echo(f"{d.name}: " + "; ".join(parts) + f" -> {d / 'eval.json'}")
+            typer.echo(eval_line(d.name, out, d / "eval.json"))
     if as_json:
         typer.echo(
             json.dumps(results if len(results) > 1 else next(iter(results.values())), indent=2)
@@ -92,9 +84,7 @@ def report_cmd(
         metavar="MODE.METRIC",
         help="MODE.METRIC to test (repeatable; default: the rates and speeds of Table II)",
     ),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     baseline: str | None = typer.Option(
         None,
         "--baseline",

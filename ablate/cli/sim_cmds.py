@@ -47,18 +47,10 @@ def bench_env_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Env steps/s of the task, of its physics alone and of Humanoid-v5 under DummyVecEnv, in one run."""
-    from ablate.sim.bench import bench_env, mjcf_physics
+    from ablate.sim.bench import bench_env, mjcf_physics, preset_spec
     from ablate.spec.resolve import resolve
-    from ablate.spec.schema import RunSpec
 
-    spec = RunSpec.model_validate(
-        {
-            "robot": {"name": robot, "mjcf": mjcf, "contacts": contacts},
-            "seed": 0,
-            "budget": {"n_envs": n_envs},
-            "ppo": {"minibatch_size": min(4096, n_envs * 24)},
-        }
-    )
+    spec = preset_spec(robot, n_envs=n_envs, mjcf=mjcf, contacts=contacts)
     result = bench_env(
         resolve(spec),
         n_envs=n_envs,

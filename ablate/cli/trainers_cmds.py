@@ -11,6 +11,8 @@ from pathlib import Path
 
 import typer
 
+from ablate.cli.options import records_option
+
 # composed into the `ablate` app by ablate/cli/__init__.py
 app = typer.Typer()
 
@@ -25,9 +27,7 @@ class AlternativeName(StrEnum):
 def import_cmd(
     dirs: list[Path] = typer.Argument(..., help="finished run directories of one trainer"),
     sweep: str = typer.Option(..., "--sweep", metavar="NAME", help="the study's name"),
-    records: Path = typer.Option(
-        Path("run_records"), "--records", metavar="DIR", help="records directory"
-    ),
+    records: Path = records_option(),
     metric: list[str] = typer.Option(
         [],
         "--metric",

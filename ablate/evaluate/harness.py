@@ -348,3 +348,17 @@ def evaluate_run(
     # binds the others, goes in last
     write_files(run.path, files)
     return out
+
+
+def eval_line(name: str, out: dict[str, Any], path: Path) -> str:
+    """One line of ``ablate eval`` for the run ``name`` whose eval.json (``out``) is at ``path``:
+    per mode the validated reaches (and rate) and falls."""
+    parts = []
+    for m in out["modes"]:
+        r = out[m]
+        vrr = r["validated_reach_rate"]
+        parts.append(
+            f"{m}: validated {r['validated']}/{r['targets']} "
+            f"({'n/a' if vrr is None else f'{100 * vrr:.1f}%'}), falls {r['falls']}"
+        )
+    return f"{name}: " + "; ".join(parts) + f" -> {path}"

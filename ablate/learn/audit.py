@@ -19,11 +19,13 @@ one seed must part first at ``critic``; two seeds part at ``first reset``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
 
+from ablate.errors import UserError
 from ablate.learn import seeding
 from ablate.spec.schema import RunConfig
 
@@ -50,6 +52,17 @@ class AuditResult:
     @property
     def first_divergence(self) -> str | None:
         return next((s.stage for s in self.stages if not s.agree), None)
+
+    def lines(self, a: str, b: str) -> list[str]:
+        """What ``ablate audit`` prints of runs labelled ``a`` and ``b``: each stage, then where they part."""
+        where = self.first_divergence
+        return [
+            f"a = {a}",
+            f"b = {b}",
+            f"  ({self.n_envs} envs, first rollout of {self.rollout_steps} steps)",
+            *(f"  {'agree ' if s.agree else 'DIFFER'}  {s.stage}: {s.detail}" for s in self.stages),
+            f"first divergence: {where}" if where else "no divergence in the first rollout",
+        ]
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -201,3 +214,42 @@ def compare(a: _FirstSteps, b: _FirstSteps) -> AuditResult:
 def audit_pair(a: RunConfig, b: RunConfig, *, n_envs: int | None = None) -> AuditResult:
     """Build both records' learners (``n_envs`` envs each; None: the records'), compare their first steps."""
     return compare(first_steps(a, n_envs=n_envs), first_steps(b, n_envs=n_envs))
+
+
+def audit_pairs(
+    a: str, b: str | None, *, seed: int | None, budget: str | None, sets: list[str], records: Path
+) -> list[tuple[str, str, RunConfig, RunConfig]]:
+    """(label a, label b, config a, config b) for each pair ``ablate audit A [B]`` compares: two
+    runs (``records``: where run ids are looked up), or a sweep's first arm against each other
+    arm at ``seed``. UserError (one line) for arguments that name no pair."""
+    from ablate.spec.diff import load_comparable
+    from ablate.spec.loading import load_yaml
+
+    path = Path(a)
+    if path.suffix in (".yaml", ".yml") and path.is_file() and "vary" in load_yaml(path):
+        from ablate.spec.sweep import load_sweep, plan_sweep
+
+        if b is not None:
+            raise UserError("give a sweep alone (with --seed), or two runs", file=b)
+        if seed is None:
+            raise UserError("a sweep needs --seed N: the seed whose arms are audited", file=a)
+        plan = plan_sweep(load_sweep(path), budget=budget, sets=sets)
+        runs = {r.value: r for r in plan.runs if r.seed == seed}
+        if not runs:
+            seeds = sorted({r.seed for r in plan.runs})
+            raise UserError(
+                f"has no runs with seed {seed}; allowed: {', '.join(map(str, seeds))}", file=a
+            )
+        values = [v for v in plan.values if v in runs]
+        base = runs[values[0]]
+        return [
+            (base.run_id, runs[v].run_id, base.record.config, runs[v].record.config)
+            for v in values[1:]
+        ]
+    if b is None:
+        raise UserError("needs a second run to compare with (or a sweep YAML with --seed)", file=a)
+    if budget is not None or sets or seed is not None:
+        raise UserError("--budget, --set and --seed apply to a sweep, not to two runs", file=a)
+    rec_a = load_comparable(a, records_dir=records)
+    rec_b = load_comparable(b, records_dir=records)
+    return [(a, b, rec_a.config, rec_b.config)]

@@ -2,7 +2,9 @@
 
 Both backends call :func:`execute_run`: the local pool in a fresh process per run
 (``python -m ablate.run.worker RUN_DIR``), Ray inside a task. A fresh process per run
-keeps a crash (SIGKILL, segfault, out of memory) to that one run.
+keeps a crash (SIGKILL, segfault, out of memory) to that one run. ``ablate train``
+(:func:`train_in_place`) takes the same lock and verdict (:func:`claimed`), and refuses in
+one line where a worker skips.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -24,7 +26,7 @@ from ablate.errors import FileFault, UserError
 from ablate.io import FAULT_ALSO_KILL, RunDir, RunStatus, atomic_write_json, atomic_write_text
 from ablate.run.journal import clear_attempt, hold_claim, hold_run_lock, write_failure
 from ablate.run.reuse import find_donor, take_from
-from ablate.rundir.verify import state_of, verify_done
+from ablate.rundir.verify import Verdict, state_of, verify_done
 from ablate.spec.record import RunRecord, read_record
 from ablate.spec.stage import bind_at_start, pending_stage
 
@@ -71,6 +73,15 @@ def limit_threads() -> None:
         pass
 
 
+@contextmanager
+def claimed(run: RunDir) -> Iterator[Verdict | None]:
+    """Take ``run``'s lock without waiting and yield its verdict while holding it; None where
+    another process holds it. A done run is done only when its files verify (a corrupt one is
+    trained again)."""
+    with hold_run_lock(run) as held:
+        yield state_of(run) if held else None
+
+
 def execute_run(
     run_path: Path, *, retry_failed: bool = False, log_to_run_dir: bool = False
 ) -> RunOutcome:
@@ -88,11 +99,9 @@ def execute_run(
         run.check_links()  # before the lock: its file too must not lead outside
     except UserError as err:
         return RunOutcome(run_id, "failed", reason=str(err), host=host, pid=pid)
-    with hold_run_lock(run) as claimed:
-        if not claimed:
+    with claimed(run) as verdict:
+        if verdict is None:
             return RunOutcome(run_id, "busy", host=host, pid=pid)
-        # A done run is done only when its files verify; a corrupt one is rerun.
-        verdict = state_of(run)
         if verdict.state == "done":
             return RunOutcome(run_id, "already_done", host=host, pid=pid)
         if verdict.state == "failed" and not retry_failed:
@@ -119,6 +128,100 @@ def execute_run(
                 return RunOutcome(run_id, "reused", host=host, pid=pid)
             with _output_to(run.path / "worker.log") if log_to_run_dir else nullcontext():
                 return _attempt(run, verdict.status, host, pid)
+
+
+def run_dir_of(target: Path, out: Path | None) -> Path:
+    """The run directory ``ablate train TARGET [--out OUT]`` trains: TARGET itself, or, for a
+    run-spec YAML, OUT with the spec's record written there first (UserError: one line why not)."""
+    if target.is_dir():
+        if out is not None:
+            raise UserError("is only for a spec; a run directory trains in place", file="--out")
+        return target
+    if target.is_file():
+        return _record_from_spec(target, out)
+    raise UserError("does not exist; give a run directory or a run-spec YAML", file=str(target))
+
+
+def _record_from_spec(spec_path: Path, out: Path | None) -> Path:
+    """Resolve a run-spec YAML and write its record to ``out`` before any training step."""
+    from ablate.spec.record import load_spec, make_record, write_record
+    from ablate.spec.resolve import resolve
+
+    spec = load_spec(spec_path)
+    if spec.seed is None:
+        raise UserError(
+            "is null; training needs a seed: set seed to an integer >= 0",
+            file=str(spec_path),
+            field="seed",
+        )
+    if out is None:
+        raise UserError(
+            "is required when training from a spec: the run directory to create", file="--out"
+        )
+    try:
+        config = resolve(spec, base_dir=spec_path.parent)
+    except UserError as err:
+        raise UserError(str(err), file=str(spec_path)) from None
+    run = RunDir(out)
+    if run.record.exists() or run.status.exists():
+        raise UserError(
+            f"{out} already holds a run; choose an empty or new directory", file="--out"
+        )
+    write_record(out, make_record(config))
+    return out
+
+
+def train_in_place(
+    run_dir: Path, *, force: bool, sim_threads: int, say: Callable[[str], None]
+) -> str | None:
+    """``ablate train`` of a run directory: the worker's sequence under the run's lock, refusing
+    (UserError, one line) where a launch worker would skip: the lock held elsewhere, a done run
+    without ``force``, a child whose parent has not trained. ``say`` is told what a retrain
+    removes. Returns None when trained, else the trainer's failure (journalled, traceback.txt).
+    """
+    run = RunDir(run_dir)
+    run.check_links()
+    with claimed(run) as verdict:
+        if verdict is None:
+            raise UserError(
+                "is held by another process (a launch worker is training it); wait for it, "
+                "or stop that launch first",
+                file=str(run_dir),
+            )
+        if verdict.state == "done" and not force:
+            raise UserError(
+                "is done and its files verify; nothing to train. `ablate train --force` retrains "
+                "it from scratch, replacing its checkpoints, telemetry and evaluation",
+                file=str(run_dir),
+            )
+        bind_at_start(run)  # a child: its parent's checkpoint bound first, or one line why not
+        outputs = _outputs(run)
+        if outputs:
+            what = "done run" if verdict.state == "done" else f"{verdict.state} run"
+            say(
+                f"ablate: retraining the {what} {run_dir} from scratch; removing "
+                + ", ".join(outputs)
+            )
+        clear_attempt(run, overwrite_done=True)
+        from ablate.learn.train import TrainingFailed, train_run
+
+        try:
+            train_run(run_dir, sim_threads=sim_threads)
+        except TrainingFailed as exc:
+            return str(exc)
+    return None
+
+
+def _outputs(run: RunDir) -> list[str]:
+    """What an earlier attempt left that a retrain removes, for the user to see."""
+    out = []
+    if run.checkpoints.is_dir():
+        n = sum(1 for p in run.checkpoints.iterdir() if p.is_file())
+        out.append(f"{run.checkpoints.name}/ ({n} files)")
+    for path in (run.telemetry, run.eval_json, run.eval_mcap, run.traceback):
+        if path.exists():
+            out.append(path.name)
+    return out
 
 
 def _attempt(run: RunDir, status: RunStatus | None, host: str, pid: int) -> RunOutcome:

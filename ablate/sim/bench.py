@@ -205,6 +205,21 @@ def _time_peer(venv, actions: np.ndarray) -> float:
     return time.perf_counter() - start
 
 
+def preset_spec(
+    robot: str, *, n_envs: int, mjcf: str | None = None, contacts: str | None = None
+) -> RunSpec:
+    """The run spec ``ablate bench env`` times: the robot preset at seed 0 with ``n_envs``
+    envs (``mjcf``, ``contacts``: None for the robot's own)."""
+    return RunSpec.model_validate(
+        {
+            "robot": {"name": robot, "mjcf": mjcf, "contacts": contacts},
+            "seed": 0,
+            "budget": {"n_envs": n_envs},
+            "ppo": {"minibatch_size": min(4096, n_envs * 24)},
+        }
+    )
+
+
 def bench_env(
     config: RunConfig,
     *,

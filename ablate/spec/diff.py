@@ -22,7 +22,7 @@ bound children of different parent bytes differ in it (counted).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -286,6 +286,17 @@ def compare_init_weights(dir_a: Path, dir_b: Path) -> InitWeightsComparison | No
         only_a=[m for m in a if m not in b],
         only_b=[m for m in b if m not in a],
     )
+
+
+def diff_runs(
+    rec_a: RunRecord, rec_b: RunRecord, a: str, b: str, *, ignore: Sequence[str] = ()
+) -> DiffResult:
+    """:func:`diff_records` of the records ``a`` and ``b`` name, with their initial weights
+    compared where both are run directories."""
+    result = diff_records(rec_a, rec_b, ignore=ignore)
+    if Path(a).is_dir() and Path(b).is_dir():
+        result = replace(result, init_weights=compare_init_weights(Path(a), Path(b)))
+    return result
 
 
 def load_comparable(target: str, *, records_dir: Path) -> RunRecord:
