@@ -266,7 +266,8 @@ def prepare(options: LaunchOptions, *, planned: Callable[[int], None] | None = N
                 new_dirs.append(parent.path.parent)
             kept = replace(plan, runs=[r for r in plan.runs if r.run_id not in refused])
             paths = sweep_mod.materialize(kept, options.records)
-            # The analysis is journalled before any run of this launch starts (issue 10).
+            # The analysis is journalled before any run of this launch starts: a report can prove
+            # it was fixed before the data.
             from ablate.report.preregistration import plan_design, record_analysis
 
             record_analysis(

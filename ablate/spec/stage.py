@@ -423,7 +423,7 @@ def _trained_checkpoint(run: RunDir) -> ParentCheckpoint:
     if not ckpt.is_file():
         return ParentCheckpoint(problem=f"is done but has no {FINAL_CHECKPOINT}")
     digest = sha256_file(ckpt)
-    # the trainer's own record of it (issue 14's manifest, where there is one)
+    # the trainer's own record of it (its artifact manifest, where there is one)
     recorded = status.checkpoint_sha256 or (status.artifacts or {}).get(FINAL_CHECKPOINT)
     if recorded is not None and recorded != digest:
         return ParentCheckpoint(
