@@ -4,7 +4,7 @@
 # fields are held constant and what the design can show, `ablate check` guards the lock
 # (configs and analysis) beside this file.
 name: critic_only
-description: only critic.topology swapped (unified vs per_branch), all else held, 7 seeds
+description: only critic.topology swapped (unified vs per_branch), all else held, looks at 5 and 8 seeds
 base:
   robot:
     name: humanoid
@@ -34,11 +34,8 @@ parent:
       ppo.epochs: 5
 vary:
   critic.topology: [unified, per_branch]
-# 7 seeds per arm, because the design check (`ablate plan`) approves no fewer: with the
-# analysis below, 3 seeds can never reach alpha (the smallest exact p is 0.10), 5 reach it
-# with power 0.61, 7 with 0.81 (>= 80%; 8 would give 0.86). `ablate launch --seeds 3` still
-# runs, and its report says it is exploratory.
-seeds: 7
+# At most 8 seeds per arm, trained by looks (analysis.sequential below): the last look's.
+seeds: 8
 # Pre-registered before any run (part of the lock; `ablate launch` journals its hash):
 analysis:
   # the paper's headline, the only confirmatory test (Holm over this family only)
@@ -52,6 +49,22 @@ analysis:
   # 0.058 (unified) from 3 seeds each; 3-seed sds are rough and issue 11 moves the study onto
   # a trained locomotion parent, so the larger one, rounded up, is taken for both arms.
   noise_sd: 0.06
+  # Looks at 5 and 8 seeds per arm, Pocock-type spending, non-binding futility above p 0.5,
+  # chosen by the rule's operating characteristics (`ablate plan`: seeded simulation at the
+  # difference and sd above): type-I error 0.045, power 0.82 against the fixed design's
+  # 0.81 at 7 seeds, expected seeds per arm 6.4 at the smallest effect and 6.4 under no
+  # effect (at most 8), 5.0 at three times the smallest effect (this study has measured
+  # larger ones). A look at 3 could never stop (the exact permutation p is never below 0.1
+  # there), at 4 Pocock's level (0.031) is just above the smallest p (0.029), so the power
+  # falls to 0.80; at 5 a clear difference stops the study. Pocock spends more at 5 of 8
+  # (level 0.037) than O'Brien-Fleming-type spending (0.013, power 0.87 but 7.3 seeds per
+  # arm expected at the smallest effect). The futility stop at 0.5 leaves the power as it
+  # is and saves 1.5 seeds per arm under no effect; at 0.3 the power would fall below the
+  # fixed design's.
+  sequential:
+    looks: [5, 8]
+    boundary: pocock
+    futility: 0.5
   # reported with their statistics, labelled exploratory, never given a verdict
   secondary:
     - standing.mean_time_to_reach_steps

@@ -1,8 +1,9 @@
 # The staged critic study on the paper's robot, the Unitree G1 23-DoF (12 leg + 5 right-arm
 # actions; waist and left arm held): stage 1 trains a locomotion parent once, stage 2 the
-# critic ablation of critic_only.yaml (only critic.topology swapped, 17 seeds) on top of its
-# frozen loco branch. The model is the mesh-free G1 that ships with ablate, named here (not
-# left to $ABLATE_G1_MJCF), so every machine resolves, locks and checks the same model.
+# critic ablation of critic_only.yaml (only critic.topology swapped, looks at 10 and 20
+# seeds) on top of its frozen loco branch. The model is the mesh-free G1 that ships with
+# ablate, named here (not left to $ABLATE_G1_MJCF), so every machine resolves, locks and
+# checks the same model.
 # The quick budget was chosen by measurement (docs/training.md, "The G1 study", attempts
 # g1s-0..8): 300 iterations of 64 envs x 24 steps at the protocol's support 0, reach-rate
 # thresholds 0.25 / 0.25 / 0.28 / 0.30 (critic_only's 0.30-0.36 held unified at L0-L1);
@@ -17,17 +18,18 @@
 # report 9 s. Evaluated at level 2's reach conditions (below): standing falls per_branch
 # 0 / 1 / 0, unified 0 / 0 / 0; validated reach rate per_branch 5.3% / 5.0% / 10%, unified
 # 0 / 0 / 0; difference 0.068, exact p = 0.1: not established (3 seeds: exploratory).
-# 17 seeds per arm. At 3 the smallest exact p is 0.1, so no outcome could reach alpha 0.05.
+# A fixed design needs 17 seeds per arm. At 3 the smallest exact p is 0.1, so no outcome
+# could reach alpha 0.05.
 # A 4-seed pilot of this design (seeds 5-8, 16-env protocol, 2026-12-15) was not established
 # (difference 0.112, exact p 0.086) with per-seed sds 0.134 (per_branch) / 0.037 (unified);
 # from those, `ablate plan --pilot` gives power 0.17 at 4 seeds for a difference of 0.10 (the
 # humanoid study's smallest effect of interest) and 17 seeds per arm for 80%.
-# Measured as shipped (g1s-10, one launch of all 17 seeds from an empty records dir, 2 workers,
-# idle machine, 2026-12-15): launch 2,055 s, eval 305 s, report 7 s; per_branch 7.2% against
-# unified 0.4% validated, difference 0.067, Welch [0.027, 0.108], permutation p 5.5e-05:
-# established at 17 vs 17.
+# Measured as the fixed design of 17 seeds (g1s-10, one launch of all 17 seeds from an empty
+# records dir, 2 workers, idle machine, 2026-12-15): launch 2,055 s, eval 305 s, report 7 s;
+# per_branch 7.2% against unified 0.4% validated, difference 0.067, Welch [0.027, 0.108],
+# permutation p 5.5e-05: established at 17 vs 17.
 name: critic_only_g1
-description: G1, staged - a locomotion parent, then only critic.topology swapped, 17 seeds
+description: G1, staged - a locomotion parent, then only critic.topology swapped, looks at 10 and 20 seeds
 parent:
   spec: parents/loco_g1.yaml
   branch: loco
@@ -59,7 +61,29 @@ base:
     mjcf: ../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml
 vary:
   critic.topology: [unified, per_branch]
-seeds: 17
+# At most 20 seeds per arm, trained by looks (analysis.sequential below): the last look's.
+seeds: 20
+# Pre-registered before the study's sequential launch (part of the lock):
+analysis:
+  primary: [standing.validated_reach_rate]  # the paper's headline, as in critic_only.yaml
+  alternative: two-sided
+  alpha: 0.05
+  smallest_effect: 0.10                     # the humanoid study's smallest effect of interest
+  # Looks at 10 and 20 seeds per arm, Pocock-type spending, non-binding futility above p 0.5,
+  # chosen by the rule's operating characteristics at the 4-seed pilot's per-seed sds
+  # (0.037 unified, 0.134 per_branch; what `ablate plan --pilot` simulates): type-I error
+  # 0.045 (0.038 at equal sds), power 0.81 against the fixed design's 0.80 at 17 seeds,
+  # expected seeds per arm 14.9 at the smallest effect, 14.6 under no effect, 10 at three
+  # times it; at most 20. With sds this unequal the permutation test runs above its level
+  # (Welch's interval alone holds it): every design with a first look below 10 or three
+  # looks that was tried (8-17, 9-18, 6-12-18, 8-13-18, 7-14-20) either simulated a type-I
+  # error above 0.05 or fell below the fixed design's power; O'Brien-Fleming-type spending
+  # at 9 and 18 keeps both but expects 16.6 seeds per arm at the smallest effect. The
+  # futility stop saves 5 seeds per arm under no effect and keeps the power above 0.80.
+  sequential:
+    looks: [10, 20]
+    boundary: pocock
+    futility: 0.5
 default_budget: quick
 budgets:
   smoke:

@@ -16,7 +16,7 @@
 # arm for 80% power at a difference of 0.10. Seeds 1-3 are the pilot's: it set the seed
 # count (the analysis below was written after it), not the hypothesis or its direction.
 name: critic_only_g1_walk
-description: G1 pilot, staged on the walking parent - only critic.topology swapped, 3 seeds
+description: G1, staged on the walking parent - only critic.topology swapped, looks at 10, 20 and 28 seeds
 parent:
   spec: parents/loco_g1_walk.yaml
   branch: loco
@@ -61,13 +61,28 @@ base:
     mjcf: ../ablate/robots/unitree_g1_23dof/g1_23dof_nomesh.xml
 vary:
   critic.topology: [unified, per_branch]
-seeds: 23
-# Pre-registered after the 3-seed pilot and before any of seeds 4-23 ran:
+# At most 28 seeds per arm, trained by looks (analysis.sequential below): the last look's.
+seeds: 28
+# Pre-registered after the 3-seed pilot and before any of seeds 4-23 ran (the sequential
+# design before the study's sequential launch):
 analysis:
   primary: [standing.validated_reach_rate]  # the paper's headline, as in the other studies
   alternative: two-sided
   alpha: 0.05
   smallest_effect: 0.10
+  # Looks at 10, 20 and 28 seeds per arm, Pocock-type spending, chosen by the rule's
+  # operating characteristics at the pilot's per-seed sds (0.161 unified, 0.025 per_branch;
+  # what `ablate plan --pilot` simulates): type-I error 0.049 (0.043 at equal sds), power
+  # 0.82 against the fixed design's 0.81 at 23 seeds, expected seeds per arm 19.8 at the
+  # smallest effect, 10 at three times it; 27.5 under no effect, at most 28. Two looks
+  # (10-23, 12-24, 13-26) lost power or, with sds this unequal, ran the permutation test
+  # above alpha; O'Brien-Fleming-type spending (10-23, 10-18-26) holds both but expects
+  # 21.5-22.1 seeds per arm at the smallest effect. A futility stop (p above 0.5 or 0.7)
+  # cut the seeds under no effect but took the power below the fixed design's, so none.
+  sequential:
+    looks: [10, 20, 28]
+    boundary: pocock
+    futility: null
   secondary:
     - standing.mean_time_to_reach_steps
     - standing.validated_per_1k_steps

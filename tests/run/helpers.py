@@ -1,8 +1,9 @@
 """Helpers for the launch tests: the real CLI in real processes, on the smoke budget.
 
 Every launch here trains for real (``ablate.learn.train.train_run``), on
-``sweeps/critic_only.yaml --budget smoke --seeds 1``: its parent stage, then two runs
-(unified, per_branch), of a few seconds each. ``--allow-dirty`` because a developer's tree is dirty; the
+``sweeps/critic_only.yaml --budget smoke --seeds 1`` as a fixed design (its sequential
+design fixes the seeds; ``tests.helpers.FIXED_CRITIC_ONLY``, the same runs hash for hash):
+its parent stage, then two runs (unified, per_branch), of a few seconds each. ``--allow-dirty`` because a developer's tree is dirty; the
 dirty-tree refusal has its own test on a throwaway git checkout.
 """
 
@@ -19,9 +20,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from tests.helpers import REPO, ablate
+from tests.helpers import FIXED_CRITIC_ONLY, REPO, ablate
 
-SWEEP = REPO / "sweeps" / "critic_only.yaml"
+SWEEP = FIXED_CRITIC_ONLY
 SMOKE = ["--budget", "smoke", "--seeds", "1"]  # the parent stage and 2 runs
 
 

@@ -10,12 +10,12 @@ stops for futility, and never train seed 4.
 from __future__ import annotations
 
 import json
-import shutil
+import re
 from pathlib import Path
 
 import pytest
 
-from tests.helpers import REPO, ablate
+from tests.helpers import ablate, fixed_design_sweep
 from tests.run.helpers import kill, start_ablate, started_training, status, wait_for
 
 pytestmark = pytest.mark.slow
@@ -24,12 +24,15 @@ SEQUENTIAL = "  sequential: {looks: [3, 4], boundary: obrien_fleming, futility: 
 
 
 def sequential_sweep(folder: Path, analysis_line: str = SEQUENTIAL) -> Path:
-    """critic_only.yaml as a sequential study of at most 4 seeds per arm, beside its parents."""
-    shutil.copytree(REPO / "sweeps" / "parents", folder / "parents", dirs_exist_ok=True)
-    text = (REPO / "sweeps" / "critic_only.yaml").read_text()
-    text = text.replace("\nseeds: 7\n", "\nseeds: 4\n").replace(
+    """critic_only.yaml as a sequential study of at most 4 seeds per arm (``analysis_line``
+    its design in place of the shipped one), beside its parents."""
+    fixed = fixed_design_sweep(folder)
+    text = fixed.read_text()
+    fixed.unlink()
+    text = re.sub(r"\nseeds: \d+\n", "\nseeds: 4\n", text).replace(
         "name: critic_only\n", "name: seq\n"
     )
+    assert "  noise_sd: 0.06\n" in text
     text = text.replace("  noise_sd: 0.06\n", "  noise_sd: 0.06\n" + analysis_line)
     path = folder / "seq.yaml"
     path.write_text(text)

@@ -19,6 +19,7 @@ import yaml
 from tests.helpers import REPO
 from tests.run.helpers import (
     SMOKE,
+    SWEEP,
     ablate,
     assert_same_training,
     launch_json,
@@ -37,8 +38,10 @@ def parent_dir(records: Path) -> Path:
 
 
 def sweep_like_critic_only(tmp: Path, name: str, **base: Any) -> Path:
-    """critic_only.yaml under another name; ``base``: fields added to its children's base."""
+    """critic_only.yaml under another name, as a fixed design (launched with ``--seeds``);
+    ``base``: fields added to its children's base."""
     data = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    data["analysis"].pop("sequential")
     data["name"] = name
     data["parent"]["spec"] = str(SWEEPS / "parents" / "loco_humanoid.yaml")
     data["base"].update(base)
@@ -279,7 +282,7 @@ def test_a_child_binds_its_parent_at_start_and_report_refuses_other_parent_weigh
     x = status(parent_dir(records))["artifacts"]["checkpoints/final.safetensors"]
     # another machine: the sweep planned first (children pending), its parent trained there
     elsewhere = tmp_path / "elsewhere"
-    planned = ablate("plan", SWEEPS / "critic_only.yaml", *SMOKE, "--records", elsewhere)
+    planned = ablate("plan", SWEEP, *SMOKE, "--records", elsewhere)
     assert planned.returncode == 0, planned.stderr
     shutil.rmtree(parent_dir(elsewhere))  # planned there; trained, with other bytes:
     shutil.copytree(parent_dir(records), elsewhere / "_parents" / parent_dir(records).name)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tests import helpers
-from tests.helpers import REPO, g1_mjcf_path
+from tests.helpers import FIXED_CRITIC_ONLY, REPO, g1_mjcf_path
 from tests.spec.helpers import SMALL_SWEEP, write
 
 
@@ -137,8 +137,8 @@ def test_check_gate_and_tampered_show(tmp_path: Path) -> None:
     shutil.copy(REPO / "sweeps" / "critic_only.lock.json", tmp_path / "critic_only.lock.json")
     shutil.copytree(REPO / "sweeps" / "parents", tmp_path / "parents")
     ok = ablate("check", "--sweeps-dir", str(tmp_path))
-    # the runs and the parent stage of each of the 3 plans (no budget, smoke, quick)
-    assert ok.returncode == 0 and ok.stdout.startswith("ok: 45/45 locked runs match")
+    # the 16 runs and the parent stage of each of the 3 plans (no budget, smoke, quick)
+    assert ok.returncode == 0 and ok.stdout.startswith("ok: 51/51 locked runs match")
     text = (
         (tmp_path / "critic_only.yaml")
         .read_text()
@@ -168,7 +168,7 @@ def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
     assert drift.returncode == 1
     assert "analysis.alpha: locked 0.05, current 0.1" in drift.stdout
     assert (
-        "45/45 locked runs match" in drift.stdout
+        "51/51 locked runs match" in drift.stdout
         and "analysis of 1 sweep(s) drifted" in drift.stdout
     )
 
@@ -176,7 +176,8 @@ def test_a_changed_analysis_after_the_lock_is_drift(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
     sweep = str(REPO / "sweeps" / "critic_only.yaml")
-    three = ablate("plan", sweep, "--budget", "smoke", "--seeds", "3")
+    # --seeds on the fixed design: the shipped sweep's looks fix its seeds
+    three = ablate("plan", FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "3")
     assert three.returncode == 0, three.stderr
     assert (
         "this design cannot reach alpha = 0.05: with 3 seeds per arm the smallest exact p is 0.1"
@@ -186,6 +187,11 @@ def test_plan_says_a_three_seed_design_cannot_reach_alpha() -> None:
     assert shipped["can_reach_alpha"] and not shipped["exploratory"]
     (power,) = shipped["tests"]
     assert power["power"] >= shipped["target_power"] and power["seeds_needed"] <= 7
+    # the shipped sequential rule holds alpha, every look can stop, and it keeps the power
+    sequential = shipped["sequential"]
+    assert sequential["controls_alpha"] and not sequential["cannot_stop"]
+    assert sequential["power"] >= shipped["target_power"]
+    assert sequential["max_seeds"] == shipped["seeds_per_arm"]
 
 
 @pytest.mark.slow

@@ -224,8 +224,10 @@ def test_the_largest_allowed_design_resolves_each_value_once(
 
 def test_the_parent_stage_counts_as_a_run(tmp_path: Path) -> None:
     """critic_only (a parent stage, 2 values) at 1000 seeds is 2001 runs: refused, in the
-    file and with --seeds."""
+    file and with --seeds (as a fixed design: the shipped one is sequential, whose looks fix
+    the seeds)."""
     data = yaml.safe_load((SWEEPS / "critic_only.yaml").read_text())
+    data["analysis"].pop("sequential")
     assert data["parent"] is not None and len(next(iter(data["vary"].values()))) == 2
     data["parent"]["spec"] = str(SWEEPS / "parents" / "loco_humanoid.yaml")
     sweep = tmp_path / "staged.yaml"

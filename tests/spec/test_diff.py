@@ -209,7 +209,11 @@ def test_shipped_sweeps_share_arms_as_one_record() -> None:
                 hashes.setdefault((r.value, budget, r.seed), {})[name] = r.config_hash
     shared = {k: v for k, v in hashes.items() if len(v) > 1}
     assert {k[0] for k in shared} == {"unified", "per_branch", "multi_head"}
-    seeds = len(plan_sweep(load_sweep(SWEEPS / "critic_only.yaml")).runs) // 2
-    assert len(shared) == 3 * 2 * seeds  # each arm value, both budgets, every seed
+    # the seeds all three plan (critic_only's sequential design plans one more, its last look's)
+    seeds = min(
+        len(load_sweep(SWEEPS / f"{n}.yaml").seeds)
+        for n in ("critic_only", "network_only", "credit_only")
+    )
+    assert len(shared) == 3 * 2 * seeds  # each arm value, both budgets, every shared seed
     for by_sweep in shared.values():
         assert len(set(by_sweep.values())) == 1, by_sweep

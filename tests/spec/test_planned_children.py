@@ -89,7 +89,8 @@ def test_two_arms_diff_before_any_training_with_exactly_the_varied_field(tmp_pat
     text = ablate("show", a).stdout
     assert "checkpoint sha256 pending (bound into this record once the parent has trained)" in text
     table = json.loads(ablate("status", "critic_only", "--records", records, "--json").stdout)
-    assert table["waiting"] == 14 and table["runs"][0]["state"] == "planned"  # the parent
+    # the 16 children (every look's) wait; the parent is planned
+    assert table["waiting"] == 16 and table["runs"][0]["state"] == "planned"
     # audit builds both learners from the planned records, as for unstaged runs
     audited = ablate("audit", a, b, "--envs", "2", "--json")
     assert audited.returncode == 0, audited.stderr
@@ -144,7 +145,7 @@ def test_the_drift_gate_verifies_planned_children_and_refuses_an_edited_one(
     records, runs = planned(tmp_path)
     ok = ablate("check", "sweeps/critic_only.yaml", "--records", records)
     assert ok.returncode == 0, ok.stdout + ok.stderr
-    assert "15/15 run directories verify" in ok.stdout  # the parent and its 14 children
+    assert "17/17 run directories verify" in ok.stdout  # the parent and its 16 children
     child = runs[("per_branch", 3)]
     record = read_record(child)
     data = json.loads(record_json(record))

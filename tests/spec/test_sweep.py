@@ -231,12 +231,14 @@ def test_run_id_values_are_filename_safe() -> None:
 
 def test_shipped_critic_only_sweep() -> None:
     sweep = load_sweep(SWEEPS / "critic_only.yaml")
-    assert sweep.varied == "critic.topology" and sweep.seeds == tuple(range(1, 8))
+    assert sweep.varied == "critic.topology" and sweep.seeds == tuple(range(1, 9))
     assert sweep.base["robot"]["name"] == "humanoid"
     assert sweep.analysis.primary == ("standing.validated_reach_rate",)
     assert sweep.analysis.baseline == "unified"
+    sequential = sweep.analysis.sequential
+    assert sequential is not None and sequential.looks[-1] == len(sweep.seeds)
     smoke = plan_sweep(sweep, budget="smoke")
-    assert len(smoke.runs) == 14
+    assert len(smoke.runs) == 16  # planned to the last look; the looks train what they need
     c = smoke.runs[0].record.config
     assert c.budget.n_envs * c.budget.rollout_steps * c.budget.iterations <= 512
     assert set(sweep.budgets) >= {"smoke", "quick"}
