@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ablate
+from tests.helpers import FIXED_CRITIC_ONLY, ablate
 from tests.integrity.mounts import (
     ablate_without_dac,
     assert_one_line_error,
@@ -191,11 +191,11 @@ def test_a_records_dir_without_write_permission(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path, repo: Path) -> None:
+def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path) -> None:
     a_file = tmp_path / "records.txt"
     a_file.write_text("not a folder\n")
     before = tree(tmp_path)
-    sweep = repo / "sweeps" / "critic_only.yaml"
+    sweep = FIXED_CRITIC_ONLY  # launched with --seeds: the fixed design
     for command in ("launch", "plan"):
         extra = ["--allow-dirty"] if command == "launch" else []
         result = ablate(
@@ -206,9 +206,9 @@ def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path, 
 
 
 @pytest.mark.slow
-def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf, repo) -> None:
+def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf) -> None:
     records = tmpfs()
-    sweep = [repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "1"]
+    sweep = [FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "1"]
     assert ablate("plan", *sweep, "--records", records, "--no-estimate").returncode == 0
     remount_read_only(records)
     before = tree(records)
@@ -218,17 +218,17 @@ def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf, re
 
 
 @pytest.mark.slow
-def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path, repo: Path) -> None:
+def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path) -> None:
     records = tmpfs(size="40k")  # room for a few records, not for 7 runs' and the journal
     before = tree(records)
     result = ablate(
-        "launch", repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "3",
+        "launch", FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "3",
         "--records", records, "--allow-dirty", "--json",
     )  # fmt: skip
     assert_one_line_error(result, 1, str(records), NO_SPACE)
     assert tree(records) == before, "the launch left part of its records behind"
     planned = ablate(
-        "plan", repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "3",
+        "plan", FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "3",
         "--records", records, "--no-estimate",
     )  # fmt: skip
     assert_one_line_error(planned, 1, str(records), NO_SPACE)

@@ -14,7 +14,7 @@ import pytest
 from ablate.evaluate.harness import evaluate_run
 from ablate.report.build import make_report
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
-from tests.helpers import REPO, ablate
+from tests.helpers import FIXED_CRITIC_ONLY, REPO, ablate
 
 # the smoke sweep (module fixture) is trained once, in the process that runs every test here
 pytestmark = pytest.mark.xdist_group("report_end_to_end")
@@ -128,7 +128,11 @@ def test_report_on_the_smoke_sweep(smoke_sweep):
 @pytest.mark.slow
 def test_cli_report_and_refusal(smoke_sweep):
     records, name, _ = smoke_sweep
-    res = ablate("report", str(SWEEP_FILE), "--records", str(records), "--json")
+    # the shipped sweep is sequential: its verdict is the looks' and these runs were not
+    # launched by looks, so it refuses; the same sweep as a fixed design reports them
+    sequential = ablate("report", str(SWEEP_FILE), "--records", str(records))
+    assert sequential.returncode == 2 and "holds no look" in sequential.stderr
+    res = ablate("report", str(FIXED_CRITIC_ONLY), "--records", str(records), "--json")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["baseline"] == "unified"  # the sweep file's first value
 

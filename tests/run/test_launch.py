@@ -12,6 +12,7 @@ import pytest
 
 from ablate.io import RunDir
 from ablate.run.journal import lock_is_held
+from tests.helpers import fixed_design_sweep
 from tests.run.helpers import (
     REPO,
     SMOKE,
@@ -278,13 +279,15 @@ def test_dirty_tree_refuses_unless_allowed_and_then_the_records_say_so(tmp_path:
         target = checkout / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes((REPO / name).read_bytes())
+    # committed with the rest: the shipped sweep's looks fix its seeds, SMOKE gives --seeds
+    sweep = fixed_design_sweep(checkout / "fixed").relative_to(checkout)
     _git("init", "-q", cwd=checkout)
     _git("add", ".", cwd=checkout)
     _git("commit", "-q", "-m", "snapshot", cwd=checkout)
     (checkout / "scratch.py").write_text("# an uncommitted file\n")
     env = {**os.environ, "PYTHONPATH": str(checkout)}
     records = tmp_path / "records"
-    args = ("launch", "sweeps/critic_only.yaml", *SMOKE, "--records", records, "--workers", "1")
+    args = ("launch", sweep, *SMOKE, "--records", records, "--workers", "1")
 
     refused = ablate(*args, cwd=checkout, env=env)
     assert refused.returncode == 2

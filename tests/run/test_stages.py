@@ -315,7 +315,8 @@ def test_a_child_binds_its_parent_at_start_and_report_refuses_other_parent_weigh
     # seeds (one per arm), which shows the pool was not what refused it
     pooled = tmp_path / "pooled"
     shutil.copytree(SWEEPS / "parents", pooled / "parents")
-    text = (SWEEPS / "critic_only.yaml").read_text()
+    text = SWEEP.read_text()  # the fixed design: a sequential one is reported from its looks
+    assert "  noise_sd: 0.06\n" in text
     text = text.replace("  noise_sd: 0.06\n", "  noise_sd: 0.06\n  pool_parent_weights: true\n")
     (pooled / "critic_only.yaml").write_text(text)
     report = ablate("report", pooled / "critic_only.yaml", "--records", records)
