@@ -75,11 +75,12 @@ analysis:
   # 0.045 (0.038 at equal sds), power 0.81 against the fixed design's 0.80 at 17 seeds,
   # expected seeds per arm 14.9 at the smallest effect, 14.6 under no effect, 10 at three
   # times it; at most 20. With sds this unequal the permutation test runs above its level
-  # (Welch's interval alone holds it): every design with a first look below 10 or three
-  # looks that was tried (8-17, 9-18, 6-12-18, 8-13-18, 7-14-20) either simulated a type-I
-  # error above 0.05 or fell below the fixed design's power; O'Brien-Fleming-type spending
-  # at 9 and 18 keeps both but expects 16.6 seeds per arm at the smallest effect. The
-  # futility stop saves 5 seeds per arm under no effect and keeps the power above 0.80.
+  # (Welch's interval alone holds it): with Pocock-type spending every earlier first look
+  # tried (8-17, 9-18, 6-12-18, 8-13-18, 7-14-20) either simulated a type-I error above
+  # 0.05 or fell below the fixed design's power; O'Brien-Fleming-type spending at 9 and 18
+  # keeps both but expects 16.6 seeds per arm at the smallest effect; 10-15-20 expects 14.4
+  # there but 19.7 under no effect, at just the fixed design's power (0.803). The futility
+  # stop saves 5 seeds per arm under no effect and keeps the power above 0.80.
   sequential:
     looks: [10, 20]
     boundary: pocock

@@ -74,9 +74,9 @@ analysis:
   # operating characteristics at the pilot's per-seed sds (0.161 unified, 0.025 per_branch;
   # what `ablate plan --pilot` simulates): type-I error 0.049 (0.043 at equal sds), power
   # 0.82 against the fixed design's 0.81 at 23 seeds, expected seeds per arm 19.8 at the
-  # smallest effect, 10 at three times it; 27.5 under no effect, at most 28. Two looks
-  # (10-23, 12-24, 13-26) lost power or, with sds this unequal, ran the permutation test
-  # above alpha; O'Brien-Fleming-type spending (10-23, 10-18-26) holds both but expects
+  # smallest effect, 10 at three times it; 27.5 under no effect, at most 28. Two Pocock
+  # looks (10-23, 12-24, 13-26) lost power or, with sds this unequal, ran the permutation
+  # test above alpha; O'Brien-Fleming-type spending (10-23, 10-18-26) holds both but expects
   # 21.5-22.1 seeds per arm at the smallest effect. A futility stop (p above 0.5 or 0.7)
   # cut the seeds under no effect but took the power below the fixed design's, so none.
   sequential:
