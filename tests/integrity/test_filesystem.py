@@ -30,6 +30,10 @@ from tests.integrity.mounts import (
 )
 from tests.report.helpers import SWEEP, make_run, run_path
 
+#: the sweep file these reports apply: critic_only as a fixed design (the shipped one is
+#: sequential, reported from the looks its launch journalled; these runs are fabricated)
+FIXED_SWEEP = str(FIXED_CRITIC_ONLY)
+
 ARM_VALUES = {"unified": [0.2, 0.3, 0.25, 0.3], "per_branch": [0.5, 0.6, 0.55, 0.62]}
 NO_SPACE = "No space left on device"
 READ_ONLY = "Read-only file system"
@@ -55,7 +59,7 @@ def tmpfs(tmp_path: Path, request: pytest.FixtureRequest):
 @pytest.mark.slow
 def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
     records = _fabricated_sweep(tmpfs())
-    first = ablate("report", SWEEP, "--records", records)
+    first = ablate("report", FIXED_SWEEP, "--records", records)
     assert first.returncode == 0, first.stderr
     old = json.loads((records / SWEEP / "report" / "report.json").read_text())
     filler = fill(records, leave=64 * 1024)  # the report set (~800 KB) does not fit
@@ -63,13 +67,13 @@ def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
 
     # another confirmatory family: a different report, which must be written
     metric = ["--metric", "standing.position_only_rate"]
-    full = ablate("report", SWEEP, "--records", records, *metric)
+    full = ablate("report", FIXED_SWEEP, "--records", records, *metric)
     line = assert_one_line_error(full, 1, str(records / SWEEP / "report"), NO_SPACE, "free space")
     assert tree(records) == before, "a failed report changed the tree"
     print(f"report on a full disk: exit 1, {line}")
 
     filler.unlink()
-    again = ablate("report", SWEEP, "--records", records, *metric)
+    again = ablate("report", FIXED_SWEEP, "--records", records, *metric)
     assert again.returncode == 0, again.stderr
     new = json.loads((records / SWEEP / "report" / "report.json").read_text())
     chosen = "the confirmatory family was chosen with --metric, not pre-registered"
@@ -83,13 +87,13 @@ def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
 def test_a_read_only_records_dir_reports_an_already_reported_sweep(tmpfs) -> None:
     """A report equal to the one on disk needs no write; one that differs says why it cannot."""
     records = _fabricated_sweep(tmpfs())
-    assert ablate("report", SWEEP, "--records", records).returncode == 0
+    assert ablate("report", FIXED_SWEEP, "--records", records).returncode == 0
     remount_read_only(records)
     before = tree(records)
-    same = ablate("report", SWEEP, "--records", records)
+    same = ablate("report", FIXED_SWEEP, "--records", records)
     assert same.returncode == 0, same.stderr
     assert "Traceback" not in same.stderr
-    other = ablate("report", SWEEP, "--records", records, "--metric", "standing.timeout_rate")
+    other = ablate("report", FIXED_SWEEP, "--records", records, "--metric", "standing.timeout_rate")
     assert_one_line_error(other, 1, str(records / SWEEP / "report"), READ_ONLY, "read-write")
     assert tree(records) == before
 
@@ -161,7 +165,7 @@ def test_a_run_dir_without_read_permission(tmp_path: Path) -> None:
     run.chmod(0o000)
     try:
         before = tree(records)
-        for args in (["show", run], ["report", SWEEP, "--records", records]):
+        for args in (["show", run], ["report", FIXED_SWEEP, "--records", records]):
             result = ablate_without_dac(*args)
             if result.returncode == 0:
                 pytest.skip("permission bits do not bind this process (no capabilities to drop)")
@@ -178,7 +182,7 @@ def test_a_records_dir_without_write_permission(tmp_path: Path) -> None:
     sweep_dir.chmod(0o555)
     try:
         before = tree(records)
-        result = ablate_without_dac("report", SWEEP, "--records", records)
+        result = ablate_without_dac("report", FIXED_SWEEP, "--records", records)
         if result.returncode == 0:
             pytest.skip("permission bits do not bind this process (no capabilities to drop)")
         assert_one_line_error(result, 1, str(sweep_dir), "Permission denied")
