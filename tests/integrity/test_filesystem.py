@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ablate
+from tests.helpers import FIXED_CRITIC_ONLY, ablate
 from tests.integrity.mounts import (
     ablate_without_dac,
     assert_one_line_error,
@@ -29,6 +29,10 @@ from tests.integrity.mounts import (
     tree,
 )
 from tests.report.helpers import SWEEP, make_run, run_path
+
+#: the sweep file these reports apply: critic_only as a fixed design (the shipped one is
+#: sequential, reported from the looks its launch journalled; these runs are fabricated)
+FIXED_SWEEP = str(FIXED_CRITIC_ONLY)
 
 ARM_VALUES = {"unified": [0.2, 0.3, 0.25, 0.3], "per_branch": [0.5, 0.6, 0.55, 0.62]}
 NO_SPACE = "No space left on device"
@@ -55,7 +59,7 @@ def tmpfs(tmp_path: Path, request: pytest.FixtureRequest):
 @pytest.mark.slow
 def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
     records = _fabricated_sweep(tmpfs())
-    first = ablate("report", SWEEP, "--records", records)
+    first = ablate("report", FIXED_SWEEP, "--records", records)
     assert first.returncode == 0, first.stderr
     old = json.loads((records / SWEEP / "report" / "report.json").read_text())
     filler = fill(records, leave=64 * 1024)  # the report set (~800 KB) does not fit
@@ -63,13 +67,13 @@ def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
 
     # another confirmatory family: a different report, which must be written
     metric = ["--metric", "standing.position_only_rate"]
-    full = ablate("report", SWEEP, "--records", records, *metric)
+    full = ablate("report", FIXED_SWEEP, "--records", records, *metric)
     line = assert_one_line_error(full, 1, str(records / SWEEP / "report"), NO_SPACE, "free space")
     assert tree(records) == before, "a failed report changed the tree"
     print(f"report on a full disk: exit 1, {line}")
 
     filler.unlink()
-    again = ablate("report", SWEEP, "--records", records, *metric)
+    again = ablate("report", FIXED_SWEEP, "--records", records, *metric)
     assert again.returncode == 0, again.stderr
     new = json.loads((records / SWEEP / "report" / "report.json").read_text())
     chosen = "the confirmatory family was chosen with --metric, not pre-registered"
@@ -83,13 +87,13 @@ def test_a_full_disk_during_report_leaves_the_old_report_whole(tmpfs) -> None:
 def test_a_read_only_records_dir_reports_an_already_reported_sweep(tmpfs) -> None:
     """A report equal to the one on disk needs no write; one that differs says why it cannot."""
     records = _fabricated_sweep(tmpfs())
-    assert ablate("report", SWEEP, "--records", records).returncode == 0
+    assert ablate("report", FIXED_SWEEP, "--records", records).returncode == 0
     remount_read_only(records)
     before = tree(records)
-    same = ablate("report", SWEEP, "--records", records)
+    same = ablate("report", FIXED_SWEEP, "--records", records)
     assert same.returncode == 0, same.stderr
     assert "Traceback" not in same.stderr
-    other = ablate("report", SWEEP, "--records", records, "--metric", "standing.timeout_rate")
+    other = ablate("report", FIXED_SWEEP, "--records", records, "--metric", "standing.timeout_rate")
     assert_one_line_error(other, 1, str(records / SWEEP / "report"), READ_ONLY, "read-write")
     assert tree(records) == before
 
@@ -161,7 +165,7 @@ def test_a_run_dir_without_read_permission(tmp_path: Path) -> None:
     run.chmod(0o000)
     try:
         before = tree(records)
-        for args in (["show", run], ["report", SWEEP, "--records", records]):
+        for args in (["show", run], ["report", FIXED_SWEEP, "--records", records]):
             result = ablate_without_dac(*args)
             if result.returncode == 0:
                 pytest.skip("permission bits do not bind this process (no capabilities to drop)")
@@ -178,7 +182,7 @@ def test_a_records_dir_without_write_permission(tmp_path: Path) -> None:
     sweep_dir.chmod(0o555)
     try:
         before = tree(records)
-        result = ablate_without_dac("report", SWEEP, "--records", records)
+        result = ablate_without_dac("report", FIXED_SWEEP, "--records", records)
         if result.returncode == 0:
             pytest.skip("permission bits do not bind this process (no capabilities to drop)")
         assert_one_line_error(result, 1, str(sweep_dir), "Permission denied")
@@ -191,11 +195,11 @@ def test_a_records_dir_without_write_permission(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path, repo: Path) -> None:
+def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path) -> None:
     a_file = tmp_path / "records.txt"
     a_file.write_text("not a folder\n")
     before = tree(tmp_path)
-    sweep = repo / "sweeps" / "critic_only.yaml"
+    sweep = FIXED_CRITIC_ONLY  # launched with --seeds: the fixed design
     for command in ("launch", "plan"):
         extra = ["--allow-dirty"] if command == "launch" else []
         result = ablate(
@@ -206,9 +210,9 @@ def test_records_naming_a_file_is_a_bad_argument(tmp_path: Path, g1_mjcf: Path, 
 
 
 @pytest.mark.slow
-def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf, repo) -> None:
+def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf) -> None:
     records = tmpfs()
-    sweep = [repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "1"]
+    sweep = [FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "1"]
     assert ablate("plan", *sweep, "--records", records, "--no-estimate").returncode == 0
     remount_read_only(records)
     before = tree(records)
@@ -218,17 +222,17 @@ def test_launch_of_unfinished_runs_on_a_read_only_records_dir(tmpfs, g1_mjcf, re
 
 
 @pytest.mark.slow
-def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path, repo: Path) -> None:
+def test_a_full_disk_while_records_are_first_written(tmpfs, g1_mjcf: Path) -> None:
     records = tmpfs(size="40k")  # room for a few records, not for 7 runs' and the journal
     before = tree(records)
     result = ablate(
-        "launch", repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "3",
+        "launch", FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "3",
         "--records", records, "--allow-dirty", "--json",
     )  # fmt: skip
     assert_one_line_error(result, 1, str(records), NO_SPACE)
     assert tree(records) == before, "the launch left part of its records behind"
     planned = ablate(
-        "plan", repo / "sweeps" / "critic_only.yaml", "--budget", "smoke", "--seeds", "3",
+        "plan", FIXED_CRITIC_ONLY, "--budget", "smoke", "--seeds", "3",
         "--records", records, "--no-estimate",
     )  # fmt: skip
     assert_one_line_error(planned, 1, str(records), NO_SPACE)
