@@ -35,6 +35,9 @@ def eval_cmd(
     render: bool = typer.Option(
         False, "--render", help="also write eval_render.png (offscreen MuJoCo)"
     ),
+    force: bool = typer.Option(
+        False, "--force", help="evaluate again a run whose eval.json verifies (same bytes)"
+    ),
 ) -> None:
     """Evaluate done runs under their record's standardized protocol: eval.json and eval.mcap."""
     import os
@@ -48,7 +51,7 @@ def eval_cmd(
     ):
         # No display: MuJoCo's offscreen renderer through OSMesa (Debian: libosmesa6).
         os.environ["MUJOCO_GL"] = "osmesa"
-    from ablate.evaluate.harness import eval_line, evaluate_run
+    from ablate.evaluate.harness import current_eval, eval_line, evaluate_run
     from ablate.run.lookup import run_dirs_for, split_done
 
     dirs = run_dirs_for(target, records)
@@ -65,10 +68,13 @@ def eval_cmd(
             typer.echo(f"{d.name}: not verified done, skipped", err=True)
     results = {}
     for d in dirs:
-        out = evaluate_run(d, modes, render=render)
+        # the record's protocol as it is, already evaluated and verified: nothing to recompute
+        kept = None if force or render or modes is not None else current_eval(d)
+        out = kept if kept is not None else evaluate_run(d, modes, render=render)
         results[d.name] = out
         if not as_json:
-            typer.echo(eval_line(d.name, out, d / "eval.json"))
+            line = eval_line(d.name, out, d / "eval.json")
+            typer.echo(line + (" (verified, not recomputed)" if kept is not None else ""))
     if as_json:
         typer.echo(
             json.dumps(results if len(results) > 1 else next(iter(results.values())), indent=2)

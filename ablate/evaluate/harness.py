@@ -350,6 +350,25 @@ def evaluate_run(
     return out
 
 
+def current_eval(run_dir: Path) -> dict[str, Any] | None:
+    """The run's eval.json when it verifies as the evaluation of this run's checkpoint under
+    its record's protocol and modes; None when there is none or it does not verify (then it is
+    evaluated again). The evaluation is deterministic: recomputing a verified one gives the
+    same bytes, so ``ablate eval`` after a launch by looks, which evaluated each look, does not."""
+    from ablate.rundir.binding import verified_eval
+    from ablate.rundir.verify import state_of
+
+    run = RunDir(Path(run_dir))
+    try:
+        data = verified_eval(run, state_of(run))
+    except UserError:
+        return None
+    if data is None:
+        return None
+    modes = list(read_record(run.record).config.evaluation.modes)
+    return data if data.get("modes") == modes and "render" not in data else None
+
+
 def eval_line(name: str, out: dict[str, Any], path: Path) -> str:
     """One line of ``ablate eval`` for the run ``name`` whose eval.json (``out``) is at ``path``:
     per mode the validated reaches (and rate) and falls."""

@@ -169,5 +169,19 @@ def test_cli_eval_runs_the_modes_the_record_names(tmp_path):
 
     assert RunDir(run).read_status_lenient().numerics == numerics_platform()
     assert out["numerics"] == numerics_platform()
+    # evaluated and verified under the record's protocol: a second eval keeps it, says so
+    first = (run / "eval.json").read_bytes()
+    again = subprocess.run(
+        [sys.executable, "-m", "ablate", "eval", str(run)],
+        capture_output=True, text=True, cwd=REPO, timeout=300,
+    )  # fmt: skip
+    assert again.returncode == 0 and "(verified, not recomputed)" in again.stdout, again.stderr
+    assert (run / "eval.json").read_bytes() == first
+    # an eval.json edited by hand does not verify: evaluated again, the same bytes as before
+    edited = json.loads(first)
+    edited["standing"]["falls"] += 1
+    (run / "eval.json").write_text(json.dumps(edited))
+    assert ablate("eval", str(run)) == out
+    assert (run / "eval.json").read_bytes() == first
     out = ablate("eval", str(run), "--mode", "both")
     assert out["modes"] == ["standing", "walking"] and out["walking"]["steps"] == 40
