@@ -54,6 +54,12 @@ def test_the_package_keeps_its_layer_contracts() -> None:
             "no import cycle between the modules of a package BROKEN",
             ".compiled_sums -> .compiled_rewards",
         ),
+        (  # the report's views render its data model; the model must not import a view back
+            "report/model.py",
+            "from ablate.report import markdown  # noqa: F401",
+            "no import cycle between the modules of a package BROKEN",
+            ".model -> .markdown",
+        ),
     ],
 )
 def test_one_added_import_breaks_a_contract(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,7 @@ import numpy as np
 from ablate.metric_catalogue import METRIC_BY_KEY
 from ablate.report.curves import CURVE_RANGE, CURVES, band, read_curves
 from ablate.report.load import SweepData
+from ablate.report.model import Report
 
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 
@@ -64,39 +66,40 @@ def learning_curves(sweep: SweepData) -> bytes:
     return data
 
 
-def benchmark_dots(report: dict[str, Any]) -> bytes:
+def benchmark_dots(report: Report) -> bytes:
     """One panel per benchmark metric: each seed a dot, the arm's mean with its 95% t-interval."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r in report["table"] if any(r["arms"].get(a) for a in report["arms"])]
+    rows = [r for r in report.table if any(r.arms.get(a) for a in report.arms)]
     ncol = 4
     nrow = max(1, int(np.ceil(len(rows) / ncol)))
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol, 2.9 * nrow), squeeze=False)
-    arms = report["arms"]
+    arms = report.arms
     for ax, row in zip(axes.flat, rows, strict=False):
-        mode, _, key = row["metric"].partition(".")
+        mode, _, key = row.metric.partition(".")
         for i, (arm, color) in enumerate(zip(arms, COLORS, strict=False)):
-            s = row["arms"].get(arm)
-            if not s:
+            cell = row.arms.get(arm)
+            if cell is None:
                 continue
-            vals = np.asarray(s["values"])
+            s = cell.summary
+            vals = np.asarray(s.values)
             jitter = np.linspace(-0.08, 0.08, vals.size) if vals.size > 1 else np.zeros(1)
             ax.scatter(i + jitter, vals, color=color, s=22, alpha=0.8, zorder=3)
-            if s["n"] >= 2 and s["ci_low"] is not None:
+            if s.n >= 2 and math.isfinite(s.ci_low):
                 ax.errorbar(
                     i + 0.25,
-                    s["mean"],
-                    yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]],
+                    s.mean,
+                    yerr=[[s.mean - s.ci_low], [s.ci_high - s.mean]],
                     fmt="o",
                     color="black",
                     ms=4,
                     capsize=3,
                 )
             else:
-                ax.plot(i + 0.25, s["mean"], "o", color="black", ms=4)
+                ax.plot(i + 0.25, s.mean, "o", color="black", ms=4)
         ax.set_xticks(range(len(arms)), arms, fontsize=8)
         ax.set_xlim(-0.5, len(arms) - 0.3)
         ax.set_title(f"{mode}: {METRIC_BY_KEY[key].label}", fontsize=9)
@@ -109,5 +112,6 @@ def benchmark_dots(report: dict[str, Any]) -> bytes:
     return data
 
 
-def draw_all(sweep: SweepData, report: dict[str, Any]) -> dict[str, bytes]:
+def draw_all(sweep: SweepData, report: Report) -> dict[str, bytes]:
+    """The report's figures, file name -> PNG bytes."""
     return {"learning_curves.png": learning_curves(sweep), "benchmark.png": benchmark_dots(report)}

@@ -14,7 +14,8 @@ from __future__ import annotations
 import base64
 import html
 import re
-from typing import Any
+
+from ablate.report.model import Report
 
 STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2rem auto;
@@ -57,15 +58,15 @@ def _mark_verdict(body: str) -> str:
     return body[:start] + '<section id="verdict">' + body[start:end] + "</section>\n" + body[end:]
 
 
-def _runs_section(report: dict[str, Any]) -> str:
+def _runs_section(report: Report) -> str:
     files = ("record.json", "status.json", "telemetry.mcap", "eval.json")
     rows = []
-    for run in report.get("runs", []):
-        run_id = html.escape(str(run["run_id"]))
+    for run in report.runs:
+        run_id = html.escape(str(run.run_id))
         links = " · ".join(f'<a href="../{run_id}/{name}">{name}</a>' for name in files)
         rows.append(
-            f"<tr><td><code>{run_id}</code></td><td>{html.escape(str(run.get('arm')))}</td>"
-            f"<td>{html.escape(str(run.get('seed')))}</td><td>{links}</td></tr>"
+            f"<tr><td><code>{run_id}</code></td><td>{html.escape(str(run.arm))}</td>"
+            f"<td>{html.escape(str(run.seed))}</td><td>{links}</td></tr>"
         )
     if not rows:
         return ""
@@ -78,13 +79,13 @@ def _runs_section(report: dict[str, Any]) -> str:
     )
 
 
-def render_html(report: dict[str, Any], markdown_text: str, figures: dict[str, bytes]) -> str:
+def render_html(report: Report, markdown_text: str, figures: dict[str, bytes]) -> str:
     """The whole ``report.html``: ``markdown_text`` rendered, figures inlined, runs linked."""
     import markdown
 
     body = markdown.markdown(markdown_text, extensions=["tables"], output_format="html")
     body = _mark_verdict(_inline_images(body, figures))
-    title = html.escape(f"Ablation report: {report.get('sweep', '')}")
+    title = html.escape(f"Ablation report: {report.sweep}")
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'

@@ -117,7 +117,7 @@ def _arm_values(
 ) -> tuple[dict[str, list[float]], dict[str, str]]:
     """Per arm, the metric of seeds 1..``seeds`` (seed order), and each run's eval sha256."""
     from ablate.evaluate.binding import verified_eval
-    from ablate.report.build import _value
+    from ablate.report.eval_values import metric_value
     from ablate.run.verify import state_of
     from ablate.spec.analysis import arm_label
     from ablate.spec.record import read_record
@@ -131,7 +131,7 @@ def _arm_values(
             continue
         run = RunDir(d)
         ev = verified_eval(run, state_of(run)) or {}
-        v = _value(ev, metric)
+        v = metric_value(ev, metric)
         if v is None or not math.isfinite(v):
             raise UserError(
                 f"has no finite {metric} in its eval.json; a look needs it from every run",

@@ -333,9 +333,8 @@ def test_a_mode_outside_the_records_protocol_is_not_reported(make_sweep):
     assert not any(row["metric"].startswith("walking.") for row in r["table"])
     walking = [m for m in r["untested"] if m.startswith("walking.")]
     assert walking and all("not in the protocol" in r["untested"][m] for m in walking)
-    from ablate.report.build import render_markdown
-
-    said = [line for line in render_markdown(r).splitlines() if "not in the protocol" in line]
+    markdown = (records / SWEEP / "report" / "report.md").read_text()
+    said = [line for line in markdown.splitlines() if "not in the protocol" in line]
     assert len(said) == 1 and all(m in said[0] for m in walking)  # one line, every metric named
     with pytest.raises(UserError, match="the runs' protocol does not evaluate"):
         make_report(records, SWEEP, ["walking.validated_reach_rate"], figures=False)
@@ -496,3 +495,31 @@ def test_no_caveat_beside_the_verdict_where_every_run_trained_on_the_protocols_c
     md = (tmp_path / SWEEP / "report" / "report.md").read_text()
     assert "never trained on conditions" not in md
     assert "per_branch 3 of 3; unified 3 of 3." in md
+
+
+def test_every_view_is_rendered_from_the_computed_report(make_sweep):
+    """report.md, report.json and report.html on disk are the views of one computed Report."""
+    import dataclasses
+
+    from ablate.io import json_bytes
+    from ablate.report.choose import choose_analysis
+    from ablate.report.compute import compute_report
+    from ablate.report.html import render_html
+    from ablate.report.json_view import report_json
+    from ablate.report.load import read_sweep
+    from ablate.report.markdown import render_markdown
+    from ablate.report.model import Report
+
+    records = make_sweep({"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]})
+    r = make_report(records, SWEEP, baseline="unified", figures=False)
+    choice = choose_analysis(records, SWEEP, baseline="unified")
+    report = compute_report(records, read_sweep(records, SWEEP, baseline="unified"), choice)
+    assert isinstance(report, Report) and report.arms == ("unified", "per_branch")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        report.sweep = "other"  # type: ignore[misc]
+    out = records / SWEEP / "report"
+    markdown = render_markdown(report)
+    assert (out / "report.md").read_text() == markdown
+    assert (out / "report.json").read_bytes() == json_bytes(report_json(report))
+    assert (out / "report.html").read_text() == render_html(report, markdown, {})
+    assert {k: v for k, v in r.items() if k != "out_dir"} == report_json(report)
