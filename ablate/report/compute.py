@@ -18,7 +18,12 @@ from ablate.io import RunDir
 from ablate.report import stats
 from ablate.report.choose import AnalysisChoice
 from ablate.report.compare import Comparison, compare
-from ablate.report.conditions import ParentConditions, RunLevels, compare_conditions
+from ablate.report.conditions import (
+    ModeConditions,
+    ParentConditions,
+    RunLevels,
+    compare_conditions,
+)
 from ablate.report.curves import read_curves
 from ablate.report.eval_values import checked_metric, metric_value, per_arm_values
 from ablate.report.load import SweepData
@@ -60,61 +65,12 @@ def compute_report(records: Path, sweep: SweepData, choice: AnalysisChoice) -> R
     _check_family_evaluated(family, protocol_modes, modes_evaluated, sweep.name)
 
     # ---- what the study can measure: the training's conditions against the protocol's
-    curves = {r.run_id: read_curves(r.dir.telemetry) for r in sweep.runs}
-    levels = []
-    for r in sweep.runs:
-        final = curves[r.run_id].final("curriculum_level")
-        levels.append(RunLevels(r.arm, r.config, None if final is None else int(final)))
-    conditions = compare_conditions(
-        levels, tuple(modes_evaluated), _parent_conditions(Path(records), first.config)
+    conditions = _conditions(records, sweep, modes_evaluated)
+    values, excluded, undefined = _measurable(
+        sweep, (*family, *secondary), protocol_modes, modes_evaluated, conditions
     )
-    untrained = {c.mode: c.why_untrained for c in conditions if not c.trained}
-    excluded: dict[str, str] = {}
-    undefined: dict[str, str] = {}
-    values: dict[str, dict[str, list[float]]] = {}
-    for name in (*family, *secondary):
-        mode = name.partition(".")[0]
-        if mode not in protocol_modes:
-            undefined[name] = f"not in the protocol (evaluation.modes: {', '.join(protocol_modes)})"
-            continue
-        if mode not in modes_evaluated:
-            undefined[name] = f"not evaluated (no {mode} section in every eval.json)"
-            continue
-        vals = per_arm_values(sweep, name)
-        missing = sum(v is None for vs in vals.values() for v in vs)
-        if missing:
-            undefined[name] = (
-                f"undefined in {missing} run(s) (e.g. no validated reach to time); not tested"
-            )
-            continue
-        if mode in untrained:
-            excluded[name] = str(untrained[mode])
-            continue
-        flat = [float(v) for vs in vals.values() for v in vs]  # type: ignore[arg-type]
-        reason = _constant_reason(sweep, name, flat)
-        if reason is not None:
-            excluded[name] = reason
-            continue
-        values[name] = {a: [float(v) for v in vs] for a, vs in vals.items()}  # type: ignore[arg-type]
     tested_family = tuple(m for m in family if m in values)
-
-    # ---- the confirmatory family: every other arm against the baseline, Holm over it only
-    jobs = [(name, arm) for name in tested_family for arm in sweep.arms[1:]]
-    raw = [
-        stats.permutation_test(values[n][base], values[n][a], analysis.alternative) for n, a in jobs
-    ]
-    adjusted = stats.holm(raw) if len(jobs) > 1 else raw
-    comparisons = tuple(
-        _compare(name, arm, base, values, analysis, adjusted_p=p_adj, n_tests=len(jobs))
-        for (name, arm), p_adj in zip(jobs, adjusted, strict=True)
-    )
-    # ---- secondary metrics: the same statistics, unadjusted, labelled exploratory, no verdict
-    exploratory_rows = tuple(
-        _compare(name, arm, base, values, analysis, adjusted_p=None, n_tests=1)
-        for name in secondary
-        if name in values
-        for arm in sweep.arms[1:]
-    )
+    comparisons, exploratory_rows = _tests(sweep, values, tested_family, secondary, analysis)
 
     # ---- the design these seeds give, and whether the analysis was fixed before the first run
     # a sequential study's design is its looks': the seeds it may use, not the seeds it used
@@ -134,31 +90,18 @@ def compute_report(records: Path, sweep: SweepData, choice: AnalysisChoice) -> R
         exploratory_why.append("no metric of the confirmatory family can be tested")
     exploratory_why += deviations
 
-    runs = tuple(
-        RunValues(
-            run_id=r.run_id,
-            arm=r.arm,
-            seed=r.seed,
-            config_hash=r.record.config_hash,
-            eval={n: metric_value(r.eval or {}, n) for n in all_metric_names()},
-            target_sequence_sha256=(r.eval or {}).get("target_sequence_sha256"),
-        )
-        for arm in sweep.arms
-        for r in sweep.arm_runs(arm)
-    )
+    runs = _run_values(sweep)
     table = _benchmark_table(sweep, modes_evaluated, analysis.alpha)
     training = training_table(sweep, analysis.alpha)
     numerics = _numerics(sweep)
     implied = _implied(sweep, base)
-    sequential: dict[str, Any] | None = None
-    verdicts = tuple(c.verdict for c in comparisons)
-    if analysis.sequential is not None:
-        from ablate.report.sequential_verdict import sequential_section
-
-        eval_sha = {r.run_id: str((r.eval or {}).get("content_sha256")) for r in sweep.runs}
-        sequential = sequential_section(sweep.path, analysis, eval_sha)
-        # the journal's decision is the verdict; the fixed-n comparisons stay, labelled
-        verdicts = (sequential["verdict"],)
+    sequential = _sequential(sweep, analysis)
+    # a sequential study's verdict is the journal's decision; the fixed-n comparisons stay
+    verdicts = (
+        (sequential["verdict"],)
+        if sequential is not None
+        else tuple(c.verdict for c in comparisons)
+    )
     return Report(
         sweep=sweep.name,
         varied=sweep.varied,
@@ -193,6 +136,110 @@ def compute_report(records: Path, sweep: SweepData, choice: AnalysisChoice) -> R
         pooled_parent_weights={h: s for h, s in sweep.parent_weights.items() if len(s) > 1},
         sequential=sequential,
     )
+
+
+def _conditions(records: Path, sweep: SweepData, modes: list[str]) -> list[ModeConditions]:
+    """Per evaluated mode, the protocol's conditions against the levels the runs trained on."""
+    levels = []
+    for r in sweep.runs:
+        final = read_curves(r.dir.telemetry).final("curriculum_level")
+        levels.append(RunLevels(r.arm, r.config, None if final is None else int(final)))
+    parent = _parent_conditions(Path(records), sweep.runs[0].config)
+    return compare_conditions(levels, tuple(modes), parent)
+
+
+def _measurable(
+    sweep: SweepData,
+    names: tuple[str, ...],
+    protocol_modes: tuple[str, ...],
+    modes_evaluated: list[str],
+    conditions: list[ModeConditions],
+) -> tuple[dict[str, dict[str, list[float]]], dict[str, str], dict[str, str]]:
+    """Of ``names``: metric -> arm -> per-seed values of those the study can test; metric ->
+    why the study cannot measure it (excluded); metric -> why it is undefined (untested)."""
+    untrained = {c.mode: c.why_untrained for c in conditions if not c.trained}
+    excluded: dict[str, str] = {}
+    undefined: dict[str, str] = {}
+    values: dict[str, dict[str, list[float]]] = {}
+    for name in names:
+        mode = name.partition(".")[0]
+        if mode not in protocol_modes:
+            undefined[name] = f"not in the protocol (evaluation.modes: {', '.join(protocol_modes)})"
+            continue
+        if mode not in modes_evaluated:
+            undefined[name] = f"not evaluated (no {mode} section in every eval.json)"
+            continue
+        vals = per_arm_values(sweep, name)
+        missing = sum(v is None for vs in vals.values() for v in vs)
+        if missing:
+            undefined[name] = (
+                f"undefined in {missing} run(s) (e.g. no validated reach to time); not tested"
+            )
+            continue
+        if mode in untrained:
+            excluded[name] = str(untrained[mode])
+            continue
+        flat = [float(v) for vs in vals.values() for v in vs]  # type: ignore[arg-type]
+        reason = _constant_reason(sweep, name, flat)
+        if reason is not None:
+            excluded[name] = reason
+            continue
+        values[name] = {a: [float(v) for v in vs] for a, vs in vals.items()}  # type: ignore[arg-type]
+    return values, excluded, undefined
+
+
+def _tests(
+    sweep: SweepData,
+    values: dict[str, dict[str, list[float]]],
+    family: tuple[str, ...],
+    secondary: tuple[str, ...],
+    analysis: Analysis,
+) -> tuple[tuple[Comparison, ...], tuple[Comparison, ...]]:
+    """The confirmatory comparisons (every other arm against the baseline, Holm over the
+    family only) and the exploratory ones (secondary metrics: unadjusted, no verdict)."""
+    base = sweep.arms[0]
+    jobs = [(name, arm) for name in family for arm in sweep.arms[1:]]
+    raw = [
+        stats.permutation_test(values[n][base], values[n][a], analysis.alternative) for n, a in jobs
+    ]
+    adjusted = stats.holm(raw) if len(jobs) > 1 else raw
+    comparisons = tuple(
+        _compare(name, arm, base, values, analysis, adjusted_p=p_adj, n_tests=len(jobs))
+        for (name, arm), p_adj in zip(jobs, adjusted, strict=True)
+    )
+    exploratory = tuple(
+        _compare(name, arm, base, values, analysis, adjusted_p=None, n_tests=1)
+        for name in secondary
+        if name in values
+        for arm in sweep.arms[1:]
+    )
+    return comparisons, exploratory
+
+
+def _run_values(sweep: SweepData) -> tuple[RunValues, ...]:
+    """Every compared run (arm, then seed order) with each benchmark metric's value."""
+    return tuple(
+        RunValues(
+            run_id=r.run_id,
+            arm=r.arm,
+            seed=r.seed,
+            config_hash=r.record.config_hash,
+            eval={n: metric_value(r.eval or {}, n) for n in all_metric_names()},
+            target_sequence_sha256=(r.eval or {}).get("target_sequence_sha256"),
+        )
+        for arm in sweep.arms
+        for r in sweep.arm_runs(arm)
+    )
+
+
+def _sequential(sweep: SweepData, analysis: Analysis) -> dict[str, Any] | None:
+    """A sequential study's section, from the looks its launch journalled; None: fixed n."""
+    if analysis.sequential is None:
+        return None
+    from ablate.report.sequential_verdict import sequential_section
+
+    eval_sha = {r.run_id: str((r.eval or {}).get("content_sha256")) for r in sweep.runs}
+    return sequential_section(sweep.path, analysis, eval_sha)
 
 
 def _check_family_evaluated(

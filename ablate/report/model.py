@@ -1,8 +1,8 @@
 """The ablation report as data: what :func:`ablate.report.compute.compute_report` finds.
 
 Every view (``report.md``, ``report.html``, ``report.json``, the figures) is rendered from
-one :class:`Report`; none computes anything of its own. Values are as the statistics
-give them (a NaN stays a NaN here; the JSON view writes it as null).
+one :class:`Report`; no view reads a run or computes a statistic. Values are as the
+statistics give them (a NaN stays a NaN here; the JSON view writes it as null).
 """
 
 from __future__ import annotations
