@@ -39,6 +39,11 @@ def _browser() -> str | None:
     return None
 
 
+def _list_lines(markdown: str) -> list[str]:
+    """The lines of report.md that are list items."""
+    return [line for line in markdown.splitlines() if line.startswith("- ")]
+
+
 @pytest.fixture
 def report(make_sweep) -> tuple[dict, Path]:
     records = make_sweep({"unified": [0.50, 0.55, 0.60], "per_branch": [0.70, 0.72, 0.80]})
@@ -70,6 +75,8 @@ def test_report_html_is_self_contained_with_the_markdowns_tables_and_figures(rep
     items = re.findall(r"<li>(.*?)</li>", text, re.S)
     for d in r["implied"]:
         assert sum(html.escape(d["what"], quote=False) in item for item in items) >= 1, d
+    # and every other list (verdicts, caveats, design, conditions, numerics): one item per line
+    assert len(items) == len(_list_lines(markdown)) >= 10
 
 
 @pytest.mark.slow
@@ -105,6 +112,8 @@ def test_report_html_renders_in_headless_chromium(report, tmp_path: Path) -> Non
     # the implied differences laid out as list items, one each
     for d in r["implied"]:
         assert any(d["what"] in item for item in seen["items"]), (d, seen["items"])
+    # every Markdown list line of the report is one item on the page, none run into a paragraph
+    assert len(seen["items"]) == len(_list_lines((out / "report.md").read_text()))
     # every run links to files that exist
     assert len(seen["links"]) == 4 * len(r["runs"])
     for href in seen["links"]:
