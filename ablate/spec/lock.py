@@ -1,9 +1,10 @@
 """Locks: the resolved configs of every planned run, frozen beside the sweep; drift checks.
 
 ``<sweep>.lock.json`` holds, for the unbudgeted plan and each named budget, every run's
-id, seed, varied value and config hash, and its resolved config as a delta of one base
-config (:mod:`ablate.spec.lockfile`: the format), each plan's parent stage likewise, and
-the sweep's pre-registered ``analysis`` with its hash. Provenance and locations are left
+seed and varied value, and its resolved config as a delta of one base config, with one
+sha256 over the plan's run ids and config hashes (:mod:`ablate.spec.lockfile`: the
+format), each plan's parent stage likewise, and the sweep's pre-registered ``analysis``
+with its hash. Provenance and locations are left
 out: a lock pins what runs, not when, where or on which machine it was planned.
 ``check_locks`` re-plans with the current code and reports every field of every run that
 no longer matches; a changed default in the code is drift as much as an edited sweep is.
@@ -21,7 +22,7 @@ from ablate.io import atomic_write_text
 from ablate.spec.analysis import analysis_hash
 from ablate.spec.delta import config_delta
 from ablate.spec.diff import Difference, compare_data
-from ablate.spec.lockfile import LOCK_VERSION, PARENT, read_lock, render_lock
+from ablate.spec.lockfile import LOCK_VERSION, PARENT, read_lock, render_lock, runs_sha256
 from ablate.spec.paths import ABSENT
 from ablate.spec.record import canonical_json, hashed_view, read_record
 from ablate.spec.schema import RunConfig
@@ -73,7 +74,6 @@ def _plan_entry(
     parent = None
     if plan.parent is not None and parent_base is not None:
         parent = {
-            "run_id": plan.parent.run_id,
             "config_hash": plan.parent.config_hash,
             **_delta(parent_base, _view(plan.parent.record.config)),
         }
@@ -86,12 +86,7 @@ def _plan_entry(
         if key not in arms:
             arms[key] = config
             values.append({"value": r.value, **_delta(first, config)})
-        run: dict[str, Any] = {
-            "run_id": r.run_id,
-            "value": r.value,
-            "seed": r.seed,
-            "config_hash": r.config_hash,
-        }
+        run: dict[str, Any] = {"value": r.value, "seed": r.seed}
         # a run is its arm's config with its own seed; anything else it changes is its own
         changes, removed = config_delta(dict(arms[key], seed=r.seed), config)
         if changes:
@@ -104,6 +99,7 @@ def _plan_entry(
         **_delta(base, first),
         "parent": parent,
         "values": values,
+        "runs_sha256": runs_sha256([(r.run_id, r.config_hash) for r in plan.runs]),
         "runs": runs,
     }
 

@@ -1,13 +1,17 @@
 """The lock file's format: its schema, its strict reader and its writer.
 
-A lock (version 2) holds every planned run's resolved config without repeating it per run:
+A lock (version 3) holds every planned run's resolved config without repeating it per run:
 ``base`` is the resolved config (its hashed view: no location, no launch-bound sha256) of
 the first run of the first plan; each plan says what its first run changes of ``base``
 (``changes``, ``removed``: :mod:`ablate.spec.delta`), each varied value what its arm
-changes of that, and each run only its ``run_id``, ``seed``, ``value`` and ``config_hash``
-(a run config is its arm's with its seed; ``changes`` of its own only where a run differs
-in more). A plan's parent stage is ``parent_base`` plus its own delta. Every config the
-lock implies is rebuilt on reading and must have the config hash it is locked with.
+changes of that, and each run only its ``value`` and ``seed`` (a run config is its arm's
+with its seed; ``changes`` of its own only where a run differs in more). A run's config
+hash and run id are not written: they are computed from the config the lock rebuilds, so a
+changed default relocks as the changed field in ``base`` and one ``runs_sha256`` per plan
+(sha256 of its runs' ``[run_id, config_hash]`` pairs in order), not a line per run. A
+plan's parent stage is ``parent_base`` plus its own delta, locked with its config hash
+(which its runs' ``transfer[0].parent`` name). Every config the lock implies is rebuilt on
+reading; each parent must have its locked hash, each plan's runs their ``runs_sha256``.
 
 Reading is strict: one ``UserError`` naming the lock file and the field for a duplicate
 JSON key, an unknown or missing field, a value of the wrong type, a run or budget locked
@@ -37,10 +41,16 @@ from ablate.errors import UserError
 from ablate.spec.delta import DeltaError, apply_delta
 from ablate.spec.loading import field_error, read_text_file, validate_model
 from ablate.spec.paths import format_path
-from ablate.spec.record import canonical_json, config_hash, hashed_view
+from ablate.spec.record import (
+    canonical_json,
+    config_hash,
+    hashed_view,
+    parent_run_id_for,
+    run_id_for,
+)
 
-LOCK_VERSION = 2
-#: the largest lock file read (each run is one line of about 200 bytes)
+LOCK_VERSION = 3
+#: the largest lock file read (each run is one line of about 50 bytes)
 MAX_LOCK_BYTES = 64 << 20
 
 Sha256 = Annotated[str, StringConstraints(strict=True, pattern=r"^[0-9a-f]{64}$")]
@@ -60,16 +70,13 @@ class LockedValue(_Model):
 
 
 class LockedRun(_Model):
-    run_id: StrictStr
     value: Any
     seed: StrictInt
-    config_hash: Sha256
     changes: dict[StrictStr, Any] = Field(default_factory=dict)
     removed: Paths = ()
 
 
 class LockedParent(_Model):
-    run_id: StrictStr
     config_hash: Sha256
     changes: dict[StrictStr, Any]
     removed: Paths
@@ -81,6 +88,7 @@ class LockedPlan(_Model):
     removed: Paths
     parent: LockedParent | None
     values: tuple[LockedValue, ...] = Field(min_length=1)
+    runs_sha256: Sha256
     runs: tuple[LockedRun, ...]
 
     @model_validator(mode="after")
@@ -94,7 +102,6 @@ class LockedPlan(_Model):
                 )
             values[value] = i
         runs: dict[tuple[str, int], int] = {}
-        ids: dict[str, int] = {}
         for i, r in enumerate(self.runs):
             run = (canonical_json(r.value), r.seed)
             if run[0] not in values:
@@ -105,11 +112,7 @@ class LockedPlan(_Model):
                     f"seed {r.seed} of value {run[0]} is locked twice (also runs[{runs[run]}]); "
                     "a lock holds each run once",
                 )
-            if r.run_id in ids:
-                raise field_error(
-                    f"runs[{i}].run_id", f"{r.run_id} is locked twice (also runs[{ids[r.run_id]}])"
-                )
-            runs[run], ids[r.run_id] = i, i
+            runs[run] = i
         return self
 
 
@@ -143,7 +146,11 @@ PARENT = object()  # the value of a parent stage's entry
 
 @dataclass(frozen=True)
 class LockedEntry:
-    """One config the lock implies: a run's (``value``, ``seed``) or a plan's parent stage."""
+    """One config the lock implies: a run's (``value``, ``seed``) or a plan's parent stage.
+
+    ``run_id`` and ``config_hash`` are those of ``config`` (computed, verified against the
+    plan's ``runs_sha256`` or the parent's locked hash).
+    """
 
     budget: str | None
     value: Any  # PARENT for a parent stage
@@ -270,14 +277,9 @@ def _applied(base: dict[str, Any], entry: Any, field: str, file: str) -> dict[st
         ) from None
 
 
-def _verified(config: dict[str, Any], locked: str, field: str, file: str, edited: str) -> None:
-    actual = config_hash(config)
-    if actual != locked:
-        raise UserError(
-            f"does not match the config the lock gives it (sha256 {actual[:12]}): {edited}",
-            file=file,
-            field=f"{field}.config_hash",
-        )
+def runs_sha256(runs: list[tuple[str, str]]) -> str:
+    """sha256 hex of the canonical JSON of a plan's ``[run_id, config_hash]`` pairs, in order."""
+    return hashlib.sha256(canonical_json([list(r) for r in runs]).encode()).hexdigest()
 
 
 def _entries(lock: LockFile, file: str, edited: str) -> list[LockedEntry]:
@@ -286,14 +288,28 @@ def _entries(lock: LockFile, file: str, edited: str) -> list[LockedEntry]:
         at = f"plans[{pi}]"
         if plan.parent is not None and lock.parent_base is not None:
             parent = _applied(lock.parent_base, plan.parent, f"{at}.parent", file)
-            _verified(parent, plan.parent.config_hash, f"{at}.parent", file, edited)
+            digest = config_hash(parent)
+            if digest != plan.parent.config_hash:
+                raise UserError(
+                    f"does not match the config the lock gives it (sha256 {digest[:12]}): {edited}",
+                    file=file,
+                    field=f"{at}.parent.config_hash",
+                )
+            robot = parent.get("robot")
+            robot = robot.get("name") if isinstance(robot, dict) else None
+            if not isinstance(robot, str):  # the parent's run id is named by its robot
+                raise UserError(
+                    f"is missing from the parent's config: {edited}",
+                    file=file,
+                    field="parent_base.robot.name",
+                )
             out.append(
                 LockedEntry(
                     plan.budget,
                     PARENT,
                     None,
-                    plan.parent.run_id,
-                    plan.parent.config_hash,
+                    parent_run_id_for(robot, digest),
+                    digest,
                     hashed_view(parent),
                 )
             )
@@ -302,21 +318,30 @@ def _entries(lock: LockFile, file: str, edited: str) -> list[LockedEntry]:
             canonical_json(v.value): _applied(first, v, f"{at}.values[{vi}]", file)
             for vi, v in enumerate(plan.values)
         }
+        planned: list[LockedEntry] = []
         for ri, run in enumerate(plan.runs):
             config = dict(arms[canonical_json(run.value)], seed=run.seed)
             if run.changes or run.removed:
                 config = _applied(config, run, f"{at}.runs[{ri}]", file)
-            _verified(config, run.config_hash, f"{at}.runs[{ri}]", file, edited)
-            out.append(  # a location written into a lock by hand is not compared
+            digest = config_hash(config)
+            planned.append(  # a location written into a lock by hand is not compared
                 LockedEntry(
                     plan.budget,
                     run.value,
                     run.seed,
-                    run.run_id,
-                    run.config_hash,
+                    run_id_for(lock.sweep, run.value, run.seed, digest),
+                    digest,
                     hashed_view(config),
                 )
             )
+        actual = runs_sha256([(e.run_id, e.config_hash) for e in planned])
+        if actual != plan.runs_sha256:
+            raise UserError(
+                f"does not match the runs the lock gives (sha256 {actual[:12]}): {edited}",
+                file=file,
+                field=f"{at}.runs_sha256",
+            )
+        out.extend(planned)
     return out
 
 

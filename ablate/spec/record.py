@@ -344,6 +344,11 @@ def run_id_for(sweep: str, value: Any, seed: int, config_hash: str) -> str:
     return f"{sweep}-{slug[:40]}-s{seed}-{config_hash[:8]}"
 
 
+def parent_run_id_for(robot: str, config_hash: str) -> str:
+    """``<robot>-<hash16>``: a parent stage's run id, a function of its config only."""
+    return f"{robot}-{config_hash[:16]}"
+
+
 def check_run_id(
     run: Any, seed: int, config_hash: str, *, file: str, seed_name: str = "config.seed"
 ) -> None:

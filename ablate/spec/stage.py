@@ -44,6 +44,7 @@ from ablate.spec.overrides import deep_merge, override, relocate, validated
 from ablate.spec.record import (
     RunRecord,
     make_record,
+    parent_run_id_for,
     read_record,
     write_record,
 )
@@ -158,7 +159,7 @@ class PlannedParent:
 
 def parent_run_id(config: RunConfig, config_hash: str) -> str:
     """``<robot>-<hash16>``: a function of the config only, so equal parents share a folder."""
-    return f"{config.robot.name}-{config_hash[:16]}"
+    return parent_run_id_for(config.robot.name, config_hash)
 
 
 # --------------------------------------------------------------------------- loading

@@ -90,7 +90,7 @@ def test_hand_edited_lock_and_missing_lock_are_refused(locked: Path, tmp_path: P
     lock.write_text(json.dumps(doc))
     with pytest.raises(
         UserError,
-        match=r"tiny\.lock\.json: plans\[0\]\.runs\[0\]\.config_hash: does not match the config",
+        match=r"tiny\.lock\.json: plans\[0\]\.runs_sha256: does not match the runs the lock",
     ):
         check_locks([locked])
     other = write(tmp_path / "other.yaml", SMALL_SWEEP.replace("name: tiny", "name: other"))
@@ -136,6 +136,29 @@ def test_lock_is_portable_across_locations(tmp_path: Path) -> None:
     assert not check_locks([tmp_path / "c.yaml"]).drift
 
 
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda d: d["parent_base"]["ppo"].update(gamma=0.5), "plans[0].parent.config_hash"),
+        (
+            lambda d: d["plans"][2]["parent"].update(config_hash="ab" * 32),
+            "plans[2].parent.config_hash",
+        ),
+    ],
+    ids=["edited parent_base", "edited parent hash"],
+)
+def test_a_hand_edited_parent_stage_is_refused(tmp_path: Path, edit: Edit, field: str) -> None:
+    shutil.copy(SWEEPS / "critic_only.yaml", tmp_path / "c.yaml")
+    shutil.copytree(SWEEPS / "parents", tmp_path / "parents")
+    lock = lock_sweep(tmp_path / "c.yaml")
+    doc = json.loads(lock.read_text())
+    edit(doc)
+    lock.write_text(json.dumps(doc))
+    with pytest.raises(UserError) as err:
+        check_locks([tmp_path / "c.yaml"])
+    assert str(err.value).startswith(f"{lock}: {field}: does not match the config the lock gives")
+
+
 def test_write_record_refuses_a_wrong_hash(tmp_path: Path) -> None:
     plan = plan_sweep(load_sweep(write(tmp_path / "tiny.yaml", SMALL_SWEEP)))
     bad = plan.runs[0].record.model_copy(update={"config_hash": "0" * 64})
@@ -149,8 +172,13 @@ Edit = Callable[[dict[str, Any]], None]
 
 
 def _plant_run(doc: dict[str, Any]) -> None:
-    # the planted entry of an attack: a second run 0 with another hash (the last used to win)
-    doc["plans"][0]["runs"].append({**doc["plans"][0]["runs"][0], "config_hash": "ab" * 32})
+    # the planted entry of an attack: a second run 0 with more changes (the last used to win)
+    doc["plans"][0]["runs"].append({**doc["plans"][0]["runs"][0], "changes": {"ppo.gamma": 0.5}})
+
+
+def _swap_runs(doc: dict[str, Any]) -> None:
+    runs = doc["plans"][0]["runs"]
+    runs[0], runs[1] = runs[1], runs[0]
 
 
 def _edit_analysis(doc: dict[str, Any]) -> None:
@@ -167,10 +195,10 @@ BROKEN_LOCKS: list[tuple[str, Edit, str, str]] = [
     ),
     ("duplicate run", _plant_run, "plans[0].runs[4]", 'seed 1 of value "unified" is locked twice'),
     (
-        "duplicate run id",
-        lambda d: d["plans"][0]["runs"][1].update(run_id=d["plans"][0]["runs"][0]["run_id"]),
+        "a run id written into a run",
+        lambda d: d["plans"][0]["runs"][1].update(run_id="tiny-unified-s2-00000000"),
         "plans[0].runs[1].run_id",
-        "is locked twice (also runs[0])",
+        "unknown field 'run_id'",
     ),
     (
         "duplicate budget",
@@ -180,15 +208,21 @@ BROKEN_LOCKS: list[tuple[str, Edit, str, str]] = [
     ),
     (
         "wrong type",
-        lambda d: d["plans"][0]["runs"][3].update(config_hash=5),
-        "plans[0].runs[3].config_hash",
+        lambda d: d["plans"][0].update(runs_sha256=5),
+        "plans[0].runs_sha256",
         "input should be a valid string, got 5",
     ),
     (
         "not a sha256",
-        lambda d: d["plans"][0]["runs"][3].update(config_hash="e2cb43cb"),
-        "plans[0].runs[3].config_hash",
+        lambda d: d["plans"][0].update(runs_sha256="e2cb43cb"),
+        "plans[0].runs_sha256",
         "string should match pattern",
+    ),
+    (
+        "missing runs_sha256",
+        lambda d: d["plans"][1].pop("runs_sha256"),
+        "plans[1].runs_sha256",
+        "field required",
     ),
     (
         "seed as a string",
@@ -207,16 +241,47 @@ BROKEN_LOCKS: list[tuple[str, Edit, str, str]] = [
         '"nope" is none of the plan\'s values',
     ),
     (
-        "a hash that is not the run's",
-        lambda d: d["plans"][1]["runs"][3].update(config_hash="ab" * 32),
-        "plans[1].runs[3].config_hash",
-        "does not match the config the lock gives it",
+        "a hash that is not the plan's runs'",
+        lambda d: d["plans"][1].update(runs_sha256="ab" * 32),
+        "plans[1].runs_sha256",
+        "does not match the runs the lock gives",
+    ),
+    (
+        "a hand-edited base",
+        lambda d: d["base"]["ppo"].update(gamma=0.5),
+        "plans[0].runs_sha256",
+        "the lock was edited by hand; relock with `ablate lock ",
+    ),
+    (
+        "a hand-edited plan delta",
+        lambda d: d["plans"][1]["changes"].update({"ppo.gamma": 0.5}),
+        "plans[1].runs_sha256",
+        "the lock was edited by hand; relock with `ablate lock ",
     ),
     (
         "a hand-edited arm",
         lambda d: d["plans"][0]["values"][1]["changes"].update({"ppo.gamma": 0.5}),
-        "plans[0].runs[2].config_hash",
+        "plans[0].runs_sha256",
         "the lock was edited by hand; relock with `ablate lock ",
+    ),
+    (
+        "a hand-edited run",
+        lambda d: d["plans"][1]["runs"][3].update(changes={"ppo.gamma": 0.5}),
+        "plans[1].runs_sha256",
+        "the lock was edited by hand; relock with `ablate lock ",
+    ),
+    (
+        "a hand-edited seed",
+        lambda d: d["plans"][0]["runs"][3].update(seed=7),
+        "plans[0].runs_sha256",
+        "the lock was edited by hand; relock with `ablate lock ",
+    ),
+    ("two runs swapped", _swap_runs, "plans[0].runs_sha256", "does not match the runs"),
+    (
+        "a renamed sweep (its run ids)",
+        lambda d: d.update(sweep="other"),
+        "plans[0].runs_sha256",
+        "does not match the runs the lock gives",
     ),
     (
         "a delta that does not apply",
@@ -252,9 +317,9 @@ BROKEN_LOCKS: list[tuple[str, Edit, str, str]] = [
     ("lock_version missing", lambda d: d.pop("lock_version"), "lock_version", "is missing"),
     (
         "a newer lock",
-        lambda d: d.update(lock_version=3),
+        lambda d: d.update(lock_version=LOCK_VERSION + 1),
         "lock_version",
-        "3 was written by a newer ablate",
+        f"{LOCK_VERSION + 1} was written by a newer ablate",
     ),
 ]
 
@@ -292,8 +357,8 @@ def test_duplicate_keys_and_bad_json_are_refused(
 ) -> None:
     lock = lock_path_for(locked)
     lines = lock.read_text().splitlines(keepends=True)
-    first_run = next(i for i, line in enumerate(lines) if '"seed": 1,' in line)
-    lines[first_run] = lines[first_run].replace('"seed": 1,', text, 1)
+    first_run = next(i for i, line in enumerate(lines) if line.lstrip().startswith('{"value"'))
+    lines[first_run] = lines[first_run].replace('{"value"', "{" + text + ' "value"', 1)
     lock.write_text("".join(lines))
     code, out, err = run_cli(["check", str(locked)])
     where = f"{lock}: {field}: " if field else f"{lock}: "
@@ -301,15 +366,19 @@ def test_duplicate_keys_and_bad_json_are_refused(
     assert message in err and err.count("\n") == 1, err
 
 
-def test_an_old_lock_asks_for_a_relock(locked: Path) -> None:
+@pytest.mark.parametrize("version", [1, 2])
+def test_an_old_lock_asks_for_a_relock(locked: Path, version: int) -> None:
     lock = lock_path_for(locked)
-    # version 1 held every run's whole config; nothing of it is read
-    lock.write_text(json.dumps({"lock_version": 1, "plans": [{"budget": None, "runs": []}]}))
+    # version 1 held every run's whole config, version 2 each run's id and hash; nothing of
+    # either is read
+    doc = json.loads(lock.read_text())
+    doc["lock_version"] = version
+    lock.write_text(json.dumps(doc))
     code, out, err = run_cli(["check", str(locked)])
     assert (code, out) == (2, "")
     assert err == (
-        f"ablate: error: {lock}: lock_version: 1 is an older lock format; this ablate reads "
-        f"lock version {LOCK_VERSION}; relock with `ablate lock {locked}`\n"
+        f"ablate: error: {lock}: lock_version: {version} is an older lock format; this ablate "
+        f"reads lock version {LOCK_VERSION}; relock with `ablate lock {locked}`\n"
     )
 
 
@@ -352,7 +421,7 @@ def test_a_changed_schema_default_is_named_per_field_and_per_run(
         assert fields[0][0] == "run_id" and fields[1:] == [("ppo.gamma", 0.99, 0.98)], run
 
 
-def test_a_relock_after_a_changed_default_changes_a_line_per_run(
+def test_a_relock_after_a_changed_default_changes_the_field_and_a_line_per_plan(
     locked: Path, schema_default: Callable[[type[BaseModel], str, Any], None]
 ) -> None:
     lock = lock_path_for(locked)
@@ -363,9 +432,9 @@ def test_a_relock_after_a_changed_default_changes_a_line_per_run(
     diff = list(difflib.unified_diff(before, after, n=0, lineterm=""))[2:]
     removed = [line[1:] for line in diff if line.startswith("-")]
     added = [line[1:] for line in diff if line.startswith("+")]
-    # the default once, in the base config; then each run's line (its hash and run id)
-    assert len(removed) == len(added) == 1 + 8, diff
-    assert [line.strip() for line in added if "config_hash" not in line] == ['"gamma": 0.98,']
+    # the default once, in the base config; then each plan's runs_sha256 (no run line)
+    assert len(removed) == len(added) == 1 + 2, diff
+    assert [line.strip() for line in added if '"runs_sha256"' not in line] == ['"gamma": 0.98,']
     assert not check_locks([locked]).drift
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from ablate.spec.diff import diff_records
 from ablate.spec.lock import lock_path_for
+from ablate.spec.lockfile import PARENT, read_lock
 from ablate.spec.record import read_record, record_json
 from ablate.spec.stage import bind_parent_checkpoint, pending_paths, stage_transfer_of
 from ablate.spec.sweep import load_sweep, materialize, plan_sweep
@@ -47,12 +48,8 @@ def test_plan_of_every_shipped_sweep_writes_a_record_for_every_child(
     assert plan.parent is not None, f"{path.name} has no parent stage"
     dirs = materialize(plan, tmp_path)
     assert len(dirs) == len(plan.runs)
-    locked = {
-        r["config_hash"]
-        for p in json.loads(lock_path_for(path).read_text())["plans"]
-        if p["budget"] == plan.budget
-        for r in p["runs"]
-    }
+    _, entries = read_lock(lock_path_for(path), sweep_path=path)
+    locked = {e.config_hash for e in entries if e.budget == plan.budget and e.value is not PARENT}
     for run, d in zip(plan.runs, dirs, strict=True):
         record = read_record(d)  # complete and verified: hash, labels
         assert (record.config_hash, record.run_id) == (run.config_hash, d.name)
