@@ -86,7 +86,9 @@ class StudyAnalysis(_Frozen):
     baseline: Any = Field(description="the arm (varied value) the others are compared with")
     alpha: float = Field(0.05, gt=0.0, lt=1.0)
     alternative: Literal["two-sided", "greater", "less"] = "two-sided"
-    registered: Literal["after the runs"] = REGISTERED
+    # "before the runs": a sweep ablate launched (ablate.trainers.sweep), its analysis
+    # written in its plan before anything trained
+    registered: Literal["after the runs", "before the runs"] = REGISTERED
 
 
 class StudyRun(_Frozen):
@@ -109,6 +111,7 @@ class Study(_Frozen):
     analysis: StudyAnalysis
     analysis_hash: str
     imported_utc: str
+    plan_hash: str | None = None  # a launched sweep's: the plan.json it ran
     study_hash: str
 
 

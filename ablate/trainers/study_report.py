@@ -30,6 +30,13 @@ REGISTERED_LINE = (
 )
 
 
+LAUNCHED_LINE = (
+    "analysis registered before the runs: ablate launched this study from its sweep file, "
+    "and its metrics, baseline, alpha and alternative were hashed into the plan before any "
+    "run trained (pre-registered)"
+)
+
+
 def verify_source(rec: ForeignRecord) -> None:
     """Every dump file of the run's source still has the sha256 recorded at import."""
     root = Path(rec.provenance.source)
@@ -85,6 +92,11 @@ def import_report(
     from ablate.report.stats import holm, permutation_test
 
     study_dir = Path(records_dir) / name
+    launched = None
+    if (study_dir / "plan.json").is_file():
+        from ablate.trainers.sweep.report import check_launched
+
+        launched = check_launched(study_dir)
     study = read_study(study_dir)
     records = study_records(study_dir, study)
     for rec in records:
@@ -136,10 +148,13 @@ def import_report(
     report: dict[str, Any] = {
         "sweep": name,
         "kind": study.kind,
-        "imported": True,
-        "registered": "after the runs",
-        "registered_line": REGISTERED_LINE,
-        "metrics_from": "the report's command line" if given else "the study (ablate import)",
+        "imported": launched is None,
+        "registered": study.analysis.registered,
+        "registered_line": LAUNCHED_LINE if launched is not None else REGISTERED_LINE,
+        "launch": launched,
+        "metrics_from": "the report's command line"
+        if given
+        else ("the study (ablate import)" if launched is None else "the sweep file's plan"),
         "varied": study.varied,
         "baseline": base,
         "arms": [base, *others],
@@ -170,13 +185,14 @@ def import_report(
 
 def render_markdown(r: dict[str, Any]) -> str:
     lines = [
-        f"# Imported study {r['sweep']} ({r['kind']} runs)",
+        f"# {'Imported' if r['imported'] else 'Launched'} study {r['sweep']} ({r['kind']} runs)",
         "",
         f"**{r['registered_line']}.**",
         "",
         f"Varied: `{r['varied']}`; baseline arm {r['baseline']}; arms: {', '.join(r['arms'])}. "
         f"Metrics from {r['metrics_from']}.",
         "",
+        *([f"Determinism: {r['launch']['determinism']}", ""] if r.get("launch") else []),
         "## Design",
         "",
         *(f"- {line}" for line in r["design_lines"]),
@@ -204,6 +220,8 @@ def render_markdown(r: dict[str, Any]) -> str:
 def report_lines(r: dict[str, Any]) -> list[str]:
     """What ``ablate report NAME`` prints for an imported study."""
     out = [f"report: {r['out_dir']}/report.md", r["registered_line"]]
+    if r.get("launch"):
+        out.append(f"determinism: {r['launch']['determinism']}")
     out.append(f"metrics from {r['metrics_from']}: {', '.join(r['values'])}")
     out += r["design_lines"]
     for m, per in r["values"].items():

@@ -1,0 +1,70 @@
+"""The post-run audit of a launched foreign run: its own dump against its plan and its pair.
+
+- **Against the plan.** Hydra: every field of the dumped ``.hydra/config.yaml`` equals the
+  planned composed config (``--cfg job`` before the run), field for field; a default the
+  app changed, or an environment variable its code read, shows as a field that moved.
+  rl-zoo3 and mjlab (no config before the run): every planned override and the seed are
+  in the dump with the planned value.
+- **Against its paired arm** (the other arms' runs of the same seed): the refusing diff
+  (``ablate.trainers.diff``) may show the varied field and the seed, nothing else; any
+  other field (a package version, a default, a derived value) drifts both runs.
+
+Each finding is one short string naming the field; a run with any is ``drifted``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ablate.spec.paths import flatten
+from ablate.spec.record import canonical_json
+from ablate.trainers.diff import diff_foreign
+from ablate.spec.paths import ABSENT
+from ablate.trainers.record import ForeignRecord, subtree
+from ablate.trainers.sweep.plan import PlannedRun
+
+__all__ = ["against_pair", "against_plan", "record_path"]
+
+
+def record_path(kind: str, path: str) -> str:
+    """A trainer path (an override's name) as the adapter's record names it."""
+    if kind == "rl_zoo3":
+        return "args.seed" if path == "seed" else f"hyperparams.{path}"
+    if kind == "mjlab":
+        return path.replace("-", "_")
+    return path
+
+
+def _show(v: Any) -> str:
+    return "absent" if v is ABSENT else repr(v)
+
+
+def against_plan(kind: str, planned: PlannedRun, seed_key: str, record: ForeignRecord) -> list[str]:
+    """What the run's dump shows that its plan did not say."""
+    found: list[str] = []
+    if planned.config_unresolved is not None:
+        dumped = {k: v for k, v in record.config.items() if k != "hydra"}
+        plan_flat = dict(flatten(planned.config_unresolved))
+        dump_flat = dict(flatten(dumped))
+        for path in sorted(set(plan_flat) | set(dump_flat)):
+            a, b = plan_flat.get(path, ABSENT), dump_flat.get(path, ABSENT)
+            if a is ABSENT or b is ABSENT or canonical_json(a) != canonical_json(b):
+                found.append(f"{path}: planned {_show(a)}, dumped {_show(b)}")
+        return found
+    expected = {**planned.overrides, seed_key: planned.seed}
+    for path, value in expected.items():
+        at = record_path(kind, path)
+        got = subtree(record.config, at)
+        if got is ABSENT or canonical_json(got) != canonical_json(value):
+            found.append(f"{at}: planned {value!r}, dumped {_show(got)}")
+    return found
+
+
+def against_pair(record: ForeignRecord, paired: ForeignRecord, varied: str) -> list[str]:
+    """Fields besides the varied one and the seed in which two paired runs differ."""
+    result = diff_foreign(record, paired)
+    return [
+        f"{d.path}: {_show(d.a)} vs {_show(d.b)}"
+        for d in result.differences
+        if not result.is_seed(d) and d.path != varied
+    ]

@@ -1,0 +1,386 @@
+"""``ablate launch`` of a foreign sweep: run the planned commands, then audit each run's dump.
+
+Each run trains in a child process of the launcher (the trainer's own command, in its
+run directory, output to ``worker.log``), at most ``workers`` at once, while the launcher
+holds the run's lock (``ablate.run.journal.hold_run_lock``, the lock of ablate's runs).
+The child is killed with the launcher (Linux: PR_SET_PDEATHSIG), so a killed launch leaves
+``running`` runs whose lock is free: a relaunch reruns them from scratch (their ``out/``
+removed first). None of the three trainers is resumed: rl-zoo3 (``-i``), rsl_rl under
+mjlab (``--agent.resume``) could continue from a checkpoint, but a resumed run is not the
+run its record describes, so ablate starts it again.
+
+After a run exits 0 (and its ``evaluation.command``, where the sweep names one), the
+launcher reads the trainer's dump with its adapter into ``record.json``, reads every
+registered metric, and audits it (``ablate.trainers.sweep.audit``): against its plan and
+against its paired arms' runs of the same seed. Outcomes (``foreign_status.json``):
+``done``; ``failed`` (the trainer exited non-zero, or exited 0 without its dump or a
+metric: the reason says which); ``drifted`` (the audit found a field that moved: the
+reason names it; the report refuses the run). ``trained`` is a run that exited 0 and was
+not audited yet (the launcher was killed in between): the next launch audits it without
+training it. A done run is never trained again. When every run is done the study record
+(``study.json``, the format of ``ablate import``, registered before the runs) is written,
+and ``ablate report NAME`` reads it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from ablate.io import RunDir, atomic_write_text
+from ablate.spec.loading import read_json_file
+from ablate.trainers.record import ForeignRecord, make_foreign_record, read_foreign_record
+from ablate.trainers.sweep.audit import against_pair, against_plan, record_path
+from ablate.trainers.sweep.commands import OUT_DIR, dump_dir
+from ablate.trainers.sweep.plan import (
+    STATUS_FILE,
+    ForeignPlan,
+    PlannedRun,
+    plan_foreign,
+    read_planned,
+    write_plan,
+)
+from ablate.trainers.sweep.schema import seed_key_of
+
+__all__ = ["LaunchSummary", "launch_foreign", "read_status"]
+
+AUDIT_FILE = "audit.json"
+LOG_FILE = "worker.log"
+ATTEMPT_FILES = (OUT_DIR, LOG_FILE, "record.json", AUDIT_FILE)
+DONE_STATES = ("done",)
+NEEDS_YOU = ("failed", "drifted")
+
+
+@dataclass
+class LaunchSummary:
+    sweep: str
+    out_dir: Path
+    states: dict[str, str] = field(default_factory=dict)  # run id -> state
+    trained: list[str] = field(default_factory=list)
+    reasons: dict[str, str] = field(default_factory=dict)
+    train_s: dict[str, float] = field(default_factory=dict)
+    overhead_s: dict[str, float] = field(default_factory=dict)  # audit + metrics, per run
+    wall_s: float = 0.0
+
+    @property
+    def exit_code(self) -> int:
+        return 0 if all(s == "done" for s in self.states.values()) else 1
+
+    def lines(self) -> list[str]:
+        counts: dict[str, int] = {}
+        for s in self.states.values():
+            counts[s] = counts.get(s, 0) + 1
+        out = [
+            f"{self.sweep}: {len(self.states)} runs: "
+            + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+            + f"; trained now {len(self.trained)}; {self.wall_s:.1f} s"
+        ]
+        out += [f"{rid}: {self.states[rid]}: {why}" for rid, why in sorted(self.reasons.items())]
+        if self.exit_code == 0:
+            out.append(f"report: ablate report {self.sweep} --records {self.out_dir.parent}")
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "sweep": self.sweep,
+            "states": self.states,
+            "trained": self.trained,
+            "reasons": self.reasons,
+            "train_s": self.train_s,
+            "overhead_s": self.overhead_s,
+            "wall_s": self.wall_s,
+            "exit_code": self.exit_code,
+        }
+
+
+def read_status(run_dir: Path) -> dict[str, Any]:
+    path = Path(run_dir) / STATUS_FILE
+    if not path.is_file():
+        return {"state": "planned"}
+    data = read_json_file(path, what="foreign run status")
+    return data if isinstance(data, dict) else {"state": "planned"}
+
+
+def _write_status(run_dir: Path, **fields: Any) -> None:
+    atomic_write_text(
+        Path(run_dir) / STATUS_FILE, json.dumps(fields, indent=2, sort_keys=True) + "\n"
+    )
+
+
+def _die_with_parent() -> None:
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+
+
+def _last_line(log: Path) -> str:
+    try:
+        lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return lines[-1][:300] if lines else ""
+
+
+def _run(argv: list[str], cwd: Path, log: Path) -> int:
+    env = {**os.environ, "CUDA_VISIBLE_DEVICES": os.environ.get("CUDA_VISIBLE_DEVICES", "")}
+    env.setdefault("OMP_NUM_THREADS", "1")
+    with open(log, "ab") as out:
+        out.write(("$ " + " ".join(argv) + "\n").encode())
+        out.flush()
+        proc = subprocess.Popen(
+            argv,
+            cwd=cwd,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            preexec_fn=_die_with_parent,  # noqa: PLW1509 - only prctl, before exec
+        )
+        return proc.wait()
+
+
+def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) -> dict[str, Any]:
+    """One attempt at one run, from scratch; the caller holds its lock."""
+    from ablate.run.journal import hold_run_lock
+
+    with hold_run_lock(RunDir(run_dir)) as claimed:
+        if not claimed:
+            return {"state": "busy"}
+        for name in ATTEMPT_FILES:
+            p = run_dir / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.exists() or p.is_symlink():
+                p.unlink()
+        started = time.time()
+        _write_status(run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started)
+        log = run_dir / LOG_FILE
+        rc = _run(list(planned.command), run_dir, log)
+        train_s = time.time() - started
+        if rc != 0:
+            why = f"the trainer exited {rc}: {_last_line(log) or 'no output'} (see {LOG_FILE})"
+            _write_status(run_dir, state="failed", attempt=attempt, reason=why, train_s=train_s)
+            return {"state": "failed", "reason": why, "train_s": train_s}
+        evaluation = plan.content.get("evaluation")
+        if evaluation:
+            found = dump_dir(plan.sweep, run_dir)
+            argv = [
+                a.format(seed=planned.seed, run_dir=run_dir, out_dir=found or run_dir / OUT_DIR)
+                for a in evaluation
+            ]
+            if argv and argv[0] in ("python", "python3"):
+                argv[0] = sys.executable
+            rc = _run(argv, run_dir, log)
+            if rc != 0:
+                why = f"the evaluation exited {rc}: {_last_line(log) or 'no output'}"
+                _write_status(run_dir, state="failed", attempt=attempt, reason=why, train_s=train_s)
+                return {"state": "failed", "reason": why, "train_s": train_s}
+        _write_status(run_dir, state="trained", attempt=attempt, train_s=time.time() - started)
+        return {"state": "trained", "train_s": time.time() - started}
+
+
+def _metric_problem(plan: ForeignPlan, source: Path) -> str | None:
+    from ablate.errors import UserError
+    from ablate.trainers.metrics import json_value, parse_json_metric, parse_tb_metric, tb_value
+
+    analysis = plan.content["analysis"]
+    for name in analysis["metrics"]:
+        try:
+            if name in analysis["json_metrics"]:
+                json_value(source, parse_json_metric(name))
+            else:
+                tb_value(source, parse_tb_metric(name))
+        except UserError as err:
+            return f"metric {name}: {err.message}"
+    return None
+
+
+def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, Any]:
+    """Read the run's dump, its metrics, and audit it against its plan (pairs come later)."""
+    from ablate.errors import UserError
+    from ablate.trainers import adapter
+
+    status = read_status(run_dir)
+    kind = plan.content["kind"]
+    base = {"attempt": status.get("attempt"), "train_s": status.get("train_s")}
+    source = dump_dir(plan.sweep, run_dir)
+    if source is None:
+        why = f"the trainer exited 0 but left no {kind} dump under {OUT_DIR}/"
+        return {"state": "failed", "reason": why, **base}
+    try:
+        record = make_foreign_record(adapter(kind).read(source), source=source)
+    except UserError as err:
+        return {"state": "failed", "reason": f"its dump does not read: {err}", **base}
+    atomic_write_text(run_dir / "record.json", _record_json(record))
+    problem = _metric_problem(plan, source)
+    if problem is not None:
+        return {"state": "failed", "reason": f"the trainer exited 0 without {problem}", **base}
+    found = against_plan(kind, planned, seed_key_of(plan.sweep.base.trainer), record)
+    atomic_write_text(
+        run_dir / AUDIT_FILE,
+        json.dumps({"against_plan": found, "config_hash": record.config_hash}, indent=2) + "\n",
+    )
+    if found:
+        return {"state": "drifted", "reason": "differs from its plan in " + "; ".join(found), **base}
+    return {"state": "done", **base}
+
+
+def _record_json(record: ForeignRecord) -> str:
+    from ablate.trainers.record import foreign_record_json
+
+    return foreign_record_json(record)
+
+
+def _pair_audit(plan: ForeignPlan, out: Path) -> dict[str, str]:
+    """run id -> reason, for done runs whose record differs from a paired arm's run (same
+    seed, another value) in a field besides the varied one and the seed."""
+    kind = plan.content["kind"]
+    varied = record_path(kind, plan.content["varied"])
+    by_seed: dict[int, list[tuple[str, ForeignRecord]]] = {}
+    for r in plan.runs:
+        if read_status(out / r.run_id).get("state") in ("done", "drifted") and (
+            out / r.run_id / "record.json"
+        ).is_file():
+            by_seed.setdefault(r.seed, []).append((r.run_id, read_foreign_record(out / r.run_id)))
+    drifted: dict[str, str] = {}
+    for rows in by_seed.values():
+        for i, (a_id, a) in enumerate(rows):
+            for b_id, b in rows[i + 1 :]:
+                found = against_pair(a, b, varied)
+                if found:
+                    for me, other in ((a_id, b_id), (b_id, a_id)):
+                        drifted.setdefault(
+                            me, f"differs from its paired run {other} in " + "; ".join(found)
+                        )
+    return drifted
+
+
+def launch_foreign(
+    sweep_file: Path,
+    *,
+    seeds: int | None,
+    budget: str | None,
+    records: Path,
+    workers: int = 1,
+    retry_failed: bool = False,
+    echo: Any = print,
+) -> LaunchSummary:
+    """Plan (or find the same plan), train what is not done, audit, write the study."""
+    started = time.monotonic()
+    plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
+    out = write_plan(plan, records)
+    summary = LaunchSummary(sweep=plan.name, out_dir=out)
+    todo: list[PlannedRun] = []
+    to_audit: list[PlannedRun] = []
+    for r in plan.runs:
+        st = read_status(out / r.run_id)
+        state = st.get("state")
+        if state == "done":
+            continue
+        if state in NEEDS_YOU and not retry_failed:
+            continue
+        if state == "trained":
+            to_audit.append(r)
+        else:
+            todo.append(r)
+    audit_times: dict[str, float] = {}
+
+    def audit_one(r: PlannedRun) -> None:
+        t0 = time.monotonic()
+        result = _audit(plan, out / r.run_id, planned=read_planned(out / r.run_id))
+        _write_status(out / r.run_id, **result)
+        audit_times[r.run_id] = time.monotonic() - t0
+        echo(f"{r.run_id}: {result['state']}" + (f": {result['reason']}" if "reason" in result else ""))
+
+    for r in to_audit:
+        audit_one(r)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures: dict[Future[dict[str, Any]], PlannedRun] = {}
+        for r in todo:
+            attempt = int(read_status(out / r.run_id).get("attempt") or 0) + 1
+            futures[pool.submit(_train, plan, out / r.run_id, r, attempt)] = r
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                r = futures[f]
+                result = f.result()
+                if result["state"] == "trained":
+                    summary.trained.append(r.run_id)
+                    summary.train_s[r.run_id] = result["train_s"]
+                    audit_one(r)
+                elif result["state"] == "failed":
+                    summary.trained.append(r.run_id)
+                    echo(f"{r.run_id}: failed: {result['reason']}")
+    t0 = time.monotonic()
+    for run_id, why in _pair_audit(plan, out).items():
+        st = read_status(out / run_id)
+        if st.get("state") == "done":
+            _write_status(out / run_id, **{**st, "state": "drifted", "reason": why})
+            echo(f"{run_id}: drifted: {why}")
+    pair_s = time.monotonic() - t0
+    for r in plan.runs:
+        st = read_status(out / r.run_id)
+        summary.states[r.run_id] = st.get("state", "planned")
+        if st.get("reason"):
+            summary.reasons[r.run_id] = st["reason"]
+        if r.run_id in audit_times:
+            summary.overhead_s[r.run_id] = audit_times[r.run_id] + pair_s / len(plan.runs)
+    if summary.exit_code == 0:
+        write_study(plan, out)
+    summary.wall_s = time.monotonic() - started
+    return summary
+
+
+def write_study(plan: ForeignPlan, out: Path) -> Path:
+    """``study.json`` (``ablate.trainers.study``'s format) of a launched sweep whose runs are
+    all done: its analysis the plan's, registered before the runs."""
+    from ablate.trainers.study import STUDY_FILE, STUDY_VERSION, StudyAnalysis, analysis_hash
+    from ablate.trainers.study import Study, study_hash
+
+    c = plan.content
+    kind = c["kind"]
+    records = [read_foreign_record(out / r.run_id) for r in plan.runs]
+    analysis = StudyAnalysis(**c["analysis"])
+    if analysis_hash(analysis) != c["analysis_hash"]:
+        raise AssertionError("the plan's analysis does not hash as the study's")
+    content: dict[str, Any] = {
+        "study_version": STUDY_VERSION,
+        "kind": kind,
+        "sweep": c["sweep"],
+        "varied": record_path(kind, c["varied"]),
+        "seed_path": records[0].seed_path,
+        "baseline": c["baseline"],
+        "arms": [c["baseline"], *(v for v in c["values"] if v != c["baseline"])],
+        "runs": [
+            {
+                "run_id": r.run_id,
+                "value": r.value,
+                "seed": r.seed,
+                "config_hash": rec.config_hash,
+                "source": rec.provenance.source,
+            }
+            for r, rec in zip(plan.runs, records, strict=True)
+        ],
+        "analysis": analysis.model_dump(mode="json"),
+        "analysis_hash": c["analysis_hash"],
+        "imported_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "plan_hash": c["plan_hash"],
+    }
+    content["study_hash"] = study_hash(content)
+    Study.model_validate(content)
+    path = out / STUDY_FILE
+    atomic_write_text(path, json.dumps(content, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    return path
