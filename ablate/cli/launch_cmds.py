@@ -67,6 +67,11 @@ def launch(
 
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
+    from ablate.cli import foreign_sweep
+
+    if foreign_sweep.is_foreign(sweep, records):
+        foreign_sweep.no_sets(sets)
+        foreign_sweep.launch(sweep, seeds, budget, records, workers, retry_failed, as_json)
     from ablate.errors import UserError
     from ablate.run.finished import MODEL_FIELDS
     from ablate.run.launch import LaunchOptions
@@ -186,6 +191,10 @@ def status(
     deleted, a corrupt evaluation); 3 while runs are under way (planned, waiting, running,
     interrupted: a launch carries on) and none needs you; 2 for a bad argument.
     """
+    from ablate.cli import foreign_sweep
+
+    if foreign_sweep.is_foreign(sweep, records):
+        foreign_sweep.status(sweep, records, as_json)
     from ablate.run.lookup import status_of
 
     progress = status_of(sweep, records)

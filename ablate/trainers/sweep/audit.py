@@ -16,10 +16,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from ablate.spec.paths import flatten
+from ablate.spec.paths import ABSENT, flatten
 from ablate.spec.record import canonical_json
 from ablate.trainers.diff import diff_foreign
-from ablate.spec.paths import ABSENT
 from ablate.trainers.record import ForeignRecord, subtree
 from ablate.trainers.sweep.plan import PlannedRun
 

@@ -5,7 +5,7 @@ the trainer writes goes to ``out/`` under it:
 
 - ``hydra``: ``COMMAND k=v ... SEED_KEY=S VARIED=V hydra.run.dir=out``; the dump is
   ``out/.hydra/``.
-- ``rl_zoo3``: ``python -m rl_zoo3.train --algo A --env E --seed S -f out -tb out/tb ARGS
+- ``rl_zoo3``: ``python -m rl_zoo3.train --algo A --env E --seed S -f out -tb out/A/E_1 ARGS
   --hyperparams k:v ...``; the dump is ``out/A/E_1/``.
 - ``mjlab``: ``COMMAND TASK ARGS --k v ... --agent.seed S --log-root out``; the dump is
   the one folder under ``out/*/``.
@@ -48,9 +48,7 @@ def _flag_value(value: Any) -> str:
     return str(value)
 
 
-def run_command(
-    sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed: int
-) -> list[str]:
+def run_command(sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed: int) -> list[str]:
     """The command of one run: ``overrides`` (base + budget), the varied ``value``, the seed."""
     t = sweep.base.trainer
     varied = sweep.varied
@@ -68,7 +66,9 @@ def run_command(
         return [
             sys.executable, "-m", "rl_zoo3.train",
             "--algo", t.algo, "--env", t.env, "--seed", str(seed),
-            "-f", OUT_DIR, "-tb", f"{OUT_DIR}/tb", *t.args,
+            # TensorBoard inside the run's own folder (the first of a fresh out/), where its
+            # metrics are read
+            "-f", OUT_DIR, "-tb", f"{OUT_DIR}/{t.algo}/{t.env.replace('/', '-')}_1", *t.args,
             "--hyperparams", *(f"{k}:{_zoo_value(v)}" for k, v in every.items()),
         ]  # fmt: skip
     assert t.kind == "mjlab" and t.task

@@ -165,7 +165,9 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
             elif p.exists() or p.is_symlink():
                 p.unlink()
         started = time.time()
-        _write_status(run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started)
+        _write_status(
+            run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started
+        )
         log = run_dir / LOG_FILE
         rc = _run(list(planned.command), run_dir, log)
         train_s = time.time() - started
@@ -233,7 +235,11 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
         json.dumps({"against_plan": found, "config_hash": record.config_hash}, indent=2) + "\n",
     )
     if found:
-        return {"state": "drifted", "reason": "differs from its plan in " + "; ".join(found), **base}
+        return {
+            "state": "drifted",
+            "reason": "differs from its plan in " + "; ".join(found),
+            **base,
+        }
     return {"state": "done", **base}
 
 
@@ -250,9 +256,10 @@ def _pair_audit(plan: ForeignPlan, out: Path) -> dict[str, str]:
     varied = record_path(kind, plan.content["varied"])
     by_seed: dict[int, list[tuple[str, ForeignRecord]]] = {}
     for r in plan.runs:
-        if read_status(out / r.run_id).get("state") in ("done", "drifted") and (
-            out / r.run_id / "record.json"
-        ).is_file():
+        if (
+            read_status(out / r.run_id).get("state") in ("done", "drifted")
+            and (out / r.run_id / "record.json").is_file()
+        ):
             by_seed.setdefault(r.seed, []).append((r.run_id, read_foreign_record(out / r.run_id)))
     drifted: dict[str, str] = {}
     for rows in by_seed.values():
@@ -302,7 +309,10 @@ def launch_foreign(
         result = _audit(plan, out / r.run_id, planned=read_planned(out / r.run_id))
         _write_status(out / r.run_id, **result)
         audit_times[r.run_id] = time.monotonic() - t0
-        echo(f"{r.run_id}: {result['state']}" + (f": {result['reason']}" if "reason" in result else ""))
+        echo(
+            f"{r.run_id}: {result['state']}"
+            + (f": {result['reason']}" if "reason" in result else "")
+        )
 
     for r in to_audit:
         audit_one(r)
@@ -347,8 +357,14 @@ def launch_foreign(
 def write_study(plan: ForeignPlan, out: Path) -> Path:
     """``study.json`` (``ablate.trainers.study``'s format) of a launched sweep whose runs are
     all done: its analysis the plan's, registered before the runs."""
-    from ablate.trainers.study import STUDY_FILE, STUDY_VERSION, StudyAnalysis, analysis_hash
-    from ablate.trainers.study import Study, study_hash
+    from ablate.trainers.study import (
+        STUDY_FILE,
+        STUDY_VERSION,
+        Study,
+        StudyAnalysis,
+        analysis_hash,
+        study_hash,
+    )
 
     c = plan.content
     kind = c["kind"]

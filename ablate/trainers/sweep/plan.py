@@ -333,7 +333,9 @@ def write_plan(plan: ForeignPlan, records: Path) -> Path:
         return out
     Path(records).mkdir(parents=True, exist_ok=True)
     if out.exists() and any(out.iterdir()):
-        raise UserError("exists and holds no foreign plan; refusing to write into it", file=str(out))
+        raise UserError(
+            "exists and holds no foreign plan; refusing to write into it", file=str(out)
+        )
     tmp = Path(tempfile.mkdtemp(prefix=f".{plan.name}.planning-", dir=records))
     try:
         for r in plan.runs:

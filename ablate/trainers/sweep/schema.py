@@ -131,15 +131,21 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
         )
     values = sweep.values
     if len(values) < 2:
-        raise UserError("needs at least two values (two arms)", file=file, field=f"vary.{sweep.varied}")
+        raise UserError(
+            "needs at least two values (two arms)", file=file, field=f"vary.{sweep.varied}"
+        )
     if len({repr(v) for v in values}) != len(values):
         raise UserError("repeats a value", file=file, field=f"vary.{sweep.varied}")
     if t.kind == "rl_zoo3" and (not t.algo or not t.env):
         raise UserError("rl_zoo3 needs algo and env", file=file, field="base.trainer")
     if t.kind in ("hydra", "mjlab") and not t.command:
-        raise UserError(f"{t.kind} needs command (the program to run)", file=file, field="base.trainer.command")
+        raise UserError(
+            f"{t.kind} needs command (the program to run)", file=file, field="base.trainer.command"
+        )
     if t.kind == "hydra" and not t.seed:
-        raise UserError("hydra needs seed (the config key of the seed)", file=file, field="base.trainer.seed")
+        raise UserError(
+            "hydra needs seed (the config key of the seed)", file=file, field="base.trainer.seed"
+        )
     if t.kind == "mjlab" and not t.task:
         raise UserError("mjlab needs task", file=file, field="base.trainer.task")
     seed_key = seed_key_of(t)
@@ -157,7 +163,9 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
                 raise UserError(f"has a bad path {p!r}", file=file, field=where)
     if isinstance(sweep.seeds, int):
         if not 1 <= sweep.seeds <= MAX_SEEDS:
-            raise UserError(f"is {sweep.seeds}; allowed: 1 to {MAX_SEEDS}", file=file, field="seeds")
+            raise UserError(
+                f"is {sweep.seeds}; allowed: 1 to {MAX_SEEDS}", file=file, field="seeds"
+            )
     elif len(set(sweep.seeds)) != len(sweep.seeds) or not sweep.seeds:
         raise UserError("lists a seed twice or none", file=file, field="seeds")
     a = sweep.analysis
