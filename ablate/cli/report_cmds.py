@@ -115,7 +115,7 @@ def report_cmd(
     FILE:KEY --metric-json given here."""
     from ablate.trainers.study import is_study_dir
 
-    if is_study_dir(records / sweep):
+    if is_study_dir(records / sweep) or (records / sweep / "plan.json").is_file():
         from ablate.trainers.study_report import import_report, report_lines
 
         imported = import_report(

@@ -45,6 +45,7 @@ from ablate.trainers.sweep.plan import (
     STATUS_FILE,
     ForeignPlan,
     PlannedRun,
+    load_plan,
     plan_foreign,
     read_planned,
     write_plan,
@@ -283,11 +284,20 @@ def launch_foreign(
     workers: int = 1,
     retry_failed: bool = False,
     echo: Any = print,
+    replan: bool = True,
 ) -> LaunchSummary:
-    """Plan (or find the same plan), train what is not done, audit, write the study."""
+    """Plan (or find the same plan), train what is not done, audit, write the study.
+
+    ``replan=False``: run the plan on disk as it is (written by ``ablate plan``), without
+    asking the trainer again; what moved since then is found by the audit of each dump.
+    """
     started = time.monotonic()
-    plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
-    out = write_plan(plan, records)
+    if replan:
+        plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
+        out = write_plan(plan, records)
+    else:
+        plan = load_plan(sweep_file, records)
+        out = Path(records) / plan.name
     summary = LaunchSummary(sweep=plan.name, out_dir=out)
     todo: list[PlannedRun] = []
     to_audit: list[PlannedRun] = []

@@ -313,6 +313,17 @@ def read_plan(study_dir: Path) -> dict[str, Any]:
     return data
 
 
+def load_plan(sweep_file: Path, records: Path) -> ForeignPlan:
+    """The plan of ``sweep_file`` as written under ``records`` (nothing asked of the trainer)."""
+    sweep = _program(load_foreign_sweep(Path(sweep_file)), Path(sweep_file))
+    out = Path(records) / sweep.name
+    if not (out / PLAN_FILE).is_file():
+        raise UserError(f"holds no plan of sweep {sweep.name!r}: plan it first", file=str(out))
+    content = read_plan(out)
+    runs = tuple(read_planned(out / r["run_id"]) for r in content["runs"])
+    return ForeignPlan(sweep=sweep, content=content, runs=runs)
+
+
 def read_planned(run_dir: Path) -> PlannedRun:
     data = read_json_file(Path(run_dir) / PLANNED_FILE, what="planned foreign run")
     return PlannedRun.from_json(data)
