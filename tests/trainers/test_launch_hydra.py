@@ -124,14 +124,19 @@ def test_a_two_seed_sweep_launches_audits_reports_and_relaunch_reuses_it(tmp_pat
 def test_an_environment_variable_that_moves_a_default_drifts_the_runs(tmp_path: Path) -> None:
     sweep = _sweep(tmp_path / "s")
     records = tmp_path / "rec"
-    assert ablate("plan", sweep, "--budget", "smoke", "--records", records, env=_env()).returncode == 0
+    assert (
+        ablate("plan", sweep, "--budget", "smoke", "--records", records, env=_env()).returncode == 0
+    )
     done = ablate("launch", sweep, "--budget", "smoke", "--records", records, "--workers", "2",
                   env={NOISE_ENV: "0.5"})  # fmt: skip
     # the launch plans again (under the leaked variable) and finds its plan moved: refused
     assert done.returncode == 2 and "another plan" in done.stderr, done.stderr
     # launched with the plan's environment but the app reading another value at run time
     records2 = tmp_path / "rec2"
-    assert ablate("plan", sweep, "--budget", "smoke", "--records", records2, env=_env()).returncode == 0
+    assert (
+        ablate("plan", sweep, "--budget", "smoke", "--records", records2, env=_env()).returncode
+        == 0
+    )
     from ablate.trainers.sweep.launch import launch_foreign
 
     os.environ[NOISE_ENV] = "0.5"
