@@ -134,9 +134,14 @@ def _last_line(log: Path) -> str:
     return lines[-1][:300] if lines else ""
 
 
-def _run(argv: list[str], cwd: Path, log: Path) -> int:
+def _run(argv: list[str], cwd: Path, log: Path, *, own_venv: bool = False) -> int:
+    """Run ``argv`` in ``cwd``, output appended to ``log``; its exit code. ``own_venv``: the
+    trainer lives in another environment (mjlab's), which this one's PYTHONPATH must not
+    reach."""
     env = {**os.environ, "CUDA_VISIBLE_DEVICES": os.environ.get("CUDA_VISIBLE_DEVICES", "")}
     env.setdefault("OMP_NUM_THREADS", "1")
+    if own_venv:
+        env.pop("PYTHONPATH", None)
     with open(log, "ab") as out:
         out.write(("$ " + " ".join(argv) + "\n").encode())
         out.flush()
@@ -170,7 +175,8 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
             run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started
         )
         log = run_dir / LOG_FILE
-        rc = _run(list(planned.command), run_dir, log)
+        own_venv = plan.content["kind"] == "mjlab"
+        rc = _run(list(planned.command), run_dir, log, own_venv=own_venv)
         train_s = time.time() - started
         if rc != 0:
             why = f"the trainer exited {rc}: {_last_line(log) or 'no output'} (see {LOG_FILE})"
