@@ -114,6 +114,17 @@ def test_a_two_seed_sweep_launches_audits_reports_and_relaunch_reuses_it(tmp_pat
                    env=_env())  # fmt: skip
     assert again.returncode == 0 and json.loads(again.stdout)["trained"] == [], again.stdout
     assert all(st["attempt"] == 1 for st in _states(records, "hy").values())
+    # another sweep sharing two runs' complete configs (lr 0.1) copies them instead
+    other = _sweep(tmp_path / "s2", name="hy2")
+    other.write_text(other.read_text().replace("[0.1, 0.2]", "[0.1, 0.3]"))
+    shared = ablate("launch", other, "--budget", "smoke", "--records", records, "--json",
+                    env=_env())  # fmt: skip
+    assert shared.returncode == 0, shared.stdout + shared.stderr
+    s2 = json.loads(shared.stdout)
+    assert len(s2["reused"]) == 2 and len(s2["trained"]) == 2, s2
+    assert all("-0.1-" in rid for rid in s2["reused"])
+    assert all("-0.3-" in rid for rid in s2["trained"])
+    assert ablate("report", "hy2", "--records", records).returncode == 0
     # the drift gate works on the launched study as on an imported one
     lock = ablate("lock", records / "hy")
     assert lock.returncode == 0, lock.stderr

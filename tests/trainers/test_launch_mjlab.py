@@ -38,7 +38,8 @@ vary:
   env.rewards.smooth-reward.weight: [1.0, {MJLAB_WEIGHT_ARM}]
 seeds: 2
 analysis:
-  metrics: ["Train/mean_reward:last"]
+  # one iteration of 8 steps ends no episode: rsl_rl logs no Train/mean_reward yet
+  metrics: ["Loss/value:last"]
 """
     )
     records = tmp_path / "rec"

@@ -17,7 +17,9 @@ against its paired arms' runs of the same seed. Outcomes (``foreign_status.json`
 metric: the reason says which); ``drifted`` (the audit found a field that moved: the
 reason names it; the report refuses the run). ``trained`` is a run that exited 0 and was
 not audited yet (the launcher was killed in between): the next launch audits it without
-training it. A done run is never trained again. When every run is done the study record
+training it. A done run is never trained again, and where the trainer resolves before
+a run (Hydra), a planned run whose complete config is done in another sweep under the same
+records is not trained either: its ``out/`` is copied and audited as this run's. When every run is done the study record
 (``study.json``, the format of ``ablate import``, registered before the runs) is written,
 and ``ablate report NAME`` reads it.
 """
@@ -42,6 +44,7 @@ from ablate.trainers.record import ForeignRecord, make_foreign_record, read_fore
 from ablate.trainers.sweep.audit import against_pair, against_plan, record_path
 from ablate.trainers.sweep.commands import OUT_DIR, dump_dir
 from ablate.trainers.sweep.plan import (
+    PLANNED_FILE,
     STATUS_FILE,
     ForeignPlan,
     PlannedRun,
@@ -67,6 +70,7 @@ class LaunchSummary:
     out_dir: Path
     states: dict[str, str] = field(default_factory=dict)  # run id -> state
     trained: list[str] = field(default_factory=list)
+    reused: dict[str, str] = field(default_factory=dict)  # run id -> the done run it copied
     reasons: dict[str, str] = field(default_factory=dict)
     train_s: dict[str, float] = field(default_factory=dict)
     overhead_s: dict[str, float] = field(default_factory=dict)  # audit + metrics, per run
@@ -83,7 +87,7 @@ class LaunchSummary:
         out = [
             f"{self.sweep}: {len(self.states)} runs: "
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-            + f"; trained now {len(self.trained)}; {self.wall_s:.1f} s"
+            + f"; trained now {len(self.trained)}, reused {len(self.reused)}; {self.wall_s:.1f} s"
         ]
         out += [f"{rid}: {self.states[rid]}: {why}" for rid, why in sorted(self.reasons.items())]
         if self.exit_code == 0:
@@ -95,6 +99,7 @@ class LaunchSummary:
             "sweep": self.sweep,
             "states": self.states,
             "trained": self.trained,
+            "reused": self.reused,
             "reasons": self.reasons,
             "train_s": self.train_s,
             "overhead_s": self.overhead_s,
@@ -200,6 +205,41 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
         return {"state": "trained", "train_s": time.time() - started}
 
 
+def _donor(plan: ForeignPlan, records: Path, planned: PlannedRun) -> Path | None:
+    """A done run of another sweep under ``records`` with the same complete config (its
+    planned hash: the composed config, so only where the trainer resolves before a run)."""
+    if not plan.content["resolved_before_run"]:
+        return None
+    for other in sorted(Path(records).glob(f"*/*/{PLANNED_FILE}")):
+        run_dir = other.parent
+        if run_dir.parent.name == plan.name or read_status(run_dir).get("state") != "done":
+            continue
+        try:
+            if read_planned(run_dir).planned_hash == planned.planned_hash:
+                return run_dir
+        except (OSError, ValueError, KeyError):
+            continue
+    return None
+
+
+def _take(donor: Path, run_dir: Path) -> None:
+    """Copy what a donor run trained (its ``out/`` and log) into ``run_dir``; the caller audits it."""
+    from ablate.run.journal import hold_run_lock
+
+    with hold_run_lock(RunDir(run_dir)) as claimed:
+        if not claimed:
+            return
+        for name in ATTEMPT_FILES:
+            p = run_dir / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.exists() or p.is_symlink():
+                p.unlink()
+        shutil.copytree(donor / OUT_DIR, run_dir / OUT_DIR, symlinks=True)
+        shutil.copyfile(donor / LOG_FILE, run_dir / LOG_FILE)
+        _write_status(run_dir, state="trained", attempt=0, reused_from=str(donor), train_s=0.0)
+
+
 def _metric_problem(plan: ForeignPlan, source: Path) -> str | None:
     from ablate.errors import UserError
     from ablate.trainers.metrics import json_value, parse_json_metric, parse_tb_metric, tb_value
@@ -224,6 +264,8 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
     status = read_status(run_dir)
     kind = plan.content["kind"]
     base = {"attempt": status.get("attempt"), "train_s": status.get("train_s")}
+    if "reused_from" in status:
+        base["reused_from"] = status["reused_from"]
     source = dump_dir(plan.sweep, run_dir)
     if source is None:
         why = f"the trainer exited 0 but left no {kind} dump under {OUT_DIR}/"
@@ -330,6 +372,13 @@ def launch_foreign(
             + (f": {result['reason']}" if "reason" in result else "")
         )
 
+    for r in list(todo):
+        donor = _donor(plan, Path(records), r)
+        if donor is not None:
+            _take(donor, out / r.run_id)
+            todo.remove(r)
+            to_audit.append(r)
+            summary.reused[r.run_id] = str(donor)
     for r in to_audit:
         audit_one(r)
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
