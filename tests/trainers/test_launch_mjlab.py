@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ablate
-from tests.trainers.conftest import MJLAB_TASK, MJLAB_WEIGHT_ARM, mjlab_train_command
+from tests.helpers import REPO, ablate
+from tests.trainers.conftest import mjlab_train_command
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("launch_mjlab")]
 
@@ -20,41 +20,34 @@ if TRAIN is None:
     )
 
 
-def test_a_two_seed_mjlab_sweep_launches_audits_and_reports(tmp_path: Path) -> None:
+EXAMPLE = REPO / "sweeps" / "examples" / "mjlab_cartpole_smooth.yaml"
+
+
+def test_the_example_mjlab_sweep_launches_audits_and_reports_at_its_smoke_budget(
+    tmp_path: Path,
+) -> None:
     sweep = tmp_path / "mj.yaml"
-    sweep.write_text(
-        f"""name: mj
-base:
-  trainer:
-    kind: mjlab
-    command: [{TRAIN}]
-    task: {MJLAB_TASK}
-    args: [--gpu-ids, None, --agent.logger, tensorboard]
-  overrides:
-    env.scene.num-envs: 2
-    agent.num-steps-per-env: 8
-    agent.max-iterations: 1
-vary:
-  env.rewards.smooth-reward.weight: [1.0, {MJLAB_WEIGHT_ARM}]
-seeds: 2
-analysis:
-  # one iteration of 8 steps ends no episode: rsl_rl logs no Train/mean_reward yet
-  metrics: ["Loss/value:last"]
-"""
-    )
+    text = EXAMPLE.read_text()
+    assert "command: [../../.venv-mjlab/bin/train]" in text
+    sweep.write_text(text.replace("../../.venv-mjlab/bin/train", str(TRAIN)))
     records = tmp_path / "rec"
-    done = ablate("launch", sweep, "--records", records, "--workers", "2", "--json", timeout=1800)
+    done = ablate("launch", sweep, "--budget", "smoke", "--seeds", "2", "--records", records,
+                  "--workers", "2", "--json", timeout=1800)  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads(done.stdout)
     assert set(summary["states"].values()) == {"done"}, summary
-    plan = json.loads((records / "mj" / "plan.json").read_text())
+    out = records / "mjlab_cartpole_smooth"
+    plan = json.loads((out / "plan.json").read_text())
     for run in plan["runs"]:
-        record = json.loads((records / "mj" / run["run_id"] / "record.json").read_text())
+        record = json.loads((out / run["run_id"] / "record.json").read_text())
         assert record["kind"] == "mjlab"
         assert record["config"]["env"]["rewards"]["smooth_reward"]["weight"] == run["value"]
         assert record["config"]["agent"]["seed"] == run["seed"]
         assert record["config"]["env"]["scene"]["num_envs"] == 2
-    report = ablate("report", "mj", "--records", records, "--json")
+    assert "agent.seed" in " ".join(
+        json.loads((out / plan["runs"][0]["run_id"] / "planned.json").read_text())["command"]
+    )
+    report = ablate("report", "mjlab_cartpole_smooth", "--records", records, "--json")
     assert report.returncode == 0, report.stderr
     r = json.loads(report.stdout)
     assert r["registered"] == "before the runs" and r["kind"] == "mjlab"

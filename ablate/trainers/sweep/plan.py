@@ -144,6 +144,14 @@ def _program(sweep: ForeignSweep, sweep_file: Path) -> ForeignSweep:
             argv.append(str(here / a))
         else:
             argv.append(a)
+    program = argv[0]
+    if not (Path(program).is_file() or shutil.which(program)):
+        raise UserError(
+            f"names {t.command[0]!r}, which is no file (relative to the sweep file) nor a "
+            "program on PATH",
+            file=str(sweep_file),
+            field="base.trainer.command",
+        )
     trainer = t.model_copy(update={"command": tuple(argv)})
     return sweep.model_copy(update={"base": sweep.base.model_copy(update={"trainer": trainer})})
 
