@@ -166,6 +166,42 @@ def test_an_environment_variable_that_moves_a_default_drifts_the_runs(tmp_path: 
     assert len(report.stderr.strip().splitlines()) == 1 and "noise" in report.stderr
 
 
+EVAL_SCRIPT = """
+import json, sys
+out, seed = sys.argv[1], int(sys.argv[2])
+reward = json.load(open(f"{out}/eval.json"))["final"]["reward"]
+if seed == 99:
+    sys.exit(3)
+json.dump({"greedy": {"reward": reward, "seed": seed}}, open(f"{out}/greedy.json", "w"))
+"""
+
+
+def test_an_evaluation_command_runs_after_training_and_gives_a_metric(tmp_path: Path) -> None:
+    sweep = _sweep(tmp_path / "s", seeds=1)
+    (tmp_path / "s" / "greedy_eval.py").write_text(EVAL_SCRIPT)
+    text = sweep.read_text().replace(
+        '  json_metrics: ["eval.json:final.reward"]',
+        '  json_metrics: ["greedy.json:greedy.reward"]\n'
+        'evaluation:\n  command: [python, greedy_eval.py, "{out_dir}", "{seed}"]',
+    )
+    sweep.write_text(text)
+    records = tmp_path / "rec"
+    done = ablate("launch", sweep, "--budget", "smoke", "--records", records, "--json", env=_env())
+    assert done.returncode == 0, done.stdout + done.stderr
+    for run_id in json.loads(done.stdout)["states"]:
+        greedy = json.loads((records / "hy" / run_id / "out" / "greedy.json").read_text())
+        assert greedy["greedy"]["seed"] == 1
+    report = json.loads(ablate("report", "hy", "--records", records, "--json").stdout)
+    assert list(report["values"]) == ["Train/mean_reward:last", "greedy.json:greedy.reward"]
+    # an evaluation that fails fails its run, with the reason
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("seeds: 1", "seeds: [99]").replace("name: hy", "name: bad"))
+    failed = ablate("launch", bad, "--budget", "smoke", "--records", records, "--json", env=_env())
+    assert failed.returncode == 1, failed.stdout + failed.stderr
+    reasons = json.loads(failed.stdout)["reasons"]
+    assert len(reasons) == 2 and all("evaluation exited 3" in r for r in reasons.values())
+
+
 def test_sigkill_of_the_launcher_mid_sweep_loses_no_run(tmp_path: Path) -> None:
     sweep = _sweep(tmp_path / "s", seeds=3)
     records = tmp_path / "rec"

@@ -190,12 +190,16 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
         evaluation = plan.content.get("evaluation")
         if evaluation:
             found = dump_dir(plan.sweep, run_dir)
-            argv = [
-                a.format(seed=planned.seed, run_dir=run_dir, out_dir=found or run_dir / OUT_DIR)
-                for a in evaluation
-            ]
-            if argv and argv[0] in ("python", "python3"):
-                argv[0] = sys.executable
+            fill = {
+                "{seed}": str(planned.seed),
+                "{run_dir}": str(run_dir),
+                "{out_dir}": str(found or run_dir / OUT_DIR),
+            }
+            argv = []
+            for a in evaluation:  # literal placeholders: a script's own braces stay as written
+                for key, value in fill.items():
+                    a = a.replace(key, value)
+                argv.append(a)
             rc = _run(argv, run_dir, log)
             if rc != 0:
                 why = f"the evaluation exited {rc}: {_last_line(log) or 'no output'}"

@@ -129,21 +129,28 @@ def plan_hash(content: dict[str, Any]) -> str:
     return _sha({k: v for k, v in content.items() if k not in ("plan_hash", "planned_utc")})
 
 
+def _argv(command: tuple[str, ...], sweep_file: Path) -> list[str]:
+    """``command`` with ``python`` as this interpreter and files named relative to the sweep
+    file made absolute (runs start in their own run directory)."""
+    here = Path(sweep_file).resolve().parent
+    argv = []
+    for i, a in enumerate(command):
+        if i == 0 and a in ("python", "python3"):
+            argv.append(sys.executable)
+        elif "{" not in a and not Path(a).is_absolute() and (here / a).is_file():
+            argv.append(str(here / a))
+        else:
+            argv.append(a)
+    return argv
+
+
 def _program(sweep: ForeignSweep, sweep_file: Path) -> ForeignSweep:
     """The trainer's command with ``python`` as this interpreter and files named relative to
     the sweep file made absolute (runs start in their own run directory)."""
     t = sweep.base.trainer
     if not t.command:
         return sweep
-    here = Path(sweep_file).resolve().parent
-    argv = []
-    for i, a in enumerate(t.command):
-        if i == 0 and a in ("python", "python3"):
-            argv.append(sys.executable)
-        elif not Path(a).is_absolute() and (here / a).is_file():
-            argv.append(str(here / a))
-        else:
-            argv.append(a)
+    argv = _argv(t.command, sweep_file)
     program = argv[0]
     if not (Path(program).is_file() or shutil.which(program)):
         raise UserError(
@@ -293,7 +300,9 @@ def plan_foreign(sweep_file: Path, *, seeds: int | None, budget: str | None) -> 
         "seeds": list(seed_list),
         "budget": budget,
         "resolved_before_run": RESOLVES_BEFORE_RUN[t.kind],
-        "evaluation": list(sweep.evaluation.command) if sweep.evaluation else None,
+        "evaluation": _argv(sweep.evaluation.command, Path(sweep_file))
+        if sweep.evaluation
+        else None,
         "analysis": analysis,
         "analysis_hash": _sha(analysis),
         "runs": [
