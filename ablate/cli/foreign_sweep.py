@@ -36,7 +36,7 @@ def no_sets(sets: list[str]) -> None:
 def plan(
     sweep: Path, seeds: int | None, budget: str | None, records: Path | None, as_json: bool
 ) -> None:
-    from ablate.trainers.sweep.plan import plan_foreign, write_plan
+    from ablate.trainers.sweep.plan import design_lines, plan_foreign, write_plan
 
     p = plan_foreign(sweep, seeds=seeds, budget=budget)
     out = write_plan(p, records) if records is not None else None
@@ -63,6 +63,8 @@ def plan(
     for r in p.runs:
         typer.echo(f"{r.run_id:<{width}}  {r.value!r:<8}  {r.seed:<4}  {r.planned_hash[:8]}")
     typer.echo(f"analysis (registered before the runs): {', '.join(c['analysis']['metrics'])}")
+    for line in design_lines(c):
+        typer.echo(line)
     typer.echo(f"{len(p.runs)} runs")
     if out is not None:
         typer.echo(f"planned under {out}")

@@ -47,6 +47,7 @@ from ablate.trainers.sweep.plan import (
     PLANNED_FILE,
     STATUS_FILE,
     ForeignPlan,
+    design_lines,
     PlannedRun,
     load_plan,
     plan_foreign,
@@ -351,6 +352,8 @@ def launch_foreign(
         plan = load_plan(sweep_file, records)
         out = Path(records) / plan.name
     summary = LaunchSummary(sweep=plan.name, out_dir=out)
+    for line in design_lines(plan.content):  # what the design can show, before compute
+        echo(line)
     todo: list[PlannedRun] = []
     to_audit: list[PlannedRun] = []
     for r in plan.runs:

@@ -315,6 +315,29 @@ def plan_foreign(sweep_file: Path, *, seeds: int | None, budget: str | None) -> 
     return ForeignPlan(sweep=sweep, content=content, runs=tuple(runs))
 
 
+def design_lines(content: dict[str, Any]) -> list[str]:
+    """What the design can show, said before anything trains (``ablate.report.design``, as
+    for ablate's own sweeps; no smallest effect is registered, so no power figure)."""
+    from ablate.report import design
+    from ablate.spec.analysis import arm_label
+
+    a = content["analysis"]
+    base = arm_label(content["baseline"])
+    others = tuple(arm_label(v) for v in content["values"] if arm_label(v) != base)
+    feas = design.feasibility(
+        seeds_per_arm=len(content["seeds"]),
+        baseline=base,
+        others=others,
+        family=tuple(a["metrics"]),
+        alpha=a["alpha"],
+        alternative=a["alternative"],
+        effects={},
+        noise={},
+        noise_source="none",
+    )
+    return [line for line in feas.lines() if not line.startswith("power (")]
+
+
 def read_plan(study_dir: Path) -> dict[str, Any]:
     """plan.json of ``<records>/<NAME>``, verified."""
     file = Path(study_dir) / PLAN_FILE
