@@ -194,7 +194,7 @@ def test_an_evaluation_command_runs_after_training_and_gives_a_metric(tmp_path: 
     report = json.loads(ablate("report", "hy", "--records", records, "--json").stdout)
     assert list(report["values"]) == ["Train/mean_reward:last", "greedy.json:greedy.reward"]
     # an evaluation that fails fails its run, with the reason
-    bad = tmp_path / "bad.yaml"
+    bad = tmp_path / "s" / "bad.yaml"
     bad.write_text(text.replace("seeds: 1", "seeds: [99]").replace("name: hy", "name: bad"))
     failed = ablate("launch", bad, "--budget", "smoke", "--records", records, "--json", env=_env())
     assert failed.returncode == 1, failed.stdout + failed.stderr

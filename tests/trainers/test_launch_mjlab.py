@@ -20,7 +20,7 @@ if TRAIN is None:
     )
 
 
-EXAMPLE = REPO / "sweeps" / "examples" / "mjlab_cartpole_smooth.yaml"
+EXAMPLE = REPO / "sweeps" / "examples" / "mjlab_cartpole_entropy.yaml"
 
 
 def test_the_example_mjlab_sweep_launches_audits_and_reports_at_its_smoke_budget(
@@ -36,19 +36,20 @@ def test_the_example_mjlab_sweep_launches_audits_and_reports_at_its_smoke_budget
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads(done.stdout)
     assert set(summary["states"].values()) == {"done"}, summary
-    out = records / "mjlab_cartpole_smooth"
+    out = records / "mjlab_cartpole_entropy"
     plan = json.loads((out / "plan.json").read_text())
     for run in plan["runs"]:
         record = json.loads((out / run["run_id"] / "record.json").read_text())
         assert record["kind"] == "mjlab"
-        assert record["config"]["env"]["rewards"]["smooth_reward"]["weight"] == run["value"]
+        assert record["config"]["agent"]["algorithm"]["entropy_coef"] == run["value"]
+        assert record["config"]["env"]["episode_length_s"] == 0.2
         assert record["config"]["agent"]["seed"] == run["seed"]
         assert record["config"]["env"]["scene"]["num_envs"] == 2
     assert "agent.seed" in " ".join(
         json.loads((out / plan["runs"][0]["run_id"] / "planned.json").read_text())["command"]
     )
-    report = ablate("report", "mjlab_cartpole_smooth", "--records", records, "--json")
+    report = ablate("report", "mjlab_cartpole_entropy", "--records", records, "--json")
     assert report.returncode == 0, report.stderr
     r = json.loads(report.stdout)
     assert r["registered"] == "before the runs" and r["kind"] == "mjlab"
-    assert r["varied"] == "env.rewards.smooth_reward.weight"
+    assert r["varied"] == "agent.algorithm.entropy_coef"

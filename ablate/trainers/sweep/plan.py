@@ -181,7 +181,7 @@ def _hydra_cfg(command: list[str], *, resolve: bool, file: str) -> dict[str, Any
         why = next((ln for ln in lines if "Could not override" in ln or "Key '" in ln), None)
         why = why or (lines[-1] if lines else f"exit {done.returncode}")
         raise UserError(
-            f"Hydra refused the run's overrides before launch: {why[:300]}",
+            f"the Hydra app refused the run before launch (--cfg job): {why[:300]}",
             file=file,
             field="overrides",
         )
