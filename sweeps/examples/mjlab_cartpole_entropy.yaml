@@ -19,7 +19,7 @@ base:
   overrides:
     env.scene.num-envs: 256
     agent.num-steps-per-env: 24
-    agent.max-iterations: 100
+    agent.max-iterations: 60
 budgets:
   # one iteration of 2 envs x 8 steps; episodes of 0.2 s (4 steps) so that some end and
   # rsl_rl logs Train/mean_reward
