@@ -71,6 +71,13 @@ def launch(
 
     if foreign_sweep.is_foreign(sweep, records):
         foreign_sweep.no_sets(sets)
+        if backend is not BackendName.local:
+            from ablate.errors import UserError
+
+            raise UserError(
+                "is for ablate's own runs; a foreign sweep runs on the local pool",
+                file="--backend",
+            )
         foreign_sweep.launch(sweep, seeds, budget, records, workers, retry_failed, as_json)
     from ablate.errors import UserError
     from ablate.run.finished import MODEL_FIELDS
