@@ -193,6 +193,15 @@ def render_markdown(r: dict[str, Any]) -> str:
         f"Metrics from {r['metrics_from']}.",
         "",
         *([f"Determinism: {r['launch']['determinism']}", ""] if r.get("launch") else []),
+        *(
+            [
+                "Not audited between paired runs (audit.ignore, registered before the runs): "
+                + ", ".join(f"`{p}`" for p in r["launch"]["audit_ignore"]),
+                "",
+            ]
+            if r.get("launch") and r["launch"]["audit_ignore"]
+            else []
+        ),
         "## Design",
         "",
         *(f"- {line}" for line in r["design_lines"]),
@@ -222,6 +231,11 @@ def report_lines(r: dict[str, Any]) -> list[str]:
     out = [f"report: {r['out_dir']}/report.md", r["registered_line"]]
     if r.get("launch"):
         out.append(f"determinism: {r['launch']['determinism']}")
+        if r["launch"]["audit_ignore"]:
+            out.append(
+                "not audited between paired runs (the sweep's audit.ignore, registered before "
+                "the runs): " + ", ".join(r["launch"]["audit_ignore"])
+            )
     out.append(f"metrics from {r['metrics_from']}: {', '.join(r['values'])}")
     out += r["design_lines"]
     for m, per in r["values"].items():

@@ -31,6 +31,14 @@ budgets:
 vary:
   agent.algorithm.entropy-coef: [0.01, 0.005]
 seeds: 5
+# rsl_rl dumps the git state of the repository its code was imported from (git/*.diff).
+# Where mjlab is installed inside a repository that moves while the sweep runs (its venv
+# in a checkout being committed to), that commit differs between paired runs although the
+# trainer's code does not: measured once, every run drifted on it. Declared here, before
+# the runs, the pair audit leaves it out; the report lists it. Remove this where mjlab is
+# installed from a release.
+audit:
+  ignore: [provenance.git]
 analysis:
   # the mean episode return over rsl_rl's last 100 episodes, at the end of training
   metrics: ["Train/mean_reward:last"]

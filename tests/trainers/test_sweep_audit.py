@@ -33,6 +33,10 @@ def test_paired_runs_may_differ_in_the_varied_field_and_the_seed_only() -> None:
     assert moved == ["noise: 0.3 vs 0.5"]
     versions = against_pair(_record(0.1, 1), _record(0.2, 1, version="1.3.3"), "optim.lr")
     assert len(versions) == 1 and "hydra-core" in versions[0]
+    # a path the sweep declared before the runs (audit.ignore) is not counted
+    newer = _record(0.2, 1, version="1.3.3")
+    assert against_pair(_record(0.1, 1), newer, "optim.lr", ("provenance.versions",)) == []
+    assert against_pair(_record(0.1, 1), newer, "optim.lr", ("provenance.git",)) == versions
 
 
 def test_a_dump_must_hold_the_planned_config_field_for_field() -> None:

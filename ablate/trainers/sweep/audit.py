@@ -7,7 +7,9 @@
   in the dump with the planned value.
 - **Against its paired arm** (the other arms' runs of the same seed): the refusing diff
   (``ablate.trainers.diff``) may show the varied field and the seed, nothing else; any
-  other field (a package version, a default, a derived value) drifts both runs.
+  other field (a package version, a default, a derived value, the trainer's git state)
+  drifts both runs, unless the sweep's ``audit.ignore`` names it before the runs (listed
+  in the plan and the report, as ``ablate diff --ignore``).
 
 Each finding is one short string naming the field; a run with any is ``drifted``.
 """
@@ -19,7 +21,7 @@ from typing import Any
 from ablate.spec.paths import ABSENT, flatten
 from ablate.spec.record import canonical_json
 from ablate.trainers.diff import diff_foreign
-from ablate.trainers.record import ForeignRecord, subtree
+from ablate.trainers.record import ForeignRecord, subtree, under
 from ablate.trainers.sweep.plan import PlannedRun
 
 __all__ = ["against_pair", "against_plan", "record_path"]
@@ -59,11 +61,14 @@ def against_plan(kind: str, planned: PlannedRun, seed_key: str, record: ForeignR
     return found
 
 
-def against_pair(record: ForeignRecord, paired: ForeignRecord, varied: str) -> list[str]:
-    """Fields besides the varied one and the seed in which two paired runs differ."""
+def against_pair(
+    record: ForeignRecord, paired: ForeignRecord, varied: str, ignore: tuple[str, ...] = ()
+) -> list[str]:
+    """Fields besides the varied one, the seed and the sweep's ``audit.ignore`` paths in
+    which two paired runs differ."""
     result = diff_foreign(record, paired)
     return [
         f"{d.path}: {_show(d.a)} vs {_show(d.b)}"
         for d in result.differences
-        if not result.is_seed(d) and d.path != varied
+        if not result.is_seed(d) and d.path != varied and not any(under(d.path, p) for p in ignore)
     ]

@@ -315,11 +315,12 @@ def _pair_audit(plan: ForeignPlan, out: Path) -> dict[str, str]:
             and (out / r.run_id / "record.json").is_file()
         ):
             by_seed.setdefault(r.seed, []).append((r.run_id, read_foreign_record(out / r.run_id)))
+    ignore = tuple(plan.content.get("audit_ignore") or ())
     drifted: dict[str, str] = {}
     for rows in by_seed.values():
         for i, (a_id, a) in enumerate(rows):
             for b_id, b in rows[i + 1 :]:
-                found = against_pair(a, b, varied)
+                found = against_pair(a, b, varied, ignore)
                 if found:
                     for me, other in ((a_id, b_id), (b_id, a_id)):
                         drifted.setdefault(

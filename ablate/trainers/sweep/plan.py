@@ -300,6 +300,7 @@ def plan_foreign(sweep_file: Path, *, seeds: int | None, budget: str | None) -> 
         "seeds": list(seed_list),
         "budget": budget,
         "resolved_before_run": RESOLVES_BEFORE_RUN[t.kind],
+        "audit_ignore": list(sweep.audit.ignore),
         "evaluation": _argv(sweep.evaluation.command, Path(sweep_file))
         if sweep.evaluation
         else None,

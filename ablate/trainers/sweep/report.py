@@ -68,4 +68,5 @@ def check_launched(study_dir: Path) -> dict[str, Any]:
         "budget": plan["budget"],
         "resolved_before_run": plan["resolved_before_run"],
         "determinism": DETERMINISM[plan["kind"]],
+        "audit_ignore": plan.get("audit_ignore") or [],
     }

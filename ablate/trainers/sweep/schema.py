@@ -26,6 +26,8 @@
       alternative: two-sided
     evaluation:                           # optional, run after training in the run dir
       command: [python, eval.py, "{out_dir}", "{seed}"]
+    audit:                                # optional: record paths the pair audit does not
+      ignore: [provenance.git]            # count (hashed into the plan, listed in the report)
 
 A sweep YAML is foreign when ``base`` holds ``trainer``; ablate's own sweeps never do,
 so their loading, hashes and locks are untouched. Paths of overrides and of the varied
@@ -80,6 +82,14 @@ class Evaluation(_Strict):
     command: tuple[str, ...]
 
 
+class Audit(_Strict):
+    ignore: tuple[str, ...] = Field(
+        default=(),
+        description="record paths the pair audit does not count (listed in the plan and "
+        "the report), as ablate diff --ignore",
+    )
+
+
 class ForeignSweep(_Strict):
     name: str
     description: str | None = None
@@ -89,6 +99,7 @@ class ForeignSweep(_Strict):
     seeds: int | tuple[int, ...] = 3
     analysis: Analysis
     evaluation: Evaluation | None = None
+    audit: Audit = Field(default_factory=Audit)
 
     @field_validator("name")
     @classmethod
