@@ -65,7 +65,7 @@ def launch(
 
     The estimated wall time is printed first; beyond 3 hours a terminal is asked to confirm (--yes skips the question; off a terminal the launch goes on and says so).
     """
-    from ablate.cli import foreign_sweep
+    from ablate.study import foreign_sweep
 
     if foreign_sweep.is_foreign(sweep, records):
         foreign_sweep.no_sets(sets)
@@ -76,7 +76,12 @@ def launch(
                 "is for ablate's own runs; a foreign sweep runs on the local pool",
                 file="--backend",
             )
-        foreign_sweep.launch(sweep, seeds, budget, records, workers, retry_failed, as_json)
+        lines, code = foreign_sweep.launch(
+            sweep, seeds, budget, records, workers, retry_failed, as_json, echo=typer.echo
+        )
+        for line in lines:
+            typer.echo(line)
+        raise typer.Exit(code)
     from ablate.run.launch import LaunchOptions
     from ablate.run.pools import default_workers
     from ablate.study.launch import launch_design, launch_study
@@ -155,10 +160,13 @@ def status(
     deleted, a corrupt evaluation); 3 while runs are under way (planned, waiting, running,
     interrupted: a launch carries on) and none needs you; 2 for a bad argument.
     """
-    from ablate.cli import foreign_sweep
+    from ablate.study import foreign_sweep
 
     if foreign_sweep.is_foreign(sweep, records):
-        foreign_sweep.status(sweep, records, as_json)
+        lines, code = foreign_sweep.status(sweep, records, as_json)
+        for line in lines:
+            typer.echo(line)
+        raise typer.Exit(code)
     from ablate.run.lookup import status_of
 
     progress = status_of(sweep, records)

@@ -54,11 +54,12 @@ def plan(
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Resolve a sweep into its run matrix and say what the design can show and its wall time here; nothing is run."""
-    from ablate.cli import foreign_sweep
+    from ablate.study import foreign_sweep
 
     if foreign_sweep.is_foreign(sweep, records or RECORDS_DEFAULT):
         foreign_sweep.no_sets(sets)
-        foreign_sweep.plan(sweep, seeds, budget, records, as_json)
+        for line in foreign_sweep.plan(sweep, seeds, budget, records, as_json):
+            typer.echo(line)
         return
     from ablate.study.plan import plan_study
 

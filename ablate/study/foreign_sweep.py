@@ -1,15 +1,15 @@
 """``ablate plan / launch / status`` of a foreign sweep (``base.trainer``; ablate.trainers.sweep).
 
 The commands of ablate's own sweeps hand a foreign sweep file (or the name of a launched
-foreign sweep) to these functions; nothing heavy is imported.
+foreign sweep) to these functions, which return the lines to print and the exit code;
+nothing heavy is imported.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-
-import typer
 
 
 def is_foreign(sweep: Path | str, records: Path) -> bool:
@@ -35,7 +35,8 @@ def no_sets(sets: list[str]) -> None:
 
 def plan(
     sweep: Path, seeds: int | None, budget: str | None, records: Path | None, as_json: bool
-) -> None:
+) -> list[str]:
+    """The lines ``ablate plan`` prints of a foreign sweep (``as_json``: one JSON document)."""
     from ablate.trainers.sweep.plan import design_lines, plan_foreign, write_plan
 
     p = plan_foreign(sweep, seeds=seeds, budget=budget)
@@ -44,30 +45,27 @@ def plan(
         data = p.content | {"planned": [r.to_json() for r in p.runs]}
         if out is not None:
             data["out_dir"] = str(out)
-        typer.echo(json.dumps(data, indent=2, sort_keys=True))
-        return
+        return [json.dumps(data, indent=2, sort_keys=True)]
     c = p.content
-    typer.echo(
-        f"foreign sweep {c['sweep']} ({sweep}): trainer {c['kind']}, budget {c['budget'] or 'none'}"
-    )
-    typer.echo(
-        f"varied: {c['varied']} = {' | '.join(map(repr, c['values']))}; seeds {', '.join(map(str, c['seeds']))}"
-    )
-    typer.echo(
+    lines = [
+        f"foreign sweep {c['sweep']} ({sweep}): trainer {c['kind']}, budget {c['budget'] or 'none'}",
+        f"varied: {c['varied']} = {' | '.join(map(repr, c['values']))}; "
+        f"seeds {', '.join(map(str, c['seeds']))}",
         "planned hash over each run's composed config (the app's --cfg job)"
         if c["resolved_before_run"]
         else f"planned hash over the command and overrides ({c['kind']} resolves its config only "
-        "when it runs: the record is completed from its dump)"
-    )
+        "when it runs: the record is completed from its dump)",
+    ]
     width = max(len(r.run_id) for r in p.runs)
-    for r in p.runs:
-        typer.echo(f"{r.run_id:<{width}}  {r.value!r:<8}  {r.seed:<4}  {r.planned_hash[:8]}")
-    typer.echo(f"analysis (registered before the runs): {', '.join(c['analysis']['metrics'])}")
-    for line in design_lines(c):
-        typer.echo(line)
-    typer.echo(f"{len(p.runs)} runs")
+    lines += [
+        f"{r.run_id:<{width}}  {r.value!r:<8}  {r.seed:<4}  {r.planned_hash[:8]}" for r in p.runs
+    ]
+    lines.append(f"analysis (registered before the runs): {', '.join(c['analysis']['metrics'])}")
+    lines += design_lines(c)
+    lines.append(f"{len(p.runs)} runs")
     if out is not None:
-        typer.echo(f"planned under {out}")
+        lines.append(f"planned under {out}")
+    return lines
 
 
 def launch(
@@ -78,10 +76,11 @@ def launch(
     workers: int | None,
     retry_failed: bool,
     as_json: bool,
-) -> None:
+    echo: Callable[[str], None],
+) -> tuple[list[str], int]:
+    """Launch a foreign sweep (``echo`` takes its progress lines); its summary lines and exit code."""
     from ablate.trainers.sweep.launch import launch_foreign
 
-    echo = (lambda _s: None) if as_json else typer.echo
     summary = launch_foreign(
         sweep,
         seeds=seeds,
@@ -89,18 +88,15 @@ def launch(
         records=records,
         workers=workers or 1,
         retry_failed=retry_failed,
-        echo=echo,
+        echo=(lambda _s: None) if as_json else echo,
     )
     if as_json:
-        typer.echo(json.dumps(summary.to_json(), indent=2, sort_keys=True))
-    else:
-        for line in summary.lines():
-            typer.echo(line)
-    raise typer.Exit(summary.exit_code)
+        return [json.dumps(summary.to_json(), indent=2, sort_keys=True)], summary.exit_code
+    return list(summary.lines()), summary.exit_code
 
 
-def status(sweep: Path | str, records: Path, as_json: bool) -> None:
-    """Exit 0: every run done; 1: any failed or drifted; 3: runs still to go."""
+def status(sweep: Path | str, records: Path, as_json: bool) -> tuple[list[str], int]:
+    """Its lines and exit code: 0 every run done; 1 any failed or drifted; 3 runs still to go."""
     from ablate.trainers.sweep.launch import read_status
     from ablate.trainers.sweep.plan import read_plan
     from ablate.trainers.sweep.schema import load_foreign_sweep
@@ -126,12 +122,11 @@ def status(sweep: Path | str, records: Path, as_json: bool) -> None:
         else (1 if any(s in ("failed", "drifted") for s in states) else 3)
     )
     if as_json:
-        typer.echo(
-            json.dumps({"sweep": name, "runs": rows, "exit_code": code}, indent=2, sort_keys=True)
-        )
-    else:
-        width = max(len(row["run_id"]) for row in rows)
-        for row in rows:
-            why = f"  {row['reason']}" if row.get("reason") else ""
-            typer.echo(f"{row['run_id']:<{width}}  {row['state']:<8}{why}")
-    raise typer.Exit(code)
+        doc = {"sweep": name, "runs": rows, "exit_code": code}
+        return [json.dumps(doc, indent=2, sort_keys=True)], code
+    width = max(len(row["run_id"]) for row in rows)
+    lines = []
+    for row in rows:
+        why = f"  {row['reason']}" if row.get("reason") else ""
+        lines.append(f"{row['run_id']:<{width}}  {row['state']:<8}{why}")
+    return lines, code
