@@ -69,15 +69,17 @@ def launch(
 
     if foreign_sweep.is_foreign(sweep, records):
         foreign_sweep.no_sets(sets)
-        if backend is not BackendName.local:
-            from ablate.errors import UserError
-
-            raise UserError(
-                "is for ablate's own runs; a foreign sweep runs on the local pool",
-                file="--backend",
-            )
         lines, code = foreign_sweep.launch(
-            sweep, seeds, budget, records, workers, retry_failed, as_json, echo=typer.echo
+            sweep,
+            seeds,
+            budget,
+            records,
+            workers,
+            retry_failed,
+            as_json,
+            echo=typer.echo,
+            backend=backend.value,
+            address=address,
         )
         for line in lines:
             typer.echo(line)

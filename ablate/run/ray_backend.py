@@ -46,6 +46,57 @@ def _reachable(address: str, timeout_s: float = 5.0) -> None:
         ) from None
 
 
+def join_ray(workers: int, address: str | None) -> bool:
+    """Start a local Ray instance of ``workers`` CPUs (``address=None``) or join the cluster
+    at ``address``; True when this call started or joined it (so it shuts it down)."""
+    rt = require_ray()
+    if rt.is_initialized():
+        return False
+    if address is None:
+        rt.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    else:
+        _reachable(address)
+        try:
+            rt.init(address=address, log_to_driver=False)
+        except ConnectionError as err:
+            raise UserError(f"--address {address}: cannot join the Ray cluster ({err})") from err
+    return True
+
+
+class RayTaskLost(RuntimeError):
+    """The Ray task of a call died (its worker or node went) before it returned."""
+
+
+class RayCalls:
+    """Calls module-level functions as Ray tasks of one CPU each, blocking the calling
+    thread until the task returns: a caller's thread pool of ``workers`` threads caps the
+    tasks in flight. A task is not retried by Ray (``max_retries=0``): its caller decides."""
+
+    def __init__(self, workers: int, *, address: str | None = None) -> None:
+        self._started_here = join_ray(workers, address)
+        self._remote: dict[Any, Any] = {}
+
+    def __enter__(self) -> RayCalls:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._started_here:
+            ray.shutdown()
+
+    def call(self, fn: Any, *args: Any) -> Any:
+        """``fn(*args)`` in a Ray task; its return value. Raises RayTaskLost where the task's
+        process died, and the function's own exception where it raised."""
+        task = self._remote.get(fn)
+        if task is None:
+            task = self._remote[fn] = ray.remote(num_cpus=1, max_retries=0)(fn)
+        try:
+            return ray.get(task.remote(*args))
+        except ray.exceptions.RayTaskError as err:
+            raise err.as_instanceof_cause() from None
+        except ray.exceptions.RayError as err:
+            raise RayTaskLost(f"Ray task lost ({type(err).__name__})") from err
+
+
 def _execute_in_task(run_path: str, retry_failed: bool) -> dict[str, Any]:
     from ablate.run.worker import execute_run
 
@@ -61,18 +112,7 @@ class RayPool:
         rt = require_ray()
         self.workers = workers
         self.retry_failed = retry_failed
-        self._started_here = not rt.is_initialized()
-        if self._started_here:
-            if address is None:
-                rt.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-            else:
-                _reachable(address)
-                try:
-                    rt.init(address=address, log_to_driver=False)
-                except ConnectionError as err:
-                    raise UserError(
-                        f"--address {address}: cannot join the Ray cluster ({err})"
-                    ) from err
+        self._started_here = join_ray(workers, address)
         # Threads are pinned inside the task (ablate.run.worker.limit_threads); Ray also
         # sets OMP_NUM_THREADS to the task's num_cpus. A killed worker is journalled as
         # failed, not retried behind the user's back: --retry-failed decides.

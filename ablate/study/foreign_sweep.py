@@ -77,8 +77,12 @@ def launch(
     retry_failed: bool,
     as_json: bool,
     echo: Callable[[str], None],
+    backend: str = "local",
+    address: str | None = None,
 ) -> tuple[list[str], int]:
-    """Launch a foreign sweep (``echo`` takes its progress lines); its summary lines and exit code."""
+    """Launch a foreign sweep (``echo`` takes its progress lines); its summary lines and exit
+    code. ``backend``: ``local`` (a thread per run, each the trainer's subprocess) or ``ray``
+    (each run a Ray task; ``address`` joins a cluster, None starts a local instance)."""
     from ablate.trainers.sweep.launch import launch_foreign
 
     summary = launch_foreign(
@@ -89,6 +93,8 @@ def launch(
         workers=workers or 1,
         retry_failed=retry_failed,
         echo=(lambda _s: None) if as_json else echo,
+        backend=backend,
+        address=address,
     )
     if as_json:
         return [json.dumps(summary.to_json(), indent=2, sort_keys=True)], summary.exit_code

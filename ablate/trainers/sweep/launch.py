@@ -3,6 +3,8 @@
 Each run trains in a child process of the launcher (the trainer's own command, in its
 run directory, output to ``worker.log``), at most ``workers`` at once, while the launcher
 holds the run's lock (``ablate.run.journal.hold_run_lock``, the lock of ablate's runs).
+On Ray (``backend="ray"``) the same ``_train`` is a Ray task of one CPU, which holds the
+lock and is the child's parent; the launcher still audits and journals every outcome.
 The child is killed with the launcher (Linux: PR_SET_PDEATHSIG), so a killed launch leaves
 ``running`` runs whose lock is free: a relaunch reruns them from scratch (their ``out/``
 removed first). None of the three trainers is resumed: rl-zoo3 (``-i``), rsl_rl under
@@ -33,8 +35,10 @@ import subprocess
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -339,13 +343,56 @@ def launch_foreign(
     retry_failed: bool = False,
     echo: Any = print,
     replan: bool = True,
+    backend: str = "local",
+    address: str | None = None,
 ) -> LaunchSummary:
     """Plan (or find the same plan), train what is not done, audit, write the study.
 
     ``replan=False``: run the plan on disk as it is (written by ``ablate plan``), without
     asking the trainer again; what moved since then is found by the audit of each dump.
+    ``backend="ray"``: each run's training is a Ray task of one CPU (``address``: join that
+    cluster; None: start a local instance of ``workers`` CPUs), joined before anything is
+    written; the launcher audits and journals here as on the local pool.
     """
     started = time.monotonic()
+    with ExitStack() as stack:
+        train: Any = _train
+        if backend == "ray":
+            from ablate.run.ray_backend import RayCalls
+
+            calls = stack.enter_context(RayCalls(max(1, workers), address=address))
+            train = partial(_train_in_ray, calls)
+        return _launch(sweep_file, seeds, budget, records, workers, retry_failed, echo,
+                       replan, train, started)  # fmt: skip
+
+
+def _train_in_ray(
+    calls: Any, plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int
+) -> dict[str, Any]:
+    """``_train`` as a Ray task; a task whose process died is the run's failure, journalled
+    here (the task could not): ``--retry-failed`` trains it again."""
+    from ablate.run.ray_backend import RayTaskLost
+
+    try:
+        return calls.call(_train, plan, run_dir, planned, attempt)
+    except RayTaskLost as err:
+        why = f"{err} (see {LOG_FILE})"
+        _write_status(run_dir, state="failed", attempt=attempt, reason=why)
+        return {"state": "failed", "reason": why}
+
+
+def _launch(
+    sweep_file: Path,
+    seeds: int | None,
+    budget: str | None,
+    records: Path,
+    workers: int,
+    retry_failed: bool,
+    echo: Any,
+    replan: bool,
+    train: Any,
+    started: float,
+) -> LaunchSummary:
     if replan:
         plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
         out = write_plan(plan, records)
@@ -393,7 +440,7 @@ def launch_foreign(
         futures: dict[Future[dict[str, Any]], PlannedRun] = {}
         for r in todo:
             attempt = int(read_status(out / r.run_id).get("attempt") or 0) + 1
-            futures[pool.submit(_train, plan, out / r.run_id, r, attempt)] = r
+            futures[pool.submit(train, plan, out / r.run_id, r, attempt)] = r
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
