@@ -115,6 +115,23 @@ def tb_value(run_dir: Path, metric: TbMetric) -> tuple[float, dict[str, str]]:
     return float(value), used
 
 
+def last_step(run_dir: Path, tag: str) -> int | None:
+    """The highest step logged for ``tag`` in any event file under ``run_dir`` so far (a run
+    still writing them: a record cut mid-write is left out), or None when none has it."""
+    files = sorted(p for p in Path(run_dir).rglob(EVENT_PREFIX + "*") if p.is_file())
+    if not files:
+        return None
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    steps: list[int] = []
+    for folder in sorted({f.parent for f in files}):
+        acc = EventAccumulator(str(folder), size_guidance={"scalars": 0})
+        acc.Reload()
+        if tag in acc.Tags()["scalars"]:
+            steps += [e.step for e in acc.Scalars(tag)]
+    return max(steps) if steps else None
+
+
 def json_value(run_dir: Path, metric: JsonMetric) -> tuple[float, dict[str, str]]:
     from ablate.trainers.common import sha256_file
 

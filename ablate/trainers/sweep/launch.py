@@ -67,6 +67,7 @@ LOG_FILE = "worker.log"
 ATTEMPT_FILES = (OUT_DIR, LOG_FILE, "record.json", AUDIT_FILE)
 DONE_STATES = ("done",)
 NEEDS_YOU = ("failed", "drifted")
+PROGRESS_S = 30.0  # seconds between progress lines: a line per run, not a stream
 
 
 @dataclass
@@ -345,6 +346,7 @@ def launch_foreign(
     replan: bool = True,
     backend: str = "local",
     address: str | None = None,
+    progress_s: float = PROGRESS_S,
 ) -> LaunchSummary:
     """Plan (or find the same plan), train what is not done, audit, write the study.
 
@@ -353,6 +355,8 @@ def launch_foreign(
     ``backend="ray"``: each run's training is a Ray task of one CPU (``address``: join that
     cluster; None: start a local instance of ``workers`` CPUs), joined before anything is
     written; the launcher audits and journals here as on the local pool.
+    ``progress_s``: every that many seconds, one line per run in training (its last step of
+    the analysis' TensorBoard tag); before training, the estimate from this sweep's runs.
     """
     started = time.monotonic()
     with ExitStack() as stack:
@@ -363,7 +367,7 @@ def launch_foreign(
             calls = stack.enter_context(RayCalls(max(1, workers), address=address))
             train = partial(_train_in_ray, calls)
         return _launch(sweep_file, seeds, budget, records, workers, retry_failed, echo,
-                       replan, train, started)  # fmt: skip
+                       replan, train, started, progress_s)  # fmt: skip
 
 
 def _train_in_ray(
@@ -381,6 +385,58 @@ def _train_in_ray(
         return {"state": "failed", "reason": why}
 
 
+def _progress_tag(plan: ForeignPlan) -> str | None:
+    """The TensorBoard tag of the analysis' first TensorBoard metric (None: JSON metrics only)."""
+    analysis = plan.content["analysis"]
+    for name in analysis["metrics"]:
+        if name not in analysis["json_metrics"]:
+            from ablate.trainers.metrics import parse_tb_metric
+
+            return parse_tb_metric(name).tag
+    return None
+
+
+def progress_lines(plan: ForeignPlan, out: Path, run_ids: list[str]) -> list[str]:
+    """One line per run of ``run_ids`` journalled ``running``: its seconds so far and the last
+    step of the analysis' TensorBoard tag in its events so far."""
+    from ablate.trainers.metrics import last_step
+
+    tag = _progress_tag(plan)
+    lines = []
+    for run_id in run_ids:
+        st = read_status(out / run_id)
+        if st.get("state") != "running":
+            continue
+        line = (
+            f"{run_id}: running {time.time() - float(st.get('started_unix') or time.time()):.0f} s"
+        )
+        if tag is not None:
+            step = last_step(out / run_id / OUT_DIR, tag)
+            line += f", {tag} not logged yet" if step is None else f", {tag} at step {step}"
+        lines.append(line)
+    return lines
+
+
+def estimate_line(out: Path, to_train: int, workers: int) -> str:
+    """The wall time of training ``to_train`` runs on ``workers``, from the mean ``train_s``
+    of the runs of this sweep that trained before (reused ones excluded)."""
+    seconds = []
+    for path in sorted(Path(out).glob(f"*/{PLANNED_FILE}")):
+        st = read_status(path.parent)
+        if st.get("state") == "done" and "reused_from" not in st and st.get("train_s"):
+            seconds.append(float(st["train_s"]))
+    runs = f"{to_train} run{'s' if to_train != 1 else ''} to train"
+    if not seconds:
+        return f"estimate: {runs}; no calibration yet (no run of this sweep has trained)"
+    mean = sum(seconds) / len(seconds)
+    waves = -(-to_train // max(1, workers))
+    return (
+        f"estimate: {runs}, about {mean * waves:.0f} s on {workers} worker"
+        f"{'s' if workers != 1 else ''} (the mean train_s, {mean:.1f} s, of {len(seconds)} "
+        "trained runs of this sweep)"
+    )
+
+
 def _launch(
     sweep_file: Path,
     seeds: int | None,
@@ -392,6 +448,7 @@ def _launch(
     replan: bool,
     train: Any,
     started: float,
+    progress_s: float,
 ) -> LaunchSummary:
     if replan:
         plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
@@ -436,14 +493,21 @@ def _launch(
             summary.reused[r.run_id] = str(donor)
     for r in to_audit:
         audit_one(r)
+    if todo:
+        echo(estimate_line(out, len(todo), max(1, workers)))
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         futures: dict[Future[dict[str, Any]], PlannedRun] = {}
         for r in todo:
             attempt = int(read_status(out / r.run_id).get("attempt") or 0) + 1
             futures[pool.submit(train, plan, out / r.run_id, r, attempt)] = r
         pending = set(futures)
+        shown = time.monotonic()
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            finished, pending = wait(pending, timeout=progress_s, return_when=FIRST_COMPLETED)
+            if time.monotonic() - shown >= progress_s:
+                for line in progress_lines(plan, out, [futures[f].run_id for f in pending]):
+                    echo(line)
+                shown = time.monotonic()
             for f in finished:
                 r = futures[f]
                 result = f.result()
