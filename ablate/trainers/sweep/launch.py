@@ -433,7 +433,7 @@ def estimate_line(out: Path, to_train: int, workers: int) -> str:
     return (
         f"estimate: {runs}, about {mean * waves:.0f} s on {workers} worker"
         f"{'s' if workers != 1 else ''} (the mean train_s, {mean:.1f} s, of {len(seconds)} "
-        "trained runs of this sweep)"
+        f"trained run{'s' if len(seconds) != 1 else ''} of this sweep)"
     )
 
 
