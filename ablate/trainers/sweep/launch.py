@@ -3,6 +3,8 @@
 Each run trains in a child process of the launcher (the trainer's own command, in its
 run directory, output to ``worker.log``), at most ``workers`` at once, while the launcher
 holds the run's lock (``ablate.run.journal.hold_run_lock``, the lock of ablate's runs).
+On Ray (``backend="ray"``) the same ``_train`` is a Ray task of one CPU, which holds the
+lock and is the child's parent; the launcher still audits and journals every outcome.
 The child is killed with the launcher (Linux: PR_SET_PDEATHSIG), so a killed launch leaves
 ``running`` runs whose lock is free: a relaunch reruns them from scratch (their ``out/``
 removed first). None of the three trainers is resumed: rl-zoo3 (``-i``), rsl_rl under
@@ -33,8 +35,10 @@ import subprocess
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +67,7 @@ LOG_FILE = "worker.log"
 ATTEMPT_FILES = (OUT_DIR, LOG_FILE, "record.json", AUDIT_FILE)
 DONE_STATES = ("done",)
 NEEDS_YOU = ("failed", "drifted")
+PROGRESS_S = 30.0  # seconds between progress lines: a line per run, not a stream
 
 
 @dataclass
@@ -339,13 +344,112 @@ def launch_foreign(
     retry_failed: bool = False,
     echo: Any = print,
     replan: bool = True,
+    backend: str = "local",
+    address: str | None = None,
+    progress_s: float = PROGRESS_S,
 ) -> LaunchSummary:
     """Plan (or find the same plan), train what is not done, audit, write the study.
 
     ``replan=False``: run the plan on disk as it is (written by ``ablate plan``), without
     asking the trainer again; what moved since then is found by the audit of each dump.
+    ``backend="ray"``: each run's training is a Ray task of one CPU (``address``: join that
+    cluster; None: start a local instance of ``workers`` CPUs), joined before anything is
+    written; the launcher audits and journals here as on the local pool.
+    ``progress_s``: every that many seconds, one line per run in training (its last step of
+    the analysis' TensorBoard tag); before training, the estimate from this sweep's runs.
     """
     started = time.monotonic()
+    with ExitStack() as stack:
+        train: Any = _train
+        if backend == "ray":
+            from ablate.run.ray_backend import RayCalls
+
+            calls = stack.enter_context(RayCalls(max(1, workers), address=address))
+            train = partial(_train_in_ray, calls)
+        return _launch(sweep_file, seeds, budget, records, workers, retry_failed, echo,
+                       replan, train, started, progress_s)  # fmt: skip
+
+
+def _train_in_ray(
+    calls: Any, plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int
+) -> dict[str, Any]:
+    """``_train`` as a Ray task; a task whose process died is the run's failure, journalled
+    here (the task could not): ``--retry-failed`` trains it again."""
+    from ablate.run.ray_backend import RayTaskLost
+
+    try:
+        return calls.call(_train, plan, run_dir, planned, attempt)
+    except RayTaskLost as err:
+        why = f"{err} (see {LOG_FILE})"
+        _write_status(run_dir, state="failed", attempt=attempt, reason=why)
+        return {"state": "failed", "reason": why}
+
+
+def _progress_tag(plan: ForeignPlan) -> str | None:
+    """The TensorBoard tag of the analysis' first TensorBoard metric (None: JSON metrics only)."""
+    analysis = plan.content["analysis"]
+    for name in analysis["metrics"]:
+        if name not in analysis["json_metrics"]:
+            from ablate.trainers.metrics import parse_tb_metric
+
+            return parse_tb_metric(name).tag
+    return None
+
+
+def progress_lines(plan: ForeignPlan, out: Path, run_ids: list[str]) -> list[str]:
+    """One line per run of ``run_ids`` journalled ``running``: its seconds so far and the last
+    step of the analysis' TensorBoard tag in its events so far."""
+    from ablate.trainers.metrics import last_step
+
+    tag = _progress_tag(plan)
+    lines = []
+    for run_id in run_ids:
+        st = read_status(out / run_id)
+        if st.get("state") != "running":
+            continue
+        line = (
+            f"{run_id}: running {time.time() - float(st.get('started_unix') or time.time()):.0f} s"
+        )
+        if tag is not None:
+            step = last_step(out / run_id / OUT_DIR, tag)
+            line += f", {tag} not logged yet" if step is None else f", {tag} at step {step}"
+        lines.append(line)
+    return lines
+
+
+def estimate_line(out: Path, to_train: int, workers: int) -> str:
+    """The wall time of training ``to_train`` runs on ``workers``, from the mean ``train_s``
+    of the runs of this sweep that trained before (reused ones excluded)."""
+    seconds = []
+    for path in sorted(Path(out).glob(f"*/{PLANNED_FILE}")):
+        st = read_status(path.parent)
+        if st.get("state") == "done" and "reused_from" not in st and st.get("train_s"):
+            seconds.append(float(st["train_s"]))
+    runs = f"{to_train} run{'s' if to_train != 1 else ''} to train"
+    if not seconds:
+        return f"estimate: {runs}; no calibration yet (no run of this sweep has trained)"
+    mean = sum(seconds) / len(seconds)
+    waves = -(-to_train // max(1, workers))
+    return (
+        f"estimate: {runs}, about {mean * waves:.0f} s on {workers} worker"
+        f"{'s' if workers != 1 else ''} (the mean train_s, {mean:.1f} s, of {len(seconds)} "
+        f"trained run{'s' if len(seconds) != 1 else ''} of this sweep)"
+    )
+
+
+def _launch(
+    sweep_file: Path,
+    seeds: int | None,
+    budget: str | None,
+    records: Path,
+    workers: int,
+    retry_failed: bool,
+    echo: Any,
+    replan: bool,
+    train: Any,
+    started: float,
+    progress_s: float,
+) -> LaunchSummary:
     if replan:
         plan = plan_foreign(sweep_file, seeds=seeds, budget=budget)
         out = write_plan(plan, records)
@@ -389,14 +493,21 @@ def launch_foreign(
             summary.reused[r.run_id] = str(donor)
     for r in to_audit:
         audit_one(r)
+    if todo:
+        echo(estimate_line(out, len(todo), max(1, workers)))
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         futures: dict[Future[dict[str, Any]], PlannedRun] = {}
         for r in todo:
             attempt = int(read_status(out / r.run_id).get("attempt") or 0) + 1
-            futures[pool.submit(_train, plan, out / r.run_id, r, attempt)] = r
+            futures[pool.submit(train, plan, out / r.run_id, r, attempt)] = r
         pending = set(futures)
+        shown = time.monotonic()
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            finished, pending = wait(pending, timeout=progress_s, return_when=FIRST_COMPLETED)
+            if time.monotonic() - shown >= progress_s:
+                for line in progress_lines(plan, out, [futures[f].run_id for f in pending]):
+                    echo(line)
+                shown = time.monotonic()
             for f in finished:
                 r = futures[f]
                 result = f.result()
