@@ -17,11 +17,13 @@ base:
     args: [--gpu-ids, None, --agent.logger, tensorboard]
   overrides: {}
 budgets:
-  # one iteration of 2 envs x 8 steps: that the command, the overrides and the dumps work
+  # one iteration of 2 envs x 8 steps: that the command, the overrides and the dumps work;
+  # episodes of 0.1 s (5 policy steps) so that some end and rsl_rl logs Train/mean_reward
   smoke:
     env.scene.num-envs: 2
     agent.num-steps-per-env: 8
     agent.max-iterations: 1
+    env.episode-length-s: 0.1
 vary:
   agent.algorithm.learning-rate: [0.001, 0.0005]
 seeds: 5

@@ -71,7 +71,8 @@ AVX2_MUJOCO_42: dict[tuple[str, str], str] = {
 # per platform: the first, the project's machine of issue 12 (AVX-512), recorded with the code
 # before the step's speed cuts; the second an AVX2 machine; the third another AVX2 CPU (other
 # flags) whose rollouts, computed with the code before the env step was split into parts
-# (3b2d93f), equal the second's
+# (3b2d93f), equal the second's; the fourth an AVX-512 CPU (numpy's X86_V4) with MuJoCo 4.2.0,
+# where the code before the env step was split into parts (2b66a73^) gives these same digests
 DIGESTS: dict[str, dict[tuple[str, str], str]] = {
     "x86_64 cpu 10925ebed585 numpy 2.4.6 mujoco 4.0.1": {
         ("humanoid", "default"): "11da0278d7f5ca2db056f2996c4d057ad19e315143559f419bd7cf9d5fb95abd",
@@ -88,6 +89,19 @@ DIGESTS: dict[str, dict[tuple[str, str], str]] = {
     },
     "x86_64 cpu 0b055c5f50e5 numpy 2.4.6 mujoco 4.2.0": AVX2_MUJOCO_42,
     "x86_64 cpu 5b91e74f3317 numpy 2.4.6 mujoco 4.2.0": AVX2_MUJOCO_42,
+    "x86_64 cpu ba22cdc68803 numpy 2.4.6 mujoco 4.2.0": {
+        ("humanoid", "default"): "98ec7e71103645f2fada278e2abf63ae934dde00eac550ce6aff62004f366bf0",
+        ("unitree_g1_23dof", "default"): (
+            "d5b93db41dfe66cf0232c62ac6ddadada3c082e60dc506677de410bd01793cc9"
+        ),
+        (
+            "humanoid",
+            "reaching",
+        ): "2d69b2acc3c31604a5f7a1ff905423278b683e2758566456af8ab9291c34a937",
+        ("unitree_g1_23dof", "reaching"): (
+            "f610c2f300afd47c22a52de08128263c1e9dfb552a79c6a00d2c4f3bb547ef97"
+        ),
+    },
 }
 CASES = sorted({case for digests in DIGESTS.values() for case in digests})
 
