@@ -9,10 +9,16 @@ the trainer writes goes to ``out/`` under it:
   --hyperparams k:v ...``; the dump is ``out/A/E_1/``.
 - ``mjlab``: ``COMMAND TASK ARGS --k v ... --agent.seed S --log-root out``; the dump is
   the one folder under ``out/*/``.
+- ``command``: the template with ``{seed}``, ``{run_dir}`` (``.``: the command starts in
+  it), ``{out_dir}`` (``out``) filled in and ``{overrides}`` expanded to the
+  ``override_format`` argument(s) of each override; the dump is the declared file under
+  ``out/``, read by the plain adapter, its seed at the declared key. The run directory's
+  place stays out of the command, so its planned hash does not depend on it.
 
 Values are written in the trainer's own syntax: Hydra's override grammar (JSON for
 numbers, booleans and lists), rl-zoo3's ``k:v`` (which it evaluates as Python literals),
-tyro's flags (one argument per value).
+tyro's flags (one argument per value); a ``command`` trainer's values as written for
+strings, JSON for the others.
 """
 
 from __future__ import annotations
@@ -22,12 +28,19 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ablate.trainers.sweep.schema import ForeignSweep, seed_key_of
+from ablate.trainers.base import ForeignDump
+from ablate.trainers.sweep.schema import (
+    ForeignSweep,
+    TrainerSpec,
+    override_format_of,
+    placeholders,
+    seed_key_of,
+)
 
 OUT_DIR = "out"
 
 #: What each kind can tell before a run, and whether a killed run can resume.
-RESOLVES_BEFORE_RUN = {"hydra": True, "rl_zoo3": False, "mjlab": False}
+RESOLVES_BEFORE_RUN = {"hydra": True, "rl_zoo3": False, "mjlab": False, "command": False}
 
 
 def _hydra_value(value: Any) -> str:
@@ -71,6 +84,8 @@ def run_command(sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed
             "-f", OUT_DIR, "-tb", f"{OUT_DIR}/{t.algo}/{t.env.replace('/', '-')}_1", *t.args,
             "--hyperparams", *(f"{k}:{_zoo_value(v)}" for k, v in every.items()),
         ]  # fmt: skip
+    if t.kind == "command":
+        return _template(t, every, seed)
     assert t.kind == "mjlab" and t.task
     flags: list[str] = []
     for k, v in every.items():
@@ -78,10 +93,35 @@ def run_command(sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed
     return [*t.command, t.task, *t.args, *flags, "--agent.seed", str(seed), "--log-root", OUT_DIR]
 
 
+def _fill(arg: str, fill: dict[str, str]) -> str:
+    """``arg`` with its placeholders filled; braces that are no placeholder stay as written."""
+    for name in placeholders(arg):
+        if name in fill:
+            arg = arg.replace(f"{{{name}}}", fill[name])
+    return arg
+
+
+def _template(t: TrainerSpec, every: dict[str, Any], seed: int) -> list[str]:
+    fill = {"seed": str(seed), "run_dir": ".", "out_dir": OUT_DIR}
+    fmt = override_format_of(t)
+    argv: list[str] = []
+    for arg in t.command:
+        if arg == "{overrides}":
+            for k, v in every.items():
+                argv += [_fill(f, {"key": k, "value": _hydra_value(v)}) for f in fmt]
+        else:
+            argv.append(_fill(arg, fill))
+    return argv
+
+
 def dump_dir(sweep: ForeignSweep, run_dir: Path) -> Path | None:
-    """Where the trainer left its dump under ``run_dir``, or None when it left none."""
+    """Where the trainer left its dump under ``run_dir``, or None when it left none
+    (``command``: ``out/``, where its metrics are read too, once the dump file is there)."""
     t = sweep.base.trainer
     out = Path(run_dir) / OUT_DIR
+    if t.kind == "command":
+        assert t.dump
+        return out if (out / t.dump).is_file() else None
     if t.kind == "hydra":
         return out if (out / ".hydra" / "config.yaml").is_file() else None
     if t.kind == "rl_zoo3":
@@ -90,6 +130,22 @@ def dump_dir(sweep: ForeignSweep, run_dir: Path) -> Path | None:
         return found[0] if len(found) == 1 else None
     found = sorted(p for p in out.glob("*/*") if p.is_dir() and (p / "params").is_dir())
     return found[0] if len(found) == 1 else None
+
+
+def read_dump(sweep: ForeignSweep, source: Path) -> tuple[ForeignDump, Path]:
+    """The run's dump read by its adapter from ``source`` (``dump_dir``), and the path its
+    record names as its source (``command``: the dump file, read by the plain adapter with
+    the seed at the sweep's declared key)."""
+    from dataclasses import replace
+
+    from ablate.trainers import adapter
+
+    t = sweep.base.trainer
+    if t.kind != "command":
+        return adapter(t.kind).read(source), source
+    assert t.dump and t.seed
+    path = Path(source) / t.dump
+    return replace(adapter("plain").read(path), seed_path=t.seed), path
 
 
 def zoo_hyperparameter_names(algo: str, env: str) -> set[str] | None:

@@ -5,7 +5,7 @@ run directory, output to ``worker.log``), at most ``workers`` at once, while the
 holds the run's lock (``ablate.run.journal.hold_run_lock``, the lock of ablate's runs).
 The child is killed with the launcher (Linux: PR_SET_PDEATHSIG), so a killed launch leaves
 ``running`` runs whose lock is free: a relaunch reruns them from scratch (their ``out/``
-removed first). None of the three trainers is resumed: rl-zoo3 (``-i``), rsl_rl under
+removed first). No trainer is resumed: rl-zoo3 (``-i``), rsl_rl under
 mjlab (``--agent.resume``) could continue from a checkpoint, but a resumed run is not the
 run its record describes, so ablate starts it again.
 
@@ -42,7 +42,7 @@ from ablate.io import RunDir, atomic_write_text
 from ablate.spec.loading import read_json_file
 from ablate.trainers.record import ForeignRecord, make_foreign_record, read_foreign_record
 from ablate.trainers.sweep.audit import against_pair, against_plan, record_path
-from ablate.trainers.sweep.commands import OUT_DIR, dump_dir
+from ablate.trainers.sweep.commands import OUT_DIR, dump_dir, read_dump
 from ablate.trainers.sweep.plan import (
     PLANNED_FILE,
     STATUS_FILE,
@@ -264,7 +264,6 @@ def _metric_problem(plan: ForeignPlan, source: Path) -> str | None:
 def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, Any]:
     """Read the run's dump, its metrics, and audit it against its plan (pairs come later)."""
     from ablate.errors import UserError
-    from ablate.trainers import adapter
 
     status = read_status(run_dir)
     kind = plan.content["kind"]
@@ -276,7 +275,8 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
         why = f"the trainer exited 0 but left no {kind} dump under {OUT_DIR}/"
         return {"state": "failed", "reason": why, **base}
     try:
-        record = make_foreign_record(adapter(kind).read(source), source=source)
+        dump, dump_source = read_dump(plan.sweep, source)
+        record = make_foreign_record(dump, source=dump_source)
     except UserError as err:
         return {"state": "failed", "reason": f"its dump does not read: {err}", **base}
     atomic_write_text(run_dir / "record.json", _record_json(record))
@@ -447,7 +447,7 @@ def write_study(plan: ForeignPlan, out: Path) -> Path:
         raise AssertionError("the plan's analysis does not hash as the study's")
     content: dict[str, Any] = {
         "study_version": STUDY_VERSION,
-        "kind": kind,
+        "kind": records[0].kind,  # the adapter's (a command trainer's dump is plain)
         "sweep": c["sweep"],
         "varied": record_path(kind, c["varied"]),
         "seed_path": records[0].seed_path,

@@ -16,9 +16,9 @@ Hydra resolves before compute: each run's composed config is asked of the app it
 (``COMMAND OVERRIDES --cfg job`` and ``--cfg job --resolve``, without running it), so the
 planned hash is over the complete configuration (resolved; what interpolates Hydra's
 runtime, such as ``${hydra:runtime.output_dir}``, is a location and kept as written) and
-a misspelled override is refused by Hydra before launch. rl-zoo3 and mjlab cannot resolve
-without starting: their planned hash is over the command's arguments (trainer, overrides,
-seed), the record is completed from the run's dump, and rl-zoo3's override names are
+a misspelled override is refused by Hydra before launch. rl-zoo3, mjlab and a ``command``
+trainer cannot resolve without starting: their planned hash is over the command's
+arguments (trainer, overrides, seed), the record is completed from the run's dump, and rl-zoo3's override names are
 checked against its hyperparameter files before launch.
 
 A run id is ``<sweep>-<value>-s<seed>-<planned hash 8>`` (ablate's run ids, over the

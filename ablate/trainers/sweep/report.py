@@ -25,6 +25,8 @@ DETERMINISM = {
     "and optimizer bytes and identical evaluations (measured in the tests)",
     "mjlab": "bitwise on one CPU machine for the weights and the logged scalars other than "
     "timing (measured in the tests); not measured on a GPU",
+    "command": "the trainer's own: ablate runs its command twice alike, and the tests' "
+    "script repeats bit for bit; a trainer that draws without its seed does not",
     "hydra": "the app's own: ablate runs its command twice alike, and the tests' app "
     "repeats bit for bit; an app that draws without its seed does not",
 }

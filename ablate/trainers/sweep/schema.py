@@ -5,13 +5,15 @@
     name: zoo_cartpole_lr
     base:
       trainer:
-        kind: rl_zoo3            # rl_zoo3 | hydra | mjlab
+        kind: rl_zoo3            # rl_zoo3 | hydra | mjlab | command
         algo: ppo                # rl_zoo3: --algo, --env
         env: CartPole-v1
         command: [python, train_app.py]   # hydra: the app; mjlab: its train script
         task: Mjlab-Cartpole-Balance      # mjlab: the task
-        seed: seed               # hydra: the seed's config key (mjlab: agent.seed)
+        seed: seed               # hydra, command: the seed's config key (mjlab: agent.seed)
         args: [--device, cpu]    # fixed arguments, passed as written
+        dump: config.json        # command: the config file it leaves, relative to {out_dir}
+        override_format: "--{key}={value}"  # command: one override's argument(s)
       overrides: {n_timesteps: 20000}     # fixed overrides of the trainer's own config
     budgets:
       smoke: {n_timesteps: 512}           # named sets of overrides, as ablate's budgets
@@ -32,11 +34,18 @@
 A sweep YAML is foreign when ``base`` holds ``trainer``; ablate's own sweeps never do,
 so their loading, hashes and locks are untouched. Paths of overrides and of the varied
 field are the trainer's own names: Hydra's dotted keys, rl-zoo3's hyperparameter names,
-mjlab's tyro flags without the dashes (``env.rewards.smooth-reward.weight``).
+mjlab's tyro flags without the dashes (``env.rewards.smooth-reward.weight``), the
+dotted keys of a ``command`` trainer's dump.
+
+``command`` is any trainer that leaves a config dump: ``command`` is a template whose
+placeholders are ``{seed}``, ``{overrides}`` (an argument of its own: one argument per
+override, or several where ``override_format`` is a list), ``{run_dir}`` and ``{out_dir}``
+(ablate.trainers.sweep.commands).
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Literal
 
@@ -47,7 +56,7 @@ from ablate.spec.loading import load_yaml, validate_model
 
 __all__ = ["ForeignSweep", "KINDS", "TrainerSpec", "is_foreign_sweep", "load_foreign_sweep"]
 
-KINDS = ("rl_zoo3", "hydra", "mjlab")
+KINDS = ("rl_zoo3", "hydra", "mjlab", "command")
 MAX_SEEDS = 64
 
 
@@ -56,13 +65,19 @@ class _Strict(BaseModel):
 
 
 class TrainerSpec(_Strict):
-    kind: Literal["rl_zoo3", "hydra", "mjlab"]
-    command: tuple[str, ...] = Field(default=(), description="hydra / mjlab: the program")
+    kind: Literal["rl_zoo3", "hydra", "mjlab", "command"]
+    command: tuple[str, ...] = Field(
+        default=(), description="hydra / mjlab: the program; command: the template"
+    )
     algo: str | None = None
     env: str | None = None
     task: str | None = None
     seed: str | None = Field(None, description="hydra: the seed's config key")
     args: tuple[str, ...] = ()
+    dump: str | None = Field(None, description="command: the config file under {out_dir}")
+    override_format: str | tuple[str, ...] | None = Field(
+        None, description='command: one override as argument(s), default "--{key}={value}"'
+    )
 
 
 class Base(_Strict):
@@ -149,16 +164,28 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
         raise UserError("repeats a value", file=file, field=f"vary.{sweep.varied}")
     if t.kind == "rl_zoo3" and (not t.algo or not t.env):
         raise UserError("rl_zoo3 needs algo and env", file=file, field="base.trainer")
-    if t.kind in ("hydra", "mjlab") and not t.command:
+    if t.kind in ("hydra", "mjlab", "command") and not t.command:
         raise UserError(
             f"{t.kind} needs command (the program to run)", file=file, field="base.trainer.command"
         )
-    if t.kind == "hydra" and not t.seed:
+    if t.kind in ("hydra", "command") and not t.seed:
         raise UserError(
-            "hydra needs seed (the config key of the seed)", file=file, field="base.trainer.seed"
+            f"{t.kind} needs seed (the config key of the seed)",
+            file=file,
+            field="base.trainer.seed",
         )
     if t.kind == "mjlab" and not t.task:
         raise UserError("mjlab needs task", file=file, field="base.trainer.task")
+    if t.kind == "command":
+        _check_command_trainer(t, file=file)
+    else:
+        for name in ("dump", "override_format"):
+            if getattr(t, name) is not None:
+                raise UserError(
+                    f"is for kind command only; {t.kind} finds its own dump",
+                    file=file,
+                    field=f"base.trainer.{name}",
+                )
     seed_key = seed_key_of(t)
     for where, paths in (
         ("base.overrides", list(sweep.base.overrides)),
@@ -205,6 +232,83 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
             field="analysis.baseline",
         )
     return sweep
+
+
+PLACEHOLDERS = ("seed", "overrides", "run_dir", "out_dir")
+OVERRIDE_FORMAT = "--{key}={value}"
+_PLACEHOLDER = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
+DUMP_SUFFIXES = (".json", ".yaml", ".yml")
+
+
+def placeholders(arg: str) -> list[str]:
+    """The ``{name}`` placeholders in one argument (other braces are the argument's own)."""
+    return _PLACEHOLDER.findall(arg)
+
+
+def override_format_of(t: TrainerSpec) -> tuple[str, ...]:
+    """A ``command`` trainer's override format as the argument(s) of one override."""
+    f = t.override_format or OVERRIDE_FORMAT
+    return (f,) if isinstance(f, str) else tuple(f)
+
+
+def _check_command_trainer(t: TrainerSpec, *, file: str) -> None:
+    """A ``command`` trainer's template, dump and override format, or one line why not."""
+    where = "base.trainer.command"
+    for arg in t.command:
+        for name in placeholders(arg):
+            if name not in PLACEHOLDERS:
+                raise UserError(
+                    f"has the unknown placeholder {{{name}}} in {arg!r}; allowed: "
+                    + ", ".join(f"{{{p}}}" for p in PLACEHOLDERS),
+                    file=file,
+                    field=where,
+                )
+        if "{overrides}" in arg and arg != "{overrides}":
+            raise UserError(
+                f"has {{overrides}} inside {arg!r}; it is an argument of its own (it expands "
+                "to one or more arguments per override)",
+                file=file,
+                field=where,
+            )
+    for needed in ("{seed}", "{overrides}"):
+        if not any(needed in arg for arg in t.command):
+            raise UserError(
+                f"has no {needed}; the seed and the overrides reach the trainer through it",
+                file=file,
+                field=where,
+            )
+    if t.args:
+        raise UserError(
+            "is for rl_zoo3, hydra and mjlab; a command trainer's arguments are its command",
+            file=file,
+            field="base.trainer.args",
+        )
+    if not t.dump:
+        raise UserError(
+            "is missing; a command trainer declares the config file it leaves under {out_dir} "
+            f"(one of {', '.join(DUMP_SUFFIXES)}), which the audit reads",
+            file=file,
+            field="base.trainer.dump",
+        )
+    dump = Path(t.dump)
+    if dump.is_absolute() or ".." in dump.parts or dump.suffix not in DUMP_SUFFIXES:
+        raise UserError(
+            f"is {t.dump!r}; allowed: a {', '.join(DUMP_SUFFIXES)} file relative to {{out_dir}}",
+            file=file,
+            field="base.trainer.dump",
+        )
+    fmt = override_format_of(t)
+    joined = " ".join(fmt)
+    bad = [n for a in fmt for n in placeholders(a) if n not in ("key", "value")]
+    shown = t.override_format if isinstance(t.override_format, str) else list(fmt)
+    if not fmt or bad or "{key}" not in joined or "{value}" not in joined:
+        raise UserError(
+            f"is {shown!r}; an override format holds {{key}} and {{value}} and no "
+            'other placeholder, as one argument ("--{key}={value}") or a list of them '
+            '(["--{key}", "{value}"])',
+            file=file,
+            field="base.trainer.override_format",
+        )
 
 
 def seed_key_of(t: TrainerSpec) -> str:
