@@ -47,8 +47,13 @@ def read_any_record(file: Path) -> AnyRecord:
     return read_record(file)
 
 
-def read_foreign_dir(path: Path, *, kind: str | None = None) -> ForeignRecord:
-    """A foreign run directory (or plain config file) read through its adapter, not written."""
+def read_foreign_dir(
+    path: Path, *, kind: str | None = None, seed_path: str | None = None
+) -> ForeignRecord:
+    """A foreign run directory (or plain config file) read through its adapter, not written.
+
+    ``seed_path``: where the seed is, as a record declared it (a plain dump's seed is the
+    key its sweep names, not the plain adapter's guess); None: the adapter's own."""
     from ablate.trainers import ADAPTER_MODULES, adapter, detect_kind
 
     found = kind or detect_kind(path)
@@ -58,7 +63,12 @@ def read_foreign_dir(path: Path, *, kind: str | None = None) -> ForeignRecord:
             f"{', '.join(ADAPTER_MODULES)}) and holds no record.json",
             file=str(path),
         )
-    return make_foreign_record(adapter(found).read(path), source=path)
+    dump = adapter(found).read(path)
+    if seed_path is not None:
+        from dataclasses import replace
+
+        dump = replace(dump, seed_path=seed_path)
+    return make_foreign_record(dump, source=path)
 
 
 def _is_run_spec(path: Path) -> bool:

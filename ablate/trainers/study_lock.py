@@ -100,7 +100,9 @@ def check_study(
         source = Path(rec.provenance.source)
         diffs: list[Difference] = []
         if source.exists():
-            current = read_foreign_dir(source, kind=rec.kind)
+            # a plain dump's seed is where its sweep declared it (a command trainer's)
+            declared = rec.seed_path if rec.kind == "plain" else None
+            current = read_foreign_dir(source, kind=rec.kind, seed_path=declared)
             if current.config_hash != rec.config_hash:
                 diffs.append(Difference("config_hash", rec.config_hash, current.config_hash))
             diffs += compare_data(doc["held"], held_view(current, doc["varied"]))

@@ -63,6 +63,8 @@ if fault == "drop_lr":
     del config["optim"]["lr"]
 if fault == "label":
     config["label"] = f"lr-{{lr}}"
+if fault == "rng_key":  # a seed under another name, declared as such
+    config["rng"] = {{"stream": config.pop("seed")}}
 if fault != "no_dump":
     with open(os.path.join(args.out, "config.json"), "w") as f:
         json.dump(config, f)
@@ -237,3 +239,20 @@ def test_the_same_record_and_seed_repeat_bit_for_bit(tmp_path: Path) -> None:
     assert found[0] == found[1]
     # and the two arms differ: the comparison could fail
     assert len({evals for _, evals in found[0].values()}) == 2
+
+
+def test_a_seed_under_another_key_is_where_the_sweep_says(tmp_path: Path) -> None:
+    sweep = _sweep(tmp_path / "s", seeds=2)
+    sweep.write_text(sweep.read_text().replace("    seed: seed\n", "    seed: rng.stream\n"))
+    records = tmp_path / "rec"
+    done = ablate("launch", sweep, "--budget", "smoke", "--records", records, "--json",
+                  env=_env("rng_key"))  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    for rid in json.loads(done.stdout)["states"]:
+        record = json.loads((records / "cmd" / rid / "record.json").read_text())
+        assert record["seed_path"] == "rng.stream" and "seed" not in record["config"]
+    assert ablate("report", "cmd", "--records", records).returncode == 0
+    # the drift gate re-reads each dump with its declared seed, not the plain adapter's guess
+    assert ablate("lock", records / "cmd").returncode == 0
+    check = ablate("check", records / "cmd")
+    assert check.returncode == 0, check.stdout + check.stderr
