@@ -168,6 +168,17 @@ def _run(argv: list[str], cwd: Path, log: Path, *, own_venv: bool = False) -> in
         return proc.wait()
 
 
+def _clear_attempt(run_dir: Path) -> None:
+    """Remove what an earlier attempt left (a link is removed, never followed); the caller
+    holds the run's lock."""
+    for name in ATTEMPT_FILES:
+        p = run_dir / name
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        elif p.exists() or p.is_symlink():
+            p.unlink()
+
+
 def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) -> dict[str, Any]:
     """One attempt at one run, from scratch; the caller holds its lock."""
     from ablate.run.journal import hold_run_lock
@@ -175,12 +186,7 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
     with hold_run_lock(RunDir(run_dir)) as claimed:
         if not claimed:
             return {"state": "busy"}
-        for name in ATTEMPT_FILES:
-            p = run_dir / name
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p)
-            elif p.exists() or p.is_symlink():
-                p.unlink()
+        _clear_attempt(run_dir)
         started = time.time()
         _write_status(
             run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started
@@ -239,12 +245,7 @@ def _take(donor: Path, run_dir: Path) -> None:
     with hold_run_lock(RunDir(run_dir)) as claimed:
         if not claimed:
             return
-        for name in ATTEMPT_FILES:
-            p = run_dir / name
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p)
-            elif p.exists() or p.is_symlink():
-                p.unlink()
+        _clear_attempt(run_dir)
         shutil.copytree(donor / OUT_DIR, run_dir / OUT_DIR, symlinks=True)
         shutil.copyfile(donor / LOG_FILE, run_dir / LOG_FILE)
         _write_status(run_dir, state="trained", attempt=0, reused_from=str(donor), train_s=0.0)
