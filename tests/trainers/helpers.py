@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from ablate.trainers.base import ForeignDump
+from tests.helpers import ablate
 
 
 def leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
@@ -36,3 +38,16 @@ def differing(a: ForeignDump, b: ForeignDump) -> set[str]:
     """The compared paths whose values differ (or that only one dump has)."""
     left, right = compared_leaves(a), compared_leaves(b)
     return {p for p in left.keys() | right.keys() if left.get(p, ...) != right.get(p, ...)}
+
+
+def assert_refused_before_anything(
+    sweep: Path, records: Path, needle: str, env: dict[str, str]
+) -> None:
+    """``plan`` and ``launch`` of ``sweep`` each refuse it in one line naming ``needle``,
+    exit 2, no traceback, and write no records dir."""
+    for command in ("plan", "launch"):
+        done = ablate(command, sweep, "--budget", "smoke", "--records", records, env=env)
+        assert done.returncode == 2, done.stdout + done.stderr
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0] and "Traceback" not in done.stderr, lines
+        assert not records.exists()

@@ -19,6 +19,7 @@ import pytest
 
 from tests.helpers import REPO, ablate
 from tests.trainers.foreign_runs import HYDRA_APP
+from tests.trainers.helpers import assert_refused_before_anything
 
 pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
@@ -252,10 +253,4 @@ def test_bad_sweep_input_is_one_line_exit_2_and_nothing_written(
 ) -> None:
     sweep = _sweep(tmp_path / "s")
     sweep.write_text(edit(sweep.read_text()))
-    records = tmp_path / "rec"
-    for command in ("plan", "launch"):
-        done = ablate(command, sweep, "--budget", "smoke", "--records", records, env=_env())
-        assert done.returncode == 2, done.stdout + done.stderr
-        lines = done.stderr.strip().splitlines()
-        assert len(lines) == 1 and needle in lines[0] and "Traceback" not in done.stderr, lines
-        assert not records.exists()
+    assert_refused_before_anything(sweep, tmp_path / "rec", needle, _env())
