@@ -3,8 +3,9 @@
 One model, ``n_envs`` simulations on a thread pool; a control step is one
 ``Batch.step(nstep=decimation)`` and everything else (support, reaching,
 observations, rewards, terminations, resets) is numpy or compiled passes over all envs at
-once. This class holds the per-env state and calls the step's parts in order; each part is
-a module of ``ablate.sim.step`` (actions, forces, physics, terminations, resets, observe).
+once. This class builds the model and the batch, holds the per-env state (its attributes
+are ``ablate.sim.step.state``'s) and calls the step's parts in order; each part is a module
+of ``ablate.sim.step`` (actions, forces, physics, terminations, resets, observe).
 
 Observations are ``{"loco": (n, d_loco), "arm": (n, d_arm)}`` float32; actions are
 ``(n, a_loco + a_arm)``, loco first, each branch's block its applied joints then its
@@ -24,16 +25,15 @@ import numpy as np
 
 from ablate.sim.compiled_observations import CompiledObservations
 from ablate.sim.compiled_rewards import CompiledRewards
-from ablate.sim.frame import Bindings, Frame, gather, to_world
-from ablate.sim.linalg import norm
+from ablate.sim.frame import Bindings, gather
 from ablate.sim.model import SimModel, build_model
 from ablate.sim.reaching import TaskLevel, reach_outcomes
 from ablate.sim.step import actions as step_actions
 from ablate.sim.step import forces, observe, physics, resets, terminations
 from ablate.sim.step.levels import TaskLevels
+from ablate.sim.step.state import EnvState
 from ablate.sim.step_report import COUNTERS, StepReport
 from ablate.sim.support import PelvisSupport
-from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, RunConfig
 from ablate.spec.terms import check_term_names
 
@@ -48,7 +48,7 @@ PERSISTENT_MEMORY_BYTES = 512 * 2**20
 StepReturn = tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, list[dict[str, Any]]]
 
 
-class LocoManipBatchEnv:
+class LocoManipBatchEnv(EnvState):
     """n_envs copies of the task of one resolved record (see the module docstring).
 
     After each step, besides the returned values: ``report`` (a ``StepReport``: reward
@@ -96,14 +96,9 @@ class LocoManipBatchEnv:
             {br: getattr(config.rewards, br) for br in BRANCHES},
         )
 
-        derived = config.derived
-        self.obs_terms = {br: tuple(getattr(derived, br).obs_terms) for br in BRANCHES}
-        self.obs_dims = {br: getattr(derived, br).obs for br in BRANCHES}
+        self.init_constants(config, self.sim, protocol_mode)
         self._observe = CompiledObservations(self.obs_terms, config.observations.clip)
-        self.action_dims = {br: getattr(derived, br).action for br in BRANCHES}
-        self.applied_dims = {br: getattr(derived, br).action_applied for br in BRANCHES}
         step_actions.check_applied_dims(self.applied_dims, self.sim)
-        self.n_actions = self.action_dims["loco"] + self.action_dims["arm"]
         self.num_envs = n_envs
         self.observation_space = observe.observation_space(self.obs_dims, config.observations.clip)
         self.action_space = step_actions.action_space(self.n_actions, config.control.action_clip)
@@ -114,50 +109,11 @@ class LocoManipBatchEnv:
         self.reseed(self.seed_value)
 
         self.support = PelvisSupport(config.support, self.sim.total_mass, self.sim.nominal_height)
-        self.dt = float(derived.policy_dt)
-        self.decimation = int(config.control.decimation or 1)
-        self.episode_steps_limit = int(derived.episode_steps)
-        # training only: the protocol measures the undisturbed robot
-        self.push_every = None if protocol_mode else derived.push_interval_steps
-        self.action_scale = float(config.control.action_scale or 1.0)
-        self.weights = {br: dict(getattr(config.rewards, br)) for br in BRANCHES}
-        self.reward_scale = self.dt if config.rewards.scale_by_dt else 1.0
-        # the fall rule's thresholds: base height, and the body z axis's world z (cos of tilt)
-        self._fall_height = self.task.fall_height_fraction * self.sim.nominal_height
-        self._fall_up_z = float(np.cos(self.task.fall_tilt))
-        # per branch, in the record's order: the report's keys, and the terms themselves
-        self._reward_keys: dict[str, tuple[str, ...]] = {
-            br: tuple(f"{br}/{name}" for name in self.weights[br]) for br in BRANCHES
-        }
         self._rewards = CompiledRewards(self.weights, self.reward_scale)
         self.free_qadr, self.free_dadr = resets.free_joint_addresses(self.sim)
         self.nominal_ctrl = resets.nominal_controls(self.sim)
         self.joint_qadr = np.concatenate([self.sim.qpos_adr[g] for g in ("loco", "arm", "held")])
-
-        n = n_envs
-        # the per-env episode state that the step's parts read and write
-        self.commands, self.target_body, self.palm_cmd, self.ee_at_spawn, self.ee_pos_body = (
-            np.zeros((n, 3)) for _ in range(5)
-        )
-        self.gait_phase, self.prev_dist = np.zeros(n), np.zeros(n)
-        self.episode_step = np.zeros(n, dtype=np.int64)
-        self.steps_since_spawn = np.zeros(n, dtype=np.int64)
-        self.actions, self.prev_actions, self.prev2_actions = (
-            {br: np.zeros((n, self.action_dims[br])) for br in BRANCHES} for _ in range(3)
-        )
-        self.feet_prev = np.zeros((n, 2, 3))
-        self.last_applied_actions = np.zeros((n, sum(self.applied_dims.values())))
-        self._terminal_obs: dict[str, np.ndarray] = {
-            br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES
-        }
-        self.report = StepReport(
-            fell=np.zeros(n, dtype=bool),
-            truncated=np.zeros(n, dtype=bool),
-            diverged=np.zeros(n, dtype=bool),
-            terminal_obs=self._terminal_obs,
-        )
-        self.counters = dict.fromkeys(COUNTERS, 0)
-        self._obs = {br: np.zeros((n, self.obs_dims[br]), np.float32) for br in BRANCHES}
+        self.init_episodes(n_envs)
         # when a list, each physics call appends the (n, nstate) state it starts from (benchmarks)
         self.physics_log: list[np.ndarray] | None = None
 
@@ -226,7 +182,7 @@ class LocoManipBatchEnv:
 
     def reset(self) -> dict[str, np.ndarray]:
         everyone = np.arange(self.num_envs)
-        frame = self._reset_envs(everyone)
+        frame = resets.reset_envs(self, everyone)
         if self.curriculum is not None and self.task.stagger_episodes:
             # without this every env times out on the same step, and each iteration that holds
             # it sees the whole batch respawn at once (a dip in reward and reaches)
@@ -234,7 +190,7 @@ class LocoManipBatchEnv:
                 0, self.episode_steps_limit, everyone.size
             )
         self.ee_pos_body[:] = frame.ee
-        self._obs_rows(everyone, frame)
+        observe.observe_rows(self, everyone, frame)
         self.report.truncated = np.zeros(self.num_envs, dtype=bool)
         self.reset_infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         return {br: self._obs[br].copy() for br in BRANCHES}
@@ -251,30 +207,12 @@ class LocoManipBatchEnv:
     def _validate_actions(self, actions: np.ndarray) -> np.ndarray:
         return step_actions.validate_actions(actions, (self.num_envs, self.n_actions))
 
-    def _push(self) -> None:
-        assert self.push_every is not None
-        forces.push(
-            self._rng_push,
-            self.b.qvel,
-            self.episode_step,
-            self.push_every,
-            self.task.push_velocity,
-            self.free_dadr,
-        )
-
-    def _inputs(self, frame: Frame, rows: np.ndarray | slice, dist: np.ndarray) -> TermInputs:
-        return observe.term_inputs(self, frame, rows, dist)
-
     def _step(self, actions: np.ndarray) -> StepReturn:
         n = self.num_envs
         level = self.task_level
         # actions, support and pushes, physics
         step_actions.apply_actions(self, actions)
-        forces.apply_support(
-            self.b, self.support, level.support, self.sim.base_body, self.free_qadr, self.free_dadr
-        )
-        if self.push_every is not None:
-            self._push()
+        forces.apply_forces(self, level.support)
         diverged, self._warnings = physics.advance(
             self.batch, self.b, self.decimation, self._warnings, self.physics_log
         )
@@ -298,7 +236,7 @@ class LocoManipBatchEnv:
             terminations.drop_outcomes(outcomes, diverged)
         # rows=everyone makes the inputs views of the env's arrays: the observations below
         # see the targets respawned after the rewards
-        inputs = self._inputs(frame, everyone, dist)
+        inputs = observe.term_inputs(self, frame, everyone, dist)
         rewards, term_values = self._rewards(inputs)
         fell, truncated, dones = terminations.terminations(
             frame,
@@ -324,7 +262,7 @@ class LocoManipBatchEnv:
         self.gait_phase = (self.gait_phase + self.dt * self.task.gait_frequency) % 1.0
         respawn = np.flatnonzero(any_outcome & ~dones)
         if respawn.size:
-            self._spawn_targets(respawn, frame.ee[respawn])
+            resets.spawn_targets(self, respawn, frame.ee[respawn])
 
         # observations of the post-step state; for done envs these are the terminal ones
         for br in BRANCHES:
@@ -342,35 +280,10 @@ class LocoManipBatchEnv:
         infos = observe.terminal_infos(self._obs, self._terminal_obs, done_ids, truncated, diverged)
         if done_ids.size:
             # ee_pos_body keeps where the hand ended the step, also for the envs reset here
-            self._obs_rows(done_ids, self._reset_envs(done_ids))
+            observe.observe_rows(self, done_ids, resets.reset_envs(self, done_ids))
         obs = {br: self._obs[br].copy() for br in BRANCHES}
         return obs, rewards.astype(np.float32), dones, infos  # type: ignore[return-value]
 
     def place_target_markers(self) -> None:
-        """Move each env's mocap marker to its target, in the world, for rendering a batch state.
-
-        Not part of the step: the marker has no physics, but a write to ``mocap_pos`` makes
-        the persistent batch's next step recompute the position and velocity stages that it
-        otherwise continues from; the evaluation's renderer places its own marker in its copy
-        of the data.
-        """
-        rot = self.b.xmat[:, self.sim.base_body].reshape(-1, 3, 3)
-        shoulder = self.b.xpos[:, self.sim.shoulder_body]
-        self.b.mocap_pos[:, self.sim.target_mocap] = shoulder + to_world(rot, self.target_body)
-
-    # ------------------------------------------------------------------ resets
-
-    def _spawn_targets(self, ids: np.ndarray, ee: np.ndarray) -> None:
-        resets.spawn_targets(self, ids, ee)
-
-    def _reset_envs(self, ids: np.ndarray) -> Frame:
-        return resets.reset_envs(self, ids)
-
-    def _obs_rows(self, ids: np.ndarray, frame: Frame) -> None:
-        """Observations of ``ids`` from their (post-reset) ``frame``."""
-        dist = norm(frame.ee - self.target_body[ids], axis=1)
-        inputs = self._inputs(frame, ids, dist)
-        for br in BRANCHES:
-            out = np.empty((ids.size, self.obs_dims[br]), np.float32)
-            self._observe(inputs, br, out)
-            self._obs[br][ids] = out
+        """Move each env's mocap marker to its target, for rendering (``resets``'s function)."""
+        resets.place_target_markers(self)

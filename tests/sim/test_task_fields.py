@@ -11,6 +11,7 @@ import pytest
 
 from ablate.sim.batch_env import LocoManipBatchEnv
 from ablate.sim.model import build_model
+from ablate.sim.step import forces
 from ablate.spec.schema import RewardKernels, TaskSpec
 from tests.sim.configs import custom_levels, make_config
 
@@ -240,7 +241,7 @@ def test_a_push_adds_a_bounded_horizontal_velocity_to_the_base_only() -> None:
     env.reset()
     assert env.push_every == 1
     before = env.b.qvel.copy()
-    env._push()
+    forces.push_due(env)
     delta = env.b.qvel - before
     kick = delta[:, env.free_dadr : env.free_dadr + 2]
     assert (np.abs(kick) <= 0.5).all() and (np.abs(kick) > 0.0).all()

@@ -10,6 +10,7 @@ from ablate.sim.frame import Frame, gather
 from ablate.sim.observations import OBS_TERMS
 from ablate.sim.reaching import TaskLevel
 from ablate.sim.rewards import REWARDS
+from ablate.sim.step import observe
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import CurriculumLevel, TaskSpec
 from ablate.spec.terms import OBS_TERM_SIZES, REWARD_TERMS, BranchCounts
@@ -38,7 +39,7 @@ def test_every_observation_term_has_its_catalogue_size(robot: str) -> None:
     obs, _, _, _ = env.step(np.zeros((3, env.n_actions)))
     # the env's own term inputs after a step
     frame = gather(env.sim, env.b, slice(None), env.free_qadr, env.free_dadr)
-    frame_inputs = env._inputs(frame, slice(None), np.zeros(3))
+    frame_inputs = observe.term_inputs(env, frame, slice(None), np.zeros(3))
     for branch in ("loco", "arm"):
         dims = getattr(config.derived, branch)
         counts = BranchCounts(

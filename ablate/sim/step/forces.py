@@ -2,10 +2,35 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ablate.sim.frame import Bindings
 from ablate.sim.support import PelvisSupport
+
+if TYPE_CHECKING:
+    from ablate.sim.batch_env import LocoManipBatchEnv
+
+
+def apply_forces(env: LocoManipBatchEnv, strength: float) -> None:
+    """The support's wrench on the base at ``strength``, then the pushes due this step."""
+    apply_support(env.b, env.support, strength, env.sim.base_body, env.free_qadr, env.free_dadr)
+    if env.push_every is not None:
+        push_due(env)
+
+
+def push_due(env: LocoManipBatchEnv) -> None:
+    """``push`` the env's batch at its interval, from its push stream (training only)."""
+    assert env.push_every is not None
+    push(
+        env._rng_push,
+        env.b.qvel,
+        env.episode_step,
+        env.push_every,
+        env.task.push_velocity,
+        env.free_dadr,
+    )
 
 
 def apply_support(

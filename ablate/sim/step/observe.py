@@ -9,6 +9,7 @@ from gymnasium import spaces
 
 from ablate.sim.compiled_inputs import feet_quantities
 from ablate.sim.frame import Frame
+from ablate.sim.linalg import norm
 from ablate.sim.terms import TermInputs
 from ablate.spec.schema import BRANCHES, BranchName
 
@@ -53,6 +54,16 @@ def term_inputs(
         standing_command=task.standing_command,
         policy_dt=env.dt,
     )
+
+
+def observe_rows(env: LocoManipBatchEnv, ids: np.ndarray, frame: Frame) -> None:
+    """Write the observations of ``ids`` at their (post-reset) ``frame`` into the env's rows."""
+    dist = norm(frame.ee - env.target_body[ids], axis=1)
+    inputs = term_inputs(env, frame, ids, dist)
+    for br in BRANCHES:
+        out = np.empty((ids.size, env.obs_dims[br]), np.float32)
+        env._observe(inputs, br, out)
+        env._obs[br][ids] = out
 
 
 def terminal_infos(

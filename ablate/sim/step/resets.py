@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import mujoco.batch
 import numpy as np
 
-from ablate.sim.frame import Bindings, Frame, gather
+from ablate.sim.frame import Bindings, Frame, gather, to_world
 from ablate.sim.linalg import norm
 from ablate.sim.model import SimModel
 from ablate.sim.reaching import TaskLevel, sample_palm_dirs, sample_targets
@@ -142,3 +142,16 @@ def spawn_targets(env: LocoManipBatchEnv, ids: np.ndarray, ee: np.ndarray) -> No
         env.steps_since_spawn,
         env.prev_dist,
     )
+
+
+def place_target_markers(env: LocoManipBatchEnv) -> None:
+    """Move each env's mocap marker to its target, in the world, for rendering a batch state.
+
+    Not part of the step: the marker has no physics, but a write to ``mocap_pos`` makes
+    the persistent batch's next step recompute the position and velocity stages that it
+    otherwise continues from; the evaluation's renderer places its own marker in its copy
+    of the data.
+    """
+    rot = env.b.xmat[:, env.sim.base_body].reshape(-1, 3, 3)
+    shoulder = env.b.xpos[:, env.sim.shoulder_body]
+    env.b.mocap_pos[:, env.sim.target_mocap] = shoulder + to_world(rot, env.target_body)
