@@ -9,6 +9,12 @@ the trainer writes goes to ``out/`` under it:
   --hyperparams k:v ...``; the dump is ``out/A/E_1/``.
 - ``mjlab``: ``COMMAND TASK ARGS --k v ... --agent.seed S --log-root out``; the dump is
   the one folder under ``out/*/``.
+- ``isaaclab``: ``COMMAND --task TASK --headless ARGS k=v ... --seed S --experiment_name
+  ../../out/rsl_rl``; the dump is the one folder under ``out/rsl_rl/``. Isaac Lab's rsl_rl
+  train script has no log-root option: it logs under
+  ``abspath(join("logs", "rsl_rl", experiment_name))/<timestamp>[_run_name]`` of its working
+  directory, with ``--experiment_name`` applied after the Hydra overrides, so this name
+  places the run in ``out/rsl_rl/<timestamp>/`` of the run directory, as mjlab's layout.
 - ``command``: the template with ``{seed}``, ``{run_dir}`` (``.``: the command starts in
   it), ``{out_dir}`` (``out``) filled in and ``{overrides}`` expanded to the
   ``override_format`` argument(s) of each override; the dump is the declared file under
@@ -16,7 +22,7 @@ the trainer writes goes to ``out/`` under it:
   place stays out of the command, so its planned hash does not depend on it.
 
 Values are written in the trainer's own syntax: Hydra's override grammar (JSON for
-numbers, booleans and lists), rl-zoo3's ``k:v`` (which it evaluates as Python literals),
+numbers, booleans and lists; Isaac Lab's too), rl-zoo3's ``k:v`` (which it evaluates as Python literals),
 tyro's flags (one argument per value); a ``command`` trainer's values as written for
 strings, JSON for the others.
 """
@@ -39,8 +45,18 @@ from ablate.trainers.sweep.schema import (
 
 OUT_DIR = "out"
 
+#: Isaac Lab's ``--experiment_name``: joined under ``logs/rsl_rl/`` of the run directory,
+#: it leads back out of it into ``out/rsl_rl/``.
+ISAACLAB_EXPERIMENT = f"../../{OUT_DIR}/rsl_rl"
+
 #: What each kind can tell before a run, and whether a killed run can resume.
-RESOLVES_BEFORE_RUN = {"hydra": True, "rl_zoo3": False, "mjlab": False, "command": False}
+RESOLVES_BEFORE_RUN = {
+    "hydra": True,
+    "rl_zoo3": False,
+    "mjlab": False,
+    "isaaclab": False,
+    "command": False,
+}
 
 
 def _hydra_value(value: Any) -> str:
@@ -86,6 +102,13 @@ def run_command(sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed
         ]  # fmt: skip
     if t.kind == "command":
         return _template(t, every, seed)
+    if t.kind == "isaaclab":
+        assert t.task
+        return [
+            *t.command, "--task", t.task, "--headless", *t.args,
+            *(f"{k}={_hydra_value(v)}" for k, v in every.items()),
+            "--seed", str(seed), "--experiment_name", ISAACLAB_EXPERIMENT,
+        ]  # fmt: skip
     assert t.kind == "mjlab" and t.task
     flags: list[str] = []
     for k, v in every.items():

@@ -147,7 +147,7 @@ def _last_line(log: Path) -> str:
 
 def _run(argv: list[str], cwd: Path, log: Path, *, own_venv: bool = False) -> int:
     """Run ``argv`` in ``cwd``, output appended to ``log``; its exit code. ``own_venv``: the
-    trainer lives in another environment (mjlab's), which this one's PYTHONPATH must not
+    trainer lives in another environment (mjlab's, Isaac Lab's), which this one's PYTHONPATH must not
     reach."""
     env = {**os.environ, "CUDA_VISIBLE_DEVICES": os.environ.get("CUDA_VISIBLE_DEVICES", "")}
     env.setdefault("OMP_NUM_THREADS", "1")
@@ -192,7 +192,7 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
             run_dir, state="running", attempt=attempt, pid=os.getpid(), started_unix=started
         )
         log = run_dir / LOG_FILE
-        own_venv = plan.content["kind"] == "mjlab"
+        own_venv = plan.content["kind"] in ("mjlab", "isaaclab")
         rc = _run(list(planned.command), run_dir, log, own_venv=own_venv)
         train_s = time.time() - started
         if rc != 0:

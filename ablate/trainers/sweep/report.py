@@ -25,6 +25,9 @@ DETERMINISM = {
     "and optimizer bytes and identical evaluations (measured in the tests)",
     "mjlab": "bitwise on one CPU machine for the weights and the logged scalars other than "
     "timing (measured in the tests); not measured on a GPU",
+    "isaaclab": "not measured (Isaac Lab needs Isaac Sim and a GPU; its layout and command "
+    "are tested by format); its rsl_rl train script sets torch.backends.cudnn.deterministic "
+    "= False, so runs of one record and seed are not expected to repeat bit for bit",
     "command": "the trainer's own: ablate runs its command twice alike, and the tests' "
     "script repeats bit for bit; a trainer that draws without its seed does not",
     "hydra": "the app's own: ablate runs its command twice alike, and the tests' app "

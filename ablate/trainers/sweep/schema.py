@@ -5,12 +5,12 @@
     name: zoo_cartpole_lr
     base:
       trainer:
-        kind: rl_zoo3            # rl_zoo3 | hydra | mjlab | command
+        kind: rl_zoo3            # rl_zoo3 | hydra | mjlab | isaaclab | command
         algo: ppo                # rl_zoo3: --algo, --env
         env: CartPole-v1
-        command: [python, train_app.py]   # hydra: the app; mjlab: its train script
-        task: Mjlab-Cartpole-Balance      # mjlab: the task
-        seed: seed               # hydra, command: the seed's config key (mjlab: agent.seed)
+        command: [python, train_app.py]   # hydra: the app; mjlab, isaaclab: the train script
+        task: Mjlab-Cartpole-Balance      # mjlab, isaaclab: the task
+        seed: seed               # hydra, command: the seed's config key (mjlab, isaaclab: agent.seed)
         args: [--device, cpu]    # fixed arguments, passed as written
         dump: config.json        # command: the config file it leaves, relative to {out_dir}
         override_format: "--{key}={value}"  # command: one override's argument(s)
@@ -34,7 +34,8 @@
 A sweep YAML is foreign when ``base`` holds ``trainer``; ablate's own sweeps never do,
 so their loading, hashes and locks are untouched. Paths of overrides and of the varied
 field are the trainer's own names: Hydra's dotted keys, rl-zoo3's hyperparameter names,
-mjlab's tyro flags without the dashes (``env.rewards.smooth-reward.weight``), the
+mjlab's tyro flags without the dashes (``env.rewards.smooth-reward.weight``), Isaac Lab's
+Hydra keys (``env.rewards.track_lin_vel_xy_exp.weight``, ``agent.algorithm.entropy_coef``), the
 dotted keys of a ``command`` trainer's dump.
 
 ``command`` is any trainer that leaves a config dump: ``command`` is a template whose
@@ -56,7 +57,7 @@ from ablate.spec.loading import load_yaml, validate_model
 
 __all__ = ["ForeignSweep", "KINDS", "TrainerSpec", "is_foreign_sweep", "load_foreign_sweep"]
 
-KINDS = ("rl_zoo3", "hydra", "mjlab", "command")
+KINDS = ("rl_zoo3", "hydra", "mjlab", "isaaclab", "command")
 MAX_SEEDS = 64
 
 
@@ -65,9 +66,9 @@ class _Strict(BaseModel):
 
 
 class TrainerSpec(_Strict):
-    kind: Literal["rl_zoo3", "hydra", "mjlab", "command"]
+    kind: Literal["rl_zoo3", "hydra", "mjlab", "isaaclab", "command"]
     command: tuple[str, ...] = Field(
-        default=(), description="hydra / mjlab: the program; command: the template"
+        default=(), description="hydra / mjlab / isaaclab: the program; command: the template"
     )
     algo: str | None = None
     env: str | None = None
@@ -164,7 +165,7 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
         raise UserError("repeats a value", file=file, field=f"vary.{sweep.varied}")
     if t.kind == "rl_zoo3" and (not t.algo or not t.env):
         raise UserError("rl_zoo3 needs algo and env", file=file, field="base.trainer")
-    if t.kind in ("hydra", "mjlab", "command") and not t.command:
+    if t.kind in ("hydra", "mjlab", "isaaclab", "command") and not t.command:
         raise UserError(
             f"{t.kind} needs command (the program to run)", file=file, field="base.trainer.command"
         )
@@ -174,8 +175,8 @@ def load_foreign_sweep(path: Path) -> ForeignSweep:
             file=file,
             field="base.trainer.seed",
         )
-    if t.kind == "mjlab" and not t.task:
-        raise UserError("mjlab needs task", file=file, field="base.trainer.task")
+    if t.kind in ("mjlab", "isaaclab") and not t.task:
+        raise UserError(f"{t.kind} needs task", file=file, field="base.trainer.task")
     if t.kind == "command":
         _check_command_trainer(t, file=file)
     else:
@@ -279,7 +280,7 @@ def _check_command_trainer(t: TrainerSpec, *, file: str) -> None:
             )
     if t.args:
         raise UserError(
-            "is for rl_zoo3, hydra and mjlab; a command trainer's arguments are its command",
+            "is for rl_zoo3, hydra, mjlab and isaaclab; a command trainer's arguments are its command",
             file=file,
             field="base.trainer.args",
         )
@@ -315,7 +316,7 @@ def seed_key_of(t: TrainerSpec) -> str:
     """The path of the seed in the trainer's own names."""
     if t.kind == "rl_zoo3":
         return "seed"
-    if t.kind == "mjlab":
+    if t.kind in ("mjlab", "isaaclab"):
         return "agent.seed"
     assert t.seed is not None
     return t.seed
