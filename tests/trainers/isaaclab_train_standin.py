@@ -6,8 +6,10 @@ do (argparse ``parse_known_args``; what is left goes to Hydra as ``key=value``),
 run where that script does (``abspath(join("logs", "rsl_rl", experiment_name))`` of the
 working directory, then ``<timestamp>[_run_name]``), writes params/ with
 ``write_isaaclab_layout.write_run`` (mjlab's real config of the task, dumped as Isaac Lab
-dumps), and logs ``Train/mean_reward`` as a TensorBoard scalar. It applies reward-weight
-overrides only and exits 2 on any other, so that none is silently dropped.
+dumps), and logs ``Train/mean_reward`` as a TensorBoard scalar. It applies reward weights
+(``env.rewards.R.weight=W``) and ``agent.PATH=V`` as Isaac Lab 3.x does (a field that does
+not exist is added, with its warning) and exits 2 on any other override, so that none is
+silently dropped.
 
     python isaaclab_train_standin.py --task T --seed S --headless [env.rewards.R.weight=W ...]
 """
@@ -15,6 +17,7 @@ overrides only and exits 2 on any other, so that none is silently dropped.
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import re
 import sys
@@ -39,9 +42,13 @@ def main() -> None:
     parser.add_argument("--logger", type=str, default=None)
     parser.add_argument("--headless", action="store_true", default=False)
     args, hydra_args = parser.parse_known_args()
-    weights = []
+    weights, agent = [], {}
     for arg in hydra_args:
         match = WEIGHT.match(arg)
+        if arg.startswith("agent.") and "=" in arg:
+            path, value = arg[len("agent.") :].split("=", 1)
+            agent[path] = ast.literal_eval(value)  # Isaac Lab's _parse_val for numbers
+            continue
         if match is None:
             print(f"stand-in: cannot apply {arg!r}", file=sys.stderr)
             sys.exit(2)
@@ -53,7 +60,7 @@ def main() -> None:
     if args.run_name:
         log_dir += f"_{args.run_name}"
     run = Path(log_root) / log_dir
-    write_run(args.task, run, args.seed, weights)
+    write_run(args.task, run, args.seed, weights, agent)
 
     from tensorboard.compat.proto import event_pb2, summary_pb2
     from tensorboard.summary.writer.event_file_writer import EventFileWriter

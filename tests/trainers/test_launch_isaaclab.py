@@ -105,19 +105,23 @@ def test_isaaclab_needs_a_task(tmp_path: Path) -> None:
     assert done.returncode == 2 and "base.trainer.task: isaaclab needs task" in done.stderr
 
 
-@pytest.mark.slow
-def test_an_isaaclab_sweep_launches_audits_and_reports_on_isaaclabs_layout(
-    tmp_path: Path,
-) -> None:
+def _standin_sweep(folder: Path, text: str = SWEEP) -> Path:
     train = mjlab_train_command()
     if train is None:
         pytest.skip("mjlab is not installed (scripts/bootstrap.sh makes .venv-mjlab)")
-    folder = tmp_path / "s"
     folder.mkdir()
     for name in ("isaaclab_train_standin.py", "write_isaaclab_layout.py"):
         shutil.copy(HERE / name, folder / name)
     sweep = folder / "il.yaml"
-    sweep.write_text(SWEEP.format(name="il", python=train.parent / "python", task=MJLAB_TASK))
+    sweep.write_text(text.format(name="il", python=train.parent / "python", task=MJLAB_TASK))
+    return sweep
+
+
+@pytest.mark.slow
+def test_an_isaaclab_sweep_launches_audits_and_reports_on_isaaclabs_layout(
+    tmp_path: Path,
+) -> None:
+    sweep = _standin_sweep(tmp_path / "s")
     records = tmp_path / "rec"
     done = ablate("launch", sweep, "--records", records, "--workers", "2", "--json")
     assert done.returncode == 0, done.stdout + done.stderr
@@ -144,3 +148,29 @@ def test_an_isaaclab_sweep_launches_audits_and_reports_on_isaaclabs_layout(
     r = json.loads(report.stdout)
     assert set(r["arms"]) == {"1.0", "2.0"}
     assert r["launch"]["determinism"].startswith("not measured")
+
+
+@pytest.mark.slow
+def test_a_misspelled_isaaclab_override_drifts_its_runs(tmp_path: Path) -> None:
+    # Isaac Lab adds agent.algorithm.entropy_coeff beside entropy_coef (which keeps 0.01):
+    # both arms dump it with the planned value, so only the run's log tells
+    text = SWEEP.replace(
+        "  env.rewards.smooth_reward.weight: [1.0, 2.0]",
+        "  agent.algorithm.entropy_coeff: [0.01, 0.02]",
+    ).replace("seeds: 2", "seeds: 1")
+    sweep = _standin_sweep(tmp_path / "s", text)
+    records = tmp_path / "rec"
+    done = ablate("launch", sweep, "--records", records, "--workers", "2", "--json")
+    assert done.returncode != 0
+    summary = json.loads(done.stdout)
+    assert set(summary["states"].values()) == {"drifted"}, summary
+    for run_id in summary["states"]:
+        run_dir = records / "il" / run_id
+        record = json.loads((run_dir / "record.json").read_text())
+        algorithm = record["config"]["agent"]["algorithm"]
+        assert algorithm["entropy_coef"] == 0.01 and "entropy_coeff" in algorithm
+        audit = json.loads((run_dir / "audit.json").read_text())
+        assert audit["against_plan"] == [
+            "agent.algorithm.entropy_coeff: no such field; Isaac Lab added it as a new "
+            "attribute (a misspelled override?), the field meant keeps its default"
+        ]

@@ -56,14 +56,40 @@ def dump_yaml(path: Path, data: dict[str, Any]) -> None:
         yaml.dump(data, f, default_flow_style=False, sort_keys=False)
 
 
-def write_run(task: str, run: Path, seed: int, weights: list[str]) -> None:
-    """One run's params/: the configs as the train script leaves them, dumped as it dumps."""
+def set_override(obj: Any, path: str, value: Any) -> None:
+    """Isaac Lab 3.x's ``_setattr`` of one ``agent.PATH=VALUE`` override (its source:
+    isaaclab_tasks/utils/hydra.py): a field that does not exist is added, with its warning."""
+    import warnings
+
+    *parts, leaf = path.split(".")
+    for p in parts:
+        obj = obj[p] if isinstance(obj, dict) else getattr(obj, p)
+    if not isinstance(obj, dict) and not hasattr(obj, leaf):
+        warnings.warn(
+            f"Override {path!r}: {type(obj).__name__} has no field {leaf!r}; it is added as "
+            "a new attribute.",
+            UserWarning,
+            stacklevel=2,
+        )
+    if isinstance(obj, dict):
+        obj[leaf] = value
+    else:
+        setattr(obj, leaf, value)
+
+
+def write_run(
+    task: str, run: Path, seed: int, weights: list[str], agent: dict[str, Any] | None = None
+) -> None:
+    """One run's params/: the configs as the train script leaves them, dumped as it dumps
+    (``agent``: overrides of the agent config by path, set as Isaac Lab sets them)."""
     from mjlab.tasks.registry import load_env_cfg, load_rl_cfg
 
     env_cfg, agent_cfg = load_env_cfg(task), load_rl_cfg(task)
     for item in weights:
         term, weight = item.split("=")
         env_cfg.rewards[term].weight = float(weight)
+    for path, value in (agent or {}).items():
+        set_override(agent_cfg, path, value)
     agent_cfg.seed = seed
     env_cfg.seed = agent_cfg.seed  # train.py: env_cfg.seed = agent_cfg.seed
     env = class_to_dict(env_cfg)

@@ -4,7 +4,11 @@
   planned composed config (``--cfg job`` before the run), field for field; a default the
   app changed, or an environment variable its code read, shows as a field that moved.
   rl-zoo3 and mjlab (no config before the run): every planned override and the seed are
-  in the dump with the planned value.
+  in the dump with the planned value. Isaac Lab (3.x) also: no override was added as a
+  new attribute. It sets ``env.a.b=v`` by ``setattr`` and warns when the field does not
+  exist, so a misspelled path lands in the dump beside the intended field, which keeps
+  its default; the dump alone cannot tell it from a real field (both arms carry it, with
+  the planned value), the run's log can: each such warning is a finding.
 - **Against its paired arm** (the other arms' runs of the same seed): the refusing diff
   (``ablate.trainers.diff``) may show the varied field and the seed, nothing else; any
   other field (a package version, a default, a derived value, the trainer's git state)
@@ -16,6 +20,7 @@ Each finding is one short string naming the field; a run with any is ``drifted``
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from ablate.spec.paths import ABSENT, flatten
@@ -24,7 +29,13 @@ from ablate.trainers.diff import diff_foreign
 from ablate.trainers.record import ForeignRecord, subtree, under
 from ablate.trainers.sweep.plan import PlannedRun
 
-__all__ = ["against_pair", "against_plan", "record_path"]
+__all__ = ["added_by_override", "against_pair", "against_plan", "record_path"]
+
+#: Isaac Lab's warning (isaaclab_tasks/utils/hydra.py ``_setattr``) for an override whose
+#: field does not exist; its path is the override's without ``env.`` / ``agent.``.
+ISAACLAB_ADDED = re.compile(
+    r"Override '([^']+)': \w+ has no field '[^']+'; it is added as a new attribute"
+)
 
 
 def record_path(kind: str, path: str) -> str:
@@ -72,3 +83,17 @@ def against_pair(
         for d in result.differences
         if not result.is_seed(d) and d.path != varied and not any(under(d.path, p) for p in ignore)
     ]
+
+
+def added_by_override(planned: PlannedRun, log_text: str) -> list[str]:
+    """The overrides Isaac Lab's train script added as new attributes (its warning in the
+    run's log), named as planned where one planned override ends in the warned path."""
+    found: list[str] = []
+    for path in dict.fromkeys(ISAACLAB_ADDED.findall(log_text)):
+        named = [k for k in planned.overrides if k.split(".", 1)[-1] == path]
+        at = named[0] if len(named) == 1 else path
+        found.append(
+            f"{at}: no such field; Isaac Lab added it as a new attribute (a misspelled "
+            "override?), the field meant keeps its default"
+        )
+    return found

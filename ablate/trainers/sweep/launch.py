@@ -45,7 +45,12 @@ from typing import Any
 from ablate.io import RunDir, atomic_write_text
 from ablate.spec.loading import read_json_file
 from ablate.trainers.record import ForeignRecord, make_foreign_record, read_foreign_record
-from ablate.trainers.sweep.audit import against_pair, against_plan, record_path
+from ablate.trainers.sweep.audit import (
+    added_by_override,
+    against_pair,
+    against_plan,
+    record_path,
+)
 from ablate.trainers.sweep.commands import OUT_DIR, dump_dir, read_dump
 from ablate.trainers.sweep.plan import (
     PLANNED_FILE,
@@ -290,6 +295,8 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
     if problem is not None:
         return {"state": "failed", "reason": f"the trainer exited 0 without {problem}", **base}
     found = against_plan(kind, planned, seed_key_of(plan.sweep.base.trainer), record)
+    if kind == "isaaclab" and (run_dir / LOG_FILE).is_file():
+        found += added_by_override(planned, (run_dir / LOG_FILE).read_text(errors="replace"))
     atomic_write_text(
         run_dir / AUDIT_FILE,
         json.dumps({"against_plan": found, "config_hash": record.config_hash}, indent=2) + "\n",
