@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from ablate.trainers.sweep.audit import added_by_override
 from ablate.trainers.sweep.commands import ISAACLAB_EXPERIMENT, dump_dir
 from ablate.trainers.sweep.plan import plan_foreign
 from tests.helpers import ablate
@@ -75,6 +76,19 @@ def test_a_planned_run_gets_isaaclabs_train_command(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     log_root = os.path.abspath(os.path.join(run_dir, "logs", "rsl_rl", ISAACLAB_EXPERIMENT))
     assert Path(log_root) == run_dir / "out" / "rsl_rl"
+
+
+def test_isaaclabs_added_attribute_warning_names_the_planned_override(tmp_path: Path) -> None:
+    run = plan_foreign(_isaaclab_checkout(tmp_path / "IsaacLab"), seeds=None, budget=None).runs[0]
+    warned = (
+        "hydra.py:1: UserWarning: Override 'algorithm.entropy_coef': RslRlPpoAlgorithmCfg has "
+        "no field 'entropy_coef'; it is added as a new attribute.\n"
+    )
+    assert added_by_override(run, "[INFO] Logging experiment\n") == []
+    assert added_by_override(run, warned * 2) == [
+        "agent.algorithm.entropy_coef: no such field; Isaac Lab added it as a new attribute "
+        "(a misspelled override?), the field meant keeps its default"
+    ]
 
 
 @pytest.mark.slow
