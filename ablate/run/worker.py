@@ -300,7 +300,7 @@ def _output_to(log: Path) -> Iterator[None]:
         os.close(saved[1])
 
 
-def _die_with_parent(parent_pid: int) -> None:
+def die_with_parent(parent_pid: int) -> None:
     """Linux: get SIGKILL when the launcher dies, so no orphan keeps training a run nobody waits for."""
     if sys.platform.startswith("linux"):
         import ctypes
@@ -321,7 +321,7 @@ def serve(parent_pid: int | None) -> int:
     launcher learns the run is over. EOF on stdin: exit.
     """
     if parent_pid is not None:
-        _die_with_parent(parent_pid)
+        die_with_parent(parent_pid)
         FAULT_ALSO_KILL.append(parent_pid)  # ABLATE_FAULT: a power cut takes the launcher too
     try:
         limit_threads()

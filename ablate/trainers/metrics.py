@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -145,3 +146,14 @@ def json_value(run_dir: Path, metric: JsonMetric) -> tuple[float, dict[str, str]
     if isinstance(node, bool) or not isinstance(node, int | float) or not math.isfinite(node):
         raise UserError(f"is {node!r}, not a finite number", file=str(path), field=metric.key)
     return float(node), {metric.file: sha256_file(path)}
+
+
+def metric_value(
+    run_dir: Path, name: str, json_metrics: Sequence[str]
+) -> tuple[float, dict[str, str]]:
+    """The value of the analysis metric ``name`` in ``run_dir`` (a ``FILE:KEY`` JSON value when
+    ``name`` is one of ``json_metrics``, else a ``TAG:REDUCTION`` TensorBoard scalar) and the
+    files it was read from; UserError naming the file when it cannot be read."""
+    if name in json_metrics:
+        return json_value(run_dir, parse_json_metric(name))
+    return tb_value(run_dir, parse_tb_metric(name))

@@ -59,19 +59,15 @@ def metric_values(
     study: Study, records: list[ForeignRecord], metrics: list[str], json_metrics: list[str]
 ) -> dict[str, dict[str, list[tuple[int, float, dict[str, str]]]]]:
     """metric -> arm label -> [(seed, value, {file: sha256})], seeds ascending."""
-    from ablate.trainers.metrics import json_value, parse_json_metric, parse_tb_metric, tb_value
+    from ablate.trainers.metrics import metric_value
 
     out: dict[str, dict[str, list[tuple[int, float, dict[str, str]]]]] = {}
     for name in metrics:
-        is_json = name in json_metrics
         per_arm: dict[str, list[tuple[int, float, dict[str, str]]]] = {}
         for run, rec in zip(study.runs, records, strict=True):
             source = Path(rec.provenance.source)
             source = source if source.is_dir() else source.parent  # a plain config file's folder
-            if is_json:
-                value, used = json_value(source, parse_json_metric(name))
-            else:
-                value, used = tb_value(source, parse_tb_metric(name))
+            value, used = metric_value(source, name, json_metrics)
             per_arm.setdefault(arm_label(run.value), []).append((run.seed, value, used))
         for rows in per_arm.values():
             rows.sort(key=lambda r: r[0])

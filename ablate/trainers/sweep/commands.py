@@ -116,7 +116,7 @@ def run_command(sweep: ForeignSweep, overrides: dict[str, Any], value: Any, seed
     return [*t.command, t.task, *t.args, *flags, "--agent.seed", str(seed), "--log-root", OUT_DIR]
 
 
-def _fill(arg: str, fill: dict[str, str]) -> str:
+def fill_placeholders(arg: str, fill: dict[str, str]) -> str:
     """``arg`` with its placeholders filled; braces that are no placeholder stay as written."""
     for name in placeholders(arg):
         if name in fill:
@@ -131,9 +131,9 @@ def _template(t: TrainerSpec, every: dict[str, Any], seed: int) -> list[str]:
     for arg in t.command:
         if arg == "{overrides}":
             for k, v in every.items():
-                argv += [_fill(f, {"key": k, "value": _hydra_value(v)}) for f in fmt]
+                argv += [fill_placeholders(f, {"key": k, "value": _hydra_value(v)}) for f in fmt]
         else:
-            argv.append(_fill(arg, fill))
+            argv.append(fill_placeholders(arg, fill))
     return argv
 
 

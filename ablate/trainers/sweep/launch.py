@@ -32,7 +32,6 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from contextlib import ExitStack
@@ -43,15 +42,21 @@ from pathlib import Path
 from typing import Any
 
 from ablate.io import RunDir, atomic_write_text
+from ablate.run.worker import die_with_parent
 from ablate.spec.loading import read_json_file
-from ablate.trainers.record import ForeignRecord, make_foreign_record, read_foreign_record
+from ablate.trainers.record import (
+    ForeignRecord,
+    foreign_record_json,
+    make_foreign_record,
+    read_foreign_record,
+)
 from ablate.trainers.sweep.audit import (
     added_by_override,
     against_pair,
     against_plan,
     record_path,
 )
-from ablate.trainers.sweep.commands import OUT_DIR, dump_dir, read_dump
+from ablate.trainers.sweep.commands import OUT_DIR, dump_dir, fill_placeholders, read_dump
 from ablate.trainers.sweep.plan import (
     PLANNED_FILE,
     STATUS_FILE,
@@ -133,15 +138,6 @@ def _write_status(run_dir: Path, **fields: Any) -> None:
     )
 
 
-def _die_with_parent() -> None:
-    if sys.platform.startswith("linux"):
-        import ctypes
-        import signal
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
-
-
 def _last_line(log: Path) -> str:
     try:
         lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
@@ -168,7 +164,8 @@ def _run(argv: list[str], cwd: Path, log: Path, *, own_venv: bool = False) -> in
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
             env=env,
-            preexec_fn=_die_with_parent,  # noqa: PLW1509 - only prctl, before exec
+            # only prctl (and a parent check), before exec
+            preexec_fn=partial(die_with_parent, os.getpid()),  # noqa: PLW1509
         )
         return proc.wait()
 
@@ -208,22 +205,18 @@ def _train(plan: ForeignPlan, run_dir: Path, planned: PlannedRun, attempt: int) 
         if evaluation:
             found = dump_dir(plan.sweep, run_dir)
             fill = {
-                "{seed}": str(planned.seed),
-                "{run_dir}": str(run_dir),
-                "{out_dir}": str(found or run_dir / OUT_DIR),
+                "seed": str(planned.seed),
+                "run_dir": str(run_dir),
+                "out_dir": str(found or run_dir / OUT_DIR),
             }
-            argv = []
-            for a in evaluation:  # literal placeholders: a script's own braces stay as written
-                for key, value in fill.items():
-                    a = a.replace(key, value)
-                argv.append(a)
-            rc = _run(argv, run_dir, log)
+            rc = _run([fill_placeholders(a, fill) for a in evaluation], run_dir, log)
             if rc != 0:
                 why = f"the evaluation exited {rc}: {_last_line(log) or 'no output'}"
                 _write_status(run_dir, state="failed", attempt=attempt, reason=why, train_s=train_s)
                 return {"state": "failed", "reason": why, "train_s": train_s}
-        _write_status(run_dir, state="trained", attempt=attempt, train_s=time.time() - started)
-        return {"state": "trained", "train_s": time.time() - started}
+        train_s = time.time() - started
+        _write_status(run_dir, state="trained", attempt=attempt, train_s=train_s)
+        return {"state": "trained", "train_s": train_s}
 
 
 def _donor(plan: ForeignPlan, records: Path, planned: PlannedRun) -> Path | None:
@@ -258,15 +251,12 @@ def _take(donor: Path, run_dir: Path) -> None:
 
 def _metric_problem(plan: ForeignPlan, source: Path) -> str | None:
     from ablate.errors import UserError
-    from ablate.trainers.metrics import json_value, parse_json_metric, parse_tb_metric, tb_value
+    from ablate.trainers.metrics import metric_value
 
     analysis = plan.content["analysis"]
     for name in analysis["metrics"]:
         try:
-            if name in analysis["json_metrics"]:
-                json_value(source, parse_json_metric(name))
-            else:
-                tb_value(source, parse_tb_metric(name))
+            metric_value(source, name, analysis["json_metrics"])
         except UserError as err:
             return f"metric {name}: {err.message}"
     return None
@@ -290,7 +280,7 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
         record = make_foreign_record(dump, source=dump_source)
     except UserError as err:
         return {"state": "failed", "reason": f"its dump does not read: {err}", **base}
-    atomic_write_text(run_dir / "record.json", _record_json(record))
+    atomic_write_text(run_dir / "record.json", foreign_record_json(record))
     problem = _metric_problem(plan, source)
     if problem is not None:
         return {"state": "failed", "reason": f"the trainer exited 0 without {problem}", **base}
@@ -308,12 +298,6 @@ def _audit(plan: ForeignPlan, run_dir: Path, planned: PlannedRun) -> dict[str, A
             **base,
         }
     return {"state": "done", **base}
-
-
-def _record_json(record: ForeignRecord) -> str:
-    from ablate.trainers.record import foreign_record_json
-
-    return foreign_record_json(record)
 
 
 def _pair_audit(plan: ForeignPlan, out: Path) -> dict[str, str]:
