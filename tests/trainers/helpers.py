@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from ablate.trainers.base import ForeignDump
-from tests.helpers import ablate
+from tests.helpers import REPO, ablate
 
 
 def leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
@@ -51,3 +56,22 @@ def assert_refused_before_anything(
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and needle in lines[0] and "Traceback" not in done.stderr, lines
         assert not records.exists()
+
+
+def sigkill_launch_when(args: list[str], env: dict[str, str], ready: Callable[[], bool]) -> None:
+    """Start ``python -m ablate ARGS`` and SIGKILL it once ``ready()`` (polled every 0.2 s,
+    240 s at most); fails when the launch ended before it could be killed."""
+    launcher = subprocess.Popen([sys.executable, "-m", "ablate", *args], cwd=REPO, env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and launcher.poll() is None:
+            if ready():
+                break
+            time.sleep(0.2)
+        assert launcher.poll() is None, "the launch ended before it could be killed"
+        launcher.send_signal(signal.SIGKILL)
+        launcher.wait(timeout=30)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()

@@ -9,17 +9,13 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from tests.helpers import REPO, ablate
+from tests.helpers import ablate
 from tests.trainers.foreign_runs import HYDRA_APP
-from tests.trainers.helpers import assert_refused_before_anything
+from tests.trainers.helpers import assert_refused_before_anything, sigkill_launch_when
 
 pytest.importorskip("hydra")  # the Hydra app runs with the `hydra` extra
 
@@ -206,24 +202,15 @@ def test_an_evaluation_command_runs_after_training_and_gives_a_metric(tmp_path: 
 def test_sigkill_of_the_launcher_mid_sweep_loses_no_run(tmp_path: Path) -> None:
     sweep = _sweep(tmp_path / "s", seeds=3)
     records = tmp_path / "rec"
-    cmd = [sys.executable, "-m", "ablate", "launch", str(sweep), "--budget", "smoke",
-           "--records", str(records), "--workers", "1"]  # fmt: skip
-    launcher = subprocess.Popen(cmd, cwd=REPO, env=_env(), stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 240
-        while time.monotonic() < deadline and launcher.poll() is None:
-            if (records / "hy").is_dir():
-                states = [s["state"] for s in _states(records, "hy").values()]
-                if "done" in states and "running" in states:
-                    break
-            time.sleep(0.2)
-        assert launcher.poll() is None, "the launch ended before it could be killed"
-        launcher.send_signal(signal.SIGKILL)
-        launcher.wait(timeout=30)
-    finally:
-        if launcher.poll() is None:
-            launcher.kill()
+
+    def one_done_one_running() -> bool:
+        if not (records / "hy").is_dir():
+            return False
+        states = [s["state"] for s in _states(records, "hy").values()]
+        return "done" in states and "running" in states
+
+    args = ["launch", str(sweep), "--budget", "smoke", "--records", str(records), "--workers", "1"]
+    sigkill_launch_when(args, _env(), one_done_one_running)
     before = _states(records, "hy")
     finished = {rid for rid, s in before.items() if s["state"] == "done"}
     assert finished and len(finished) < 6, before

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import json
-import signal
 import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
-from tests.helpers import REPO, ablate
+from tests.helpers import ablate
+from tests.trainers.helpers import sigkill_launch_when
 from tests.trainers.test_launch_hydra import _env, _states, _sweep
 
 pytest.importorskip("hydra")
@@ -64,24 +62,16 @@ def test_sigkill_of_the_ray_driver_leaves_the_run_to_rerun(tmp_path: Path) -> No
     # long enough that the kill lands while the first run trains in its Ray task
     sweep.write_text(sweep.read_text().replace("smoke: {steps: 6}", "smoke: {steps: 30000}"))
     records = tmp_path / "rec"
-    cmd = [sys.executable, "-m", "ablate", "launch", str(sweep), "--budget", "smoke",
-           "--records", str(records), "--workers", "1", "--backend", "ray"]  # fmt: skip
-    driver = subprocess.Popen(cmd, cwd=REPO, env=_env(), stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 240
-        while time.monotonic() < deadline and driver.poll() is None:
-            if (records / "hy").is_dir() and "running" in [
-                s["state"] for s in _states(records, "hy").values()
-            ]:
-                break
-            time.sleep(0.2)
-        assert driver.poll() is None, "the launch ended before it could be killed"
-        driver.send_signal(signal.SIGKILL)
-        driver.wait(timeout=30)
-    finally:
-        if driver.poll() is None:
-            driver.kill()
+    args = ["launch", str(sweep), "--budget", "smoke", "--records", str(records),
+            "--workers", "1", "--backend", "ray"]  # fmt: skip
+    sigkill_launch_when(
+        args,
+        _env(),
+        lambda: (
+            (records / "hy").is_dir()
+            and "running" in [s["state"] for s in _states(records, "hy").values()]
+        ),
+    )
     (victim,) = [rid for rid, s in _states(records, "hy").items() if s["state"] == "running"]
     from ablate.io import RunDir
     from ablate.run.journal import lock_is_held
