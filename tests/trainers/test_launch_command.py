@@ -251,3 +251,17 @@ def test_a_seed_under_another_key_is_where_the_sweep_says(tmp_path: Path) -> Non
     assert ablate("lock", records / "cmd").returncode == 0
     check = ablate("check", records / "cmd")
     assert check.returncode == 0, check.stdout + check.stderr
+
+
+def test_where_the_sweep_lies_is_not_in_its_run_ids(tmp_path: Path) -> None:
+    """The script the command names is run by its absolute path, but that path is a location:
+    the same sweep in two folders plans the same run ids."""
+
+    def run_ids(folder: Path) -> list[str]:
+        done = ablate("plan", _sweep(folder), "--budget", "smoke", "--json", env=_env())
+        assert done.returncode == 0, done.stderr
+        planned = json.loads(done.stdout)["planned"]
+        assert all(str(folder) in " ".join(r["command"]) for r in planned)
+        return [r["run_id"] for r in planned]
+
+    assert run_ids(tmp_path / "a") == run_ids(tmp_path / "b" / "c")

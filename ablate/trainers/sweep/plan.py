@@ -18,7 +18,7 @@ planned hash is over the complete configuration (resolved; what interpolates Hyd
 runtime, such as ``${hydra:runtime.output_dir}``, is a location and kept as written) and
 a misspelled override is refused by Hydra before launch. rl-zoo3, mjlab and a ``command``
 trainer cannot resolve without starting: their planned hash is over the command's
-arguments (trainer, overrides, seed), the record is completed from the run's dump, and rl-zoo3's override names are
+arguments as the sweep file writes them (trainer, overrides, seed), the record is completed from the run's dump, and rl-zoo3's override names are
 checked against its hyperparameter files before launch.
 
 A run id is ``<sweep>-<value>-s<seed>-<planned hash 8>`` (ablate's run ids, over the
@@ -239,7 +239,8 @@ def plan_foreign(sweep_file: Path, *, seeds: int | None, budget: str | None) -> 
     from ablate.spec.sweep.plan import run_id_for
 
     file = str(sweep_file)
-    sweep = _program(load_foreign_sweep(Path(sweep_file)), Path(sweep_file))
+    written = load_foreign_sweep(Path(sweep_file))
+    sweep = _program(written, Path(sweep_file))
     t = sweep.base.trainer
     fixed = {**sweep.base.overrides, **budget_of(sweep, budget, file=file)}
     seed_list = seeds_of(sweep, seeds)
@@ -266,7 +267,10 @@ def plan_foreign(sweep_file: Path, *, seeds: int | None, budget: str | None) -> 
                         )
                 hashed: dict[str, Any] = {"kind": t.kind, "config": config}
             else:
-                hashed = {"kind": t.kind, "arguments": cmd[1:], "overrides": fixed}
+                # the arguments as the sweep file writes them: where the checkout lies (the
+                # files it names, made absolute to run) is a location, not the run's config
+                arguments = run_command(written, fixed, value, seed)[1:]
+                hashed = {"kind": t.kind, "arguments": arguments, "overrides": fixed}
             digest = _sha(hashed)
             runs.append(
                 PlannedRun(
